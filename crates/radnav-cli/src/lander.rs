@@ -1,0 +1,172 @@
+//! `radnav lander …`: Part A, the four-beam landing radar.
+
+use crate::jsonl;
+use anyhow::{bail, Context};
+use clap::{Args, Subcommand, ValueEnum};
+use radnav_lander::beams::{BeamSet, DEFAULT_PHI_DEG};
+use radnav_lander::surface::{lsq_plane, seed_normal, SeedVariant};
+use radnav_lander::velocity::solve_velocity;
+use serde::{Deserialize, Serialize};
+use std::process::ExitCode;
+
+/// Part A commands.
+#[derive(Subcommand, Debug)]
+pub enum LanderCmd {
+    /// Velocity vector from beam range rates (SPEC A.5), JSON lines in and out.
+    ///
+    /// Input line: {"beam_range_rates_mps": [V1, V2, V3, V4]}, a lost beam as null.
+    /// Output line: {"velocity_mps": [vx, vy, vz], "error_velocity_mps": e,
+    /// "residuals_mps": [...], "beams_used": n}. e = 0 with three beams.
+    #[command(after_help = "Example (level descent at 2 m/s, ψ = 70°):\n  \
+        echo '{\"beam_range_rates_mps\": [-1.8794, -1.8794, -1.8794, -1.8794]}' | radnav lander velocity --psi-deg 70\n  \
+        echo '{\"beam_range_rates_mps\": [-1.8794, null, -1.8794, -1.8794]}' | radnav lander velocity")]
+    Velocity(VelocityArgs),
+    /// Surface normal and tilt angles from beam slant ranges (SPEC A.6), JSON lines.
+    ///
+    /// Input line: {"ranges_m": [D1, D2, D3, D4]} (null for a lost beam, `lsq` only).
+    /// Output line: {"normal": [nx, ny, nz], "theta_xy_deg": a, "theta_xz_deg": b,
+    /// "height_m": h, "planarity": p}; the normal is a unit vector toward the instrument.
+    #[command(after_help = "Example (level ground 1000 m below, ψ = 70°):\n  \
+        echo '{\"ranges_m\": [1064.178, 1064.178, 1064.178, 1064.178]}' | radnav lander normal --method lsq")]
+    Normal(NormalArgs),
+}
+
+/// The beam set: the seed's four beams by default.
+#[derive(Args, Debug, Clone)]
+pub struct BeamArgs {
+    /// Beam angle ψ to the plane OYZ, degrees: one value for all beams, or one per beam
+    /// (comma-separated).
+    #[arg(
+        long = "psi-deg",
+        value_delimiter = ',',
+        default_value = "70",
+        allow_negative_numbers = true
+    )]
+    psi_deg: Vec<f64>,
+    /// Beam azimuths φ in the OYZ plane, degrees, one per beam (comma-separated); default
+    /// the seed's 135,45,-45,-135. Negative values need the `--phi-deg=…` form.
+    #[arg(long = "phi-deg", value_delimiter = ',', allow_negative_numbers = true)]
+    phi_deg: Option<Vec<f64>>,
+}
+
+impl BeamArgs {
+    /// Build the beam set, with an error that names the flag.
+    pub fn beam_set(&self) -> anyhow::Result<BeamSet> {
+        let phi: Vec<f64> = self
+            .phi_deg
+            .clone()
+            .unwrap_or_else(|| DEFAULT_PHI_DEG.to_vec());
+        let psi: Vec<f64> = match self.psi_deg.len() {
+            1 => vec![self.psi_deg[0]; phi.len()],
+            n if n == phi.len() => self.psi_deg.clone(),
+            n => bail!(
+                "--psi-deg has {n} values but there are {} beams (--phi-deg)",
+                phi.len()
+            ),
+        };
+        if let Some(bad) = psi.iter().chain(&phi).find(|x| !x.is_finite()) {
+            bail!("beam angles must be finite, got {bad}");
+        }
+        let angles: Vec<(f64, f64)> = psi
+            .iter()
+            .zip(&phi)
+            .map(|(p, f)| (p.to_radians(), f.to_radians()))
+            .collect();
+        BeamSet::new(&angles).context("--psi-deg/--phi-deg")
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct VelocityArgs {
+    #[command(flatten)]
+    beams: BeamArgs,
+}
+
+#[derive(Copy, Clone, Debug, ValueEnum)]
+enum NormalMethod {
+    /// The seed's averaged cross products, corrected triangle list (SPEC A.6).
+    Seed,
+    /// The seed's printed triangle list (n_214 in place of n_213).
+    SeedLiteral,
+    /// Least-squares plane fit; gives the height above the plane too.
+    Lsq,
+}
+
+#[derive(Args, Debug)]
+pub struct NormalArgs {
+    #[command(flatten)]
+    beams: BeamArgs,
+    /// Estimator of the normal.
+    #[arg(long, value_enum, default_value = "seed")]
+    method: NormalMethod,
+}
+
+#[derive(Deserialize)]
+struct VelocityIn {
+    beam_range_rates_mps: Vec<Option<f64>>,
+}
+
+#[derive(Serialize)]
+struct VelocityOut {
+    velocity_mps: [f64; 3],
+    error_velocity_mps: f64,
+    residuals_mps: Vec<Option<f64>>,
+    beams_used: usize,
+}
+
+#[derive(Deserialize)]
+struct NormalIn {
+    ranges_m: Vec<Option<f64>>,
+}
+
+#[derive(Serialize)]
+struct NormalOut {
+    normal: [f64; 3],
+    theta_xy_deg: f64,
+    theta_xz_deg: f64,
+    height_m: f64,
+    planarity: f64,
+    method: &'static str,
+}
+
+pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
+    match cmd {
+        LanderCmd::Velocity(args) => {
+            let beams = args.beams.beam_set()?;
+            jsonl::run(|inp: VelocityIn| {
+                let s = solve_velocity(&beams, &inp.beam_range_rates_mps)?;
+                Ok(VelocityOut {
+                    velocity_mps: s.velocity_mps.to_array(),
+                    error_velocity_mps: s.error_velocity_mps,
+                    residuals_mps: s.residuals_mps,
+                    beams_used: s.beams_used,
+                })
+            })
+        }
+        LanderCmd::Normal(args) => {
+            let beams = args.beams.beam_set()?;
+            let method = args.method;
+            jsonl::run(|inp: NormalIn| {
+                let (est, name) = match method {
+                    NormalMethod::Seed => (
+                        seed_normal(&beams, &inp.ranges_m, SeedVariant::Corrected)?,
+                        "seed",
+                    ),
+                    NormalMethod::SeedLiteral => (
+                        seed_normal(&beams, &inp.ranges_m, SeedVariant::Literal)?,
+                        "seed-literal",
+                    ),
+                    NormalMethod::Lsq => (lsq_plane(&beams, &inp.ranges_m)?, "lsq"),
+                };
+                Ok(NormalOut {
+                    normal: est.normal.to_array(),
+                    theta_xy_deg: est.theta_xy_rad.to_degrees(),
+                    theta_xz_deg: est.theta_xz_rad.to_degrees(),
+                    height_m: est.height_m,
+                    planarity: est.planarity,
+                    method: name,
+                })
+            })
+        }
+    }
+}

@@ -1,0 +1,55 @@
+//! The `radnav` command-line tool: parsing and wiring only; the algorithms live in the
+//! library crates. Exit codes: 0 ok, 1 failure (including any bad JSON line), 2 bad usage.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod filter;
+mod jsonl;
+mod lander;
+mod transit;
+
+/// radnav: simulate and process radar navigation measurements.
+///
+/// Part A (`lander`): a four-beam lunar-landing radar — velocity vector, surface normal,
+/// range ambiguity, descents and statistical trials. Part B (`transit`): a three-beam
+/// ground radar crossed by a space object — track solution and echo processing.
+#[derive(Parser, Debug)]
+#[command(name = "radnav", version)]
+#[command(after_help = "Examples:\n  \
+  echo '{\"beam_range_rates_mps\": [-1.8794, -1.8794, -1.8794, -1.8794]}' | radnav lander velocity\n  \
+  echo '{\"ranges_m\": [1064.2, 1064.2, 1064.2, 1064.2]}' | radnav lander normal --method lsq")]
+struct Cli {
+    #[command(subcommand)]
+    system: System,
+}
+
+#[derive(Subcommand, Debug)]
+enum System {
+    /// Part A: the four-beam lunar-landing radar.
+    #[command(subcommand)]
+    Lander(lander::LanderCmd),
+    /// Part B: the three-beam transit radar.
+    #[command(subcommand)]
+    Transit(transit::TransitCmd),
+    /// Estimation building blocks (Kalman filter) on JSON lines, for checking against
+    /// other tools.
+    #[command(subcommand)]
+    Filter(filter::FilterCmd),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.system {
+        System::Lander(cmd) => lander::run(cmd),
+        System::Transit(cmd) => transit::run(cmd),
+        System::Filter(cmd) => filter::run(cmd),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("radnav: error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! # radnav-core
+//!
+//! Shared foundations of radnav: typed reference frames and 3-vectors, physical
+//! constants, and (as the project grows) random streams and streaming statistics.
+//!
+//! Everything here is SI: metres, seconds, radians, metres per second.
+
+pub mod frame;
+
+pub use frame::{FrameVector, Instrument, InstrumentVector};
+
+/// Speed of light in vacuum, m/s (SPEC: c = 299 792 458 m/s).
+pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;

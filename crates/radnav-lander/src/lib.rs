@@ -1,0 +1,33 @@
+//! # radnav-lander — Part A: the four-beam lunar-landing radar
+//!
+//! The instrument measures, per beam, a range rate (Doppler) and a slant range known only
+//! modulo a half-wavelength (phase ranging). This crate holds the physics and algorithms,
+//! free of files and terminals:
+//!
+//! - [`beams`]: the instrument frame and beam unit vectors (SPEC A.1);
+//! - [`velocity`]: the velocity vector from beam range rates by least squares, the
+//!   symmetric four-beam closed form and the error velocity (SPEC A.5);
+//! - [`surface`]: the surface normal by the seed's averaged cross products and by a
+//!   least-squares plane fit with height and planarity residual (SPEC A.6).
+//!
+//! ```
+//! use radnav_lander::beams::BeamSet;
+//! use radnav_lander::velocity::solve_velocity;
+//! use radnav_core::InstrumentVector;
+//!
+//! let beams = BeamSet::default_four(70f64.to_radians());
+//! // A level descent at 2 m/s: V = (-2, 0, 0) in the instrument frame.
+//! let v = InstrumentVector::new(-2.0, 0.0, 0.0);
+//! let rates: Vec<Option<f64>> = beams.range_rates(v).into_iter().map(Some).collect();
+//! let sol = solve_velocity(&beams, &rates).unwrap();
+//! assert!((sol.velocity_mps - v).norm() < 1e-12);
+//! assert!(sol.error_velocity_mps.abs() < 1e-12);
+//! ```
+
+pub mod beams;
+pub mod error;
+pub mod linalg;
+pub mod surface;
+pub mod velocity;
+
+pub use error::LanderError;
