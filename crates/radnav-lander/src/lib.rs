@@ -24,6 +24,7 @@
 //! assert!(sol.error_velocity_mps.abs() < 1e-12);
 //! ```
 
+pub mod ambiguity;
 pub mod beams;
 pub mod error;
 pub mod linalg;

@@ -1,0 +1,104 @@
+//! Range ambiguity resolution (SPEC A.4).
+//!
+//! A phase-ranging radar measures each slant range only modulo a half-wavelength L_i:
+//! the residue B_i = (D + ε_i) mod L_i ∈ [0, L_i). A resolver recovers the integers n_i
+//! (D + ε_i = n_i·L_i + B_i) from residues on two or more frequencies and says how sure it
+//! is. Every method implements [`Resolver`]:
+//!
+//! - `seed`: the seed's scan over candidates (SPEC A.4 a);
+//! - `crt`: closed-form robust Chinese remaindering (SPEC A.4 b);
+//! - `ml`: joint maximum likelihood with an optional prior and a ratio test (SPEC A.4 c).
+
+use thiserror::Error;
+
+/// The largest number of frequencies a resolver handles (fixed-size, no allocation).
+pub const MAX_FREQS: usize = 8;
+
+/// How a resolution was decided (SPEC section 6 names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// The integers were decided by the measurements alone (a claim that n is right).
+    Fixed,
+    /// `seed`: the margin test did not decide; the prior range (D_last) chose between the
+    /// two best candidates.
+    Prior,
+    /// `ml`: the ratio test failed; the range is the prior, flagged.
+    Held,
+    /// No answer: no admissible candidate, or the ratio test failed without a prior.
+    Failed,
+}
+
+impl Status {
+    /// The lower-case name used in JSON and CSV output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Fixed => "fixed",
+            Status::Prior => "prior",
+            Status::Held => "held",
+            Status::Failed => "failed",
+        }
+    }
+}
+
+/// A prior on the range: the previous resolved range (the seed's D_last) or a prediction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prior {
+    /// Predicted range, m.
+    pub range_m: f64,
+    /// Its standard deviation, m (used by `ml`; `seed` uses the range only).
+    pub sigma_m: f64,
+}
+
+/// One epoch's measurement: the residues on each frequency, in the order of the
+/// resolver's half-wavelengths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation<'a> {
+    /// Residues B_i ∈ [0, L_i), m.
+    pub residues_m: &'a [f64],
+    /// Standard deviations of the residues, m (for `ml` weighting; `None` = equal).
+    pub sigmas_m: Option<&'a [f64]>,
+    /// Prior on the range, if any.
+    pub prior: Option<Prior>,
+}
+
+/// The answer of a resolver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resolution {
+    /// The resolved range, m (method-specific definition, SPEC section 6).
+    pub range_m: f64,
+    /// The integers n_i, one per frequency; only the first `n_len` are meaningful.
+    pub n: [i64; MAX_FREQS],
+    /// Number of frequencies.
+    pub n_len: usize,
+    /// How the decision was made.
+    pub status: Status,
+    /// The margin the decision was made on (method-specific, SPEC section 6).
+    pub margin: f64,
+}
+
+impl Resolution {
+    /// The integers n_i, one per frequency.
+    pub fn n(&self) -> &[i64] {
+        &self.n[..self.n_len]
+    }
+}
+
+/// Errors of the ambiguity resolvers: bad configuration or bad input.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum AmbiguityError {
+    /// The configuration is unusable (named parameter and why).
+    #[error("invalid resolver parameter {param}: {reason}")]
+    InvalidParameter { param: &'static str, reason: String },
+    /// The observation does not fit the resolver (count, range or finiteness of a value).
+    #[error("invalid observation: {0}")]
+    InvalidObservation(String),
+}
+
+/// A range-ambiguity resolver (SPEC A.4). Implementations are cheap to call (no
+/// allocation) and deterministic.
+pub trait Resolver {
+    /// The half-wavelengths L_i, m, in the order the residues are given.
+    fn half_wavelengths_m(&self) -> &[f64];
+    /// Resolve one epoch.
+    fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError>;
+}
