@@ -227,6 +227,11 @@ mod tests {
         r[0] = r[0].map(|d| d * 1.02);
         let est = lsq_plane(&beams, &r).unwrap();
         assert!(est.planarity > 1e-3, "planarity {}", est.planarity);
+        // The seed's printed triangle list weights beam 1 differently: off a plane the
+        // two lists give different normals.
+        let a = seed_normal(&beams, &r, SeedVariant::Corrected).unwrap();
+        let b = seed_normal(&beams, &r, SeedVariant::Literal).unwrap();
+        assert!((a.normal - b.normal).norm() > 1e-4, "{a:?} {b:?}");
     }
 
     #[test]
