@@ -3,6 +3,7 @@
 use crate::jsonl;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand, ValueEnum};
+use radnav_lander::ambiguity::{Observation, Prior, Resolution, Resolver, SeedResolver};
 use radnav_lander::beams::{BeamSet, DEFAULT_PHI_DEG};
 use radnav_lander::surface::{lsq_plane, seed_normal, SeedVariant};
 use radnav_lander::velocity::solve_velocity;
@@ -29,6 +30,23 @@ pub enum LanderCmd {
     #[command(after_help = "Example (level ground 1000 m below, ψ = 70°):\n  \
         echo '{\"ranges_m\": [1064.178, 1064.178, 1064.178, 1064.178]}' | radnav lander normal --method lsq")]
     Normal(NormalArgs),
+    /// Range ambiguity resolution (SPEC A.4), JSON lines in and out.
+    ///
+    /// Input line: {"residues_m": [B1, B2, ...], "prior_m": D?, "prior_sigma_m": s?,
+    /// "sigmas_m": [...]?}. Output line: {"range_m": D, "n": [n1, n2, ...],
+    /// "status": "fixed"|"prior"|"held"|"failed", "margin": x, "method": ...} plus
+    /// method-specific fields. `held`, `prior` and `failed` are answers (exit 0).
+    ///
+    /// seed: two frequencies (older first), `prior_m` is D_last, range n1·L1 + B1, margin
+    /// |δ_best − δ_second|. crt: margin is the distance (m of residue error) of the
+    /// decision from the edge of the guaranteed region, `inside` says whether it lay
+    /// inside. ml: margin is the ratio-test statistic; `prior_m` needs `prior_sigma_m`.
+    #[command(after_help = "Examples (3000 m, noise-free):\n  \
+        echo '{\"residues_m\": [562, 1171]}' | radnav lander resolve --method seed --half-wavelengths-m 2438,1829\n  \
+        echo '{\"residues_m\": [562, 1171, 74]}' | radnav lander resolve --method crt --half-wavelengths-m 2438,1829,1463\n  \
+        echo '{\"residues_m\": [562, 1171, 74], \"sigmas_m\": [30, 30, 30]}' | radnav lander resolve --method ml --half-wavelengths-m 2438,1829,1463\n  \
+        The older k = -1 variant: --k=-1")]
+    Resolve(ResolveArgs),
 }
 
 /// The beam set: the seed's four beams by default.
@@ -101,6 +119,54 @@ pub struct NormalArgs {
     method: NormalMethod,
 }
 
+#[derive(Copy, Clone, Debug, ValueEnum)]
+enum ResolveMethod {
+    /// The seed's scan over candidates, two frequencies (SPEC A.4 a).
+    Seed,
+}
+
+#[derive(Args, Debug)]
+pub struct ResolveArgs {
+    /// Resolution method.
+    #[arg(long, value_enum)]
+    method: ResolveMethod,
+    /// Half-wavelengths L_i, m, comma-separated, in the order of the residues (seed: the
+    /// older measurement first).
+    #[arg(long = "half-wavelengths-m", value_delimiter = ',', required = true)]
+    half_wavelengths_m: Vec<f64>,
+    /// Range bound D̃, m.
+    #[arg(long = "max-range-m", default_value = "7300")]
+    max_range_m: f64,
+    /// seed: the integer k ≥ -1 (write negative values as --k=-1).
+    #[arg(long, default_value = "4", allow_negative_numbers = true)]
+    k: i64,
+    /// seed: the margin Δ in (0, 1).
+    #[arg(long, default_value = "0.05")]
+    delta: f64,
+}
+
+#[derive(Deserialize)]
+struct ResolveIn {
+    residues_m: Vec<f64>,
+    #[serde(default)]
+    prior_m: Option<f64>,
+    #[serde(default)]
+    prior_sigma_m: Option<f64>,
+    #[serde(default)]
+    sigmas_m: Option<Vec<f64>>,
+}
+
+#[derive(Serialize)]
+struct ResolveOut {
+    /// NaN (no answer) is written as null.
+    range_m: f64,
+    n: Vec<i64>,
+    status: &'static str,
+    /// +∞ (seed, single candidate) and NaN are written as null.
+    margin: f64,
+    method: &'static str,
+}
+
 #[derive(Deserialize)]
 struct VelocityIn {
     beam_range_rates_mps: Vec<Option<f64>>,
@@ -168,5 +234,52 @@ pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
                 })
             })
         }
+        LanderCmd::Resolve(args) => run_resolve(&args),
+    }
+}
+
+fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
+    let l = &args.half_wavelengths_m;
+    match args.method {
+        ResolveMethod::Seed => {
+            if l.len() != 2 {
+                bail!(
+                    "--method seed takes exactly two half-wavelengths (older, newer), got {}",
+                    l.len()
+                );
+            }
+            let r = SeedResolver::new(l[0], l[1], args.k, args.max_range_m, args.delta)
+                .context("--method seed")?;
+            jsonl::run(|inp: ResolveIn| {
+                let res = r.resolve(&resolve_obs(&inp)?)?;
+                Ok(resolve_out(&res, "seed"))
+            })
+        }
+    }
+}
+
+/// The library observation of one input line (the prior's sigma defaults to 0 for
+/// methods that ignore it; `ml` checks it is given).
+fn resolve_obs(inp: &ResolveIn) -> anyhow::Result<Observation<'_>> {
+    if inp.prior_sigma_m.is_some() && inp.prior_m.is_none() {
+        bail!("prior_sigma_m given without prior_m");
+    }
+    Ok(Observation {
+        residues_m: &inp.residues_m,
+        sigmas_m: inp.sigmas_m.as_deref(),
+        prior: inp.prior_m.map(|d| Prior {
+            range_m: d,
+            sigma_m: inp.prior_sigma_m.unwrap_or(0.0),
+        }),
+    })
+}
+
+fn resolve_out(res: &Resolution, method: &'static str) -> ResolveOut {
+    ResolveOut {
+        range_m: res.range_m,
+        n: res.n().to_vec(),
+        status: res.status.as_str(),
+        margin: res.margin,
+        method,
     }
 }

@@ -11,6 +11,10 @@
 
 use thiserror::Error;
 
+pub mod seed;
+
+pub use seed::SeedResolver;
+
 /// The largest number of frequencies a resolver handles (fixed-size, no allocation).
 pub const MAX_FREQS: usize = 8;
 
@@ -101,4 +105,101 @@ pub trait Resolver {
     fn half_wavelengths_m(&self) -> &[f64];
     /// Resolve one epoch.
     fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError>;
+}
+
+/// Check a set of half-wavelengths: at least two, at most [`MAX_FREQS`], each finite and
+/// positive. `param` names the parameter in the error.
+pub(crate) fn check_half_wavelengths(l: &[f64], param: &'static str) -> Result<(), AmbiguityError> {
+    if l.len() < 2 {
+        return Err(AmbiguityError::InvalidParameter {
+            param,
+            reason: format!("at least two frequencies are needed, got {}", l.len()),
+        });
+    }
+    if l.len() > MAX_FREQS {
+        return Err(AmbiguityError::InvalidParameter {
+            param,
+            reason: format!(
+                "at most {MAX_FREQS} frequencies are supported, got {}",
+                l.len()
+            ),
+        });
+    }
+    for (i, &x) in l.iter().enumerate() {
+        if !(x.is_finite() && x > 0.0) {
+            return Err(AmbiguityError::InvalidParameter {
+                param,
+                reason: format!(
+                    "half-wavelength {} must be finite and positive, got {x}",
+                    i + 1
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Check an observation against the half-wavelengths: one residue per frequency, each in
+/// [0, L_i); sigmas (if any) one per frequency, finite and positive; the prior (if any)
+/// finite with a positive finite sigma (or, when `prior_sigma_needed` is false, any
+/// non-negative sigma).
+pub(crate) fn check_observation(
+    l: &[f64],
+    obs: &Observation<'_>,
+    prior_sigma_needed: bool,
+) -> Result<(), AmbiguityError> {
+    let r = obs.residues_m;
+    if r.len() != l.len() {
+        return Err(AmbiguityError::InvalidObservation(format!(
+            "{} residues given for {} half-wavelengths",
+            r.len(),
+            l.len()
+        )));
+    }
+    for (i, (&b, &li)) in r.iter().zip(l).enumerate() {
+        // `!(b >= 0 && b < L)` also rejects NaN.
+        if !(b >= 0.0 && b < li) {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "residue {} is {b} m, outside [0, {li}) m",
+                i + 1
+            )));
+        }
+    }
+    if let Some(s) = obs.sigmas_m {
+        if s.len() != l.len() {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "{} sigmas given for {} half-wavelengths",
+                s.len(),
+                l.len()
+            )));
+        }
+        for (i, &x) in s.iter().enumerate() {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(AmbiguityError::InvalidObservation(format!(
+                    "sigma {} must be finite and positive, got {x} m",
+                    i + 1
+                )));
+            }
+        }
+    }
+    if let Some(p) = obs.prior {
+        if !p.range_m.is_finite() {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "prior range must be finite, got {} m",
+                p.range_m
+            )));
+        }
+        let ok = if prior_sigma_needed {
+            p.sigma_m.is_finite() && p.sigma_m > 0.0
+        } else {
+            !p.sigma_m.is_nan()
+        };
+        if !ok {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "prior sigma must be finite and positive, got {} m",
+                p.sigma_m
+            )));
+        }
+    }
+    Ok(())
 }
