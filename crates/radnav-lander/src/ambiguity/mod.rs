@@ -11,8 +11,10 @@
 
 use thiserror::Error;
 
+pub mod ml;
 pub mod seed;
 
+pub use ml::MlResolver;
 pub use seed::SeedResolver;
 
 /// The largest number of frequencies a resolver handles (fixed-size, no allocation).
