@@ -3,7 +3,10 @@
 use crate::jsonl;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand, ValueEnum};
-use radnav_lander::ambiguity::{Observation, Prior, Resolution, Resolver, SeedResolver};
+use radnav_lander::ambiguity::crt::Ratios;
+use radnav_lander::ambiguity::{
+    CrtResolver, MlResolver, Observation, Prior, Resolution, Resolver, SeedResolver,
+};
 use radnav_lander::beams::{BeamSet, DEFAULT_PHI_DEG};
 use radnav_lander::surface::{lsq_plane, seed_normal, SeedVariant};
 use radnav_lander::velocity::solve_velocity;
@@ -123,6 +126,10 @@ pub struct NormalArgs {
 enum ResolveMethod {
     /// The seed's scan over candidates, two frequencies (SPEC A.4 a).
     Seed,
+    /// Closed-form robust CRT (SPEC A.4 b), two or more frequencies.
+    Crt,
+    /// Joint maximum likelihood with prior and integrity test (SPEC A.4 c).
+    Ml,
 }
 
 #[derive(Args, Debug)]
@@ -143,6 +150,21 @@ pub struct ResolveArgs {
     /// seed: the margin Δ in (0, 1).
     #[arg(long, default_value = "0.05")]
     delta: f64,
+    /// crt: integer ratios Γ_i of the half-wavelengths (default: found from the values,
+    /// e.g. 20,15,12 for the seed's triple).
+    #[arg(long, value_delimiter = ',')]
+    ratios: Option<Vec<i64>>,
+    /// ml: failure rate of the integrity (ratio) test: fixed only when the posterior
+    /// probability of a wrong integer vector is at most this.
+    #[arg(long = "failure-rate", default_value_t = radnav_lander::ambiguity::ml::DEFAULT_FAILURE_RATE)]
+    failure_rate: f64,
+    /// ml: relative residue sigma used when a line gives no `sigmas_m`
+    /// (σ_i = σ_rel·max(D, --sigma-min-range-m), SPEC A.3 relative noise).
+    #[arg(long = "sigma-rel", default_value_t = radnav_lander::ambiguity::ml::DEFAULT_SIGMA_REL)]
+    sigma_rel: f64,
+    /// ml: the smallest range the relative sigma is applied to, m.
+    #[arg(long = "sigma-min-range-m", default_value_t = radnav_lander::ambiguity::ml::DEFAULT_MIN_SIGMA_RANGE_M)]
+    sigma_min_range_m: f64,
 }
 
 #[derive(Deserialize)]
@@ -165,6 +187,20 @@ struct ResolveOut {
     /// +∞ (seed, single candidate) and NaN are written as null.
     margin: f64,
     method: &'static str,
+    /// crt: whether the decision lay inside the guaranteed region.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    inside: Option<bool>,
+    /// crt: the guaranteed bound τ − μ on every residue error, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bound_m: Option<f64>,
+    /// ml: costs of the best and second-best integer vectors.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cost_best: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    cost_second: Option<f64>,
+    /// ml: posterior probability that the best vector is wrong.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    p_wrong: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -255,6 +291,40 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
                 Ok(resolve_out(&res, "seed"))
             })
         }
+        ResolveMethod::Crt => {
+            let r = match &args.ratios {
+                Some(g) => CrtResolver::with_ratios(l, Ratios::from_gamma(l, g)?),
+                None => CrtResolver::new(l, args.max_range_m),
+            }
+            .context("--method crt")?;
+            let bound = r.guaranteed_bound_m();
+            jsonl::run(|inp: ResolveIn| {
+                let (res, inside) = r.resolve_detailed(&resolve_obs(&inp)?)?;
+                Ok(ResolveOut {
+                    inside: Some(inside),
+                    bound_m: Some(bound),
+                    ..resolve_out(&res, "crt")
+                })
+            })
+        }
+        ResolveMethod::Ml => {
+            let r = MlResolver::new(l, args.max_range_m)
+                .and_then(|r| r.with_failure_rate(args.failure_rate))
+                .and_then(|r| r.with_relative_sigma(args.sigma_rel, args.sigma_min_range_m))
+                .context("--method ml")?;
+            jsonl::run(|inp: ResolveIn| {
+                if inp.prior_m.is_some() && inp.prior_sigma_m.is_none() {
+                    bail!("ml needs prior_sigma_m with prior_m");
+                }
+                let det = r.resolve_detailed(&resolve_obs(&inp)?)?;
+                Ok(ResolveOut {
+                    cost_best: Some(det.cost_best),
+                    cost_second: Some(det.cost_second),
+                    p_wrong: Some(det.p_wrong),
+                    ..resolve_out(&det.resolution, "ml")
+                })
+            })
+        }
     }
 }
 
@@ -281,5 +351,10 @@ fn resolve_out(res: &Resolution, method: &'static str) -> ResolveOut {
         status: res.status.as_str(),
         margin: res.margin,
         method,
+        inside: None,
+        bound_m: None,
+        cost_best: None,
+        cost_second: None,
+        p_wrong: None,
     }
 }

@@ -122,3 +122,84 @@ fn bad_parameters_are_usage_errors() {
         assert!(!out.stderr.is_empty());
     }
 }
+
+#[test]
+fn crt_and_ml_resolve_3000_m() {
+    let l = [2438.0, 1829.0, 1463.0];
+    let line = format!(
+        "{{\"residues_m\": [{}], \"prior_m\": 2990.0, \"prior_sigma_m\": 20.0, \"sigmas_m\": [5, 5, 5]}}\n",
+        residues(3000.0, &l)
+    );
+    for m in ["crt", "ml"] {
+        let (ok, out) = run(
+            &["--method", m, "--half-wavelengths-m", "2438,1829,1463"],
+            &line,
+        );
+        assert!(ok, "{m}");
+        let o = &out[0];
+        // ml's range includes the prior (2990 ± 20 m against 5 m residues): 2999.80 m.
+        let tol = if m == "ml" { 0.25 } else { 1e-6 };
+        assert!(
+            (o["range_m"].as_f64().unwrap() - 3000.0).abs() < tol,
+            "{m}: {o}"
+        );
+        assert_eq!(o["n"], serde_json::json!([1, 1, 2]), "{m}");
+        assert_eq!(o["status"], "fixed", "{m}");
+        assert!(o["margin"].as_f64().unwrap() > 0.0, "{m}");
+    }
+    let (_, out) = run(
+        &["--method", "crt", "--half-wavelengths-m", "2438,1829,1463"],
+        &line,
+    );
+    assert_eq!(out[0]["inside"], true);
+    assert!((out[0]["bound_m"].as_f64().unwrap() - 120.4).abs() < 1.0);
+}
+
+#[test]
+fn ml_holds_on_the_prior_and_fails_without() {
+    // Two residues 600 m apart at sigma 300 m: nothing is convincing.
+    let input = "{\"residues_m\": [1000, 1600], \"sigmas_m\": [300, 300], \"prior_m\": 1234, \"prior_sigma_m\": 2000}\n\
+                 {\"residues_m\": [1000, 1600], \"sigmas_m\": [300, 300]}\n\
+                 {\"residues_m\": [1000, 1600], \"prior_m\": 1234}\n";
+    let (ok, out) = run(
+        &["--method", "ml", "--half-wavelengths-m", "2438,1829"],
+        input,
+    );
+    assert!(!ok, "the third line lacks prior_sigma_m");
+    assert_eq!(out[0]["status"], "held");
+    assert_eq!(out[0]["range_m"], 1234.0);
+    assert_eq!(out[1]["status"], "failed");
+    assert!(out[2]["error"].as_str().unwrap().contains("prior_sigma_m"));
+}
+
+#[test]
+fn crt_takes_explicit_ratios() {
+    let (ok, out) = run(
+        &[
+            "--method",
+            "crt",
+            "--half-wavelengths-m",
+            "400,300",
+            "--ratios",
+            "4,3",
+        ],
+        &format!(
+            "{{\"residues_m\": [{}]}}\n",
+            residues(1000.0, &[400.0, 300.0])
+        ),
+    );
+    assert!(ok);
+    assert_eq!(out[0]["n"], serde_json::json!([2, 3]));
+    let (ok, _) = run(
+        &[
+            "--method",
+            "crt",
+            "--half-wavelengths-m",
+            "400,300",
+            "--ratios",
+            "4,2",
+        ],
+        "{\"residues_m\": [1, 1]}\n",
+    );
+    assert!(!ok);
+}

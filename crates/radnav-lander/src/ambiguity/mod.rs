@@ -11,9 +11,11 @@
 
 use thiserror::Error;
 
+pub mod crt;
 pub mod ml;
 pub mod seed;
 
+pub use crt::CrtResolver;
 pub use ml::MlResolver;
 pub use seed::SeedResolver;
 

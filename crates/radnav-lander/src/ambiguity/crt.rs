@@ -1,0 +1,605 @@
+//! Robust Chinese remaindering in closed form (SPEC A.4 (b)).
+//!
+//! Moduli L_i = M·Γ_i with integers Γ_i (gcd of all = 1). Pick the reference r with the
+//! largest min_{j≠r} g_j, g_j = gcd(Γ_r, Γ_j). With D + ε_i = n_i·L_i + B_i:
+//!
+//! 1. q_j = round((B_j − B_r)/(M·g_j)) estimates the integer
+//!    (n_r·Γ_r − n_j·Γ_j)/g_j, exactly when |ε_j − ε_r| < M·g_j/2;
+//! 2. hence n_r ≡ q_j·(Γ_r/g_j)⁻¹ (mod Γ_j/g_j) for every j ≠ r;
+//! 3. the (generalised) CRT of these congruences gives n_r modulo lcm(Γ)/Γ_r, i.e.
+//!    uniquely for D below the lcm; inconsistent congruences (possible when the Γ_j/g_j
+//!    share factors, as 3 and 3 for 20 : 15 : 12) prove that an error exceeded the bound;
+//! 4. n_j = (n_r·Γ_r − q_j·g_j)/Γ_j, D̂_i = n_i·L_i + B_i, D̂ = their (weighted) mean.
+//!
+//! For pairwise coprime Γ_i this is the closed-form robust CRT of Wang & Xia (IEEE TSP
+//! 58(11), 2010); for general ratios the single-stage robust CRT of Li, Liang & Xia (TSP
+//! 57(11), 2009) / Xiao, Xia & Wang (TSP 62(18), 2014). The bound is
+//! τ = M·max_r min_{j≠r} g_j/4: 609.6/4 m for (f1, f2), 121.9 m for the triple.
+//! Guarantee: every |ε_i| < τ and D below the lcm ⇒ every n_i exact, |D̂ − D| ≤ max|ε_i|.
+//!
+//! **Real half-wavelengths.** The seed's 2438/1829/1463 m are only close to 20 : 15 : 12.
+//! The ratios are found from the values: for each candidate Γ_1 ≤ [`MAX_RATIO`] the other
+//! Γ_j are the nearest integers to L_j·Γ_1/L_1, M is the least-squares step
+//! Σ Γ_i L_i/Σ Γ_i², e_i = L_i − Γ_i·M the mismatch; the ratios with gcd 1, lcm·M ≥ D̃
+//! and the largest guaranteed bound (below) are used. Relative to the ideal moduli Γ_i·M
+//! the residue B_i carries the extra error −n_i·e_i, so the guaranteed region shrinks to
+//! τ_eff = τ − μ, μ = max_i (lcm/Γ_i − 1)·|e_i| (1.0 m for (2438, 1829), 1.5 m for the
+//! printed triple, 1.8 m for the exact-c triple). The reconstruction D̂_i = n_i·L_i + B_i
+//! uses the real L_i, so the mismatch never biases the range itself.
+//!
+//! **Margin.** The spread of the per-frequency reconstructions, max D̂_i − min D̂_i, is
+//! |ε_i − ε_j| for the extreme pair when the decision is right, so max|ε| ≥ spread/2.
+//! `margin` = τ_eff − spread/2 (metres of residue error): the distance of the decision
+//! from the edge of the guaranteed region, positive when the data are consistent with
+//! every error inside it. Status `fixed` when the congruences are consistent and the
+//! margin is positive; `failed` otherwise (n and range are still given, for diagnosis).
+//! A positive margin is necessary, not sufficient: errors that wrap by whole steps can
+//! look consistent, as with any residue-only check.
+
+use super::{
+    check_half_wavelengths, check_observation, AmbiguityError, Observation, Resolution, Resolver,
+    Status, MAX_FREQS,
+};
+
+/// The largest integer ratio searched for the first half-wavelength.
+pub const MAX_RATIO: i64 = 64;
+/// The largest lookup table of the congruence combination (entries).
+const MAX_TABLE: usize = 1 << 16;
+
+fn gcd(mut a: i64, mut b: i64) -> i64 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a.abs()
+}
+
+/// x with a·x ≡ 1 (mod m), for gcd(a, m) = 1 (0 when m = 1).
+fn mod_inv(a: i64, m: i64) -> i64 {
+    let (mut r0, mut r1) = (a.rem_euclid(m), m);
+    let (mut s0, mut s1) = (1i64, 0i64);
+    while r1 != 0 {
+        let q = r0 / r1;
+        (r0, r1) = (r1, r0 - q * r1);
+        (s0, s1) = (s1, s0 - q * s1);
+    }
+    s0.rem_euclid(m)
+}
+
+/// Merge x ≡ a1 (mod m1) and x ≡ a2 (mod m2); None when inconsistent.
+fn merge(a1: i64, m1: i64, a2: i64, m2: i64) -> Option<(i64, i64)> {
+    let g = gcd(m1, m2);
+    if (a2 - a1).rem_euclid(g) != 0 {
+        return None;
+    }
+    let m2g = m2 / g;
+    let k = ((a2 - a1) / g).rem_euclid(m2g) * mod_inv(m1 / g, m2g) % m2g.max(1);
+    let l = m1 * m2g;
+    Some(((a1 + m1 * k).rem_euclid(l), l))
+}
+
+/// Integer ratios found for a set of half-wavelengths.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ratios {
+    /// Γ_i, gcd 1.
+    pub gamma: Vec<i64>,
+    /// The least-squares common step M, m.
+    pub step_m: f64,
+    /// The largest mismatch effect μ = max_i (lcm/Γ_i − 1)·|L_i − Γ_i·M|, m.
+    pub mismatch_m: f64,
+    /// The bound τ = M·max_r min_{j≠r} gcd(Γ_r, Γ_j)/4, m (ideal moduli).
+    pub tau_m: f64,
+    /// lcm(Γ)·M, m: the unambiguous range.
+    pub lcm_m: f64,
+}
+
+impl Ratios {
+    /// Ratios `gamma` given for half-wavelengths `l_m`.
+    pub fn from_gamma(l_m: &[f64], gamma: &[i64]) -> Result<Self, AmbiguityError> {
+        let bad = |reason: String| AmbiguityError::InvalidParameter {
+            param: "ratios",
+            reason,
+        };
+        if gamma.len() != l_m.len() {
+            return Err(bad(format!(
+                "{} ratios for {} half-wavelengths",
+                gamma.len(),
+                l_m.len()
+            )));
+        }
+        if gamma.iter().any(|&g| !(1..=1_000_000).contains(&g)) {
+            return Err(bad(format!(
+                "ratios must be integers in 1..=1e6, got {gamma:?}"
+            )));
+        }
+        if gamma.iter().fold(0, |a, &g| gcd(a, g)) != 1 {
+            return Err(bad(format!("ratios {gamma:?} must have gcd 1")));
+        }
+        let mut lcm: i64 = 1;
+        for &g in gamma {
+            lcm = (lcm / gcd(lcm, g))
+                .checked_mul(g)
+                .filter(|&v| v <= 1 << 40)
+                .ok_or_else(|| bad(format!("lcm of {gamma:?} is too large")))?;
+        }
+        let (num, den) = gamma.iter().zip(l_m).fold((0.0, 0.0), |(n, d), (&g, &l)| {
+            (n + g as f64 * l, d + (g * g) as f64)
+        });
+        let step = num / den;
+        let mismatch = gamma
+            .iter()
+            .zip(l_m)
+            .map(|(&g, &l)| ((lcm / g - 1) as f64) * (l - g as f64 * step).abs())
+            .fold(0.0, f64::max);
+        let (_, gmin) = best_reference(gamma);
+        Ok(Self {
+            gamma: gamma.to_vec(),
+            step_m: step,
+            mismatch_m: mismatch,
+            tau_m: step * gmin as f64 / 4.0,
+            lcm_m: lcm as f64 * step,
+        })
+    }
+
+    /// Find small-integer ratios of `l_m` covering `max_range_m` (see the module docs):
+    /// among Γ_1 = 1..=[`MAX_RATIO`], the one with the largest τ − μ.
+    pub fn find(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
+        let mut best: Option<Ratios> = None;
+        for g1 in 1..=MAX_RATIO {
+            let m = l_m[0] / g1 as f64;
+            let gamma: Vec<i64> = l_m.iter().map(|&l| (l / m).round() as i64).collect();
+            if gamma.iter().any(|&g| g < 1) {
+                continue;
+            }
+            let Ok(r) = Self::from_gamma(l_m, &gamma) else {
+                continue;
+            };
+            if r.lcm_m < max_range_m || r.mismatch_m >= r.tau_m / 2.0 {
+                continue;
+            }
+            if best
+                .as_ref()
+                .map_or(true, |b| r.tau_m - r.mismatch_m > b.tau_m - b.mismatch_m)
+            {
+                best = Some(r);
+            }
+        }
+        best.ok_or_else(|| AmbiguityError::InvalidParameter {
+            param: "half_wavelengths_m",
+            reason: format!(
+                "no integer ratios (first ≤ {MAX_RATIO}) with an unambiguous range ≥ {max_range_m} m \
+                 and a mismatch below half the robustness bound were found for {l_m:?}"
+            ),
+        })
+    }
+}
+
+/// The reference index r maximising min_{j≠r} gcd(Γ_r, Γ_j), and that minimum.
+fn best_reference(gamma: &[i64]) -> (usize, i64) {
+    let mut best = (0, 0);
+    for r in 0..gamma.len() {
+        let m = (0..gamma.len())
+            .filter(|&j| j != r)
+            .map(|j| gcd(gamma[r], gamma[j]))
+            .min()
+            .unwrap_or(1);
+        if m > best.1 {
+            best = (r, m);
+        }
+    }
+    best
+}
+
+/// The closed-form robust CRT resolver (SPEC A.4 (b)).
+///
+/// ```
+/// use radnav_lander::ambiguity::{CrtResolver, Observation, Resolver, Status};
+/// let l = [2438.0, 1829.0, 1463.0];
+/// let r = CrtResolver::new(&l, 7300.0).unwrap();
+/// assert_eq!(r.ratios().gamma, vec![20, 15, 12]);
+/// let b = [3050.0 % 2438.0, 2950.0 % 1829.0, 3000.0 % 1463.0]; // errors ±50 m
+/// let res = r.resolve(&Observation { residues_m: &b, sigmas_m: None, prior: None }).unwrap();
+/// assert_eq!(res.status, Status::Fixed);
+/// assert_eq!(res.n(), &[1, 1, 2]);
+/// assert!((res.range_m - 3000.0).abs() < 50.0);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrtResolver {
+    l: [f64; MAX_FREQS],
+    len: usize,
+    ratios: Ratios,
+    gamma: [i64; MAX_FREQS],
+    reference: usize,
+    /// 1/(M·g_j) per j (unused for the reference).
+    inv_step: [f64; MAX_FREQS],
+    /// g_j = gcd(Γ_r, Γ_j).
+    g: [i64; MAX_FREQS],
+    /// Modulus Γ_j/g_j of the congruence from j, and (Γ_r/g_j)⁻¹ modulo it.
+    modulus: [i64; MAX_FREQS],
+    inverse: [i64; MAX_FREQS],
+    /// Period of n_r: lcm(Γ)/Γ_r.
+    period: i64,
+    /// τ − μ, m.
+    tau_eff_m: f64,
+    /// Combined table: index Σ_j a_j·stride_j → n_r, or −1 when inconsistent. Empty when
+    /// too large (then the congruences are merged arithmetically).
+    table: Vec<i64>,
+    stride: [i64; MAX_FREQS],
+}
+
+impl CrtResolver {
+    /// A resolver for half-wavelengths `l_m` with ratios found from the values (see
+    /// [`Ratios::find`]) covering the range bound `max_range_m`.
+    pub fn new(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
+        check_half_wavelengths(l_m, "half_wavelengths_m")?;
+        if !(max_range_m.is_finite() && max_range_m > 0.0) {
+            return Err(AmbiguityError::InvalidParameter {
+                param: "max_range_m",
+                reason: format!("must be finite and positive, got {max_range_m}"),
+            });
+        }
+        let ratios = Ratios::find(l_m, max_range_m)?;
+        Self::with_ratios(l_m, ratios)
+    }
+
+    /// A resolver with the ratios given.
+    pub fn with_ratios(l_m: &[f64], ratios: Ratios) -> Result<Self, AmbiguityError> {
+        check_half_wavelengths(l_m, "half_wavelengths_m")?;
+        if ratios.gamma.len() != l_m.len() {
+            return Err(AmbiguityError::InvalidParameter {
+                param: "ratios",
+                reason: format!(
+                    "{} ratios for {} half-wavelengths",
+                    ratios.gamma.len(),
+                    l_m.len()
+                ),
+            });
+        }
+        let len = l_m.len();
+        let mut l = [0.0; MAX_FREQS];
+        l[..len].copy_from_slice(l_m);
+        let mut gamma = [0i64; MAX_FREQS];
+        gamma[..len].copy_from_slice(&ratios.gamma);
+        let (reference, _) = best_reference(&ratios.gamma);
+        let gr = gamma[reference];
+        let (mut inv_step, mut g, mut modulus, mut inverse) = (
+            [0.0; MAX_FREQS],
+            [1i64; MAX_FREQS],
+            [1i64; MAX_FREQS],
+            [0i64; MAX_FREQS],
+        );
+        let mut period = 1i64;
+        let mut size = 1usize;
+        let mut stride = [0i64; MAX_FREQS];
+        for j in 0..len {
+            if j == reference {
+                continue;
+            }
+            g[j] = gcd(gr, gamma[j]);
+            inv_step[j] = 1.0 / (ratios.step_m * g[j] as f64);
+            modulus[j] = gamma[j] / g[j];
+            inverse[j] = mod_inv(gr / g[j], modulus[j]);
+            period = period / gcd(period, modulus[j]) * modulus[j];
+            stride[j] = size as i64;
+            size = size.saturating_mul(modulus[j] as usize);
+        }
+        let mut r = Self {
+            l,
+            len,
+            tau_eff_m: ratios.tau_m - ratios.mismatch_m,
+            ratios,
+            gamma,
+            reference,
+            inv_step,
+            g,
+            modulus,
+            inverse,
+            period,
+            table: Vec::new(),
+            stride,
+        };
+        if size <= MAX_TABLE {
+            let mut table = vec![-1i64; size];
+            let mut a = [0i64; MAX_FREQS];
+            for (idx, slot) in table.iter_mut().enumerate() {
+                let mut rest = idx as i64;
+                for j in 0..len {
+                    if j != reference {
+                        a[j] = rest % modulus[j];
+                        rest /= modulus[j];
+                    }
+                }
+                if let Some(n) = r.combine(&a) {
+                    *slot = n;
+                }
+            }
+            r.table = table;
+        }
+        Ok(r)
+    }
+
+    /// The ratios in use.
+    pub fn ratios(&self) -> &Ratios {
+        &self.ratios
+    }
+
+    /// The guaranteed bound on every residue error, τ − μ, m.
+    pub fn guaranteed_bound_m(&self) -> f64 {
+        self.tau_eff_m
+    }
+
+    /// The index of the reference frequency.
+    pub fn reference(&self) -> usize {
+        self.reference
+    }
+
+    /// n_r from the residue classes a_j (mod Γ_j/g_j), arithmetically.
+    fn combine(&self, a: &[i64; MAX_FREQS]) -> Option<i64> {
+        let (mut x, mut m) = (0i64, 1i64);
+        for (j, (&aj, &mj)) in a.iter().zip(&self.modulus).enumerate().take(self.len) {
+            if j != self.reference {
+                (x, m) = merge(x, m, aj, mj)?;
+            }
+        }
+        Some(x)
+    }
+
+    /// Resolve, returning also whether the decision lay inside the guaranteed region.
+    pub fn resolve_detailed(
+        &self,
+        obs: &Observation<'_>,
+    ) -> Result<(Resolution, bool), AmbiguityError> {
+        let l = &self.l[..self.len];
+        check_observation(l, obs, false)?;
+        let b = obs.residues_m;
+        let r = self.reference;
+        let mut q = [0i64; MAX_FREQS];
+        let mut a = [0i64; MAX_FREQS];
+        let mut idx = 0i64;
+        for j in 0..self.len {
+            if j == r {
+                continue;
+            }
+            q[j] = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
+            a[j] = (q[j].rem_euclid(self.modulus[j]) * self.inverse[j]) % self.modulus[j];
+            idx += a[j] * self.stride[j];
+        }
+        let n_r = if self.table.is_empty() {
+            self.combine(&a)
+        } else {
+            self.table.get(idx as usize).copied().filter(|&n| n >= 0)
+        };
+        let Some(n_r) = n_r else {
+            return Ok((
+                Resolution {
+                    range_m: f64::NAN,
+                    n: [0; MAX_FREQS],
+                    n_len: 0,
+                    status: Status::Failed,
+                    margin: f64::NAN,
+                },
+                false,
+            ));
+        };
+        let mut n = [0i64; MAX_FREQS];
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut sw, mut swd) = (0.0, 0.0);
+        for j in 0..self.len {
+            n[j] = if j == r {
+                n_r
+            } else {
+                (n_r * self.gamma[r] - q[j] * self.g[j]) / self.gamma[j]
+            };
+            let d = n[j] as f64 * l[j] + b[j];
+            lo = lo.min(d);
+            hi = hi.max(d);
+            let w = obs.sigmas_m.map_or(1.0, |s| 1.0 / (s[j] * s[j]));
+            sw += w;
+            swd += w * d;
+        }
+        let margin = self.tau_eff_m - 0.5 * (hi - lo);
+        let inside = margin > 0.0;
+        Ok((
+            Resolution {
+                range_m: swd / sw,
+                n,
+                n_len: self.len,
+                status: if inside {
+                    Status::Fixed
+                } else {
+                    Status::Failed
+                },
+                margin,
+            },
+            inside,
+        ))
+    }
+}
+
+impl Resolver for CrtResolver {
+    fn half_wavelengths_m(&self) -> &[f64] {
+        &self.l[..self.len]
+    }
+
+    fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
+        self.resolve_detailed(obs).map(|r| r.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn obs(b: &[f64]) -> Observation<'_> {
+        Observation {
+            residues_m: b,
+            sigmas_m: None,
+            prior: None,
+        }
+    }
+
+    #[test]
+    fn finds_the_seed_ratios() {
+        let c = radnav_core::SPEED_OF_LIGHT_MPS;
+        let exact = [c / 123_040.0, c / 164_060.0, c / 205_000.0];
+        for (l, gamma) in [
+            (vec![2438.0, 1829.0, 1463.0], vec![20, 15, 12]),
+            (exact.to_vec(), vec![20, 15, 12]),
+            (vec![2438.0, 1829.0], vec![4, 3]),
+            (vec![1829.0, 1463.0], vec![5, 4]),
+            (vec![1463.0, 2438.0], vec![3, 5]),
+            (exact[..2].to_vec(), vec![4, 3]),
+        ] {
+            let r = Ratios::find(&l, 7300.0).unwrap();
+            assert_eq!(r.gamma, gamma, "{l:?}");
+            assert!(r.mismatch_m < 2.0, "{l:?}: {r:?}");
+        }
+        let r = Ratios::find(&[2438.0, 1829.0, 1463.0], 7300.0).unwrap();
+        assert!((r.tau_m - 121.9).abs() < 0.1, "{r:?}");
+        let r = Ratios::find(&[2438.0, 1829.0], 7300.0).unwrap();
+        assert!((r.tau_m - 609.6 / 4.0).abs() < 0.1, "{r:?}");
+    }
+
+    /// Exact-ratio moduli, errors uniformly inside the bound: every n exact modulo the
+    /// lcm and the range within max|ε|.
+    #[test]
+    fn exact_inside_the_bound() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        for (gamma, m) in [
+            (vec![20i64, 15, 12], 121.9),
+            (vec![4, 3], 609.5),
+            (vec![5, 4], 365.8),
+            (vec![3, 5], 487.6),
+            (vec![7, 5, 3], 100.0),
+            (vec![6, 10, 15], 50.0),
+            (vec![2, 3, 5, 7], 30.0),
+        ] {
+            let l: Vec<f64> = gamma.iter().map(|&g| g as f64 * m).collect();
+            let lcm = Ratios::from_gamma(&l, &gamma).unwrap().lcm_m;
+            let res = CrtResolver::new(&l, lcm * 0.999).unwrap();
+            assert_eq!(res.ratios().gamma, gamma);
+            let tau = res.guaranteed_bound_m();
+            assert!(tau > 0.0);
+            for _ in 0..20_000 {
+                let d: f64 = rng.random_range(0.0..lcm);
+                let eps: Vec<f64> = (0..l.len())
+                    .map(|_| rng.random_range(-0.999..0.999) * tau)
+                    .collect();
+                let b: Vec<f64> = l
+                    .iter()
+                    .zip(&eps)
+                    .map(|(li, e)| (d + e).rem_euclid(*li))
+                    .collect();
+                if b.iter().zip(&l).any(|(x, li)| x >= li) {
+                    continue;
+                }
+                let (r, inside) = res.resolve_detailed(&obs(&b)).unwrap();
+                assert!(inside, "Γ={gamma:?} D={d} ε={eps:?}: {r:?}");
+                assert_eq!(r.status, Status::Fixed);
+                // modulo the lcm
+                let mut err = (r.range_m - d).rem_euclid(lcm);
+                if err > lcm / 2.0 {
+                    err -= lcm;
+                }
+                let emax = eps.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+                assert!(
+                    err.abs() <= emax + 1e-6,
+                    "Γ={gamma:?} D={d} ε={eps:?}: {r:?}"
+                );
+                for (i, li) in l.iter().enumerate() {
+                    let want = ((d + eps[i]) / li).floor() as i64;
+                    let per = (lcm / li).round() as i64;
+                    assert_eq!(
+                        (r.n()[i] - want).rem_euclid(per),
+                        0,
+                        "Γ={gamma:?} D={d} i={i}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The seed's printed values: exact inside τ − μ, for every range below D̃.
+    #[test]
+    fn printed_values_inside_the_shrunk_bound() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
+        for l in [
+            vec![2438.0, 1829.0, 1463.0],
+            vec![2438.0, 1829.0],
+            vec![1829.0, 1463.0],
+        ] {
+            let res = CrtResolver::new(&l, 7300.0).unwrap();
+            let tau = res.guaranteed_bound_m();
+            for _ in 0..20_000 {
+                let d: f64 = rng.random_range(0.0..7300.0 - tau);
+                let eps: Vec<f64> = (0..l.len())
+                    .map(|_| rng.random_range(-0.999..0.999) * tau)
+                    .collect();
+                let b: Vec<f64> = l
+                    .iter()
+                    .zip(&eps)
+                    .map(|(li, e)| (d + e).rem_euclid(*li))
+                    .collect();
+                if b.iter().zip(&l).any(|(x, li)| x >= li)
+                    || d + eps.iter().cloned().fold(f64::INFINITY, f64::min) < 0.0
+                {
+                    continue;
+                }
+                let r = res.resolve(&obs(&b)).unwrap();
+                assert_eq!(r.status, Status::Fixed, "L={l:?} D={d} ε={eps:?}: {r:?}");
+                for (i, li) in l.iter().enumerate() {
+                    assert_eq!(
+                        r.n()[i],
+                        ((d + eps[i]) / li).floor() as i64,
+                        "L={l:?} D={d}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn noise_free_every_range_below_the_bound() {
+        for l in [
+            vec![2438.0, 1829.0, 1463.0],
+            vec![2438.0, 1829.0],
+            vec![1463.0, 2438.0],
+        ] {
+            let res = CrtResolver::new(&l, 7300.0).unwrap();
+            let mut d = 0.0;
+            while d < 7300.0 {
+                let b: Vec<f64> = l.iter().map(|x| d % x).collect();
+                let r = res.resolve(&obs(&b)).unwrap();
+                assert_eq!(r.status, Status::Fixed);
+                assert!((r.range_m - d).abs() < 1e-9, "L={l:?} D={d}: {r:?}");
+                d += 0.7;
+            }
+        }
+    }
+
+    #[test]
+    fn outside_is_flagged() {
+        let l = [2438.0, 1829.0, 1463.0];
+        let res = CrtResolver::new(&l, 7300.0).unwrap();
+        // 3000 m with errors +300 / −300 / 0: far outside τ = 121.9 m.
+        let b = [3300.0 % 2438.0, 2700.0 % 1829.0, 3000.0 % 1463.0];
+        let r = res.resolve(&obs(&b)).unwrap();
+        assert_eq!(r.status, Status::Failed);
+        assert!(r.margin.is_nan() || r.margin <= 0.0);
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        assert!(CrtResolver::new(&[2438.0], 7300.0).is_err());
+        assert!(CrtResolver::new(&[2438.0, 0.0], 7300.0).is_err());
+        assert!(CrtResolver::new(&[2438.0, 1829.0], f64::NAN).is_err());
+        // π-ish ratio: no small-integer ratio with a useful bound.
+        assert!(CrtResolver::new(&[1000.0, 1000.0 / std::f64::consts::PI], 7300.0).is_err());
+        assert!(Ratios::from_gamma(&[2.0, 4.0], &[1, 2, 3]).is_err());
+        assert!(Ratios::from_gamma(&[2.0, 4.0], &[2, 4]).is_err());
+        let res = CrtResolver::new(&[2438.0, 1829.0], 7300.0).unwrap();
+        assert!(res.resolve(&obs(&[2438.0, 1.0])).is_err());
+        assert!(res.resolve(&obs(&[f64::NAN, 1.0])).is_err());
+    }
+}
