@@ -13,6 +13,7 @@ use thiserror::Error;
 
 pub mod crt;
 pub mod ml;
+pub mod probability;
 pub mod seed;
 
 pub use crt::CrtResolver;
