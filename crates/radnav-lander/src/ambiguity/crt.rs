@@ -224,6 +224,16 @@ pub struct CrtResolver {
     /// too large (then the congruences are merged arithmetically).
     table: Vec<i64>,
     stride: [i64; MAX_FREQS],
+    /// Per j ≠ r: the smallest possible q_j and, from `qtab_start[j]` on, one entry per
+    /// q_j ∈ [q_min, q_max]: its residue class a_j·stride_j (in `qa`) and, for each
+    /// n_r ∈ [0, period), n_j = (n_r·Γ_r − q_j·g_j)/Γ_j (in `nj`, period entries per q).
+    q_min: [i64; MAX_FREQS],
+    q_count: [i64; MAX_FREQS],
+    qtab_start: [usize; MAX_FREQS],
+    qa: Vec<i64>,
+    nj: Vec<i64>,
+    /// 1/len, for the unweighted mean.
+    inv_len: f64,
 }
 
 impl CrtResolver {
@@ -296,7 +306,44 @@ impl CrtResolver {
             period,
             table: Vec::new(),
             stride,
+            q_min: [0; MAX_FREQS],
+            q_count: [0; MAX_FREQS],
+            qtab_start: [0; MAX_FREQS],
+            qa: Vec::new(),
+            nj: Vec::new(),
+            inv_len: 1.0 / len as f64,
         };
+        // Lookup tables of q_j (bounded: residues lie in [0, L)).
+        let mut total = 0usize;
+        for j in 0..len {
+            if j == reference {
+                continue;
+            }
+            let lo = (-l_m[reference] * inv_step[j] + 0.5).floor() as i64 - 1;
+            let hi = (l_m[j] * inv_step[j] + 0.5).floor() as i64 + 1;
+            r.q_min[j] = lo;
+            r.q_count[j] = hi - lo + 1;
+            r.qtab_start[j] = total;
+            total += (hi - lo + 1) as usize;
+        }
+        if total.saturating_mul(period as usize) <= MAX_TABLE {
+            let mut qa = Vec::with_capacity(total);
+            let mut nj = Vec::with_capacity(total * period as usize);
+            for j in 0..len {
+                if j == reference {
+                    continue;
+                }
+                for q in r.q_min[j]..r.q_min[j] + r.q_count[j] {
+                    let a = (q.rem_euclid(modulus[j]) * inverse[j]) % modulus[j];
+                    qa.push(a * stride[j]);
+                    for n_r in 0..period {
+                        nj.push((n_r * gr - q * g[j]).div_euclid(gamma[j]));
+                    }
+                }
+            }
+            r.qa = qa;
+            r.nj = nj;
+        }
         if size <= MAX_TABLE {
             let mut table = vec![-1i64; size];
             let mut a = [0i64; MAX_FREQS];
@@ -352,55 +399,96 @@ impl CrtResolver {
         check_observation(l, obs, false)?;
         let b = obs.residues_m;
         let r = self.reference;
+        let failed = (
+            Resolution {
+                range_m: f64::NAN,
+                n: [0; MAX_FREQS],
+                n_len: 0,
+                status: Status::Failed,
+                margin: f64::NAN,
+            },
+            false,
+        );
         let mut q = [0i64; MAX_FREQS];
-        let mut a = [0i64; MAX_FREQS];
-        let mut idx = 0i64;
-        for j in 0..self.len {
-            if j == r {
-                continue;
-            }
-            q[j] = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
-            a[j] = (q[j].rem_euclid(self.modulus[j]) * self.inverse[j]) % self.modulus[j];
-            idx += a[j] * self.stride[j];
-        }
-        let n_r = if self.table.is_empty() {
-            self.combine(&a)
-        } else {
-            self.table.get(idx as usize).copied().filter(|&n| n >= 0)
-        };
-        let Some(n_r) = n_r else {
-            return Ok((
-                Resolution {
-                    range_m: f64::NAN,
-                    n: [0; MAX_FREQS],
-                    n_len: 0,
-                    status: Status::Failed,
-                    margin: f64::NAN,
-                },
-                false,
-            ));
-        };
         let mut n = [0i64; MAX_FREQS];
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let (mut sw, mut swd) = (0.0, 0.0);
-        for j in 0..self.len {
-            n[j] = if j == r {
-                n_r
-            } else {
-                (n_r * self.gamma[r] - q[j] * self.g[j]) / self.gamma[j]
+        let fast = !self.table.is_empty() && !self.qa.is_empty();
+        if fast {
+            // Table path: no integer division at run time.
+            let mut slot = [0usize; MAX_FREQS];
+            let mut idx = 0i64;
+            for j in 0..self.len {
+                if j == r {
+                    continue;
+                }
+                let qj = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
+                let off = qj - self.q_min[j];
+                if off < 0 || off >= self.q_count[j] {
+                    return Ok(failed); // cannot happen for residues in [0, L)
+                }
+                slot[j] = self.qtab_start[j] + off as usize;
+                idx += self.qa[slot[j]];
+            }
+            let Some(n_r) = self.table.get(idx as usize).copied().filter(|&v| v >= 0) else {
+                return Ok(failed);
             };
-            let d = n[j] as f64 * l[j] + b[j];
-            lo = lo.min(d);
-            hi = hi.max(d);
-            let w = obs.sigmas_m.map_or(1.0, |s| 1.0 / (s[j] * s[j]));
-            sw += w;
-            swd += w * d;
+            let p = self.period as usize;
+            for j in 0..self.len {
+                n[j] = if j == r {
+                    n_r
+                } else {
+                    self.nj[slot[j] * p + n_r as usize]
+                };
+            }
+        } else {
+            let mut a = [0i64; MAX_FREQS];
+            for j in 0..self.len {
+                if j == r {
+                    continue;
+                }
+                q[j] = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
+                a[j] = (q[j].rem_euclid(self.modulus[j]) * self.inverse[j]) % self.modulus[j];
+            }
+            let Some(n_r) = self.combine(&a) else {
+                return Ok(failed);
+            };
+            for j in 0..self.len {
+                n[j] = if j == r {
+                    n_r
+                } else {
+                    (n_r * self.gamma[r] - q[j] * self.g[j]) / self.gamma[j]
+                };
+            }
+        }
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut d_hat = 0.0;
+        match obs.sigmas_m {
+            None => {
+                for j in 0..self.len {
+                    let d = n[j] as f64 * l[j] + b[j];
+                    lo = lo.min(d);
+                    hi = hi.max(d);
+                    d_hat += d;
+                }
+                d_hat *= self.inv_len;
+            }
+            Some(s) => {
+                let (mut sw, mut swd) = (0.0, 0.0);
+                for j in 0..self.len {
+                    let d = n[j] as f64 * l[j] + b[j];
+                    lo = lo.min(d);
+                    hi = hi.max(d);
+                    let w = 1.0 / (s[j] * s[j]);
+                    sw += w;
+                    swd += w * d;
+                }
+                d_hat = swd / sw;
+            }
         }
         let margin = self.tau_eff_m - 0.5 * (hi - lo);
         let inside = margin > 0.0;
         Ok((
             Resolution {
-                range_m: swd / sw,
+                range_m: d_hat,
                 n,
                 n_len: self.len,
                 status: if inside {
@@ -601,5 +689,44 @@ mod tests {
         let res = CrtResolver::new(&[2438.0, 1829.0], 7300.0).unwrap();
         assert!(res.resolve(&obs(&[2438.0, 1.0])).is_err());
         assert!(res.resolve(&obs(&[f64::NAN, 1.0])).is_err());
+    }
+}
+
+#[cfg(test)]
+mod path_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// The table path and the arithmetic path decide identically, inside and outside
+    /// the bound.
+    #[test]
+    fn table_and_arithmetic_paths_agree() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+        for l in [
+            vec![2438.0, 1829.0, 1463.0],
+            vec![2438.0, 1829.0],
+            vec![700.0, 500.0, 300.0],
+        ] {
+            let fast = CrtResolver::new(&l, 7300.0f64.min(l[0] * 10.0)).unwrap();
+            assert!(!fast.table.is_empty() && !fast.qa.is_empty());
+            let mut slow = fast.clone();
+            slow.table.clear();
+            for _ in 0..50_000 {
+                let b: Vec<f64> = l.iter().map(|x| rng.random_range(0.0..*x)).collect();
+                let o = Observation {
+                    residues_m: &b,
+                    sigmas_m: None,
+                    prior: None,
+                };
+                let (a, c) = (fast.resolve(&o).unwrap(), slow.resolve(&o).unwrap());
+                assert_eq!(a.n(), c.n(), "L={l:?} B={b:?}");
+                assert_eq!(a.status, c.status);
+                assert!(
+                    a.range_m.to_bits() == c.range_m.to_bits()
+                        || (a.range_m.is_nan() && c.range_m.is_nan())
+                );
+            }
+        }
     }
 }

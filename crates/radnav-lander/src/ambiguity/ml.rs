@@ -92,11 +92,20 @@ pub struct MlResolver {
     min_sigma_range_m: f64,
 }
 
-/// Sigmas of one epoch: given per frequency, or relative to the candidate's range.
+/// Weights of one epoch: from the given sigmas (w_i = 1/σ_i², Σw), or relative to the
+/// candidate's range.
 #[derive(Clone, Copy)]
-enum Sigmas<'a> {
-    Given(&'a [f64]),
+enum Sigmas {
+    Given { w: [f64; MAX_FREQS], sw: f64 },
     Relative { rel: f64, min_range_m: f64 },
+}
+
+/// The prior of one epoch as (w_p, w_p·D_pred, D_pred); zeros without a prior.
+#[derive(Clone, Copy)]
+struct PriorTerm {
+    wp: f64,
+    wp_dp: f64,
+    dp: f64,
 }
 
 /// Cost and range of one candidate vector.
@@ -185,61 +194,79 @@ impl MlResolver {
         self.max_range_m
     }
 
+    /// The epoch's weights and prior term.
+    fn epoch_terms(&self, obs: &Observation<'_>) -> (Sigmas, PriorTerm) {
+        let sig = match obs.sigmas_m {
+            Some(s) => {
+                let mut w = [0.0; MAX_FREQS];
+                let mut sw = 0.0;
+                for (wi, si) in w.iter_mut().zip(s) {
+                    *wi = 1.0 / (si * si);
+                    sw += *wi;
+                }
+                Sigmas::Given { w, sw }
+            }
+            None => Sigmas::Relative {
+                rel: self.sigma_rel,
+                min_range_m: self.min_sigma_range_m,
+            },
+        };
+        let prior = match obs.prior {
+            Some(p) => {
+                let wp = 1.0 / (p.sigma_m * p.sigma_m);
+                PriorTerm {
+                    wp,
+                    wp_dp: wp * p.range_m,
+                    dp: p.range_m,
+                }
+            }
+            None => PriorTerm {
+                wp: 0.0,
+                wp_dp: 0.0,
+                dp: 0.0,
+            },
+        };
+        (sig, prior)
+    }
+
     /// Cost and clipped range D* of integer vector `n` (SPEC A.4 (c)).
     #[inline]
-    fn eval(
-        &self,
-        n: &[i64; MAX_FREQS],
-        b: &[f64],
-        sig: Sigmas<'_>,
-        prior: Option<(f64, f64)>,
-    ) -> Cand {
+    fn eval(&self, n: &[i64; MAX_FREQS], b: &[f64], sig: &Sigmas, p: &PriorTerm) -> Cand {
         let len = self.len;
         let mut y = [0.0; MAX_FREQS];
         for i in 0..len {
             y[i] = n[i] as f64 * self.l[i] + b[i];
         }
         let (cost, range_m) = match sig {
-            Sigmas::Given(s) => {
-                let (mut sw, mut swy) = (0.0, 0.0);
-                let mut w = [0.0; MAX_FREQS];
+            Sigmas::Given { w, sw } => {
+                let mut swy = 0.0;
                 for i in 0..len {
-                    w[i] = 1.0 / (s[i] * s[i]);
-                    sw += w[i];
                     swy += w[i] * y[i];
                 }
-                let (wp, dp) = match prior {
-                    Some((dp, sp)) => (1.0 / (sp * sp), dp),
-                    None => (0.0, 0.0),
-                };
-                let d = ((swy + wp * dp) / (sw + wp)).clamp(0.0, self.max_range_m);
-                let mut c = wp * (d - dp) * (d - dp);
+                let d = ((swy + p.wp_dp) / (sw + p.wp)).clamp(0.0, self.max_range_m);
+                let mut c = p.wp * (d - p.dp) * (d - p.dp);
                 for i in 0..len {
                     c += w[i] * (y[i] - d) * (y[i] - d);
                 }
                 (c, d)
             }
             Sigmas::Relative { rel, min_range_m } => {
-                let mean = y[..len].iter().sum::<f64>() / len as f64;
-                let sigma = rel * mean.clamp(min_range_m, self.max_range_m.max(min_range_m));
-                let w = 1.0 / (sigma * sigma);
-                let (wp, dp) = match prior {
-                    Some((dp, sp)) => (1.0 / (sp * sp), dp),
-                    None => (0.0, 0.0),
-                };
-                let d = ((w * mean * len as f64 + wp * dp) / (w * len as f64 + wp))
-                    .clamp(0.0, self.max_range_m);
+                let nf = len as f64;
+                let mean = y[..len].iter().sum::<f64>() / nf;
+                let sigma = rel * mean.clamp(*min_range_m, self.max_range_m.max(*min_range_m));
+                let s2 = sigma * sigma;
+                let w = 1.0 / s2;
+                let d = ((w * mean * nf + p.wp_dp) / (w * nf + p.wp)).clamp(0.0, self.max_range_m);
                 let mut r2 = 0.0;
                 for &yi in &y[..len] {
                     r2 += (yi - d) * (yi - d);
                 }
                 // Marginal likelihood of n with D integrated out (flat prior on D):
                 // −2 ln ∫ Π N(y_i; D, σ²)·N(D; D_pred, σ_pred²) dD
-                //   = cost + 2N·ln σ + ln(N/σ² + w_p) + const.
-                let nf = len as f64;
-                let c =
-                    w * r2 + wp * (d - dp) * (d - dp) + 2.0 * nf * sigma.ln() + (nf * w + wp).ln();
-                (c, d)
+                //   = cost + 2N·ln σ + ln(N/σ² + w_p) + const
+                //   = cost + ln(σ^(2N−2)·(N + w_p·σ²)) + const   (one logarithm).
+                let norm = (s2.powi(len as i32 - 1) * (nf + p.wp * s2)).ln();
+                (w * r2 + p.wp * (d - p.dp) * (d - p.dp) + norm, d)
             }
         };
         Cand {
@@ -254,14 +281,7 @@ impl MlResolver {
         let l = &self.l[..self.len];
         check_observation(l, obs, true)?;
         let b = obs.residues_m;
-        let sig = match obs.sigmas_m {
-            Some(s) => Sigmas::Given(s),
-            None => Sigmas::Relative {
-                rel: self.sigma_rel,
-                min_range_m: self.min_sigma_range_m,
-            },
-        };
-        let prior = obs.prior.map(|p| (p.range_m, p.sigma_m));
+        let (sig, pt) = self.epoch_terms(obs);
         let len = self.len;
 
         // Walk D over [0, D̃]: nearest lattice vector at D = 0, then the breakpoints.
@@ -272,7 +292,7 @@ impl MlResolver {
             n[i] = ni as i64;
             next[i] = b[i] + (ni + 0.5) * l[i];
         }
-        let mut acc = Ranking::new(self.eval(&n, b, sig, prior));
+        let mut acc = Ranking::new(self.eval(&n, b, &sig, &pt));
         // Components changed on entering / leaving the best walk vector: its neighbours
         // along those components are walk vectors already (not to be counted twice).
         let mut into_best: Option<usize> = None;
@@ -293,7 +313,7 @@ impl MlResolver {
             }
             n[j] += 1;
             next[j] += l[j];
-            best_is_last = acc.push(self.eval(&n, b, sig, prior));
+            best_is_last = acc.push(self.eval(&n, b, &sig, &pt));
             if best_is_last {
                 into_best = Some(j);
                 out_of_best = None;
@@ -308,7 +328,7 @@ impl MlResolver {
                 }
                 let mut m = walk_best;
                 m[j] += step;
-                acc.push(self.eval(&m, b, sig, prior));
+                acc.push(self.eval(&m, b, &sig, &pt));
             }
         }
         let (best, second, s) = (acc.best, acc.second, acc.s);
@@ -318,8 +338,8 @@ impl MlResolver {
         let fixed = p_wrong <= self.failure_rate;
         let (status, range_m) = if fixed {
             (Status::Fixed, best.range_m)
-        } else if let Some((dp, _)) = prior {
-            (Status::Held, dp)
+        } else if let Some(p) = obs.prior {
+            (Status::Held, p.range_m)
         } else {
             (Status::Failed, best.range_m)
         };
@@ -415,14 +435,7 @@ mod tests {
     /// Brute force over every integer vector in a box: the global best cost.
     fn brute_best(r: &MlResolver, obs: &Observation<'_>) -> (f64, [i64; MAX_FREQS]) {
         let l = r.half_wavelengths_m();
-        let sig = match obs.sigmas_m {
-            Some(s) => Sigmas::Given(s),
-            None => Sigmas::Relative {
-                rel: r.sigma_rel,
-                min_range_m: r.min_sigma_range_m,
-            },
-        };
-        let prior = obs.prior.map(|p| (p.range_m, p.sigma_m));
+        let (sig, pt) = r.epoch_terms(obs);
         let hi: Vec<i64> = l.iter().map(|x| (r.max_range_m / x) as i64 + 1).collect();
         let mut best = (f64::INFINITY, [0; MAX_FREQS]);
         let mut n = [0i64; MAX_FREQS];
@@ -430,7 +443,7 @@ mod tests {
             *ni = -1; // start of the box
         }
         loop {
-            let c = r.eval(&n, obs.residues_m, sig, prior);
+            let c = r.eval(&n, obs.residues_m, &sig, &pt);
             if c.cost < best.0 {
                 best = (c.cost, n);
             }

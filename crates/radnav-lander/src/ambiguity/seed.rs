@@ -193,37 +193,49 @@ impl SeedResolver {
         let mut best: Option<SeedCandidate> = None;
         let mut second: Option<SeedCandidate> = None;
         let mut admissible = 0usize;
-        for x in self.x_lo..=self.x_hi {
-            // The SPEC's operation order, literally: ((x·L2) + B2) − B1, then ÷ (L1 + k·L2).
-            let n1_bar = ((x as f64) * l2 + b2 - b1) / self.den;
-            let n1_f = (n1_bar + 0.5).floor();
-            let delta = n1_bar - n1_f;
-            let n1 = n1_f as i64;
-            let n2 = x - self.k * n1;
-            if n1 < 0 || n2 < 0 || n1_f * l1 + b1 > self.max_range_m {
-                continue;
+        // Two passes per chunk: the divisions first (a branch-free loop the compiler can
+        // vectorise), then the admissibility and ranking. Same arithmetic, same order.
+        const CHUNK: usize = 32;
+        let mut nbar = [0.0f64; CHUNK];
+        let mut x0 = self.x_lo;
+        while x0 <= self.x_hi {
+            let m = ((self.x_hi - x0 + 1) as usize).min(CHUNK);
+            for (t, v) in nbar[..m].iter_mut().enumerate() {
+                // The SPEC's operation order, literally: ((x·L2) + B2) − B1, then ÷ (L1 + k·L2).
+                *v = (((x0 + t as i64) as f64) * l2 + b2 - b1) / self.den;
             }
-            admissible += 1;
-            let c = SeedCandidate {
-                x,
-                n1_bar,
-                n1,
-                n2,
-                delta,
-            };
-            let a = delta.abs();
-            // x increases, so "strictly smaller" keeps the smaller x on exact ties.
-            match best {
-                Some(b) if a >= b.delta.abs() => {
-                    if second.map_or(true, |s| a < s.delta.abs()) {
-                        second = Some(c);
+            for (t, &n1_bar) in nbar[..m].iter().enumerate() {
+                let x = x0 + t as i64;
+                let n1_f = (n1_bar + 0.5).floor();
+                let delta = n1_bar - n1_f;
+                let n1 = n1_f as i64;
+                let n2 = x - self.k * n1;
+                if n1 < 0 || n2 < 0 || n1_f * l1 + b1 > self.max_range_m {
+                    continue;
+                }
+                admissible += 1;
+                let c = SeedCandidate {
+                    x,
+                    n1_bar,
+                    n1,
+                    n2,
+                    delta,
+                };
+                let a = delta.abs();
+                // x increases, so "strictly smaller" keeps the smaller x on exact ties.
+                match best {
+                    Some(b) if a >= b.delta.abs() => {
+                        if second.map_or(true, |s| a < s.delta.abs()) {
+                            second = Some(c);
+                        }
+                    }
+                    _ => {
+                        second = best;
+                        best = Some(c);
                     }
                 }
-                _ => {
-                    second = best;
-                    best = Some(c);
-                }
             }
+            x0 += m as i64;
         }
         SeedScan {
             best,

@@ -1,0 +1,130 @@
+//! Per-resolution cost of the three ambiguity resolvers (SPEC A.4) on the seed's
+//! frequencies. Each iteration resolves one epoch, cycling through 4096 pre-drawn noisy
+//! epochs (D uniform on [0, 7300] m, σ_rel = 1 %), so branch prediction sees realistic data.
+//!
+//! Run: `cargo bench -p radnav-lander --bench ambiguity`
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use radnav_lander::ambiguity::{
+    CrtResolver, MlResolver, Observation, Prior, Resolver, SeedResolver,
+};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+const L: [f64; 3] = [2438.0, 1829.0, 1463.0];
+const N: usize = 4096;
+
+struct Epoch {
+    b: [f64; 3],
+    sigma: [f64; 3],
+    prior: Prior,
+}
+
+fn epochs() -> Vec<Epoch> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
+    (0..N)
+        .map(|_| {
+            let d: f64 = rng.random_range(0.0..7300.0);
+            let s = 0.01 * d + 1.0;
+            let mut b = [0.0; 3];
+            for i in 0..3 {
+                let e: f64 = StandardNormal.sample(&mut rng);
+                b[i] = (d + s * e)
+                    .rem_euclid(L[i])
+                    .min(L[i] * (1.0 - f64::EPSILON));
+            }
+            let e: f64 = StandardNormal.sample(&mut rng);
+            Epoch {
+                b,
+                sigma: [s; 3],
+                prior: Prior {
+                    range_m: d + 20.0 * e,
+                    sigma_m: 20.0,
+                },
+            }
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let ep = epochs();
+    let seed = SeedResolver::new(L[0], L[1], 4, 7300.0, 0.05).unwrap();
+    let crt2 = CrtResolver::new(&L[..2], 7300.0).unwrap();
+    let crt3 = CrtResolver::new(&L, 7300.0).unwrap();
+    let ml = MlResolver::new(&L, 7300.0).unwrap();
+
+    let mut g = c.benchmark_group("ambiguity");
+    let mut i = 0usize;
+    g.bench_function("seed_f1f2_k4", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let e = &ep[i];
+            let o = Observation {
+                residues_m: &e.b[..2],
+                sigmas_m: None,
+                prior: Some(e.prior),
+            };
+            black_box(seed.resolve(black_box(&o)))
+        })
+    });
+    g.bench_function("crt_f1f2", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b[..2],
+                sigmas_m: None,
+                prior: None,
+            };
+            black_box(crt2.resolve(black_box(&o)))
+        })
+    });
+    g.bench_function("crt_f1f2f3", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b,
+                sigmas_m: None,
+                prior: None,
+            };
+            black_box(crt3.resolve(black_box(&o)))
+        })
+    });
+    g.bench_function("ml_f1f2f3_sigmas", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b,
+                sigmas_m: Some(&ep[i].sigma),
+                prior: None,
+            };
+            black_box(ml.resolve(black_box(&o)))
+        })
+    });
+    g.bench_function("ml_f1f2f3_sigmas_prior", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b,
+                sigmas_m: Some(&ep[i].sigma),
+                prior: Some(ep[i].prior),
+            };
+            black_box(ml.resolve(black_box(&o)))
+        })
+    });
+    g.bench_function("ml_f1f2f3_relative", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b,
+                sigmas_m: None,
+                prior: None,
+            };
+            black_box(ml.resolve(black_box(&o)))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

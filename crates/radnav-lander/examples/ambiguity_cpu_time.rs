@@ -1,0 +1,93 @@
+//! CPU time per resolution of each ambiguity resolver, read from the thread's scheduler
+//! statistics (/proc/thread-self/schedstat, Linux), so that a loaded machine does not
+//! inflate the figure the way wall-clock benches are inflated. Complements
+//! `cargo bench -p radnav-lander --bench ambiguity`.
+//!
+//! Run: `cargo run --release -p radnav-lander --example ambiguity_cpu_time`
+
+use radnav_lander::ambiguity::{
+    CrtResolver, MlResolver, Observation, Prior, Resolver, SeedResolver,
+};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::hint::black_box;
+
+const L: [f64; 3] = [2438.0, 1829.0, 1463.0];
+
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+fn time<F: FnMut(usize)>(name: &str, reps: usize, mut f: F) {
+    // best of 7 runs of `reps` calls
+    let mut best = f64::INFINITY;
+    for _ in 0..7 {
+        let (Some(t0), w0) = (cpu_ns(), std::time::Instant::now()) else {
+            eprintln!("no /proc/thread-self/schedstat");
+            return;
+        };
+        for k in 0..reps {
+            f(k);
+        }
+        let t1 = cpu_ns().unwrap_or(t0);
+        let _ = w0;
+        best = best.min((t1 - t0) as f64 / reps as f64);
+    }
+    println!("{name:28} {best:8.1} ns CPU per resolution (best of 7 × {reps})");
+}
+
+fn main() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
+    let n = 4096;
+    let mut b = Vec::with_capacity(n);
+    let mut sig = Vec::with_capacity(n);
+    let mut pri = Vec::with_capacity(n);
+    for _ in 0..n {
+        let d: f64 = rng.random_range(0.0..7300.0);
+        let s = 0.01 * d + 1.0;
+        let mut x = [0.0; 3];
+        for i in 0..3 {
+            let e: f64 = StandardNormal.sample(&mut rng);
+            x[i] = (d + s * e)
+                .rem_euclid(L[i])
+                .min(L[i] * (1.0 - f64::EPSILON));
+        }
+        b.push(x);
+        sig.push([s; 3]);
+        let e: f64 = StandardNormal.sample(&mut rng);
+        pri.push(Prior {
+            range_m: d + 20.0 * e,
+            sigma_m: 20.0,
+        });
+    }
+    let seed = SeedResolver::new(L[0], L[1], 4, 7300.0, 0.05).unwrap();
+    let crt2 = CrtResolver::new(&L[..2], 7300.0).unwrap();
+    let crt3 = CrtResolver::new(&L, 7300.0).unwrap();
+    let ml = MlResolver::new(&L, 7300.0).unwrap();
+    let reps = 200_000;
+    let obs = |k: usize, m: usize, s: bool, p: bool| Observation {
+        residues_m: &b[k % n][..m],
+        sigmas_m: if s { Some(&sig[k % n][..m]) } else { None },
+        prior: if p { Some(pri[k % n]) } else { None },
+    };
+    time("seed (f1,f2) k=4", reps, |k| {
+        black_box(seed.resolve(black_box(&obs(k, 2, false, true))).ok());
+    });
+    time("crt (f1,f2)", reps, |k| {
+        black_box(crt2.resolve(black_box(&obs(k, 2, false, false))).ok());
+    });
+    time("crt (f1,f2,f3)", reps, |k| {
+        black_box(crt3.resolve(black_box(&obs(k, 3, false, false))).ok());
+    });
+    time("ml 3 freq, sigmas", reps, |k| {
+        black_box(ml.resolve(black_box(&obs(k, 3, true, false))).ok());
+    });
+    time("ml 3 freq, sigmas + prior", reps, |k| {
+        black_box(ml.resolve(black_box(&obs(k, 3, true, true))).ok());
+    });
+    time("ml 3 freq, relative", reps, |k| {
+        black_box(ml.resolve(black_box(&obs(k, 3, false, false))).ok());
+    });
+}
