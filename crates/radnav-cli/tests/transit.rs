@@ -1,0 +1,144 @@
+//! CLI tests of `radnav transit …` (SPEC section 6).
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+/// Exact crossing times of a straight track through three circles of radius `r`
+/// (centres (b, a), (b, −a), (−b, −a)), computed here independently of the library.
+fn crossings(a: f64, b: f64, r: f64, p0: (f64, f64), v: (f64, f64)) -> Vec<f64> {
+    let s = v.0 * v.0 + v.1 * v.1;
+    let mut out = Vec::new();
+    for (cx, cy) in [(b, a), (b, -a), (-b, -a)] {
+        // |p0 + v t − c|² = r²  →  s t² + 2 (p0 − c)·v t + |p0 − c|² − r² = 0
+        let (dx, dy) = (p0.0 - cx, p0.1 - cy);
+        let bq = dx * v.0 + dy * v.1;
+        let cq = dx * dx + dy * dy - r * r;
+        let disc = (bq * bq - s * cq).sqrt();
+        out.push((-bq - disc) / s);
+        out.push((-bq + disc) / s);
+    }
+    out
+}
+
+fn run(args: &[&str], stdin: &str) -> (bool, Vec<Value>) {
+    let out = Command::cargo_bin("radnav")
+        .unwrap()
+        .args(args)
+        .write_stdin(stdin.to_string())
+        .output()
+        .unwrap();
+    let lines = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (out.status.success(), lines)
+}
+
+fn num(v: &Value, k: &str) -> f64 {
+    v[k].as_f64()
+        .unwrap_or_else(|| panic!("field {k} missing in {v}"))
+}
+
+#[test]
+fn solve_recovers_tracks_in_every_direction() {
+    let (a, b, r) = (300.0, 400.0, 800.0);
+    let mut input = String::new();
+    let mut truth = Vec::new();
+    for k in 0..16 {
+        let mu = k as f64 * std::f64::consts::PI / 8.0; // includes exactly OX and OY
+        let v = (1500.0 * mu.cos(), 1500.0 * mu.sin());
+        let p0 = (30.0, -20.0);
+        let t = crossings(a, b, r, p0, v);
+        input += &serde_json::json!({"times_s": t}).to_string();
+        input.push('\n');
+        truth.push((mu, v, p0));
+    }
+    let (ok, lines) = run(
+        &[
+            "transit",
+            "solve",
+            "--a-m",
+            "300",
+            "--b-m",
+            "400",
+            "--x0-m=-50",
+            "--y0-m=-10",
+        ],
+        &input,
+    );
+    assert!(ok);
+    assert_eq!(lines.len(), truth.len());
+    for (o, (mu, v, p0)) in lines.iter().zip(&truth) {
+        assert!((num(o, "l_mps") - v.0).abs() < 1e-6 * 1500.0, "{o}");
+        assert!((num(o, "m_mps") - v.1).abs() < 1e-6 * 1500.0, "{o}");
+        assert!((num(o, "r_m") - r).abs() < 1e-6 * r, "{o}");
+        assert!((num(o, "v_f_mps") - 1500.0).abs() < 1e-6 * 1500.0, "{o}");
+        let dmu = (num(o, "mu_deg").to_radians() - mu).rem_euclid(2.0 * std::f64::consts::PI);
+        assert!(dmu.min(2.0 * std::f64::consts::PI - dmu) < 1e-9, "{o}");
+        // (x0, y0) on the true track, passed at t0.
+        let (x0, y0, t0) = (num(o, "x0_m"), num(o, "y0_m"), num(o, "t0_s"));
+        let (ex, ey) = (p0.0 + v.0 * t0 - x0, p0.1 + v.1 * t0 - y0);
+        assert!(ex.hypot(ey) < 1e-6 * r, "{o}");
+        match o["pair"].as_str().unwrap() {
+            "1-2" => assert_eq!(x0, -50.0),
+            "2-3" => assert_eq!(y0, -10.0),
+            p => panic!("pair {p}"),
+        }
+    }
+}
+
+#[test]
+fn solve_gamma_from_radial_velocity() {
+    let t = crossings(300.0, 400.0, 800.0, (0.0, 0.0), (1000.0, 0.0));
+    let line = serde_json::json!({"times_s": t, "radial_velocity_mps": -1000.0}).to_string();
+    let (ok, lines) = run(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
+    assert!(ok);
+    assert!((num(&lines[0], "gamma_deg") - 45.0).abs() < 1e-9);
+}
+
+#[test]
+fn solve_bad_lines_are_errors_not_panics() {
+    let good =
+        serde_json::json!({"times_s": crossings(300.0, 400.0, 800.0, (0.0, 0.0), (1000.0, 0.0))})
+            .to_string();
+    let mut stretched = crossings(300.0, 400.0, 800.0, (0.0, 50.0), (1000.0, 100.0));
+    stretched[5] += 0.1;
+    let input = [
+        good.clone(),
+        r#"{"times_s": [0, 1, 2]}"#.to_string(),
+        r#"{"times_s": [0, 1, 2, 1.5, 0, 1]}"#.to_string(),
+        serde_json::json!({"times_s": stretched}).to_string(),
+        r#"{"times_s": [0, 1, 0, 1, 0, 1]}"#.to_string(),
+        "not json".to_string(),
+        good,
+    ]
+    .join("\n");
+    let (ok, lines) = run(
+        &["transit", "solve", "--a-m", "300", "--b-m", "400"],
+        &input,
+    );
+    assert!(!ok);
+    assert_eq!(lines.len(), 7);
+    assert!(lines[0].get("error").is_none());
+    let err = |i: usize| lines[i]["error"].as_str().unwrap_or("").to_string();
+    assert!(err(1).contains("6 times"), "{}", err(1));
+    assert!(err(2).contains("channel 2"), "{}", err(2));
+    assert!(err(3).contains("channel 3"), "{}", err(3));
+    assert!(err(4).contains("mid-time"), "{}", err(4));
+    assert!(err(5).contains("invalid input"), "{}", err(5));
+    assert!(lines[6].get("error").is_none());
+}
+
+#[test]
+fn solve_rejects_bad_offsets() {
+    let out = Command::cargo_bin("radnav")
+        .unwrap()
+        .args(["transit", "solve", "--a-m=-300", "--b-m", "400"])
+        .write_stdin("")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("beam offset a"), "{err}");
+}
