@@ -8,6 +8,8 @@
 //! - [`geometry`]: picture plane, beam offsets and radius, channels, tracks, and the
 //!   forward model (crossing times of a track and their Jacobian) (SPEC B.1);
 //! - [`solve`]: the corrected closed form, V_f, μ, γ (SPEC B.2);
+//! - [`lsq`]: weighted Gauss–Newton on all six times, covariance and χ² (SPEC B.2);
+//! - [`errors`]: Jacobian error propagation and the straight-line error E_t (SPEC B.4);
 //!
 //! ```
 //! use radnav_transit::geometry::{crossing_times, BeamOffsets, Beams, PlaneVector, Track};
@@ -24,7 +26,10 @@
 //! ```
 
 pub mod error;
+pub mod errors;
 pub mod geometry;
+pub mod linalg;
+pub mod lsq;
 pub mod solve;
 
 pub use error::TransitError;
