@@ -3,8 +3,12 @@
 use crate::jsonl;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
+use radnav_transit::errors::{
+    closed_form_derived_covariance, derived_values, lsq_derived_covariance, sigmas, Reference,
+};
 use radnav_transit::geometry::{BeamOffsets, CrossingTimes};
-use radnav_transit::solve::{check_closure, closed_form, inclination_rad};
+use radnav_transit::lsq::{solve_lsq, LsqOptions};
+use radnav_transit::solve::{check_closure, closed_form, inclination_rad, ChannelPair};
 use serde::{Deserialize, Serialize};
 use std::process::ExitCode;
 
@@ -23,6 +27,13 @@ pub enum TransitCmd {
     ///
     /// Without --sigma-t-s the redundant channel's duration must match the closed form
     /// to --closure-tol (relative to the mean duration), else the line is an error.
+    ///
+    /// With --sigma-t-s S (or an input field "sigmas_t_s": [6 values]) the line also has
+    /// "sigma": the closed form's 1-σ errors by Jacobian propagation, and "lsq": the
+    /// weighted least-squares fit of all six times (l_mps, m_mps, offset_m, r_m, t_ca_s,
+    /// x0_m, y0_m, t0_s, v_f_mps, mu_deg), "covariance" of (l, m, offset, R) in
+    /// "covariance_order", its own "sigma", "chi2" (1 degree of freedom), "p_value" and
+    /// "consistent" (p_value ≥ --alpha).
     #[command(after_help = "Example (track along OX at 1000 m/s, R = 800 m):\n  \
         echo '{\"times_s\": [-0.341619, 1.141619, -0.341619, 1.141619, -1.141619, 0.341619]}' | radnav transit solve --a-m 300 --b-m 400\n  \
         Negative option values need the --flag=value form: --x0-m=-100")]
@@ -47,13 +58,74 @@ pub struct SolveArgs {
     /// (closed form only; ignored with --sigma-t-s, which reports a χ² instead).
     #[arg(long = "closure-tol", default_value = "1e-3")]
     closure_tol: f64,
+    /// Standard deviation of each crossing time, seconds: adds error propagation and the
+    /// least-squares solution with covariance and χ².
+    #[arg(long = "sigma-t-s")]
+    sigma_t_s: Option<f64>,
+    /// Significance level of the χ² consistency flag.
+    #[arg(long = "alpha", default_value = "0.001")]
+    alpha: f64,
 }
 
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct SolveIn {
     times_s: Vec<f64>,
     radial_velocity_mps: Option<f64>,
+    sigmas_t_s: Option<Vec<f64>>,
+}
+
+/// 1-σ errors of the derived quantities (SPEC B.2); the solved coordinate of the
+/// reference point is `y0_m` for pair 1-2 and `x0_m` for pair 2-3.
+#[derive(Serialize)]
+struct SigmaOut {
+    v_f_mps: f64,
+    mu_deg: f64,
+    r_m: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    x0_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    y0_m: Option<f64>,
+    t0_s: f64,
+}
+
+impl SigmaOut {
+    fn new(sd: [f64; 5], pair: ChannelPair) -> Self {
+        let (x0_m, y0_m) = match pair {
+            ChannelPair::OneTwo => (None, Some(sd[3])),
+            ChannelPair::TwoThree => (Some(sd[3]), None),
+        };
+        Self {
+            v_f_mps: sd[0],
+            mu_deg: sd[1].to_degrees(),
+            r_m: sd[2],
+            x0_m,
+            y0_m,
+            t0_s: sd[4],
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct LsqOut {
+    l_mps: f64,
+    m_mps: f64,
+    offset_m: f64,
+    r_m: f64,
+    t_ca_s: f64,
+    x0_m: f64,
+    y0_m: f64,
+    t0_s: f64,
+    v_f_mps: f64,
+    mu_deg: f64,
+    covariance_order: [&'static str; 4],
+    covariance: [[f64; 4]; 4],
+    sigma: SigmaOut,
+    residuals_s: [f64; 6],
+    chi2: f64,
+    dof: usize,
+    p_value: f64,
+    consistent: bool,
+    iterations: usize,
 }
 
 #[derive(Serialize)]
@@ -71,6 +143,10 @@ struct SolveOut {
     closure_s: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     gamma_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sigma: Option<SigmaOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lsq: Option<LsqOut>,
 }
 
 fn times6(v: &[f64]) -> anyhow::Result<CrossingTimes> {
@@ -93,10 +169,66 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
             if args.closure_tol.is_nan() || args.closure_tol < 0.0 {
                 bail!("--closure-tol must be ≥ 0, got {}", args.closure_tol);
             }
+            if let Some(s) = args.sigma_t_s {
+                if !(s.is_finite() && s > 0.0) {
+                    bail!("--sigma-t-s must be positive and finite, got {s}");
+                }
+            }
+            if !(args.alpha > 0.0 && args.alpha < 1.0) {
+                bail!("--alpha must be in (0, 1), got {}", args.alpha);
+            }
             jsonl::run(|inp: SolveIn| {
                 let times = times6(&inp.times_s)?;
                 let sol = closed_form(offsets, times, args.x0_m, args.y0_m)?;
-                check_closure(&sol, times, args.closure_tol)?;
+                let sigma_t: Option<[f64; 6]> = match (&inp.sigmas_t_s, args.sigma_t_s) {
+                    (Some(v), _) => Some(v.as_slice().try_into().map_err(|_| {
+                        anyhow::anyhow!("sigmas_t_s must hold 6 values, got {}", v.len())
+                    })?),
+                    (None, Some(s)) => Some([s; 6]),
+                    (None, None) => None,
+                };
+                let (sigma, lsq) = match sigma_t {
+                    None => {
+                        check_closure(&sol, times, args.closure_tol)?;
+                        (None, None)
+                    }
+                    Some(st) => {
+                        let cov = closed_form_derived_covariance(offsets, &sol, st)?;
+                        let reference = Reference::for_pair(sol.pair, args.x0_m, args.y0_m);
+                        let ls = solve_lsq(offsets, times, st, LsqOptions::default())
+                            .context("least squares")?;
+                        let y = derived_values(&ls.track, ls.r_m, reference)?;
+                        let point = match reference {
+                            Reference::AtX(x) => (x, y[3]),
+                            Reference::AtY(yy) => (y[3], yy),
+                        };
+                        let ls_cov = lsq_derived_covariance(&ls, reference)?;
+                        let th = ls.params();
+                        let c = ls.covariance;
+                        let out = LsqOut {
+                            l_mps: th[0],
+                            m_mps: th[1],
+                            offset_m: th[2],
+                            r_m: th[3],
+                            t_ca_s: th[4],
+                            x0_m: point.0,
+                            y0_m: point.1,
+                            t0_s: y[4],
+                            v_f_mps: y[0],
+                            mu_deg: y[1].to_degrees(),
+                            covariance_order: ["l_mps", "m_mps", "offset_m", "r_m"],
+                            covariance: std::array::from_fn(|i| std::array::from_fn(|j| c[i][j])),
+                            sigma: SigmaOut::new(sigmas(&ls_cov), sol.pair),
+                            residuals_s: ls.residuals_s,
+                            chi2: ls.chi2,
+                            dof: ls.dof,
+                            p_value: ls.p_value,
+                            consistent: ls.p_value >= args.alpha,
+                            iterations: ls.iterations,
+                        };
+                        (Some(SigmaOut::new(sigmas(&cov), sol.pair)), Some(out))
+                    }
+                };
                 let gamma_deg = match inp.radial_velocity_mps {
                     Some(vd) => Some(inclination_rad(sol.v_f_mps(), vd)?.to_degrees()),
                     None => None,
@@ -104,8 +236,8 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                 Ok(SolveOut {
                     l_mps: sol.l_mps(),
                     m_mps: sol.m_mps(),
-                    x0_m: sol.point_m.x,
-                    y0_m: sol.point_m.y,
+                    x0_m: sol.point_m.x + 0.0, // no "-0"
+                    y0_m: sol.point_m.y + 0.0,
                     t0_s: sol.t0_s,
                     r_m: sol.r_m,
                     v_f_mps: sol.v_f_mps(),
@@ -114,6 +246,8 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                     pair: sol.pair.name(),
                     closure_s: sol.closure_s,
                     gamma_deg,
+                    sigma,
+                    lsq,
                 })
             })
         }

@@ -142,3 +142,76 @@ fn solve_rejects_bad_offsets() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("beam offset a"), "{err}");
 }
+
+#[test]
+fn solve_with_sigma_adds_lsq_covariance_and_chi2() {
+    let (a, b, r) = (300.0, 400.0, 800.0);
+    let exact = crossings(a, b, r, (10.0, 40.0), (1200.0, -300.0));
+    let mut bad = exact.clone();
+    bad[5] += 50e-6; // channel 3 exit 50 σ late
+    let input = format!(
+        "{}\n{}\n",
+        serde_json::json!({"times_s": exact}),
+        serde_json::json!({"times_s": bad})
+    );
+    let (ok, lines) = run(
+        &[
+            "transit",
+            "solve",
+            "--a-m",
+            "300",
+            "--b-m",
+            "400",
+            "--sigma-t-s",
+            "1e-6",
+        ],
+        &input,
+    );
+    assert!(ok, "{lines:?}");
+    let good = &lines[0];
+    let lsq = &good["lsq"];
+    assert!((num(lsq, "l_mps") - 1200.0).abs() < 1e-6, "{lsq}");
+    assert!((num(lsq, "r_m") - r).abs() < 1e-6, "{lsq}");
+    assert!(num(lsq, "chi2") < 1e-9);
+    assert_eq!(lsq["consistent"], Value::Bool(true));
+    let cov = lsq["covariance"].as_array().unwrap();
+    assert_eq!(cov.len(), 4);
+    // Symmetric, positive diagonal, and consistent with the reported sigma of R.
+    let c = |i: usize, j: usize| cov[i][j].as_f64().unwrap();
+    assert!((c(0, 1) - c(1, 0)).abs() <= 1e-12 * c(0, 0).max(c(1, 1)));
+    assert!((c(3, 3).sqrt() - num(&lsq["sigma"], "r_m")).abs() < 1e-12 * c(3, 3).sqrt().max(1.0));
+    // The closed form ignores one duration, so its R error is not smaller.
+    assert!(num(&good["sigma"], "r_m") >= num(&lsq["sigma"], "r_m") * (1.0 - 1e-9));
+    let flagged = &lines[1]["lsq"];
+    assert!(num(flagged, "chi2") > 100.0, "{flagged}");
+    assert_eq!(flagged["consistent"], Value::Bool(false));
+}
+
+#[test]
+fn solve_rejects_bad_sigma() {
+    let t = crossings(300.0, 400.0, 800.0, (0.0, 0.0), (1000.0, 0.0));
+    let line = serde_json::json!({"times_s": t, "sigmas_t_s": [1e-6, 1e-6, 0.0, 1e-6, 1e-6, 1e-6]})
+        .to_string();
+    let (ok, lines) = run(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
+    assert!(!ok);
+    assert!(
+        lines[0]["error"].as_str().unwrap().contains("sigma"),
+        "{}",
+        lines[0]
+    );
+    let out = Command::cargo_bin("radnav")
+        .unwrap()
+        .args([
+            "transit",
+            "solve",
+            "--a-m",
+            "300",
+            "--b-m",
+            "400",
+            "--sigma-t-s=-1",
+        ])
+        .write_stdin("")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+}

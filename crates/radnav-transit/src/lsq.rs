@@ -224,7 +224,7 @@ pub fn solve_lsq(
         residuals_s,
         chi2,
         dof: 1,
-        p_value: erfc((0.5 * chi2).sqrt()),
+        p_value: erfc((0.5 * chi2).sqrt()).clamp(0.0, 1.0),
         iterations,
     })
 }
