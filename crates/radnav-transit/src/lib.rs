@@ -9,6 +9,7 @@
 //!   forward model (crossing times of a track and their Jacobian) (SPEC B.1);
 //! - [`solve`]: the corrected closed form, V_f, μ, γ (SPEC B.2);
 //! - [`lsq`]: weighted Gauss–Newton on all six times, covariance and χ² (SPEC B.2);
+//! - [`topocentric`]: site and radio axis → ENU position/velocity, az/el, ECEF (SPEC B.3);
 //! - [`errors`]: Jacobian error propagation and the straight-line error E_t (SPEC B.4);
 //!
 //! ```
@@ -31,5 +32,6 @@ pub mod geometry;
 pub mod linalg;
 pub mod lsq;
 pub mod solve;
+pub mod topocentric;
 
 pub use error::TransitError;
