@@ -4,11 +4,13 @@ use crate::jsonl;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use radnav_transit::errors::{
-    closed_form_derived_covariance, derived_values, lsq_derived_covariance, sigmas, Reference,
+    closed_form_derived_covariance, closed_form_param_covariance, derived_values,
+    lsq_derived_covariance, sigmas, Reference,
 };
 use radnav_transit::geometry::{BeamOffsets, CrossingTimes};
 use radnav_transit::lsq::{solve_lsq, LsqOptions};
 use radnav_transit::solve::{check_closure, closed_form, inclination_rad, ChannelPair};
+use radnav_transit::topocentric::{Site, Station};
 use serde::{Deserialize, Serialize};
 use std::process::ExitCode;
 
@@ -34,6 +36,14 @@ pub enum TransitCmd {
     /// x0_m, y0_m, t0_s, v_f_mps, mu_deg), "covariance" of (l, m, offset, R) in
     /// "covariance_order", its own "sigma", "chi2" (1 degree of freedom), "p_value" and
     /// "consistent" (p_value ≥ --alpha).
+    ///
+    /// With the station options (--site-lat-deg, --site-lon-deg, --site-height-m,
+    /// --axis-az-deg, --axis-el-deg) and input fields "slant_range_m" and
+    /// "radial_velocity_mps" (range rate, positive receding), the line also has
+    /// "topocentric" (SPEC B.3): the closed-form state at "epoch_s" (input field, default
+    /// t0_s) as position_enu_m, velocity_enu_mps, azimuth_deg, elevation_deg, range_m,
+    /// position_ecef_m, velocity_ecef_mps; with a timing sigma also their 1-σ errors
+    /// (optional input fields "sigma_range_m", "sigma_radial_velocity_mps", default 0).
     #[command(after_help = "Example (track along OX at 1000 m/s, R = 800 m):\n  \
         echo '{\"times_s\": [-0.341619, 1.141619, -0.341619, 1.141619, -1.141619, 0.341619]}' | radnav transit solve --a-m 300 --b-m 400\n  \
         Negative option values need the --flag=value form: --x0-m=-100")]
@@ -65,6 +75,25 @@ pub struct SolveArgs {
     /// Significance level of the χ² consistency flag.
     #[arg(long = "alpha", default_value = "0.001")]
     alpha: f64,
+    /// Station latitude (WGS84, degrees): enables the topocentric output.
+    #[arg(long = "site-lat-deg", allow_negative_numbers = true, requires_all = ["site_lon_deg", "axis_az_deg", "axis_el_deg"])]
+    site_lat_deg: Option<f64>,
+    /// Station longitude, degrees east.
+    #[arg(long = "site-lon-deg", allow_negative_numbers = true)]
+    site_lon_deg: Option<f64>,
+    /// Station height above the WGS84 ellipsoid, metres.
+    #[arg(
+        long = "site-height-m",
+        default_value = "0",
+        allow_negative_numbers = true
+    )]
+    site_height_m: f64,
+    /// Radio-axis azimuth, degrees from north toward east.
+    #[arg(long = "axis-az-deg", allow_negative_numbers = true)]
+    axis_az_deg: Option<f64>,
+    /// Radio-axis elevation, degrees.
+    #[arg(long = "axis-el-deg", allow_negative_numbers = true)]
+    axis_el_deg: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -72,6 +101,27 @@ struct SolveIn {
     times_s: Vec<f64>,
     radial_velocity_mps: Option<f64>,
     sigmas_t_s: Option<Vec<f64>>,
+    slant_range_m: Option<f64>,
+    epoch_s: Option<f64>,
+    sigma_range_m: Option<f64>,
+    sigma_radial_velocity_mps: Option<f64>,
+}
+
+/// The object's state in the station's frames (SPEC B.3).
+#[derive(Serialize)]
+struct TopoOut {
+    epoch_s: f64,
+    position_enu_m: [f64; 3],
+    velocity_enu_mps: [f64; 3],
+    azimuth_deg: f64,
+    elevation_deg: f64,
+    range_m: f64,
+    position_ecef_m: [f64; 3],
+    velocity_ecef_mps: [f64; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sigma_position_enu_m: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sigma_velocity_enu_mps: Option<[f64; 3]>,
 }
 
 /// 1-σ errors of the derived quantities (SPEC B.2); the solved coordinate of the
@@ -147,6 +197,8 @@ struct SolveOut {
     sigma: Option<SigmaOut>,
     #[serde(skip_serializing_if = "Option::is_none")]
     lsq: Option<LsqOut>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    topocentric: Option<TopoOut>,
 }
 
 fn times6(v: &[f64]) -> anyhow::Result<CrossingTimes> {
@@ -177,6 +229,22 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
             if !(args.alpha > 0.0 && args.alpha < 1.0) {
                 bail!("--alpha must be in (0, 1), got {}", args.alpha);
             }
+            let station = match (args.site_lat_deg, args.site_lon_deg, args.axis_az_deg, args.axis_el_deg) {
+                (Some(lat), Some(lon), Some(az), Some(el)) => Some(
+                    Station::new(
+                        Site {
+                            latitude_deg: lat,
+                            longitude_deg: lon,
+                            height_m: args.site_height_m,
+                        },
+                        az,
+                        el,
+                    )
+                    .context("station (--site-*/--axis-*)")?,
+                ),
+                (None, None, None, None) => None,
+                _ => bail!("the topocentric output needs all of --site-lat-deg, --site-lon-deg, --axis-az-deg, --axis-el-deg"),
+            };
             jsonl::run(|inp: SolveIn| {
                 let times = times6(&inp.times_s)?;
                 let sol = closed_form(offsets, times, args.x0_m, args.y0_m)?;
@@ -233,6 +301,45 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                     Some(vd) => Some(inclination_rad(sol.v_f_mps(), vd)?.to_degrees()),
                     None => None,
                 };
+                let topocentric = match (&station, inp.slant_range_m) {
+                    (Some(st), Some(d)) => {
+                        let vd = inp.radial_velocity_mps.ok_or_else(|| {
+                            anyhow::anyhow!("the topocentric output needs radial_velocity_mps")
+                        })?;
+                        let epoch = inp.epoch_s.unwrap_or(sol.t0_s);
+                        let s = st.track_state(&sol.track, epoch, d, vd)?;
+                        let (sp, sv) = match sigma_t {
+                            Some(stt) => {
+                                let cth = closed_form_param_covariance(offsets, &sol, stt)?;
+                                let c = st.track_state_covariance(
+                                    &sol.track,
+                                    epoch,
+                                    &cth,
+                                    d,
+                                    inp.sigma_range_m.unwrap_or(0.0),
+                                    inp.sigma_radial_velocity_mps.unwrap_or(0.0),
+                                )?;
+                                let sd = sigmas(&c);
+                                (Some([sd[0], sd[1], sd[2]]), Some([sd[3], sd[4], sd[5]]))
+                            }
+                            None => (None, None),
+                        };
+                        Some(TopoOut {
+                            epoch_s: epoch,
+                            position_enu_m: s.position_enu_m.to_array(),
+                            velocity_enu_mps: s.velocity_enu_mps.to_array(),
+                            azimuth_deg: s.azimuth_rad.to_degrees(),
+                            elevation_deg: s.elevation_rad.to_degrees(),
+                            range_m: s.range_m,
+                            position_ecef_m: s.position_ecef_m.to_array(),
+                            velocity_ecef_mps: s.velocity_ecef_mps.to_array(),
+                            sigma_position_enu_m: sp,
+                            sigma_velocity_enu_mps: sv,
+                        })
+                    }
+                    (None, Some(_)) => bail!("slant_range_m given but no station: pass --site-lat-deg, --site-lon-deg, --axis-az-deg, --axis-el-deg"),
+                    (_, None) => None,
+                };
                 Ok(SolveOut {
                     l_mps: sol.l_mps(),
                     m_mps: sol.m_mps(),
@@ -248,6 +355,7 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                     gamma_deg,
                     sigma,
                     lsq,
+                    topocentric,
                 })
             })
         }

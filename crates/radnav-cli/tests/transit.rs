@@ -215,3 +215,81 @@ fn solve_rejects_bad_sigma() {
         .unwrap();
     assert!(!out.status.success());
 }
+
+#[test]
+fn solve_with_station_gives_topocentric_state() {
+    // Track through the picture-plane origin at t = 0: at epoch 0 the object is on the
+    // radio axis, so its bearing is the axis and its range the slant range.
+    let t = crossings(300.0, 400.0, 800.0, (0.0, 0.0), (1000.0, 500.0));
+    let line =
+        serde_json::json!({"times_s": t, "slant_range_m": 4.0e5, "radial_velocity_mps": 120.0,
+                                  "epoch_s": 0.0, "sigma_range_m": 3.0})
+        .to_string();
+    let (ok, lines) = run(
+        &[
+            "transit",
+            "solve",
+            "--a-m",
+            "300",
+            "--b-m",
+            "400",
+            "--sigma-t-s",
+            "1e-6",
+            "--site-lat-deg=-33.9",
+            "--site-lon-deg=18.4",
+            "--site-height-m",
+            "50",
+            "--axis-az-deg",
+            "210",
+            "--axis-el-deg",
+            "35",
+        ],
+        &line,
+    );
+    assert!(ok, "{lines:?}");
+    let topo = &lines[0]["topocentric"];
+    assert!((num(topo, "azimuth_deg") - 210.0).abs() < 1e-6, "{topo}");
+    assert!((num(topo, "elevation_deg") - 35.0).abs() < 1e-6, "{topo}");
+    assert!((num(topo, "range_m") - 4.0e5).abs() < 1e-6);
+    let p: Vec<f64> = topo["position_enu_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() - 4.0e5).abs() < 1e-6);
+    // |velocity| = √(V_f² + V_D²).
+    let v: Vec<f64> = topo["velocity_enu_mps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    assert!((speed - (1000.0f64.hypot(500.0)).hypot(120.0)).abs() < 1e-6);
+    // The range error dominates the along-axis position error: every ENU sigma is ≤ 3 m
+    // plus the small timing part, and at least one is close to its share of 3 m.
+    let sp: Vec<f64> = topo["sigma_position_enu_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let total = (sp[0] * sp[0] + sp[1] * sp[1] + sp[2] * sp[2]).sqrt();
+    assert!((3.0..3.1).contains(&total), "{sp:?}");
+}
+
+#[test]
+fn slant_range_without_station_is_an_error() {
+    let t = crossings(300.0, 400.0, 800.0, (0.0, 0.0), (1000.0, 500.0));
+    let line =
+        serde_json::json!({"times_s": t, "slant_range_m": 4.0e5, "radial_velocity_mps": 1.0})
+            .to_string();
+    let (ok, lines) = run(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
+    assert!(!ok);
+    assert!(
+        lines[0]["error"].as_str().unwrap().contains("station"),
+        "{}",
+        lines[0]
+    );
+}

@@ -346,4 +346,24 @@ mod tests {
         s[2] = 0.0;
         assert!(solve_lsq(off, t, s, LsqOptions::default()).is_err());
     }
+
+    proptest::proptest! {
+        /// Exact times of random tracks (every direction, offsets that hit all three
+        /// beams, several spacings): least squares returns the truth with χ² ≈ 0.
+        #[test]
+        fn lsq_round_trip((a, b, r, tr, _x0, _y0) in crate::solve::tests::arb_case()) {
+            let off = BeamOffsets::new(a, b).unwrap();
+            let beams = Beams::new(off, r).unwrap();
+            let t = crossing_times(&beams, &tr).unwrap();
+            let dur = t.duration_s(crate::geometry::Channel::Two);
+            let sol = solve_lsq(off, t, [1e-3 * dur; 6], LsqOptions::default()).unwrap();
+            let v = tr.speed_mps();
+            let len = a.max(b).max(r);
+            proptest::prop_assert!((sol.track.velocity_mps() - tr.velocity_mps()).norm() <= 1e-8 * v);
+            proptest::prop_assert!((sol.r_m - r).abs() <= 1e-8 * r);
+            proptest::prop_assert!((sol.track.offset_m() - tr.offset_m()).abs() <= 1e-8 * len);
+            proptest::prop_assert!((sol.track.t_ca_s() - tr.t_ca_s()).abs() <= 1e-8 * len / v);
+            proptest::prop_assert!(sol.chi2 < 1e-6, "chi2 {}", sol.chi2);
+        }
+    }
 }

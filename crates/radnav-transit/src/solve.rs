@@ -242,7 +242,7 @@ pub fn check_closure(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::geometry::{crossing_times, Beams};
     use approx::assert_relative_eq;
@@ -367,7 +367,7 @@ mod tests {
 
     /// A random track that hits all three beams: direction anywhere on the circle,
     /// offset within the band where every circle is crossed with some margin.
-    fn arb_case() -> impl Strategy<Value = (f64, f64, f64, Track, f64, f64)> {
+    pub(crate) fn arb_case() -> impl Strategy<Value = (f64, f64, f64, Track, f64, f64)> {
         (
             1.0f64..2000.0,
             0.2f64..5.0,
