@@ -320,8 +320,11 @@ impl CrossingTimes {
     /// Times `[t_A, t_B, t_C, t_D, t_E, t_F]`, s. Errors on a non-finite time or a channel
     /// whose exit precedes its entry (a zero duration — a tangent track — is accepted).
     pub fn new(times_s: [f64; 6]) -> Result<Self, TransitError> {
-        for (i, &t) in times_s.iter().enumerate() {
-            finite(&format!("crossing time t_{}", letter(i)), t)?;
+        if let Some((i, &t)) = times_s.iter().enumerate().find(|(_, t)| !t.is_finite()) {
+            return Err(TransitError::NonFinite {
+                what: format!("crossing time t_{}", letter(i)),
+                value: t,
+            });
         }
         for ch in Channel::ALL {
             let (e, x) = (times_s[2 * ch.index()], times_s[2 * ch.index() + 1]);

@@ -12,6 +12,21 @@
 //! - [`topocentric`]: site and radio axis → ENU position/velocity, az/el, ECEF (SPEC B.3);
 //! - [`errors`]: Jacobian error propagation and the straight-line error E_t (SPEC B.4);
 //!
+//! # Conventions
+//! - Picture plane (SPEC B.1): OX horizontal toward increasing azimuth, OY toward
+//!   increasing elevation; channel centres 1 (b, a), 2 (b, −a), 3 (−b, −a); times
+//!   `[t_A, t_B, t_C, t_D, t_E, t_F]` are the entry/exit of channels 1, 2, 3. Picture-plane
+//!   quantities are [`geometry::PlaneVector`]s; station quantities are
+//!   [`topocentric::EnuVector`] / [`topocentric::EcefVector`]: the frames do not mix.
+//! - A [`geometry::Track`] is stored as its velocity (l, m), its signed offset p from the
+//!   origin (positive with the origin to the left of travel) and the time of closest
+//!   approach; any point (X0, Y0) of it and the time t0 it is passed follow.
+//! - Six times determine (l, m) with sign (the time order fixes the direction of travel),
+//!   the offset with sign (no mirror track gives the same times), R and the clock time of
+//!   every point, with one redundant combination (see [`solve`]); not the motion along the
+//!   radio axis (that needs the radial velocity) nor the slant range.
+//! - Bad input is an `Err(`[`TransitError`]`)` naming what failed, never a panic.
+//!
 //! ```
 //! use radnav_transit::geometry::{crossing_times, BeamOffsets, Beams, PlaneVector, Track};
 //! use radnav_transit::solve::closed_form;
