@@ -1,4 +1,52 @@
 //! # radnav-transit — Part B: the three-beam transit radar
 //!
-//! Geometry of the picture plane, the track solution from beam-crossing times, the echo
-//! model and the crossing-time estimators (SPEC B.1–B.7). Being built; see the issues.
+//! A ground radar has three fixed, partly overlapping receive beams; an object crossing
+//! them leaves one echo pulse per channel. From the six pulse edges t_A … t_F this crate
+//! solves the object's straight track in the picture plane, its velocity and the beams'
+//! cross-section radius, and carries the result to the station's frame (SPEC B.1–B.4):
+//!
+//! - [`geometry`]: picture plane, beam offsets and radius, channels, tracks, and the
+//!   forward model (crossing times of a track and their Jacobian) (SPEC B.1);
+//! - [`solve`]: the corrected closed form, V_f, μ, γ (SPEC B.2);
+//! - [`lsq`]: weighted Gauss–Newton on all six times, covariance and χ² (SPEC B.2);
+//! - [`topocentric`]: site and radio axis → ENU position/velocity, az/el, ECEF (SPEC B.3);
+//! - [`errors`]: Jacobian error propagation and the straight-line error E_t (SPEC B.4);
+//!
+//! # Conventions
+//! - Picture plane (SPEC B.1): OX horizontal toward increasing azimuth, OY toward
+//!   increasing elevation; channel centres 1 (b, a), 2 (b, −a), 3 (−b, −a); times
+//!   `[t_A, t_B, t_C, t_D, t_E, t_F]` are the entry/exit of channels 1, 2, 3. Picture-plane
+//!   quantities are [`geometry::PlaneVector`]s; station quantities are
+//!   [`topocentric::EnuVector`] / [`topocentric::EcefVector`]: the frames do not mix.
+//! - A [`geometry::Track`] is stored as its velocity (l, m), its signed offset p from the
+//!   origin (positive with the origin to the left of travel) and the time of closest
+//!   approach; any point (X0, Y0) of it and the time t0 it is passed follow.
+//! - Six times determine (l, m) with sign (the time order fixes the direction of travel),
+//!   the offset with sign (no mirror track gives the same times), R and the clock time of
+//!   every point, with one redundant combination (see [`solve`]); not the motion along the
+//!   radio axis (that needs the radial velocity) nor the slant range.
+//! - Bad input is an `Err(`[`TransitError`]`)` naming what failed, never a panic.
+//!
+//! ```
+//! use radnav_transit::geometry::{crossing_times, BeamOffsets, Beams, PlaneVector, Track};
+//! use radnav_transit::solve::closed_form;
+//!
+//! let offsets = BeamOffsets::new(300.0, 400.0).unwrap();
+//! let beams = Beams::new(offsets, 800.0).unwrap();
+//! // A track along OX through the origin at 1000 m/s.
+//! let truth = Track::through(PlaneVector::new(0.0, 0.0), 0.0, PlaneVector::new(1000.0, 0.0)).unwrap();
+//! let times = crossing_times(&beams, &truth).unwrap();
+//! let sol = closed_form(offsets, times, 0.0, 0.0).unwrap();
+//! assert!((sol.l_mps() - 1000.0).abs() < 1e-9 && sol.m_mps().abs() < 1e-9);
+//! assert!((sol.r_m - 800.0).abs() < 1e-9);
+//! ```
+
+pub mod error;
+pub mod errors;
+pub mod geometry;
+pub mod linalg;
+pub mod lsq;
+pub mod solve;
+pub mod topocentric;
+
+pub use error::TransitError;
