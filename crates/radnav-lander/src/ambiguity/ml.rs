@@ -32,7 +32,22 @@
 //! σ_rel = [`MlResolver::with_relative_sigma`] (default 0.01, the SPEC's noise); the cost
 //! then carries the Gaussian normalisation 2·N·ln σ, since σ differs between candidates.
 //! Under this model a candidate near 0 m cannot pose as one near D̃ (the lcm alias),
-//! which a fixed σ cannot tell apart near the bound.
+//! which a fixed σ cannot tell apart near the bound. The model's limit: residue noise
+//! with a large absolute part at short range (10 m at 30 m) breaks it and can fix the
+//! lcm alias; pass `sigmas_m` whenever the noise is not relative.
+//!
+//! **Measured** (`integrity_report`, 1e6 epochs per row, D uniform on [0, 7300] m,
+//! σ_i = σ_rel·D, seed triple, default failure rate 0.005):
+//!
+//! | noise, prior            | no sigmas given: fixed, wrong | sigmas given: fixed, wrong |
+//! |-------------------------|-------------------------------|----------------------------|
+//! | 1 %, none               | 99.998 %, 1                   | 98.37 %, 0                 |
+//! | 2 %, none               | 99.09 %, 37                   | 94.17 %, 83                |
+//! | 3 %, σ_pred = 20 m      | 99.912 %, 1                   | 99.914 %, 2                |
+//! | 3 %, σ_pred = 50 m      | 99.888 %, 3                   | 99.891 %, 3                |
+//!
+//! With fixed sigmas the ranges within ~200 m of D̃ cannot be told from their alias
+//! near 0 m without a prior (hence 98.4 % at 1 %).
 
 use super::{
     check_half_wavelengths, check_observation, AmbiguityError, Observation, Resolution, Resolver,
@@ -687,9 +702,10 @@ mod tests {
         assert!(f >= 0.999, "fixed {f}");
     }
 
-    /// At 2 % the rare wrong fixes (about 1e-5 per epoch measured) are epochs whose
-    /// noisy range lies beyond the lcm (≈ 7314 m): the residues then alias to a short
-    /// range that fits them better. The bound asserted is the measured rate's order.
+    /// At 2 % the rare wrong fixes (37 per 1e6 epochs measured) are Gaussian tails where
+    /// a candidate one step (1, 1, 1) lower, or the lcm alias of a range pushed past
+    /// ≈ 7314 m, fits the residues better than the truth. The bound asserted is the
+    /// measured rate's order (expected 0.7 in 20 000).
     #[test]
     fn integrity_at_two_percent_without_prior() {
         let (f, w) = integrity_mc(0.02, None, false, 20_000, 2);

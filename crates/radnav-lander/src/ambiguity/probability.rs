@@ -48,10 +48,12 @@ fn check_sigma(s: f64, what: &'static str) -> Result<(), AmbiguityError> {
 /// P_s = 2Φ(M/(2√(σ1² + σ2²))) − 1 for common step `step_m` and residue sigmas (m).
 ///
 /// ```
-/// use radnav_lander::ambiguity::probability::pair_success_probability;
+/// use radnav_lander::ambiguity::probability::{pair_failure_probability, pair_success_probability};
 /// // (f1, f2): M = 609.5 m; σ_rel = 1 % at 4000 m on both residues.
+/// let f = pair_failure_probability(609.5, 40.0, 40.0).unwrap();
+/// assert!((f / 7.153_601_392_112_772e-8 - 1.0).abs() < 1e-12); // mpmath
 /// let p = pair_success_probability(609.5, 40.0, 40.0).unwrap();
-/// assert!(p > 1.0 - 1e-12);
+/// assert!((p - (1.0 - f)).abs() < 1e-16);
 /// ```
 pub fn pair_success_probability(
     step_m: f64,
