@@ -141,9 +141,16 @@ impl Ratios {
     }
 
     /// Find small-integer ratios of `l_m` covering `max_range_m` (see the module docs):
-    /// among Γ_1 = 1..=[`MAX_RATIO`], the one with the largest τ − μ.
+    /// among Γ_1 = 1..=[`MAX_RATIO`] with μ < τ/2, the one with the largest τ − μ whose
+    /// unambiguous range lcm·M reaches `max_range_m`; when none reaches it, the one with
+    /// the largest lcm·M among exact ratios (μ ≈ 0; the answers are then modulo that lcm,
+    /// see [`Ratios::lcm_m`]); otherwise an error.
     pub fn find(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
         let mut best: Option<Ratios> = None;
+        // When no ratios cover D̃ but the moduli are exact integer multiples of a step
+        // (μ ≈ 0), their lcm is the unambiguous range no method can exceed: use the widest
+        // such ratios; results are then modulo that lcm.
+        let mut widest: Option<Ratios> = None;
         for g1 in 1..=MAX_RATIO {
             let m = l_m[0] / g1 as f64;
             let gamma: Vec<i64> = l_m.iter().map(|&l| (l / m).round() as i64).collect();
@@ -153,7 +160,17 @@ impl Ratios {
             let Ok(r) = Self::from_gamma(l_m, &gamma) else {
                 continue;
             };
-            if r.lcm_m < max_range_m || r.mismatch_m >= r.tau_m / 2.0 {
+            if r.mismatch_m >= r.tau_m / 2.0 {
+                continue;
+            }
+            if r.lcm_m < max_range_m {
+                if r.mismatch_m <= 1e-9 * r.tau_m
+                    && widest
+                        .as_ref()
+                        .map_or(true, |w| r.lcm_m > w.lcm_m * (1.0 + 1e-9))
+                {
+                    widest = Some(r);
+                }
                 continue;
             }
             if best
@@ -163,13 +180,14 @@ impl Ratios {
                 best = Some(r);
             }
         }
-        best.ok_or_else(|| AmbiguityError::InvalidParameter {
-            param: "half_wavelengths_m",
-            reason: format!(
-                "no integer ratios (first ≤ {MAX_RATIO}) with an unambiguous range ≥ {max_range_m} m \
-                 and a mismatch below half the robustness bound were found for {l_m:?}"
-            ),
-        })
+        best.or(widest)
+            .ok_or_else(|| AmbiguityError::InvalidParameter {
+                param: "half_wavelengths_m",
+                reason: format!(
+                    "no integer ratios (first ≤ {MAX_RATIO}) with a mismatch below half the \
+                 robustness bound were found for {l_m:?}"
+                ),
+            })
     }
 }
 
@@ -537,6 +555,9 @@ mod tests {
             (vec![2438.0, 1829.0], vec![4, 3]),
             (vec![1829.0, 1463.0], vec![5, 4]),
             (vec![1463.0, 2438.0], vec![3, 5]),
+            // exact ratios whose lcm (2000 m) is below D̃: the widest ratios
+            (vec![500.0, 400.0], vec![5, 4]),
+            (vec![700.0, 500.0, 300.0], vec![7, 5, 3]),
             (exact[..2].to_vec(), vec![4, 3]),
         ] {
             let r = Ratios::find(&l, 7300.0).unwrap();
