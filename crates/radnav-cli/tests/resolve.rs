@@ -210,13 +210,26 @@ fn crt_exact_ratios_below_the_default_bound_and_k_with_space() {
     // is modulo the lcm.
     let (ok, out) = run(
         &["--method", "crt", "--half-wavelengths-m", "500,400"],
-        &format!("{{\"residues_m\": [{}]}}\n", residues(1234.0, &[500.0, 400.0])),
+        &format!(
+            "{{\"residues_m\": [{}]}}\n",
+            residues(1234.0, &[500.0, 400.0])
+        ),
     );
     assert!(ok);
     assert!((out[0]["range_m"].as_f64().unwrap() - 1234.0).abs() < 1e-9);
     let (ok, out) = run(
-        &["--method", "seed", "--k", "-1", "--half-wavelengths-m", "2438,1829"],
-        &format!("{{\"residues_m\": [{}]}}\n", residues(3000.0, &[2438.0, 1829.0])),
+        &[
+            "--method",
+            "seed",
+            "--k",
+            "-1",
+            "--half-wavelengths-m",
+            "2438,1829",
+        ],
+        &format!(
+            "{{\"residues_m\": [{}]}}\n",
+            residues(3000.0, &[2438.0, 1829.0])
+        ),
     );
     assert!(ok);
     assert!((out[0]["range_m"].as_f64().unwrap() - 3000.0).abs() < 1e-9);

@@ -29,7 +29,8 @@
 //! **Residue sigmas.** When the observation gives `sigmas_m` they are used as they are.
 //! Otherwise the relative noise model of SPEC A.3 is assumed: σ_i = σ_rel·max(D̄, D_min)
 //! for every frequency, D̄ the candidate's mean range (clipped to [0, D̃]) and
-//! σ_rel = [`MlResolver::with_relative_sigma`] (default 0.01, the SPEC's noise); the cost
+//! σ_rel = [`MlResolver::with_relative_sigma`] (default 0.02, twice the SPEC's nominal
+//! noise, see below); the cost
 //! then carries the Gaussian normalisation 2·N·ln σ, since σ differs between candidates.
 //! Under this model a candidate near 0 m cannot pose as one near D̃ (the lcm alias),
 //! which a fixed σ cannot tell apart near the bound. The model's limit: residue noise
@@ -37,15 +38,20 @@
 //! lcm alias; pass `sigmas_m` whenever the noise is not relative.
 //!
 //! **Measured** (`integrity_report`, 1e6 epochs per row, D uniform on [0, 7300] m,
-//! σ_i = σ_rel·D, seed triple, default failure rate 0.005):
+//! σ_i = σ_rel·D, seed triple, default failure rate 0.005; "fixed, wrong" = fraction of
+//! epochs fixed, and wrong fixes per 1e6):
 //!
-//! | noise, prior            | no sigmas given: fixed, wrong | sigmas given: fixed, wrong |
-//! |-------------------------|-------------------------------|----------------------------|
-//! | 1 %, none               | 99.998 %, 1                   | 98.37 %, 0                 |
-//! | 2 %, none               | 99.09 %, 37                   | 94.17 %, 83                |
-//! | 3 %, σ_pred = 20 m      | 99.912 %, 1                   | 99.914 %, 2                |
-//! | 3 %, σ_pred = 50 m      | 99.888 %, 3                   | 99.891 %, 3                |
+//! | noise, prior        | no sigmas, σ_rel known | no sigmas, default 0.02 | sigmas given  |
+//! |---------------------|------------------------|-------------------------|---------------|
+//! | 1 %, none           | 99.998 %, 1            | 99.998 %, 6             | 98.37 %, 0    |
+//! | 2 %, none           | 99.09 %, 37            | 99.09 %, 37             | 94.17 %, 83   |
+//! | 3 %, σ_pred = 20 m  | 99.912 %, 1            | 99.980 %, 17            | 99.914 %, 2   |
+//! | 3 %, σ_pred = 50 m  | 99.888 %, 3            | 99.972 %, 27            | 99.891 %, 3   |
 //!
+//! So the "never fixed wrong" holds only to these rates (1e-6 … 8e-5 per
+//! epoch), and "≥ 99.9 % fixed at 3 % with a prior" only just (or not, at σ_pred = 50 m)
+//! when the sigmas are calibrated. With the SPEC's nominal 0.01 assumed and 2 % noise
+//! the CLI measured 13 wrong fixes in 20 000 epochs, hence the default of 0.02.
 //! With fixed sigmas the ranges within ~200 m of D̃ cannot be told from their alias
 //! near 0 m without a prior (hence 98.4 % at 1 %).
 
@@ -59,8 +65,10 @@ pub const MAX_ML_CANDIDATES: usize = 4096;
 
 /// The default failure rate of the integrity test.
 pub const DEFAULT_FAILURE_RATE: f64 = 0.005;
-/// The default relative sigma when the observation gives none (SPEC A.3, σ_rel = 0.01).
-pub const DEFAULT_SIGMA_REL: f64 = 0.01;
+/// The default relative sigma when the observation gives none: twice the SPEC's nominal
+/// σ_rel = 0.01 (A.3), so that the integrity test stays conservative when the noise is
+/// larger than nominal (see the module docs for the measured effect).
+pub const DEFAULT_SIGMA_REL: f64 = 0.02;
 /// The default lower bound on the range used for relative sigmas, m.
 pub const DEFAULT_MIN_SIGMA_RANGE_M: f64 = 50.0;
 
@@ -637,9 +645,15 @@ mod tests {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(DEFAULT_FAILURE_RATE);
+        // The relative sigma the resolver assumes: the true one, or (ML_ASSUMED=default)
+        // the default, as a CLI user who passes no sigmas gets.
+        let assumed = match std::env::var("ML_ASSUMED").as_deref() {
+            Ok("default") => DEFAULT_SIGMA_REL,
+            _ => rel,
+        };
         let r = MlResolver::new(&L3, 7300.0)
             .unwrap()
-            .with_relative_sigma(rel, DEFAULT_MIN_SIGMA_RANGE_M)
+            .with_relative_sigma(assumed, DEFAULT_MIN_SIGMA_RANGE_M)
             .unwrap()
             .with_failure_rate(pf)
             .unwrap();
