@@ -101,7 +101,7 @@ fn kalman(args: KalmanArgs) -> anyhow::Result<ExitCode> {
             innovation: inn.z[0],
             innovation_var: inn.s[(0, 0)],
             nis: inn.nis,
-            log_likelihood: inn.log_likelihood,
+            log_likelihood: inn.log_likelihood(),
             gain,
             step: kf.steps(),
         })

@@ -153,11 +153,12 @@ impl<const N: usize, const M: usize, const K: usize> Imm<N, M, K> {
                     step: Some(step),
                 });
             }
-            let (x, p, inn) = update_raw(&model, &xp, &pp, y, step)?;
-            new[j].set_estimate(x, p);
+            let u = update_raw(&model, &xp, &pp, y, step)?;
+            let inn = u.innovation;
+            new[j].set_estimate(u.x, u.p);
             new[j].bump_steps();
             ln_w[j] = if cbar[j] > 0.0 {
-                cbar[j].ln() + inn.log_likelihood
+                cbar[j].ln() + inn.log_likelihood()
             } else {
                 f64::NEG_INFINITY
             };

@@ -136,30 +136,69 @@ pub fn constant_velocity(h_s: f64, q: f64, r: f64) -> Result<LinearModel<2, 1>> 
     LinearModel::new(phi, hm, qm, rm)
 }
 
-/// What one update reports about the measurement it absorbed.
+/// What one update reports about the measurement it absorbed. The log-likelihood and
+/// ln det P_z are methods (computed on demand: a logarithm costs as much as the rest of a
+/// 2-state step, and Wald's test needs only one per sample for both filters).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Innovation<const M: usize> {
     /// z = y − H x(i|i−1).
     pub z: SVector<f64, M>,
     /// P_z = H P(i|i−1) Hᵀ + R.
     pub s: SMatrix<f64, M, M>,
-    /// ln det P_z.
-    pub ln_det_s: f64,
+    /// det P_z (> 0).
+    pub det_s: f64,
     /// Normalised innovation squared zᵀ P_z⁻¹ z (χ² with M degrees of freedom when the
     /// model is right).
     pub nis: f64,
+}
+
+impl<const M: usize> Innovation<M> {
+    /// ln det P_z.
+    #[inline]
+    pub fn ln_det_s(&self) -> f64 {
+        self.det_s.ln()
+    }
     /// ln N(z; 0, P_z) = −½ (NIS + ln det P_z + M ln 2π).
-    pub log_likelihood: f64,
+    #[inline]
+    pub fn log_likelihood(&self) -> f64 {
+        -0.5 * (self.nis + self.ln_det_s() + M as f64 * LN_2PI)
+    }
 }
 
 /// A Kalman filter over a [`LinearModel`], holding the current estimate x and its
 /// covariance P. Cheap to copy (all stack matrices).
+///
+/// **Steady state.** The covariance recursion P(i−1|i−1) → P(i|i) does not depend on the
+/// data. With a scalar measurement, when one [`step`](Self::step) returns exactly (bit for
+/// bit) the covariance it started from, every later step would recompute the same
+/// P(i|i−1), P_z and K; the filter then keeps them and updates only the state. The results
+/// are identical to the full computation (the test `steady_state_shortcut_is_exact`
+/// compares them bit for bit); it only saves time on long channels.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KalmanFilter<const N: usize, const M: usize> {
     model: LinearModel<N, M>,
     x: SVector<f64, N>,
     p: SMatrix<f64, N, N>,
     steps: u64,
+    steady: Option<Steady<N, M>>,
+    shortcut: bool,
+}
+
+/// The mutable part of a [`KalmanFilter`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Snapshot<const N: usize, const M: usize> {
+    x: SVector<f64, N>,
+    p: SMatrix<f64, N, N>,
+    steps: u64,
+    steady: Option<Steady<N, M>>,
+}
+
+/// The cached covariance-side quantities of a converged filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Steady<const N: usize, const M: usize> {
+    k: SMatrix<f64, N, M>,
+    s: SMatrix<f64, M, M>,
+    inv_s: f64,
 }
 
 impl<const N: usize, const M: usize> KalmanFilter<N, M> {
@@ -184,6 +223,8 @@ impl<const N: usize, const M: usize> KalmanFilter<N, M> {
             x: x0,
             p: p0,
             steps: 0,
+            steady: None,
+            shortcut: true,
         })
     }
 
@@ -203,12 +244,46 @@ impl<const N: usize, const M: usize> KalmanFilter<N, M> {
     pub fn steps(&self) -> u64 {
         self.steps
     }
+    /// Whether the covariance has reached its floating-point fixed point (see the type's
+    /// docs), so steps update only the state.
+    pub fn is_steady(&self) -> bool {
+        self.steady.is_some()
+    }
+
+    /// Turn the steady-state shortcut off (every step recomputes the covariance; the
+    /// results are the same, only slower). For benchmarks and tests.
+    pub fn without_steady_shortcut(mut self) -> Self {
+        self.shortcut = false;
+        self.steady = None;
+        self
+    }
 
     /// Replace the estimate (used by the IMM mixing step). `p` is trusted to be symmetric
     /// positive definite; the next step checks it.
     pub(crate) fn set_estimate(&mut self, x: SVector<f64, N>, p: SMatrix<f64, N, N>) {
         self.x = x;
         self.p = p;
+        self.steady = None;
+    }
+
+    /// The mutable part of the filter, to undo a step (the dual filter's transactions).
+    #[inline]
+    pub(crate) fn snapshot(&self) -> Snapshot<N, M> {
+        Snapshot {
+            x: self.x,
+            p: self.p,
+            steps: self.steps,
+            steady: self.steady,
+        }
+    }
+
+    /// Go back to a [`snapshot`](Self::snapshot).
+    #[inline]
+    pub(crate) fn restore(&mut self, s: Snapshot<N, M>) {
+        self.x = s.x;
+        self.p = s.p;
+        self.steps = s.steps;
+        self.steady = s.steady;
     }
 
     /// Count one more update (used when a step was computed outside the filter).
@@ -228,22 +303,38 @@ impl<const N: usize, const M: usize> KalmanFilter<N, M> {
         }
         self.x = x;
         self.p = p;
+        self.steady = None;
         Ok(())
     }
 
     /// Measurement update with `y` (Joseph form). Fails, leaving the filter unchanged, on a
     /// non-finite measurement or when P_z or the updated covariance is not positive definite.
     pub fn update(&mut self, y: &SVector<f64, M>) -> Result<Innovation<M>> {
-        let (x, p, inn) = update_raw(&self.model, &self.x, &self.p, y, self.steps)?;
-        self.x = x;
-        self.p = p;
+        let u = update_raw(&self.model, &self.x, &self.p, y, self.steps)?;
+        self.x = u.x;
+        self.p = u.p;
         self.steps += 1;
-        Ok(inn)
+        self.steady = None;
+        Ok(u.innovation)
     }
 
     /// One full step: [`predict`](Self::predict) then [`update`](Self::update). On error the
     /// filter is left as it was before the step (the prediction is not kept either).
+    #[inline(always)]
     pub fn step(&mut self, y: &SVector<f64, M>) -> Result<Innovation<M>> {
+        if let Some(st) = self.steady {
+            check_measurement(y, self.steps)?;
+            let xp = predict_state(&self.model, &self.x);
+            let (x, z, nis) = state_update(&self.model, &xp, y, &st.k, st.inv_s);
+            self.x = x;
+            self.steps += 1;
+            return Ok(Innovation {
+                z,
+                s: st.s,
+                det_s: st.s[(0, 0)],
+                nis,
+            });
+        }
         let (xp, pp) = predict_raw(&self.model, &self.x, &self.p);
         if !is_positive_definite(&pp) {
             return Err(EstimationError::NotPositiveDefinite {
@@ -251,18 +342,44 @@ impl<const N: usize, const M: usize> KalmanFilter<N, M> {
                 step: Some(self.steps),
             });
         }
-        let (x, p, inn) = update_raw(&self.model, &xp, &pp, y, self.steps)?;
-        self.x = x;
-        self.p = p;
+        let u = update_raw(&self.model, &xp, &pp, y, self.steps)?;
+        if M == 1 && self.shortcut && u.p == self.p {
+            self.steady = Some(Steady {
+                k: u.k,
+                s: u.innovation.s,
+                inv_s: u.inv_s,
+            });
+        }
+        self.x = u.x;
+        self.p = u.p;
         self.steps += 1;
-        Ok(inn)
+        Ok(u.innovation)
     }
 }
 
 impl<const N: usize> KalmanFilter<N, 1> {
     /// [`step`](Self::step) with a scalar measurement.
+    #[inline]
     pub fn step_scalar(&mut self, y: f64) -> Result<Innovation<1>> {
         self.step(&SVector::<f64, 1>::new(y))
+    }
+}
+
+/// Φ x (written out for two states; one formula shared by every path so that results
+/// agree bit for bit).
+#[inline]
+fn predict_state<const N: usize, const M: usize>(
+    model: &LinearModel<N, M>,
+    x: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    if N == 2 {
+        let f = &model.phi;
+        let mut xp = *x;
+        xp[0] = f[(0, 0)] * x[0] + f[(0, 1)] * x[1];
+        xp[1] = f[(1, 0)] * x[0] + f[(1, 1)] * x[1];
+        xp
+    } else {
+        model.phi * x
     }
 }
 
@@ -273,9 +390,78 @@ pub(crate) fn predict_raw<const N: usize, const M: usize>(
     x: &SVector<f64, N>,
     p: &SMatrix<f64, N, N>,
 ) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
-    let xp = model.phi * x;
+    let xp = predict_state(model, x);
+    if N == 2 {
+        // Φ P Φᵀ + Q written out for two states (the SPEC B.6 hot path); same algebra as
+        // the generic line below.
+        let f = &model.phi;
+        let (f00, f01, f10, f11) = (f[(0, 0)], f[(0, 1)], f[(1, 0)], f[(1, 1)]);
+        let (a, b, c) = (p[(0, 0)], p[(1, 0)], p[(1, 1)]);
+        // G = Φ P
+        let (g00, g01, g10, g11) = (
+            f00 * a + f01 * b,
+            f00 * b + f01 * c,
+            f10 * a + f11 * b,
+            f10 * b + f11 * c,
+        );
+        let q = &model.q;
+        let mut pp = *p;
+        pp[(0, 0)] = g00 * f00 + g01 * f01 + q[(0, 0)];
+        let off = 0.5 * ((g00 * f10 + g01 * f11 + q[(0, 1)]) + (g10 * f00 + g11 * f01 + q[(1, 0)]));
+        pp[(0, 1)] = off;
+        pp[(1, 0)] = off;
+        pp[(1, 1)] = g10 * f10 + g11 * f11 + q[(1, 1)];
+        return (xp, pp);
+    }
     let pp = model.phi * p * model.phi.transpose() + model.q;
     (xp, symmetrise(pp))
+}
+
+/// The result of a measurement update.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Updated<const N: usize, const M: usize> {
+    pub x: SVector<f64, N>,
+    pub p: SMatrix<f64, N, N>,
+    pub k: SMatrix<f64, N, M>,
+    /// 1/P_z when M = 1 (unused otherwise).
+    pub inv_s: f64,
+    pub innovation: Innovation<M>,
+}
+
+#[inline]
+fn check_measurement<const M: usize>(y: &SVector<f64, M>, step: u64) -> Result<()> {
+    match y.iter().find(|v| !v.is_finite()) {
+        Some(&bad) => Err(EstimationError::NonFinite {
+            what: "measurement",
+            value: bad,
+            step: Some(step),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The state half of a scalar-measurement update: z = y − H x(i|i−1), x = x(i|i−1) + K z,
+/// NIS = z²/P_z. Shared by the full and the steady paths.
+#[inline]
+fn state_update<const N: usize, const M: usize>(
+    model: &LinearModel<N, M>,
+    xp: &SVector<f64, N>,
+    y: &SVector<f64, M>,
+    k: &SMatrix<f64, N, M>,
+    inv_s: f64,
+) -> (SVector<f64, N>, SVector<f64, M>, f64) {
+    let mut hx = 0.0;
+    for j in 0..N {
+        hx += model.h[(0, j)] * xp[j];
+    }
+    let z = y[0] - hx;
+    let mut x = *xp;
+    for j in 0..N {
+        x[j] += k[(j, 0)] * z;
+    }
+    let mut zv = SVector::<f64, M>::zeros();
+    zv[0] = z;
+    (x, zv, z * z * inv_s)
 }
 
 /// The measurement update (Joseph form) of a predicted estimate; pure.
@@ -286,13 +472,10 @@ pub(crate) fn update_raw<const N: usize, const M: usize>(
     pp: &SMatrix<f64, N, N>,
     y: &SVector<f64, M>,
     step: u64,
-) -> Result<(SVector<f64, N>, SMatrix<f64, N, N>, Innovation<M>)> {
-    if let Some(&bad) = y.iter().find(|v| !v.is_finite()) {
-        return Err(EstimationError::NonFinite {
-            what: "measurement",
-            value: bad,
-            step: Some(step),
-        });
+) -> Result<Updated<N, M>> {
+    check_measurement(y, step)?;
+    if M == 1 {
+        return update_scalar(model, xp, pp, y, step);
     }
     let z = y - model.h * xp;
     let pht = pp * model.h.transpose(); // N×M
@@ -308,34 +491,117 @@ pub(crate) fn update_raw<const N: usize, const M: usize>(
     };
     // Kᵀ = P_z⁻¹ (P Hᵀ)ᵀ, since P_z is symmetric.
     let k = chol.solve(&pht.transpose()).transpose(); // N×M
-    let x = xp + k * z;
-    let ikh = SMatrix::<f64, N, N>::identity() - k * model.h;
-    let p = symmetrise(ikh * pp * ikh.transpose() + k * model.r * k.transpose());
-    if !is_positive_definite(&p) {
-        return Err(EstimationError::NotPositiveDefinite {
-            what: "updated covariance",
-            step: Some(step),
-        });
-    }
     let nis = z.dot(&chol.solve(&z));
     let l = chol.l_dirty();
     let mut diag_prod = 1.0;
     for i in 0..M {
         diag_prod *= l[(i, i)];
     }
-    let ln_det_s = 2.0 * diag_prod.ln();
-    let log_likelihood = -0.5 * (nis + ln_det_s + M as f64 * LN_2PI);
-    Ok((
+    let x = xp + k * z;
+    let p = joseph(model, pp, &pht, &k);
+    if !is_positive_definite(&p) {
+        return Err(EstimationError::NotPositiveDefinite {
+            what: "updated covariance",
+            step: Some(step),
+        });
+    }
+    Ok(Updated {
         x,
         p,
-        Innovation {
+        k,
+        inv_s: f64::NAN,
+        innovation: Innovation {
             z,
             s,
-            ln_det_s,
+            det_s: diag_prod * diag_prod,
             nis,
-            log_likelihood,
         },
-    ))
+    })
+}
+
+/// Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, evaluated as A (I − KH)ᵀ + K R Kᵀ with
+/// A = (I − KH) P = P − K (P Hᵀ)ᵀ, i.e. A − (A Hᵀ) Kᵀ + K (R Kᵀ): the same expression,
+/// fewer multiplications. Symmetrised.
+#[inline]
+fn joseph<const N: usize, const M: usize>(
+    model: &LinearModel<N, M>,
+    pp: &SMatrix<f64, N, N>,
+    pht: &SMatrix<f64, N, M>,
+    k: &SMatrix<f64, N, M>,
+) -> SMatrix<f64, N, N> {
+    if N == 2 && M == 1 {
+        // Written out for two states and one measurement.
+        let (h0, h1, r) = (model.h[(0, 0)], model.h[(0, 1)], model.r[(0, 0)]);
+        let (a, b, c) = (pp[(0, 0)], pp[(1, 0)], pp[(1, 1)]);
+        let (u0, u1) = (pht[(0, 0)], pht[(1, 0)]);
+        let (k0, k1) = (k[(0, 0)], k[(1, 0)]);
+        let (a00, a01, a10, a11) = (a - k0 * u0, b - k0 * u1, b - k1 * u0, c - k1 * u1);
+        let (w0, w1) = (a00 * h0 + a01 * h1, a10 * h0 + a11 * h1);
+        let mut p = *pp;
+        p[(0, 0)] = a00 - w0 * k0 + k0 * (r * k0);
+        let off = 0.5 * ((a01 - w0 * k1 + k0 * (r * k1)) + (a10 - w1 * k0 + k1 * (r * k0)));
+        p[(0, 1)] = off;
+        p[(1, 0)] = off;
+        p[(1, 1)] = a11 - w1 * k1 + k1 * (r * k1);
+        return p;
+    }
+    let a = pp - k * pht.transpose();
+    symmetrise(a - (a * model.h.transpose()) * k.transpose() + k * (model.r * k.transpose()))
+}
+
+/// [`update_raw`] for a scalar measurement: no factorisation, one reciprocal of P_z.
+#[inline]
+fn update_scalar<const N: usize, const M: usize>(
+    model: &LinearModel<N, M>,
+    xp: &SVector<f64, N>,
+    pp: &SMatrix<f64, N, N>,
+    y: &SVector<f64, M>,
+    step: u64,
+) -> Result<Updated<N, M>> {
+    let mut pht = SMatrix::<f64, N, M>::zeros(); // P Hᵀ
+    let mut s00 = model.r[(0, 0)];
+    for i in 0..N {
+        let mut u = 0.0;
+        for j in 0..N {
+            u += pp[(i, j)] * model.h[(0, j)];
+        }
+        pht[(i, 0)] = u;
+    }
+    let mut hu = 0.0;
+    for i in 0..N {
+        hu += model.h[(0, i)] * pht[(i, 0)];
+    }
+    s00 += hu;
+    if !(s00 > 0.0 && s00.is_finite()) {
+        return Err(EstimationError::NotPositiveDefinite {
+            what: "innovation variance",
+            step: Some(step),
+        });
+    }
+    let inv_s = 1.0 / s00;
+    let k = pht * inv_s;
+    let p = joseph(model, pp, &pht, &k);
+    if !is_positive_definite(&p) {
+        return Err(EstimationError::NotPositiveDefinite {
+            what: "updated covariance",
+            step: Some(step),
+        });
+    }
+    let (x, z, nis) = state_update(model, xp, y, &k, inv_s);
+    let mut s = SMatrix::<f64, M, M>::zeros();
+    s[(0, 0)] = s00;
+    Ok(Updated {
+        x,
+        p,
+        k,
+        inv_s,
+        innovation: Innovation {
+            z,
+            s,
+            det_s: s00,
+            nis,
+        },
+    })
 }
 
 /// ½ (A + Aᵀ).
@@ -344,10 +610,24 @@ pub(crate) fn symmetrise<const N: usize>(a: SMatrix<f64, N, N>) -> SMatrix<f64, 
     (a + a.transpose()) * 0.5
 }
 
-/// Positive definiteness by an LDLᵀ factorisation without square roots: every pivot must be
-/// finite and strictly positive (Sylvester's criterion in factored form). Assumes symmetry
-/// (reads the lower triangle). No allocation.
+/// Positive definiteness by Sylvester's criterion: every leading principal minor finite and
+/// strictly positive — computed directly for N ≤ 2, through the pivots of an LDLᵀ
+/// factorisation (no square roots) above. Assumes symmetry (reads the lower triangle).
+/// No allocation.
+#[inline]
 pub fn is_positive_definite<const N: usize>(a: &SMatrix<f64, N, N>) -> bool {
+    // Small sizes: leading principal minors directly (no division; the hot path of the
+    // 2-state filters).
+    if N == 1 {
+        let a00 = a[(0, 0)];
+        return a00 > 0.0 && a00.is_finite();
+    }
+    if N == 2 {
+        let (a00, a10, a11) = (a[(0, 0)], a[(1, 0)], a[(1, 1)]);
+        let det = a00 * a11 - a10 * a10;
+        // `det.is_finite()` also rejects infinite or NaN entries.
+        return a00 > 0.0 && det > 0.0 && det.is_finite();
+    }
     let mut l = [[0.0f64; N]; N];
     let mut d = [0.0f64; N];
     for j in 0..N {

@@ -54,7 +54,8 @@ pub fn rts_smooth<const N: usize, const M: usize>(
                 step: Some(i as u64),
             });
         }
-        let (xi, pi, _) = update_raw(model, &xpi, &ppi, y, i as u64)?;
+        let u = update_raw(model, &xpi, &ppi, y, i as u64)?;
+        let (xi, pi) = (u.x, u.p);
         xp.push(xpi);
         pp.push(ppi);
         xf.push(xi);

@@ -24,7 +24,7 @@
 //! filter already in use is logged but is not a switch.
 
 use crate::error::{EstimationError, Result};
-use crate::kalman::{predict_raw, update_raw, Innovation, KalmanFilter, LinearModel};
+use crate::kalman::{Innovation, KalmanFilter, LinearModel};
 use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
 
@@ -176,10 +176,10 @@ impl WaldTest {
 }
 
 /// S(i) of SPEC B.6 from the two filters' innovations (filter 1 narrow, filter 2 wide):
-/// ½ (ln det P_z¹ − ln det P_z²) + ½ (NIS¹ − NIS²).
+/// ln √(det P_z¹ / det P_z²) + ½ (NIS¹ − NIS²) (one logarithm).
 #[inline]
 pub fn log_likelihood_ratio<const M: usize>(narrow: &Innovation<M>, wide: &Innovation<M>) -> f64 {
-    0.5 * (narrow.ln_det_s - wide.ln_det_s) + 0.5 * (narrow.nis - wide.nis)
+    0.5 * (narrow.det_s / wide.det_s).ln() + 0.5 * (narrow.nis - wide.nis)
 }
 
 /// What one step of the dual filter gives.
@@ -223,6 +223,14 @@ impl<const N: usize, const M: usize> DualFilter<N, M> {
         })
     }
 
+    /// Both filters without the steady-state shortcut (see [`KalmanFilter`]); same
+    /// results, slower. For benchmarks and tests.
+    pub fn without_steady_shortcut(mut self) -> Self {
+        self.narrow = self.narrow.without_steady_shortcut();
+        self.wide = self.wide.without_steady_shortcut();
+        self
+    }
+
     /// The narrow (filter 1) filter.
     pub fn narrow(&self) -> &KalmanFilter<N, M> {
         &self.narrow
@@ -240,21 +248,24 @@ impl<const N: usize, const M: usize> DualFilter<N, M> {
     /// error nothing changes.
     #[inline]
     pub fn step(&mut self, y: &SVector<f64, M>) -> Result<DualStep<N, M>> {
-        let step = self.narrow.steps();
-        let (n_x, n_p, n_inn) = full_step(&self.narrow, y, step)?;
-        let (w_x, w_p, w_inn) = full_step(&self.wide, y, step)?;
-        let llr = log_likelihood_ratio(&n_inn, &w_inn);
-        let mut test = self.test;
-        let decision = test.push(llr)?;
-        self.test = test;
-        self.narrow.set_estimate(n_x, n_p);
-        self.narrow.bump_steps();
-        self.wide.set_estimate(w_x, w_p);
-        self.wide.bump_steps();
+        let (n_snap, w_snap) = (self.narrow.snapshot(), self.wide.snapshot());
+        let stepped = self.narrow.step(y).and_then(|n| {
+            let w = self.wide.step(y)?;
+            let llr = log_likelihood_ratio(&n, &w);
+            Ok((n, w, llr, self.test.push(llr)?))
+        });
+        let (n_inn, w_inn, llr, decision) = match stepped {
+            Ok(v) => v,
+            Err(e) => {
+                self.narrow.restore(n_snap);
+                self.wide.restore(w_snap);
+                return Err(e);
+            }
+        };
         let choice = self.test.current();
         let x = match choice {
-            Choice::Narrow => n_x,
-            Choice::Wide => w_x,
+            Choice::Narrow => *self.narrow.state(),
+            Choice::Wide => *self.wide.state(),
         };
         Ok(DualStep {
             x,
@@ -265,21 +276,6 @@ impl<const N: usize, const M: usize> DualFilter<N, M> {
             wide: w_inn,
         })
     }
-}
-
-fn full_step<const N: usize, const M: usize>(
-    f: &KalmanFilter<N, M>,
-    y: &SVector<f64, M>,
-    step: u64,
-) -> Result<(SVector<f64, N>, SMatrix<f64, N, N>, Innovation<M>)> {
-    let (xp, pp) = predict_raw(f.model(), f.state(), f.covariance());
-    if !crate::kalman::is_positive_definite(&pp) {
-        return Err(EstimationError::NotPositiveDefinite {
-            what: "predicted covariance",
-            step: Some(step),
-        });
-    }
-    update_raw(f.model(), &xp, &pp, y, step)
 }
 
 /// A whole channel through the dual filter: every sample's three estimates, the choice,

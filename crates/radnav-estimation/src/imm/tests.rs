@@ -87,7 +87,7 @@ fn identical_models_reduce_to_one_filter() {
         assert_relative_eq!(st.x, *kf.state(), epsilon = 1e-12);
         assert_relative_eq!(st.p, *kf.covariance(), epsilon = 1e-12);
         assert_relative_eq!(st.mu, mu, epsilon = 1e-12);
-        assert_relative_eq!(st.log_likelihood, inn.log_likelihood, epsilon = 1e-12);
+        assert_relative_eq!(st.log_likelihood, inn.log_likelihood(), epsilon = 1e-12);
     }
 }
 

@@ -27,9 +27,9 @@ fn scalar_step_by_hand() {
     assert_relative_eq!(kf.state()[0], 3.0 / 7.0, epsilon = 1e-15);
     assert_relative_eq!(kf.covariance()[(0, 0)], 6.0 / 7.0, epsilon = 1e-15);
     assert_relative_eq!(inn.nis, 1.0 / 3.5, epsilon = 1e-15);
-    assert_relative_eq!(inn.ln_det_s, 3.5f64.ln(), epsilon = 1e-15);
+    assert_relative_eq!(inn.ln_det_s(), 3.5f64.ln(), epsilon = 1e-15);
     let ll = -0.5 * (1.0 / 3.5 + 3.5f64.ln() + (2.0 * std::f64::consts::PI).ln());
-    assert_relative_eq!(inn.log_likelihood, ll, epsilon = 1e-15);
+    assert_relative_eq!(inn.log_likelihood(), ll, epsilon = 1e-15);
     assert_eq!(kf.steps(), 1);
 }
 
@@ -312,4 +312,122 @@ fn predict_update_equals_step() {
     let ib = b.step_scalar(0.9).unwrap();
     assert_eq!(ia, ib);
     assert_eq!(a, b);
+}
+
+/// The steady-state shortcut changes nothing: a filter with it and one without give the
+/// same bits at every step of a long noisy run, and the shortcut was actually taken.
+#[test]
+fn steady_state_shortcut_is_exact() {
+    let model = constant_velocity(1e-3, 200.0, 0.01).unwrap();
+    let mut fast = KalmanFilter::new(model, Vector2::new(0.1, 0.0), Matrix2::identity()).unwrap();
+    let mut slow = fast.without_steady_shortcut();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+    let mut became_steady = None;
+    for i in 0..20_000 {
+        let e: f64 = StandardNormal.sample(&mut rng);
+        let y = (i as f64 * 1e-3 * 7.0).sin() + 0.1 * e;
+        let a = fast.step_scalar(y).unwrap();
+        let b = slow.step_scalar(y).unwrap();
+        assert_eq!(a, b, "step {i}");
+        assert_eq!(fast.state(), slow.state(), "step {i}");
+        assert_eq!(fast.covariance(), slow.covariance(), "step {i}");
+        if became_steady.is_none() && fast.is_steady() {
+            became_steady = Some(i);
+        }
+    }
+    assert!(
+        became_steady.is_some(),
+        "the covariance never reached its fixed point"
+    );
+    assert!(!slow.is_steady());
+    // predict/update separately leave the steady state.
+    fast.predict().unwrap();
+    assert!(!fast.is_steady());
+}
+
+/// The written-out two-state paths (prediction and Joseph update) equal the textbook
+/// matrix expressions for a general Φ and H (not the constant-velocity ones).
+#[test]
+fn two_state_paths_match_matrix_expressions() {
+    let phi = Matrix2::new(0.9, 0.2, -0.3, 1.1);
+    let h = nalgebra::Matrix1x2::new(0.7, -1.3);
+    let q = Matrix2::new(0.5, 0.1, 0.1, 0.3);
+    let r = Matrix1::new(0.2);
+    let model = LinearModel::new(phi, h, q, r).unwrap();
+    let x0 = Vector2::new(0.4, -0.8);
+    let p0 = Matrix2::new(2.0, 0.6, 0.6, 1.5);
+    let (xp, pp) = predict_raw(&model, &x0, &p0);
+    assert_relative_eq!(xp, phi * x0, epsilon = 1e-15);
+    assert_relative_eq!(pp, phi * p0 * phi.transpose() + q, epsilon = 1e-14);
+    let y = Vector1::new(1.7);
+    let u = update_raw(&model, &xp, &pp, &y, 0).unwrap();
+    let s = (h * pp * h.transpose() + r)[(0, 0)];
+    let k = pp * h.transpose() / s;
+    let ikh = Matrix2::identity() - k * h;
+    let joseph = ikh * pp * ikh.transpose() + k * r * k.transpose();
+    let z = y[0] - (h * xp)[0];
+    assert_relative_eq!(u.innovation.z[0], z, epsilon = 1e-14);
+    assert_relative_eq!(u.innovation.s[(0, 0)], s, epsilon = 1e-14);
+    assert_relative_eq!(u.k, k, epsilon = 1e-14);
+    assert_relative_eq!(u.x, xp + k * z, epsilon = 1e-14);
+    assert_relative_eq!(u.p, joseph, epsilon = 1e-14);
+    // The generic (N = 3) path on an embedding of the same problem with a decoupled third
+    // state gives the same numbers.
+    let phi3 = nalgebra::Matrix3::new(0.9, 0.2, 0.0, -0.3, 1.1, 0.0, 0.0, 0.0, 1.0);
+    let h3 = nalgebra::Matrix1x3::new(0.7, -1.3, 0.0);
+    let q3 = nalgebra::Matrix3::new(0.5, 0.1, 0.0, 0.1, 0.3, 0.0, 0.0, 0.0, 1.0);
+    let m3 = LinearModel::new(phi3, h3, q3, r).unwrap();
+    let x3 = nalgebra::Vector3::new(0.4, -0.8, 0.0);
+    let p3 = nalgebra::Matrix3::new(2.0, 0.6, 0.0, 0.6, 1.5, 0.0, 0.0, 0.0, 1.0);
+    let (xp3, pp3) = predict_raw(&m3, &x3, &p3);
+    let u3 = update_raw(&m3, &xp3, &pp3, &y, 0).unwrap();
+    assert_relative_eq!(u3.x[0], u.x[0], epsilon = 1e-14);
+    assert_relative_eq!(u3.p[(1, 1)], u.p[(1, 1)], epsilon = 1e-14);
+    assert_relative_eq!(u3.p[(0, 1)], u.p[(0, 1)], epsilon = 1e-14);
+}
+
+/// A two-dimensional measurement goes through the Cholesky path; it must agree with the
+/// same data fed as two sequential scalar updates (independent noise).
+#[test]
+fn vector_measurement_equals_sequential_scalar_updates() {
+    let phi = Matrix2::new(1.0, 0.1, 0.0, 1.0);
+    let q = Matrix2::new(0.01, 0.0, 0.0, 0.02);
+    let m2 = LinearModel::new(
+        phi,
+        Matrix2::identity(),
+        q,
+        Matrix2::new(0.3, 0.0, 0.0, 0.5),
+    )
+    .unwrap();
+    let x0 = Vector2::new(1.0, -1.0);
+    let p0 = Matrix2::new(1.0, 0.2, 0.2, 2.0);
+    let mut kf = KalmanFilter::new(m2, x0, p0).unwrap();
+    let y = Vector2::new(1.3, -0.4);
+    let inn = kf.step(&y).unwrap();
+    // Sequential: predict, update with component 0 (H = [1, 0], R = 0.3), then component 1.
+    let (xp, pp) = predict_raw(&m2, &x0, &p0);
+    let ma = LinearModel::new(
+        phi,
+        nalgebra::Matrix1x2::new(1.0, 0.0),
+        q,
+        Matrix1::new(0.3),
+    )
+    .unwrap();
+    let mb = LinearModel::new(
+        phi,
+        nalgebra::Matrix1x2::new(0.0, 1.0),
+        q,
+        Matrix1::new(0.5),
+    )
+    .unwrap();
+    let ua = update_raw(&ma, &xp, &pp, &Vector1::new(y[0]), 0).unwrap();
+    let ub = update_raw(&mb, &ua.x, &ua.p, &Vector1::new(y[1]), 0).unwrap();
+    assert_relative_eq!(*kf.state(), ub.x, epsilon = 1e-13);
+    assert_relative_eq!(*kf.covariance(), ub.p, epsilon = 1e-13);
+    // The joint likelihood factors into the two sequential ones.
+    assert_relative_eq!(
+        inn.log_likelihood(),
+        ua.innovation.log_likelihood() + ub.innovation.log_likelihood(),
+        epsilon = 1e-12
+    );
 }

@@ -91,7 +91,7 @@ fn llr_is_log_likelihood_difference() {
         let st = d.step(&nalgebra::Vector1::new(y)).unwrap();
         assert_relative_eq!(
             st.llr,
-            st.wide.log_likelihood - st.narrow.log_likelihood,
+            st.wide.log_likelihood() - st.narrow.log_likelihood(),
             epsilon = 1e-12
         );
     }
