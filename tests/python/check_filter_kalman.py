@@ -60,16 +60,19 @@ def main():
     ap.add_argument("binary", nargs="?", default="target/release/radnav")
     ap.add_argument("--cases", type=int, default=40)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--extreme", action="store_true",
+                    help="wider parameter ranges (p0 to 1e6, q to 1e8, r from 1e-6, 3000 lines)")
     a = ap.parse_args()
     rng = np.random.default_rng(a.seed)
     worst = {"x": 0.0, "p": 0.0, "innovation": 0.0, "innovation_var": 0.0}
     for case in range(a.cases):
-        h = float(10 ** rng.uniform(-4, 0))
-        q = float(10 ** rng.uniform(-3, 6)) if case % 7 else 0.0
-        r = float(10 ** rng.uniform(-4, 1))
+        e = a.extreme
+        h = float(10 ** rng.uniform(-5 if e else -4, 0))
+        q = float(10 ** rng.uniform(-3, 8 if e else 6)) if case % 7 else 0.0
+        r = float(10 ** rng.uniform(-6 if e else -4, 1))
         x0 = [float(rng.normal(0, 3)), float(rng.normal(0, 3))]
-        p0 = float(10 ** rng.uniform(-3, 4))
-        n = int(rng.integers(1, 400))
+        p0 = float(10 ** rng.uniform(-3, 6 if e else 4))
+        n = int(rng.integers(1, 3000 if e else 400))
         t = np.arange(n) * h
         # a pulse, a ramp and noise, so the filter sees fast and slow parts
         ys = (np.exp(-0.5 * ((t - t.mean()) / (0.1 * (t[-1] + h))) ** 2) * rng.uniform(0.1, 10)

@@ -498,7 +498,7 @@ pub(crate) fn update_raw<const N: usize, const M: usize>(
         diag_prod *= l[(i, i)];
     }
     let x = xp + k * z;
-    let p = joseph(model, pp, &pht, &k);
+    let p = joseph(model, pp, &k);
     if !is_positive_definite(&p) {
         return Err(EstimationError::NotPositiveDefinite {
             what: "updated covariance",
@@ -519,34 +519,37 @@ pub(crate) fn update_raw<const N: usize, const M: usize>(
     })
 }
 
-/// Joseph form (I − KH) P (I − KH)ᵀ + K R Kᵀ, evaluated as A (I − KH)ᵀ + K R Kᵀ with
-/// A = (I − KH) P = P − K (P Hᵀ)ᵀ, i.e. A − (A Hᵀ) Kᵀ + K (R Kᵀ): the same expression,
-/// fewer multiplications. Symmetrised.
+/// Joseph form P(i|i) = (I − KH) P(i|i−1) (I − KH)ᵀ + K R Kᵀ, evaluated in that order
+/// (the order FilterPy uses, so the two agree to rounding), symmetrised.
 #[inline]
 fn joseph<const N: usize, const M: usize>(
     model: &LinearModel<N, M>,
     pp: &SMatrix<f64, N, N>,
-    pht: &SMatrix<f64, N, M>,
     k: &SMatrix<f64, N, M>,
 ) -> SMatrix<f64, N, N> {
     if N == 2 && M == 1 {
         // Written out for two states and one measurement.
         let (h0, h1, r) = (model.h[(0, 0)], model.h[(0, 1)], model.r[(0, 0)]);
         let (a, b, c) = (pp[(0, 0)], pp[(1, 0)], pp[(1, 1)]);
-        let (u0, u1) = (pht[(0, 0)], pht[(1, 0)]);
         let (k0, k1) = (k[(0, 0)], k[(1, 0)]);
-        let (a00, a01, a10, a11) = (a - k0 * u0, b - k0 * u1, b - k1 * u0, c - k1 * u1);
-        let (w0, w1) = (a00 * h0 + a01 * h1, a10 * h0 + a11 * h1);
+        // M = I − K H
+        let (m00, m01, m10, m11) = (1.0 - k0 * h0, -(k0 * h1), -(k1 * h0), 1.0 - k1 * h1);
+        // T = M P
+        let (t00, t01) = (m00 * a + m01 * b, m00 * b + m01 * c);
+        let (t10, t11) = (m10 * a + m11 * b, m10 * b + m11 * c);
+        // K R Kᵀ
+        let (kr0, kr1) = (k0 * r, k1 * r);
         let mut p = *pp;
-        p[(0, 0)] = a00 - w0 * k0 + k0 * (r * k0);
-        let off = 0.5 * ((a01 - w0 * k1 + k0 * (r * k1)) + (a10 - w1 * k0 + k1 * (r * k0)));
+        p[(0, 0)] = (t00 * m00 + t01 * m01) + kr0 * k0;
+        let off =
+            0.5 * (((t00 * m10 + t01 * m11) + kr0 * k1) + ((t10 * m00 + t11 * m01) + kr1 * k0));
         p[(0, 1)] = off;
         p[(1, 0)] = off;
-        p[(1, 1)] = a11 - w1 * k1 + k1 * (r * k1);
+        p[(1, 1)] = (t10 * m10 + t11 * m11) + kr1 * k1;
         return p;
     }
-    let a = pp - k * pht.transpose();
-    symmetrise(a - (a * model.h.transpose()) * k.transpose() + k * (model.r * k.transpose()))
+    let ikh = SMatrix::<f64, N, N>::identity() - k * model.h;
+    symmetrise(ikh * pp * ikh.transpose() + k * model.r * k.transpose())
 }
 
 /// [`update_raw`] for a scalar measurement: no factorisation, one reciprocal of P_z.
@@ -580,7 +583,7 @@ fn update_scalar<const N: usize, const M: usize>(
     }
     let inv_s = 1.0 / s00;
     let k = pht * inv_s;
-    let p = joseph(model, pp, &pht, &k);
+    let p = joseph(model, pp, &k);
     if !is_positive_definite(&p) {
         return Err(EstimationError::NotPositiveDefinite {
             what: "updated covariance",
