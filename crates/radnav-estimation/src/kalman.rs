@@ -363,6 +363,17 @@ impl<const N: usize> KalmanFilter<N, 1> {
     pub fn step_scalar(&mut self, y: f64) -> Result<Innovation<1>> {
         self.step(&SVector::<f64, 1>::new(y))
     }
+
+    /// Filter a whole channel of scalar samples: x(i|i) per sample (component 0 is the
+    /// filtered amplitude for the model of SPEC B.6). An error names the sample (step).
+    pub fn run_channel(&mut self, samples: &[f64]) -> Result<Vec<SVector<f64, N>>> {
+        let mut out = Vec::with_capacity(samples.len());
+        for &y in samples {
+            self.step_scalar(y)?;
+            out.push(self.x);
+        }
+        Ok(out)
+    }
 }
 
 /// Φ x (written out for two states; one formula shared by every path so that results
