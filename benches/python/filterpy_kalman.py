@@ -43,11 +43,11 @@ def time_filterpy(ys):
     kf.x = np.zeros((2, 1))
     kf.P = np.eye(2)
     zs = [np.array([[y]]) for y in ys]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     for z in zs:
         kf.predict()
         kf.update(z)
-    return (time.perf_counter() - t0) / len(ys)
+    return (time.perf_counter() - t0) / len(ys), (time.thread_time() - c0) / len(ys)
 
 
 def main():
@@ -57,21 +57,23 @@ def main():
     ap.add_argument("--criterion-dir", default="target/criterion")
     a = ap.parse_args()
     ys = signal(a.samples)
-    runs = sorted(time_filterpy(ys) for _ in range(a.repeats))
-    med = runs[len(runs) // 2]
+    runs = [time_filterpy(ys) for _ in range(a.repeats)]
+    wall = sorted(r[0] for r in runs)[len(runs) // 2]
+    cpu = sorted(r[1] for r in runs)[len(runs) // 2]
     print(f"python {platform.python_version()}, numpy {np.__version__}, filterpy {filterpy.__version__}")
-    print(f"FilterPy KalmanFilter predict()+update(): median {med * 1e9:.0f} ns/step "
-          f"({1 / med / 1e3:.1f} k samples/s) over {a.repeats} runs of {a.samples} samples")
-    est = os.path.join(a.criterion_dir, "kalman", "single_cv_filter", "new", "estimates.json")
-    if os.path.exists(est):
+    print(f"FilterPy KalmanFilter predict()+update(): median wall {wall * 1e9:.0f} ns/step "
+          f"({1 / wall / 1e3:.1f} k samples/s), thread CPU {cpu * 1e9:.0f} ns/step, "
+          f"over {a.repeats} runs of {a.samples} samples")
+    for bench in ("single_cv_filter", "single_cv_filter_full_covariance"):
+        est = os.path.join(a.criterion_dir, "kalman", bench, "new", "estimates.json")
+        if not os.path.exists(est):
+            print(f"no criterion estimate at {est}: run the Rust bench first")
+            continue
         with open(est) as f:
             e = json.load(f)
         rust = e["median"]["point_estimate"] / RUST_SAMPLES  # ns per step
-        print(f"radnav KalmanFilter step (criterion median): {rust:.2f} ns/step "
-              f"({1e3 / rust:.1f} M samples/s)")
-        print(f"ratio FilterPy / radnav per filter step: {med * 1e9 / rust:.0f}x")
-    else:
-        print(f"no criterion estimate at {est}: run the Rust bench first")
+        print(f"radnav kalman/{bench} (criterion median, wall): {rust:.2f} ns/step "
+              f"({1e3 / rust:.1f} M samples/s); FilterPy/radnav wall ratio {wall * 1e9 / rust:.0f}x")
 
 
 if __name__ == "__main__":
