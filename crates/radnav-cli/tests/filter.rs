@@ -252,3 +252,179 @@ fn bad_options_are_errors() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A flat noisy signal with a fast pulse: `filter dual` switches to the wide filter on the
+/// pulse and back, the switch count matches the decisions that changed the choice, and the
+/// output is always the chosen filter's state.
+#[test]
+fn dual_switches_on_a_pulse() {
+    let n = 3000;
+    let ys: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 * 1e-3 - 1.5;
+            // deterministic pseudo-noise of amplitude ~0.05
+            let noise = 0.05 * (((i * 7919) % 1000) as f64 / 500.0 - 1.0);
+            (-0.5 * (t / 0.02).powi(2)).exp() + noise
+        })
+        .collect();
+    let input: String = ys.iter().map(|y| format!("{{\"y\": {y}}}\n")).collect();
+    let (lines, code, _) = run_lines(
+        &[
+            "filter",
+            "dual",
+            "--dt",
+            "0.001",
+            "--q-narrow",
+            "1",
+            "--q-wide",
+            "1e6",
+            "--r",
+            "0.0008",
+            "--alpha",
+            "0.01",
+            "--beta",
+            "0.01",
+            "--x0",
+            "0,0",
+            "--p0",
+            "1",
+        ],
+        &input,
+    );
+    assert_eq!(code, 0);
+    assert_eq!(lines.len(), n);
+    let mut switches = 0;
+    let mut choice = "narrow".to_string();
+    for l in &lines {
+        if let Some(d) = l["decision"].as_object() {
+            let c = d["choice"].as_str().unwrap();
+            assert_eq!(d["changed"].as_bool().unwrap(), c != choice);
+            if c != choice {
+                switches += 1;
+            }
+            choice = c.to_string();
+        }
+        assert_eq!(l["choice"].as_str().unwrap(), choice);
+        assert_eq!(l["switches"].as_u64().unwrap(), switches);
+        let key = if choice == "narrow" {
+            "x_narrow"
+        } else {
+            "x_wide"
+        };
+        assert_eq!(l["x"], l[key]);
+    }
+    assert!(switches >= 2, "switches {switches}");
+    assert_eq!(lines[500]["choice"], "narrow");
+    assert!(lines[1450..1550].iter().any(|l| l["choice"] == "wide"));
+}
+
+#[test]
+fn imm_probabilities_sum_to_one() {
+    let input: String = (0..200)
+        .map(|i| format!("{{\"y\": {}}}\n", (i as f64 * 0.05).sin()))
+        .collect();
+    let (lines, code, _) = run_lines(
+        &[
+            "filter",
+            "imm",
+            "--dt",
+            "0.01",
+            "--q-narrow",
+            "0.1",
+            "--q-wide",
+            "1e4",
+            "--r",
+            "0.01",
+            "--switch-prob",
+            "0.02",
+            "--x0=-0.1,0",
+            "--p0",
+            "1",
+        ],
+        &input,
+    );
+    assert_eq!(code, 0);
+    assert_eq!(lines.len(), 200);
+    for l in &lines {
+        let mu: Vec<f64> = l["mu"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert!((mu[0] + mu[1] - 1.0).abs() < 1e-12);
+        assert!(l["log_likelihood"].as_f64().unwrap().is_finite());
+    }
+}
+
+#[test]
+fn two_model_bad_options() {
+    for (args, want) in [
+        (
+            vec![
+                "filter",
+                "dual",
+                "--dt",
+                "0.01",
+                "--q-narrow",
+                "10",
+                "--q-wide",
+                "1",
+                "--r",
+                "0.1",
+                "--p0",
+                "1",
+            ],
+            "--q-wide",
+        ),
+        (
+            vec![
+                "filter",
+                "dual",
+                "--dt",
+                "0.01",
+                "--q-narrow",
+                "1",
+                "--q-wide",
+                "10",
+                "--r",
+                "0.1",
+                "--p0",
+                "1",
+                "--alpha",
+                "0.6",
+                "--beta",
+                "0.5",
+            ],
+            "--alpha/--beta",
+        ),
+        (
+            vec![
+                "filter",
+                "imm",
+                "--dt",
+                "0.01",
+                "--q-narrow",
+                "1",
+                "--q-wide",
+                "10",
+                "--r",
+                "0.1",
+                "--p0",
+                "1",
+                "--switch-prob",
+                "0",
+            ],
+            "--switch-prob",
+        ),
+    ] {
+        let out = radnav()
+            .args(&args)
+            .write_stdin("{\"y\": 1}\n")
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+}
