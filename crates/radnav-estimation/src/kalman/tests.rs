@@ -431,3 +431,52 @@ fn vector_measurement_equals_sequential_scalar_updates() {
         epsilon = 1e-12
     );
 }
+
+proptest::proptest! {
+    /// Over random constant-velocity models, starts and data, every step succeeds, P stays
+    /// symmetric positive definite, and the filter agrees with an independent scalar
+    /// implementation (short-form update, equal to Joseph for the optimal gain) to 1e-8.
+    /// The ranges keep P's condition number moderate (p0 ≤ 100, h ≥ 1e-3): the two
+    /// implementations round differently, and on ill-conditioned cases (p0 = 1e4,
+    /// h = 1.5e-3) their rate estimates differ by ~4e-8 relative from rounding alone.
+    /// Ill-conditioning has its own tests above, and the FilterPy comparison script runs
+    /// wider ranges (`--extreme`).
+    #[test]
+    fn random_models_match_scalar_oracle(
+        log_h in -3.0f64..0.0,
+        log_q in -3.0f64..6.0,
+        log_r in -4.0f64..1.0,
+        log_p0 in -3.0f64..2.0,
+        x0 in -5.0f64..5.0,
+        v0 in -5.0f64..5.0,
+        ys in proptest::collection::vec(-10.0f64..10.0, 1..60),
+    ) {
+        let (h, q, r, p0) = (10f64.powf(log_h), 10f64.powf(log_q), 10f64.powf(log_r), 10f64.powf(log_p0));
+        let mut kf = KalmanFilter::new(constant_velocity(h, q, r).unwrap(), Vector2::new(x0, v0), Matrix2::identity() * p0).unwrap();
+        let (mut x, mut p) = ([x0, v0], [p0, 0.0, p0]);
+        for (i, &y) in ys.iter().enumerate() {
+            let inn = kf.step_scalar(y).unwrap();
+            let [p11, p12, p22] = p;
+            let xp = [x[0] + h * x[1], x[1]];
+            let m11 = p11 + 2.0 * h * p12 + h * h * p22 + q * h.powi(3) / 3.0;
+            let m12 = p12 + h * p22 + q * h * h / 2.0;
+            let m22 = p22 + q * h;
+            let s = m11 + r;
+            let z = y - xp[0];
+            let (k1, k2) = (m11 / s, m12 / s);
+            x = [xp[0] + k1 * z, xp[1] + k2 * z];
+            p = [(1.0 - k1) * m11, (1.0 - k1) * m12, m22 - k2 * m12];
+            let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-8 * scale.max(1.0);
+            proptest::prop_assert!(close(inn.z[0], z, z.abs()), "step {} z {} vs {}", i, inn.z[0], z);
+            proptest::prop_assert!(close(inn.s[(0, 0)], s, s), "step {} s", i);
+            proptest::prop_assert!(close(kf.state()[0], x[0], x[0].abs()), "step {} x0 {} vs {}", i, kf.state()[0], x[0]);
+            // The rate estimate and P are compared relative to their own scale.
+            proptest::prop_assert!(close(kf.state()[1], x[1], x[1].abs().max((p[2]).sqrt())), "step {} x1 {} vs {}", i, kf.state()[1], x[1]);
+            let c = kf.covariance();
+            proptest::prop_assert!(is_positive_definite(c));
+            proptest::prop_assert_eq!(c[(0, 1)], c[(1, 0)]);
+            proptest::prop_assert!(close(c[(1, 1)], p[2], p[2].abs()), "step {} p22 {} vs {}", i, c[(1, 1)], p[2]);
+            proptest::prop_assert!(close(c[(0, 0)], p[0], (c[(0, 0)] * c[(1, 1)]).sqrt()), "step {} p11", i);
+        }
+    }
+}
