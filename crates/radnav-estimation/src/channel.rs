@@ -114,6 +114,48 @@ impl TwoModelConfig {
     }
 }
 
+/// A robust estimate of the white-noise standard deviation σ of a sampled signal, from
+/// its first differences: for a signal that varies slowly against the sampling interval,
+/// Δy_k = y_{k+1} − y_k is dominated by noise with standard deviation σ√2, and the
+/// median absolute difference is robust to the pulses:
+///
+/// ```text
+/// σ ≈ 1.4826 · median |Δy_k − median Δy| / √2
+/// ```
+///
+/// (1.4826 = 1/Φ⁻¹(3/4) makes the MAD consistent for a Gaussian.) Use it for r = σ² of
+/// the filters and for the crossing variances. Needs at least 3 finite samples.
+/// Allocates a copy of the differences.
+pub fn estimate_noise_sigma(samples: &[f64]) -> Result<f64> {
+    if samples.len() < 3 {
+        return Err(EstimationError::InvalidInput(format!(
+            "noise estimate needs at least 3 samples, got {}",
+            samples.len()
+        )));
+    }
+    if let Some((i, v)) = samples.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(EstimationError::NonFinite {
+            what: "sample",
+            value: *v,
+            step: Some(i as u64),
+        });
+    }
+    let mut d: Vec<f64> = samples.windows(2).map(|w| w[1] - w[0]).collect();
+    let med = median(&mut d);
+    let mut dev: Vec<f64> = d.iter().map(|v| (v - med).abs()).collect();
+    Ok(1.482_602_218_505_602 * median(&mut dev) / std::f64::consts::SQRT_2)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
 /// Filter one channel with the chosen filter (see the module docs).
 pub fn filter_channel(
     kind: ChannelFilter,
@@ -269,6 +311,26 @@ mod tests {
             ..cfg()
         };
         assert!(filter_channel(ChannelFilter::Dual, &c, &y).is_err());
+    }
+
+    /// Gaussian noise of σ = 0.07 on a slow pulse: the estimate is within 3 % (50 000
+    /// samples: the MAD's relative standard error is ≈ 1.1/√n ≈ 0.5 %).
+    #[test]
+    fn noise_sigma_estimate() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(17);
+        let noise = Normal::new(0.0, 0.07).unwrap();
+        let y: Vec<f64> = (0..50_000)
+            .map(|i| {
+                let t = i as f64 * 1e-4 - 2.5;
+                3.0 * (-0.5 * (t / 0.3).powi(2)).exp() + noise.sample(&mut rng)
+            })
+            .collect();
+        let s = estimate_noise_sigma(&y).unwrap();
+        assert!((s / 0.07 - 1.0).abs() < 0.03, "sigma {s}");
+        assert!(estimate_noise_sigma(&[1.0, 2.0]).is_err());
+        assert!(estimate_noise_sigma(&[1.0, f64::NAN, 2.0]).is_err());
     }
 
     /// KalmanFilter::run_channel equals stepping by hand.
