@@ -480,3 +480,51 @@ proptest::proptest! {
         }
     }
 }
+
+/// Steady-state gain of the SPEC B.6 model (continuous white-noise rate, Q = q·[[h³/3,
+/// h²/2], [h²/2, h]]), derived by hand from the Riccati fixed point. With α = K₁,
+/// β = h·K₂ and λ² = q h³/r, the fixed point of
+/// m₁₁ = p₁₁ + 2h p₁₂ + h² p₂₂ + q h³/3, m₁₂ = p₁₂ + h p₂₂ + q h²/2, m₂₂ = p₂₂ + q h,
+/// with p = (I − KH) m, reduces to
+///   β² = λ² (1 − α)      and      α² + α β + β²/6 − 2β = 0
+/// (the /6 comes from h³/3; Kalata's discrete-acceleration case above has /4). The second
+/// gives α(β) = (−β + √(β²/3 + 8β))/2; β is the root of β² − λ²(1 − α(β)) = 0 in (0, 2),
+/// found here by bisection, independently of the filter.
+#[test]
+fn spec_cv_steady_state_gain_closed_form() {
+    for &(h, q, r) in &[
+        (1e-3f64, 1e3f64, 1e-2f64),
+        (0.1, 1.0, 0.5),
+        (1e-4, 10.0, 0.01),
+    ] {
+        let lam2 = q * h.powi(3) / r;
+        let alpha_of = |b: f64| (-b + (b * b / 3.0 + 8.0 * b).sqrt()) / 2.0;
+        let g = |b: f64| b * b - lam2 * (1.0 - alpha_of(b));
+        let (mut lo, mut hi) = (0.0f64, 2.0f64);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let beta = 0.5 * (lo + hi);
+        let alpha = alpha_of(beta);
+        let mut kf = KalmanFilter::new(
+            constant_velocity(h, q, r).unwrap(),
+            Vector2::zeros(),
+            Matrix2::identity(),
+        )
+        .unwrap();
+        let mut i = 0;
+        while !kf.is_steady() && i < 2_000_000 {
+            kf.step_scalar(0.0).unwrap();
+            i += 1;
+        }
+        assert!(kf.is_steady(), "no fixed point within {i} steps");
+        let k = kf.covariance().column(0) / r; // K = P(i|i) Hᵀ R⁻¹
+        assert_relative_eq!(k[0], alpha, max_relative = 1e-9);
+        assert_relative_eq!(k[1] * h, beta, max_relative = 1e-9);
+    }
+}
