@@ -42,6 +42,10 @@ pub struct LinearModel<const N: usize, const M: usize> {
     h: SMatrix<f64, M, N>,
     q: SMatrix<f64, N, N>,
     r: SMatrix<f64, M, M>,
+    /// H = [1, 0, …] (the first state is measured directly).
+    h_is_e0: bool,
+    /// N = 2 and Φ = [[1, φ₀₁], [0, 1]] (constant velocity).
+    phi_is_cv: bool,
 }
 
 impl<const N: usize, const M: usize> LinearModel<N, M> {
@@ -71,7 +75,27 @@ impl<const N: usize, const M: usize> LinearModel<N, M> {
                 step: None,
             });
         }
-        Ok(Self { phi, h, q, r })
+        // Structure the hot paths exploit. Multiplying by 1 or 0 and adding ±0 are exact in
+        // IEEE arithmetic, so the structured paths give the same numbers as the general ones
+        // (test `structured_paths_are_exact`).
+        let h_is_e0 = M == 1 && (0..N).all(|j| h[(0, j)] == if j == 0 { 1.0 } else { 0.0 });
+        let phi_is_cv = N == 2 && phi[(0, 0)] == 1.0 && phi[(1, 0)] == 0.0 && phi[(1, 1)] == 1.0;
+        Ok(Self {
+            phi,
+            h,
+            q,
+            r,
+            h_is_e0,
+            phi_is_cv,
+        })
+    }
+
+    /// The same model without the structure flags (general code paths), for tests.
+    #[cfg(test)]
+    pub(crate) fn unstructured(mut self) -> Self {
+        self.h_is_e0 = false;
+        self.phi_is_cv = false;
+        self
     }
 
     /// The transition matrix Φ.
@@ -408,6 +432,19 @@ pub(crate) fn predict_raw<const N: usize, const M: usize>(
         let f = &model.phi;
         let (f00, f01, f10, f11) = (f[(0, 0)], f[(0, 1)], f[(1, 0)], f[(1, 1)]);
         let (a, b, c) = (p[(0, 0)], p[(1, 0)], p[(1, 1)]);
+        let q = &model.q;
+        if model.phi_is_cv {
+            // f00 = f11 = 1, f10 = 0: the same sums with the exact products dropped.
+            let (g00, g01) = (a + f01 * b, b + f01 * c);
+            let (g10, g11) = (b, c);
+            let mut pp = *p;
+            pp[(0, 0)] = (g00 + g01 * f01) + q[(0, 0)];
+            let off = 0.5 * ((g01 + q[(0, 1)]) + ((g10 + g11 * f01) + q[(1, 0)]));
+            pp[(0, 1)] = off;
+            pp[(1, 0)] = off;
+            pp[(1, 1)] = g11 + q[(1, 1)];
+            return (xp, pp);
+        }
         // G = Φ P
         let (g00, g01, g10, g11) = (
             f00 * a + f01 * b,
@@ -415,7 +452,6 @@ pub(crate) fn predict_raw<const N: usize, const M: usize>(
             f10 * a + f11 * b,
             f10 * b + f11 * c,
         );
-        let q = &model.q;
         let mut pp = *p;
         pp[(0, 0)] = g00 * f00 + g01 * f01 + q[(0, 0)];
         let off = 0.5 * ((g00 * f10 + g01 * f11 + q[(0, 1)]) + (g10 * f00 + g11 * f01 + q[(1, 0)]));
@@ -461,11 +497,15 @@ fn state_update<const N: usize, const M: usize>(
     k: &SMatrix<f64, N, M>,
     inv_s: f64,
 ) -> (SVector<f64, N>, SVector<f64, M>, f64) {
-    let mut hx = 0.0;
-    for j in 0..N {
-        hx += model.h[(0, j)] * xp[j];
-    }
-    let z = y[0] - hx;
+    let z = if model.h_is_e0 {
+        y[0] - xp[0] // the sum below with its exact terms dropped
+    } else {
+        let mut hx = 0.0;
+        for j in 0..N {
+            hx += model.h[(0, j)] * xp[j];
+        }
+        y[0] - hx
+    };
     let mut x = *xp;
     for j in 0..N {
         x[j] += k[(j, 0)] * z;
@@ -543,13 +583,27 @@ fn joseph<const N: usize, const M: usize>(
         let (h0, h1, r) = (model.h[(0, 0)], model.h[(0, 1)], model.r[(0, 0)]);
         let (a, b, c) = (pp[(0, 0)], pp[(1, 0)], pp[(1, 1)]);
         let (k0, k1) = (k[(0, 0)], k[(1, 0)]);
+        let (kr0, kr1) = (k0 * r, k1 * r);
+        if model.h_is_e0 {
+            // h0 = 1, h1 = 0: M = [[1 − k0, −0], [−k1, 1]]; the products below with their
+            // exact terms dropped.
+            let (m00, m10) = (1.0 - k0, -k1);
+            let (t00, t01) = (m00 * a, m00 * b);
+            let (t10, t11) = (m10 * a + b, m10 * b + c);
+            let mut p = *pp;
+            p[(0, 0)] = t00 * m00 + kr0 * k0;
+            let off = 0.5 * (((t00 * m10 + t01) + kr0 * k1) + (t10 * m00 + kr1 * k0));
+            p[(0, 1)] = off;
+            p[(1, 0)] = off;
+            p[(1, 1)] = (t10 * m10 + t11) + kr1 * k1;
+            return p;
+        }
         // M = I − K H
         let (m00, m01, m10, m11) = (1.0 - k0 * h0, -(k0 * h1), -(k1 * h0), 1.0 - k1 * h1);
         // T = M P
         let (t00, t01) = (m00 * a + m01 * b, m00 * b + m01 * c);
         let (t10, t11) = (m10 * a + m11 * b, m10 * b + m11 * c);
-        // K R Kᵀ
-        let (kr0, kr1) = (k0 * r, k1 * r);
+        // K R Kᵀ: kr0, kr1 above.
         let mut p = *pp;
         p[(0, 0)] = (t00 * m00 + t01 * m01) + kr0 * k0;
         let off =
@@ -574,18 +628,26 @@ fn update_scalar<const N: usize, const M: usize>(
 ) -> Result<Updated<N, M>> {
     let mut pht = SMatrix::<f64, N, M>::zeros(); // P Hᵀ
     let mut s00 = model.r[(0, 0)];
-    for i in 0..N {
-        let mut u = 0.0;
-        for j in 0..N {
-            u += pp[(i, j)] * model.h[(0, j)];
+    if model.h_is_e0 {
+        // The sums below with their exact terms dropped.
+        for i in 0..N {
+            pht[(i, 0)] = pp[(i, 0)];
         }
-        pht[(i, 0)] = u;
+        s00 += pp[(0, 0)];
+    } else {
+        for i in 0..N {
+            let mut u = 0.0;
+            for j in 0..N {
+                u += pp[(i, j)] * model.h[(0, j)];
+            }
+            pht[(i, 0)] = u;
+        }
+        let mut hu = 0.0;
+        for i in 0..N {
+            hu += model.h[(0, i)] * pht[(i, 0)];
+        }
+        s00 += hu;
     }
-    let mut hu = 0.0;
-    for i in 0..N {
-        hu += model.h[(0, i)] * pht[(i, 0)];
-    }
-    s00 += hu;
     if !(s00 > 0.0 && s00.is_finite()) {
         return Err(EstimationError::NotPositiveDefinite {
             what: "innovation variance",

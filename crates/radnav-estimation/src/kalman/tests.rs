@@ -528,3 +528,45 @@ fn spec_cv_steady_state_gain_closed_form() {
         assert_relative_eq!(k[1] * h, beta, max_relative = 1e-9);
     }
 }
+
+/// The structured paths (H = [1, 0], constant-velocity Φ) drop only exact products
+/// (×1, ×0, +±0), so they give the same bits as the general 2-state code.
+#[test]
+fn structured_paths_are_exact() {
+    for &(h, q, r, p0) in &[
+        (1e-3f64, 200.0f64, 0.01f64, 1.0f64),
+        (0.1, 1e-6, 1e-8, 1e4),
+        (1e-4, 1e6, 0.5, 1e-3),
+    ] {
+        let model = constant_velocity(h, q, r).unwrap();
+        assert!(model.h_is_e0 && model.phi_is_cv);
+        let general = model.unstructured();
+        let x0 = Vector2::new(0.3, -0.2);
+        let p0 = Matrix2::identity() * p0;
+        let mut a = KalmanFilter::new(model, x0, p0)
+            .unwrap()
+            .without_steady_shortcut();
+        let mut b = KalmanFilter::new(general, x0, p0)
+            .unwrap()
+            .without_steady_shortcut();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(21);
+        for i in 0..5000 {
+            let e: f64 = StandardNormal.sample(&mut rng);
+            let y = (i as f64 * h * 3.0).sin() + r.sqrt() * e;
+            let ia = a.step_scalar(y).unwrap();
+            let ib = b.step_scalar(y).unwrap();
+            assert_eq!(ia, ib, "step {i}");
+            assert_eq!(a.state(), b.state(), "step {i}");
+            assert_eq!(a.covariance(), b.covariance(), "step {i}");
+        }
+    }
+    // A general model is not flagged.
+    let m = LinearModel::new(
+        Matrix2::new(0.9, 0.2, -0.3, 1.1),
+        nalgebra::Matrix1x2::new(0.7, -1.3),
+        Matrix2::identity(),
+        Matrix1::new(1.0),
+    )
+    .unwrap();
+    assert!(!m.h_is_e0 && !m.phi_is_cv);
+}
