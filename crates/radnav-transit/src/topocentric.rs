@@ -24,6 +24,22 @@
 //! `RigidBodyTransform::ecef_to_enu_at`); the tests check them against the textbook
 //! formulas written out independently. The public API returns plain typed vectors
 //! ([`EnuVector`], [`EcefVector`]) so that callers need neither `sguaba` nor `uom`.
+//!
+//! ```
+//! use radnav_transit::geometry::PlaneVector;
+//! use radnav_transit::topocentric::{Site, Station};
+//!
+//! let site = Site { latitude_deg: 50.0, longitude_deg: 30.0, height_m: 0.0 };
+//! let station = Station::new(site, 90.0, 30.0).unwrap(); // axis due east, 30° up
+//! // On the axis at 400 km, moving along OX at 1 km/s, receding at 200 m/s.
+//! let s = station
+//!     .state(PlaneVector::new(0.0, 0.0), PlaneVector::new(1000.0, 0.0), 4.0e5, 200.0)
+//!     .unwrap();
+//! assert!((s.azimuth_rad.to_degrees() - 90.0).abs() < 1e-9);
+//! assert!((s.elevation_rad.to_degrees() - 30.0).abs() < 1e-9);
+//! // OX is horizontal toward increasing azimuth: at Az = 90° that is south.
+//! assert!((s.velocity_enu_mps.y() + 1000.0).abs() < 1e-9);
+//! ```
 
 // Index loops read like the matrix algebra they implement.
 #![allow(clippy::needless_range_loop)]
