@@ -410,6 +410,7 @@ mod tests {
             let draws = 4000;
             let mut cf = vec![[0.0; N_DERIVED]; draws];
             let mut ls = vec![[0.0; N_DERIVED]; draws];
+            let (mut chi2_sum, mut below_5pc) = (0.0, 0usize);
             for d in 0..draws {
                 let t: [f64; 6] = core::array::from_fn(|k| te[k] + n.sample(&mut rng));
                 let times = CrossingTimes::new(t).unwrap();
@@ -417,7 +418,15 @@ mod tests {
                 cf[d] = derived_values(&s.track, s.r_m, reference).unwrap();
                 let l = solve_lsq(off, times, sigma, LsqOptions::default()).unwrap();
                 ls[d] = derived_values(&l.track, l.r_m, reference).unwrap();
+                chi2_sum += l.chi2;
+                below_5pc += usize::from(l.p_value < 0.05);
             }
+            // χ² of consistent times follows χ²₁: mean 1 (s.e. √2/√4000 ≈ 0.022), and
+            // p < 0.05 in 5 % of draws (s.e. ≈ 0.35 %).
+            let mean_chi2 = chi2_sum / draws as f64;
+            assert!((mean_chi2 - 1.0).abs() < 0.1, "mean χ² {mean_chi2}");
+            let frac = below_5pc as f64 / draws as f64;
+            assert!((frac - 0.05).abs() < 0.015, "P(p < 0.05) = {frac}");
             for (samples, cov, what) in [(&cf, &cov_cf, "closed form"), (&ls, &cov_ls, "lsq")] {
                 let sd = sigmas(cov);
                 for i in 0..N_DERIVED {
