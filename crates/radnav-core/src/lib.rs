@@ -6,6 +6,7 @@
 //! Everything here is SI: metres, seconds, radians, metres per second.
 
 pub mod frame;
+pub mod rng;
 
 pub use frame::{FrameVector, Instrument, InstrumentVector};
 
