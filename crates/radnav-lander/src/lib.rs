@@ -8,7 +8,11 @@
 //! - [`velocity`]: the velocity vector from beam range rates by least squares, the
 //!   symmetric four-beam closed form and the error velocity (SPEC A.5);
 //! - [`surface`]: the surface normal by the seed's averaged cross products and by a
-//!   least-squares plane fit with height and planarity residual (SPEC A.6).
+//!   least-squares plane fit with height and planarity residual (SPEC A.6);
+//! - the descent simulation (SPEC A.2, A.3): [`trajectory`] (truth motion and attitude),
+//!   [`terrain`] (plane and height map), [`pattern`] (finite beam width), [`schedule`]
+//!   (slots and frequencies), [`noise`] (range, range-rate noise, dropout) and
+//!   [`descent`] (the engine and the processing chain, reporting each slot to a sink).
 //!
 //! ```
 //! use radnav_lander::beams::BeamSet;
@@ -26,9 +30,16 @@
 
 pub mod ambiguity;
 pub mod beams;
+pub mod descent;
 pub mod error;
 pub mod linalg;
+pub mod noise;
+pub mod pattern;
+pub mod schedule;
+pub mod sim_error;
 pub mod surface;
+pub mod terrain;
+pub mod trajectory;
 pub mod velocity;
 
 pub use error::LanderError;

@@ -1,0 +1,353 @@
+//! Terrain models: where a beam direction meets the ground (SPEC A.3).
+//!
+//! - [`Terrain::Plane`] (the fast path): a plane through the datum origin with unit normal
+//!   n (toward the sky, n_x > 0) in the ground frame, {p : n·p = 0}. From the instrument
+//!   at p the range along a unit direction q is D = −(n·p)/(n·q) when n·q < 0 and n·p > 0;
+//!   otherwise the beam misses (no return).
+//! - [`Terrain::HeightMap`]: heights x = H(y, z) on a regular grid, bilinear between the
+//!   nodes, found by ray marching with a Lipschitz-safe step ("sphere tracing"): with
+//!   f(s) = x(s) − H(y(s), z(s)) along the ray and K ≥ |f′|, the step s ← s + f(s)/K never
+//!   jumps over the first crossing. Rays that leave the grid, or graze it without
+//!   converging, give no return. Boulders, craters and slopes are studied with it.
+
+use crate::sim_error::SimError;
+use crate::trajectory::GroundVector;
+
+/// The ray-march stops when the ray is this close (m, vertically) to the surface.
+const MARCH_TOL_M: f64 = 1e-7;
+/// The ray-march gives up (no return) after this many steps (a grazing ray).
+const MARCH_MAX_STEPS: usize = 100_000;
+
+/// A plane terrain through the datum origin (SPEC A.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    normal: GroundVector,
+}
+
+impl Plane {
+    /// The level plane x = 0.
+    pub fn level() -> Self {
+        Self {
+            normal: GroundVector::new(1.0, 0.0, 0.0),
+        }
+    }
+
+    /// The plane whose normal deviates from the vertical by `a_rad` in the plane XY and
+    /// `b_rad` in the plane XZ: n = normalize(1, tan a, tan b) (the SPEC A.6 angle
+    /// convention), |a|, |b| < 89°.
+    pub fn from_slope(a_rad: f64, b_rad: f64) -> Result<Self, SimError> {
+        let lim = 89.0f64.to_radians();
+        if !(a_rad.is_finite() && b_rad.is_finite()) || a_rad.abs() >= lim || b_rad.abs() >= lim {
+            return Err(SimError::param(
+                "terrain.slope_deg",
+                format!(
+                    "slopes must be finite and within ±89°, got ({}, {})°",
+                    a_rad.to_degrees(),
+                    b_rad.to_degrees()
+                ),
+            ));
+        }
+        let normal = GroundVector::new(1.0, a_rad.tan(), b_rad.tan())
+            .normalize()
+            .ok_or_else(|| SimError::param("terrain.slope_deg", "degenerate slope"))?;
+        Ok(Self { normal })
+    }
+
+    /// The unit normal (ground frame, toward the sky).
+    pub fn normal(&self) -> GroundVector {
+        self.normal
+    }
+
+    /// Range from `p` along unit `q`, or `None` when the beam misses.
+    #[inline]
+    pub fn range(&self, p: GroundVector, q: GroundVector) -> Option<f64> {
+        let c = self.normal.dot(q);
+        let h = self.normal.dot(p);
+        (c < 0.0 && h > 0.0).then(|| -h / c)
+    }
+}
+
+/// A regular-grid height map, bilinear between nodes (SPEC A.3).
+///
+/// Node (i, j) sits at y = y0 + i·d, z = z0 + j·d and has height `heights[i·nz + j]` (m,
+/// ground +X). A CSV file holds one row per i (y) and one column per j (z).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeightMap {
+    heights: Vec<f64>,
+    ny: usize,
+    nz: usize,
+    spacing_m: f64,
+    origin_m: [f64; 2],
+    h_min: f64,
+    h_max: f64,
+    /// Bound on |∇H| of the bilinear surface.
+    lipschitz: f64,
+}
+
+impl HeightMap {
+    /// Build a height map from row-major heights (`ny` rows along y, `nz` columns along z),
+    /// node spacing `spacing_m` and the position (y0, z0) of node (0, 0).
+    pub fn new(
+        heights: Vec<f64>,
+        ny: usize,
+        nz: usize,
+        spacing_m: f64,
+        origin_m: [f64; 2],
+    ) -> Result<Self, SimError> {
+        if ny < 2 || nz < 2 {
+            return Err(SimError::InvalidHeightMap(format!(
+                "at least 2×2 nodes needed, got {ny}×{nz}"
+            )));
+        }
+        if heights.len() != ny * nz {
+            return Err(SimError::InvalidHeightMap(format!(
+                "{} heights for a {ny}×{nz} grid",
+                heights.len()
+            )));
+        }
+        if !(spacing_m.is_finite() && spacing_m > 0.0) {
+            return Err(SimError::param(
+                "terrain.spacing_m",
+                format!("must be finite and > 0, got {spacing_m}"),
+            ));
+        }
+        if !(origin_m[0].is_finite() && origin_m[1].is_finite()) {
+            return Err(SimError::param("terrain.origin_m", "must be finite"));
+        }
+        if let Some((k, h)) = heights.iter().enumerate().find(|(_, h)| !h.is_finite()) {
+            return Err(SimError::InvalidHeightMap(format!(
+                "height at row {}, column {} is not finite ({h})",
+                k / nz + 1,
+                k % nz + 1
+            )));
+        }
+        let h_min = heights.iter().copied().fold(f64::INFINITY, f64::min);
+        let h_max = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut gy, mut gz) = (0.0f64, 0.0f64);
+        for i in 0..ny {
+            for j in 0..nz {
+                let h = heights[i * nz + j];
+                if i + 1 < ny {
+                    gy = gy.max((heights[(i + 1) * nz + j] - h).abs());
+                }
+                if j + 1 < nz {
+                    gz = gz.max((heights[i * nz + j + 1] - h).abs());
+                }
+            }
+        }
+        let lipschitz = (gy * gy + gz * gz).sqrt() / spacing_m;
+        Ok(Self {
+            heights,
+            ny,
+            nz,
+            spacing_m,
+            origin_m,
+            h_min,
+            h_max,
+            lipschitz,
+        })
+    }
+
+    /// Grid size (rows along y, columns along z).
+    pub fn shape(&self) -> (usize, usize) {
+        (self.ny, self.nz)
+    }
+
+    /// Bilinear height and gradient (∂H/∂y, ∂H/∂z) at (y, z), or `None` outside the grid.
+    #[inline]
+    pub fn height_and_gradient(&self, y: f64, z: f64) -> Option<(f64, f64, f64)> {
+        let u = (y - self.origin_m[0]) / self.spacing_m;
+        let v = (z - self.origin_m[1]) / self.spacing_m;
+        let (umax, vmax) = ((self.ny - 1) as f64, (self.nz - 1) as f64);
+        if !(u >= 0.0 && v >= 0.0 && u <= umax && v <= vmax) {
+            return None;
+        }
+        let i = (u.floor() as usize).min(self.ny - 2);
+        let j = (v.floor() as usize).min(self.nz - 2);
+        let (s, t) = (u - i as f64, v - j as f64);
+        let h = |a: usize, b: usize| self.heights[a * self.nz + b];
+        let (h00, h01, h10, h11) = (h(i, j), h(i, j + 1), h(i + 1, j), h(i + 1, j + 1));
+        let height =
+            h00 * (1.0 - s) * (1.0 - t) + h10 * s * (1.0 - t) + h01 * (1.0 - s) * t + h11 * s * t;
+        let dy = ((h10 - h00) * (1.0 - t) + (h11 - h01) * t) / self.spacing_m;
+        let dz = ((h01 - h00) * (1.0 - s) + (h11 - h10) * s) / self.spacing_m;
+        Some((height, dy, dz))
+    }
+
+    /// Range from `p` along unit `q` by ray marching, or `None` (miss, outside the grid,
+    /// instrument below the surface, or a grazing ray that does not converge).
+    pub fn range(&self, p: GroundVector, q: GroundVector) -> Option<f64> {
+        let (h0, _, _) = self
+            .height_and_gradient(p.y(), p.z())
+            .unwrap_or((f64::NAN, 0.0, 0.0));
+        if h0.is_finite() && p.x() <= h0 {
+            return None;
+        }
+        // The s-interval in which the ray is inside the grid's bounding box.
+        let mut s_lo = 0.0f64;
+        let mut s_hi = f64::INFINITY;
+        let y1 = self.origin_m[0] + (self.ny - 1) as f64 * self.spacing_m;
+        let z1 = self.origin_m[1] + (self.nz - 1) as f64 * self.spacing_m;
+        for (pc, qc, lo, hi) in [
+            (p.y(), q.y(), self.origin_m[0], y1),
+            (p.z(), q.z(), self.origin_m[1], z1),
+            (p.x(), q.x(), self.h_min - 1.0, self.h_max),
+        ] {
+            if qc == 0.0 {
+                if pc < lo || pc > hi {
+                    return None;
+                }
+            } else {
+                let (a, b) = ((lo - pc) / qc, (hi - pc) / qc);
+                s_lo = s_lo.max(a.min(b));
+                s_hi = s_hi.min(a.max(b));
+            }
+        }
+        if s_lo.is_nan() || s_hi.is_nan() || s_lo > s_hi {
+            return None;
+        }
+        let qh = (q.y() * q.y() + q.z() * q.z()).sqrt();
+        let k = q.x().abs() + self.lipschitz * qh;
+        if k <= 0.0 {
+            return None;
+        }
+        let mut s = s_lo;
+        for _ in 0..MARCH_MAX_STEPS {
+            if s > s_hi {
+                return None;
+            }
+            let (h, _, _) = self.height_and_gradient(p.y() + s * q.y(), p.z() + s * q.z())?;
+            let f = p.x() + s * q.x() - h;
+            if f <= MARCH_TOL_M {
+                // Entering the box below the surface (a wall at the grid edge): no return.
+                return (f >= -MARCH_TOL_M || s > s_lo).then_some(s);
+            }
+            s += f / k;
+        }
+        None
+    }
+
+    /// Unit surface normal (toward the sky) and the height of `p` above the tangent plane
+    /// at the point below it, or `None` outside the grid.
+    pub fn truth_below(&self, p: GroundVector) -> Option<(GroundVector, f64)> {
+        let (h, dy, dz) = self.height_and_gradient(p.y(), p.z())?;
+        let n = GroundVector::new(1.0, -dy, -dz).normalize()?;
+        Some((n, (p.x() - h) * n.x()))
+    }
+}
+
+/// The terrain of a descent.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Terrain {
+    /// A plane (fast path).
+    Plane(Plane),
+    /// A bilinear height map, ray-marched.
+    HeightMap(HeightMap),
+}
+
+impl Terrain {
+    /// Range from `p` along unit `q` (ground frame), or `None` when the beam misses.
+    #[inline]
+    pub fn range(&self, p: GroundVector, q: GroundVector) -> Option<f64> {
+        match self {
+            Terrain::Plane(pl) => pl.range(p, q),
+            Terrain::HeightMap(hm) => hm.range(p, q),
+        }
+    }
+
+    /// The true surface normal (unit, ground frame, toward the sky) below `p` and the
+    /// height of `p` above the (tangent) plane there; `None` off a height map.
+    pub fn truth_below(&self, p: GroundVector) -> Option<(GroundVector, f64)> {
+        match self {
+            Terrain::Plane(pl) => Some((pl.normal, pl.normal.dot(p))),
+            Terrain::HeightMap(hm) => hm.truth_below(p),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_abs_diff_eq;
+    use proptest::prelude::*;
+
+    #[test]
+    fn level_plane_range() {
+        let pl = Plane::level();
+        let q = GroundVector::new(-70f64.to_radians().sin(), 0.2, -0.1)
+            .normalize()
+            .unwrap();
+        let p = GroundVector::new(1000.0, 5.0, 3.0);
+        assert_abs_diff_eq!(pl.range(p, q).unwrap(), 1000.0 / -q.x(), epsilon = 1e-9);
+        assert!(pl.range(p, -q).is_none());
+        assert!(pl.range(GroundVector::new(-1.0, 0.0, 0.0), q).is_none());
+    }
+
+    #[test]
+    fn bad_height_maps_rejected() {
+        assert!(HeightMap::new(vec![0.0; 3], 1, 3, 1.0, [0.0, 0.0]).is_err());
+        assert!(HeightMap::new(vec![0.0; 4], 2, 3, 1.0, [0.0, 0.0]).is_err());
+        assert!(HeightMap::new(vec![0.0; 4], 2, 2, 0.0, [0.0, 0.0]).is_err());
+        let e = HeightMap::new(vec![0.0, f64::NAN, 0.0, 0.0], 2, 2, 1.0, [0.0, 0.0]).unwrap_err();
+        assert!(e.to_string().contains("row 1, column 2"), "{e}");
+    }
+
+    /// A sloped plane sampled on a grid is reproduced exactly by bilinear interpolation,
+    /// so the ray march must agree with the closed-form plane range.
+    fn plane_as_map(a: f64, b: f64) -> (Plane, HeightMap) {
+        let pl = Plane::from_slope(a, b).unwrap();
+        let n = pl.normal();
+        let (ny, nz, d, o) = (81, 81, 50.0, [-2000.0, -2000.0]);
+        let mut h = Vec::with_capacity(ny * nz);
+        for i in 0..ny {
+            for j in 0..nz {
+                let (y, z) = (o[0] + i as f64 * d, o[1] + j as f64 * d);
+                h.push(-(n.y() * y + n.z() * z) / n.x());
+            }
+        }
+        (pl, HeightMap::new(h, ny, nz, d, o).unwrap())
+    }
+
+    proptest! {
+        #[test]
+        fn height_map_of_a_plane_matches_plane(a in -0.4..0.4f64, b in -0.4..0.4f64,
+                                                qy in -0.4..0.4f64, qz in -0.4..0.4f64,
+                                                alt in 10.0..3000.0f64) {
+            let (pl, hm) = plane_as_map(a, b);
+            let q = GroundVector::new(-1.0, qy, qz).normalize().unwrap();
+            let p = GroundVector::new(alt, 30.0, -20.0);
+            let d_plane = pl.range(p, q).unwrap();
+            match hm.range(p, q) {
+                Some(d) => prop_assert!((d - d_plane).abs() < 1e-5 * (1.0 + d_plane), "{d} vs {d_plane}"),
+                None => {
+                    // Only allowed when the hit point lies outside the grid.
+                    let hit = p + q * d_plane;
+                    prop_assert!(hit.y().abs() > 1999.0 || hit.z().abs() > 1999.0);
+                }
+            }
+            let (n, h) = hm.truth_below(p).unwrap();
+            prop_assert!((n - pl.normal()).norm() < 1e-9);
+            prop_assert!((h - pl.normal().dot(p)).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn boulder_is_seen_and_outside_misses() {
+        // A flat map with one 20 m high node at the centre.
+        let (ny, nz) = (21, 21);
+        let mut h = vec![0.0; ny * nz];
+        h[10 * nz + 10] = 20.0;
+        let hm = HeightMap::new(h, ny, nz, 1.0, [-10.0, -10.0]).unwrap();
+        let down = GroundVector::new(-1.0, 0.0, 0.0);
+        let d = hm.range(GroundVector::new(100.0, 0.0, 0.0), down).unwrap();
+        assert_abs_diff_eq!(d, 80.0, epsilon = 1e-6);
+        let d = hm.range(GroundVector::new(100.0, 0.5, 0.0), down).unwrap();
+        assert_abs_diff_eq!(d, 90.0, epsilon = 1e-6);
+        assert!(hm
+            .range(GroundVector::new(100.0, 50.0, 0.0), down)
+            .is_none());
+        assert!(hm
+            .range(GroundVector::new(100.0, 0.0, 0.0), -down)
+            .is_none());
+    }
+}
