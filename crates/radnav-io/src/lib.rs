@@ -1,0 +1,18 @@
+//! # radnav-io — files and pictures at the edge of radnav
+//!
+//! - [`scenario`]: versioned TOML scenario files, every key checked, errors with file,
+//!   line and key;
+//! - [`presets`]: the built-in scenarios (`scenarios/*.toml`, embedded);
+//! - [`heightmap`]: height-map CSV files for the terrain;
+//! - [`csv`]: the descent's CSV writers;
+//! - [`svg`]: a small self-contained SVG line/scatter plot (axes, ticks, labels, legend;
+//!   no fonts needed to write it, generic `sans-serif` to show it);
+//! - [`simulate`]: the descent's output sink (CSV, statistics by altitude band, figures,
+//!   summary).
+
+pub mod csv;
+pub mod heightmap;
+pub mod presets;
+pub mod scenario;
+pub mod simulate;
+pub mod svg;

@@ -1,0 +1,472 @@
+//! A small, dependency-free SVG plot: axes, "nice" ticks, grid, axis labels with units,
+//! title, legend; line and dot series. Points beyond a fixed axis range are drawn as
+//! markers on the frame (and counted in the legend) instead of being dropped silently.
+//!
+//! The output is plain SVG 1.1 text using the generic `sans-serif` family: any browser or
+//! viewer renders it without installed fonts.
+
+use std::fmt::Write as _;
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// A polyline (NaN breaks the line).
+    Line,
+    /// Dashed polyline.
+    Dashed,
+    /// Small dots.
+    Dots,
+    /// Larger, ringed markers (for rare events such as resolution errors).
+    Markers,
+}
+
+/// One data series.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+    /// Drawing style.
+    pub style: Style,
+    /// CSS colour.
+    pub color: String,
+}
+
+impl Series {
+    /// A series.
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        style: Style,
+        color: &str,
+    ) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            style,
+            color: color.to_string(),
+        }
+    }
+}
+
+/// A 2-D plot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plot {
+    /// Title (top).
+    pub title: String,
+    /// Second title line (smaller), e.g. the scenario.
+    pub subtitle: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Fixed x range, or automatic.
+    pub x_range: Option<(f64, f64)>,
+    /// Fixed y range, or automatic.
+    pub y_range: Option<(f64, f64)>,
+    /// The series, drawn in order.
+    pub series: Vec<Series>,
+    /// Canvas size, px.
+    pub width: f64,
+    /// Canvas size, px.
+    pub height: f64,
+    /// Draw at most this many points per dot series (uniform thinning, stated in the
+    /// legend).
+    pub max_dots: usize,
+}
+
+impl Plot {
+    /// An empty plot with labels.
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
+        Self {
+            title: title.into(),
+            subtitle: String::new(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            x_range: None,
+            y_range: None,
+            series: Vec::new(),
+            width: 900.0,
+            height: 560.0,
+            max_dots: 12_000,
+        }
+    }
+}
+
+/// "Nice" tick positions covering [lo, hi] with about `n` intervals.
+pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> (Vec<f64>, f64) {
+    let span = (hi - lo).abs().max(1e-300);
+    let raw = span / n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let first = (lo / step).ceil() * step;
+    let mut t = Vec::new();
+    let mut k = 0.0;
+    while first + k * step <= hi + step * 1e-9 && t.len() < 100 {
+        let v = first + k * step;
+        t.push(if v.abs() < step * 1e-9 { 0.0 } else { v });
+        k += 1.0;
+    }
+    (t, step)
+}
+
+fn fmt_tick(v: f64, step: f64) -> String {
+    let dec = if step >= 1.0 {
+        0
+    } else {
+        (-step.log10()).ceil().max(0.0) as usize + 1
+    };
+    let s = format!("{v:.dec$}");
+    if dec > 0 {
+        let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+        if s == "-0" {
+            "0".into()
+        } else {
+            s
+        }
+    } else if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn auto_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 0.0 {
+        let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
+        return (lo - d, hi + d);
+    }
+    let pad = 0.03 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+impl Plot {
+    /// Render to SVG text.
+    pub fn to_svg(&self) -> String {
+        let (w, h) = (self.width, self.height);
+        let (ml, mr, mt, mb) = (
+            84.0,
+            24.0,
+            if self.subtitle.is_empty() { 44.0 } else { 62.0 },
+            64.0,
+        );
+        let (pw, ph) = (w - ml - mr, h - mt - mb);
+        let (x0, x1) = self.x_range.unwrap_or_else(|| {
+            auto_range(
+                self.series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|p| p.0)),
+            )
+        });
+        let (y0, y1) = self.y_range.unwrap_or_else(|| {
+            auto_range(
+                self.series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|p| p.1)),
+            )
+        });
+        let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
+        let sy = |y: f64| mt + ph - (y - y0) / (y1 - y0) * ph;
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif">"#
+        );
+        let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+        let _ = writeln!(
+            o,
+            r#"<text x="{}" y="24" font-size="17" text-anchor="middle" font-weight="bold">{}</text>"#,
+            w / 2.0,
+            esc(&self.title)
+        );
+        if !self.subtitle.is_empty() {
+            let _ = writeln!(
+                o,
+                r##"<text x="{}" y="44" font-size="12" text-anchor="middle" fill="#444">{}</text>"##,
+                w / 2.0,
+                esc(&self.subtitle)
+            );
+        }
+        // Grid and ticks.
+        let (xt, xs) = nice_ticks(x0, x1, 8);
+        let (yt, ys) = nice_ticks(y0, y1, 7);
+        for &t in &xt {
+            let x = sx(t);
+            let _ = writeln!(
+                o,
+                "<line x1=\"{x:.2}\" y1=\"{mt}\" x2=\"{x:.2}\" y2=\"{}\" stroke=\"#e3e3e3\"/>\n<line x1=\"{x:.2}\" y1=\"{}\" x2=\"{x:.2}\" y2=\"{}\" stroke=\"black\"/>\n<text x=\"{x:.2}\" y=\"{}\" font-size=\"12\" text-anchor=\"middle\">{}</text>",
+                mt + ph,
+                mt + ph,
+                mt + ph + 5.0,
+                mt + ph + 19.0,
+                fmt_tick(t, xs)
+            );
+        }
+        for &t in &yt {
+            let y = sy(t);
+            let _ = writeln!(
+                o,
+                "<line x1=\"{ml}\" y1=\"{y:.2}\" x2=\"{}\" y2=\"{y:.2}\" stroke=\"#e3e3e3\"/>\n<line x1=\"{}\" y1=\"{y:.2}\" x2=\"{ml}\" y2=\"{y:.2}\" stroke=\"black\"/>\n<text x=\"{}\" y=\"{:.2}\" font-size=\"12\" text-anchor=\"end\">{}</text>",
+                ml + pw,
+                ml - 5.0,
+                ml - 8.0,
+                y + 4.0,
+                fmt_tick(t, ys)
+            );
+        }
+        if y0 < 0.0 && y1 > 0.0 {
+            let y = sy(0.0);
+            let _ = writeln!(
+                o,
+                "<line x1=\"{ml}\" y1=\"{y:.2}\" x2=\"{}\" y2=\"{y:.2}\" stroke=\"#999\"/>",
+                ml + pw
+            );
+        }
+        let _ = writeln!(
+            o,
+            r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#,
+            ml + pw / 2.0,
+            h - 18.0,
+            esc(&self.x_label)
+        );
+        let _ = writeln!(
+            o,
+            r#"<text x="20" y="{}" font-size="14" text-anchor="middle" transform="rotate(-90 20 {})">{}</text>"#,
+            mt + ph / 2.0,
+            mt + ph / 2.0,
+            esc(&self.y_label)
+        );
+        // Data, clipped to the plot area.
+        let _ = writeln!(
+            o,
+            r#"<defs><clipPath id="plot"><rect x="{ml}" y="{mt}" width="{pw}" height="{ph}"/></clipPath></defs>"#
+        );
+        let mut legend: Vec<(String, &Series)> = Vec::new();
+        for s in &self.series {
+            let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+            let finite: Vec<&(f64, f64)> = s
+                .points
+                .iter()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            let off: Vec<&&(f64, f64)> = finite
+                .iter()
+                .filter(|p| !inside(p) && p.0 >= x0 && p.0 <= x1)
+                .collect();
+            let mut label = s.label.clone();
+            match s.style {
+                Style::Line | Style::Dashed => {
+                    let dash = if s.style == Style::Dashed {
+                        r#" stroke-dasharray="6 4""#
+                    } else {
+                        ""
+                    };
+                    let mut d = String::new();
+                    let mut pen = false;
+                    for p in &s.points {
+                        if p.0.is_finite() && p.1.is_finite() {
+                            let _ = write!(
+                                d,
+                                "{}{:.2} {:.2} ",
+                                if pen { "L" } else { "M" },
+                                sx(p.0),
+                                sy(p.1)
+                            );
+                            pen = true;
+                        } else {
+                            pen = false;
+                        }
+                    }
+                    let _ = writeln!(
+                        o,
+                        r#"<path clip-path="url(#plot)" d="{d}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
+                        s.color
+                    );
+                }
+                Style::Dots | Style::Markers => {
+                    let pts: Vec<&&(f64, f64)> = finite.iter().filter(|p| inside(p)).collect();
+                    let stride = if s.style == Style::Dots && pts.len() > self.max_dots {
+                        pts.len().div_ceil(self.max_dots)
+                    } else {
+                        1
+                    };
+                    if stride > 1 {
+                        let _ = write!(label, " (every {stride}th of {} shown)", pts.len());
+                    }
+                    if s.style == Style::Dots {
+                        let mut d = String::new();
+                        for p in pts.iter().step_by(stride) {
+                            let _ = write!(d, "M{:.1} {:.1}h0", sx(p.0), sy(p.1));
+                        }
+                        let _ = writeln!(
+                            o,
+                            r#"<path d="{d}" stroke="{}" stroke-width="2.6" stroke-linecap="round" fill="none"/>"#,
+                            s.color
+                        );
+                    } else {
+                        for p in &pts {
+                            let _ = writeln!(
+                                o,
+                                r#"<circle cx="{:.1}" cy="{:.1}" r="4.5" fill="none" stroke="{}" stroke-width="1.8"/>"#,
+                                sx(p.0),
+                                sy(p.1),
+                                s.color
+                            );
+                        }
+                    }
+                    // Off-scale points: triangles on the frame.
+                    for p in &off {
+                        let (x, up) = (sx(p.0), p.1 > y1);
+                        let y = if up { mt + 1.0 } else { mt + ph - 1.0 };
+                        let dy = if up { 8.0 } else { -8.0 };
+                        let _ = writeln!(
+                            o,
+                            r#"<path d="M{:.1} {:.1} l-4 {dy} h8 z" fill="{}"/>"#,
+                            x, y, s.color
+                        );
+                    }
+                    if !off.is_empty() {
+                        let _ = write!(label, " ({} off scale, ▲▼ on the frame)", off.len());
+                    }
+                }
+            }
+            if !s.label.is_empty() {
+                legend.push((label, s));
+            }
+        }
+        let _ = writeln!(
+            o,
+            r#"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
+        );
+        // Legend (top-left inside the frame).
+        if !legend.is_empty() {
+            let lw = legend
+                .iter()
+                .map(|(l, _)| l.chars().count())
+                .max()
+                .unwrap_or(0) as f64
+                * 6.6
+                + 44.0;
+            let lh = legend.len() as f64 * 18.0 + 8.0;
+            let (lx, ly) = (ml + 10.0, mt + 10.0);
+            let _ = writeln!(
+                o,
+                "<rect x=\"{lx}\" y=\"{ly}\" width=\"{lw:.1}\" height=\"{lh}\" fill=\"white\" fill-opacity=\"0.88\" stroke=\"#888\"/>"
+            );
+            for (i, (label, s)) in legend.iter().enumerate() {
+                let y = ly + 16.0 + i as f64 * 18.0;
+                match s.style {
+                    Style::Line | Style::Dashed => {
+                        let dash = if s.style == Style::Dashed {
+                            r#" stroke-dasharray="6 4""#
+                        } else {
+                            ""
+                        };
+                        let _ = writeln!(
+                            o,
+                            r#"<line x1="{}" y1="{:.1}" x2="{}" y2="{:.1}" stroke="{}" stroke-width="2"{dash}/>"#,
+                            lx + 8.0,
+                            y - 4.0,
+                            lx + 30.0,
+                            y - 4.0,
+                            s.color
+                        );
+                    }
+                    Style::Dots => {
+                        let _ = writeln!(
+                            o,
+                            r#"<circle cx="{}" cy="{:.1}" r="2.5" fill="{}"/>"#,
+                            lx + 19.0,
+                            y - 4.0,
+                            s.color
+                        );
+                    }
+                    Style::Markers => {
+                        let _ = writeln!(
+                            o,
+                            r#"<circle cx="{}" cy="{:.1}" r="4.5" fill="none" stroke="{}" stroke-width="1.8"/>"#,
+                            lx + 19.0,
+                            y - 4.0,
+                            s.color
+                        );
+                    }
+                }
+                let _ = writeln!(
+                    o,
+                    r#"<text x="{}" y="{:.1}" font-size="12">{}</text>"#,
+                    lx + 36.0,
+                    y,
+                    esc(label)
+                );
+            }
+        }
+        o.push_str("</svg>\n");
+        o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_nice() {
+        let (t, s) = nice_ticks(0.0, 4500.0, 10);
+        assert_eq!(s, 500.0);
+        assert_eq!(t.first(), Some(&0.0));
+        assert_eq!(t.last(), Some(&4500.0));
+        let (t, s) = nice_ticks(-0.013, 0.021, 7);
+        assert_eq!(s, 0.005);
+        assert_eq!(fmt_tick(t[0], s), "-0.01");
+    }
+
+    #[test]
+    fn svg_has_labels_legend_and_off_scale_markers() {
+        let mut p = Plot::new("Range error", "altitude (m)", "error (m)");
+        p.y_range = Some((-10.0, 10.0));
+        p.series.push(Series::new(
+            "error",
+            vec![(1.0, 1.0), (2.0, -3.0), (3.0, 50.0)],
+            Style::Dots,
+            "blue",
+        ));
+        p.series.push(Series::new(
+            "truth",
+            vec![(1.0, 0.0), (3.0, 0.0)],
+            Style::Line,
+            "black",
+        ));
+        let svg = p.to_svg();
+        assert!(svg.starts_with("<svg"));
+        assert!(
+            svg.contains("altitude (m)")
+                && svg.contains("error (m)")
+                && svg.contains("Range error")
+        );
+        assert!(svg.contains("1 off scale"), "{svg}");
+        assert!(svg.trim_end().ends_with("</svg>"));
+    }
+}

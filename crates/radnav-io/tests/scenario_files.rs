@@ -1,0 +1,63 @@
+//! Good and bad scenario files (tests/scenarios/): every good file loads and converts to
+//! descent parameters; every bad file fails with the error listed in
+//! tests/scenarios/expected_errors.txt (file name, then the exact message).
+
+use radnav_io::scenario::Scenario;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn dir() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenarios"))
+}
+
+fn load(name: &str) -> Result<(), String> {
+    let path = dir().join(name);
+    let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
+    let sc = Scenario::parse(&text, name).map_err(|e| e.to_string())?;
+    sc.to_params(&text, name, dir())
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn expected() -> BTreeMap<String, String> {
+    let text = std::fs::read_to_string(dir().join("expected_errors.txt")).unwrap();
+    text.lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let (f, m) = l.split_once(" => ").expect("`file => message` lines");
+            (f.trim().to_string(), m.trim().to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn good_files_load() {
+    let mut n = 0;
+    for e in std::fs::read_dir(dir()).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        if name.starts_with("good_") && name.ends_with(".toml") {
+            load(&name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 3);
+}
+
+#[test]
+fn bad_files_fail_with_their_expected_errors() {
+    let exp = expected();
+    let mut seen = 0;
+    for e in std::fs::read_dir(dir()).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        if !(name.starts_with("bad_") && name.ends_with(".toml")) {
+            continue;
+        }
+        let want = exp
+            .get(&name)
+            .unwrap_or_else(|| panic!("{name} has no expected error"));
+        let got = load(&name).expect_err(&name);
+        assert_eq!(&got, want, "{name}");
+        seen += 1;
+    }
+    assert_eq!(seen, exp.len(), "every expected error has its file");
+}
