@@ -47,6 +47,17 @@ pub enum LanderCmd {
         echo '{\"residues_m\": [562, 1171, 74], \"sigmas_m\": [30, 30, 30]}' | radnav lander resolve --method ml --half-wavelengths-m 2438,1829,1463\n  \
         The older k = -1 variant: --k=-1")]
     Resolve(ResolveArgs),
+    /// Fly a simulated descent and process it (SPEC A.2, A.3, A.7): writes
+    /// measurements.csv, estimates.csv, summary.json and the figures (SVG) to --out.
+    #[command(after_help = "Examples:\n  \
+        radnav lander simulate                       # the default preset paper-2mps, into radnav-out/\n  \
+        radnav lander simulate --preset paper-50mps --seed 7 --out runs/50mps --json\n  \
+        radnav lander preset paper-2mps > my.toml && radnav lander simulate --scenario my.toml")]
+    Simulate(crate::lander_sim::SimulateArgs),
+    /// List the built-in scenarios.
+    Presets,
+    /// Print a built-in scenario as an editable TOML file.
+    Preset(crate::lander_sim::PresetArgs),
 }
 
 /// The beam set: the seed's four beams by default.
@@ -235,6 +246,9 @@ pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
             })
         }
         LanderCmd::Resolve(args) => run_resolve(&args),
+        LanderCmd::Simulate(args) => crate::lander_sim::run_simulate(&args),
+        LanderCmd::Presets => crate::lander_sim::run_presets(),
+        LanderCmd::Preset(args) => crate::lander_sim::run_preset(&args),
     }
 }
 

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 mod filter;
 mod jsonl;
 mod lander;
+mod lander_sim;
 mod transit;
 
 /// radnav: simulate and process radar navigation measurements.

@@ -16,8 +16,8 @@ use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Altitude band edges (m) of the summary statistics; the last band is open.
-pub const BAND_EDGES_M: [f64; 10] = [
-    0.0, 50.0, 100.0, 200.0, 600.0, 1000.0, 2000.0, 3000.0, 4000.0, 4500.0,
+pub const BAND_EDGES_M: [f64; 9] = [
+    0.0, 50.0, 100.0, 200.0, 600.0, 1000.0, 2000.0, 3000.0, 4000.0,
 ];
 
 /// Streaming moments of one quantity.
@@ -261,8 +261,8 @@ fn window(p: &[(f64, f64)], lo: f64, hi: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// A y-range of ±`k`·(largest |value| that is not an outlier): the 99.9th percentile of
-/// |y| padded, so that rare resolution errors do not flatten the noise.
+/// A symmetric y-range covering every point given (resolution errors are plotted apart,
+/// on the frame, so that they do not flatten the noise).
 fn sym_range(p: &[(f64, f64)], extra: &[(f64, f64)]) -> (f64, f64) {
     let mut a: Vec<f64> = p
         .iter()
@@ -274,7 +274,7 @@ fn sym_range(p: &[(f64, f64)], extra: &[(f64, f64)]) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     a.sort_by(|x, y| x.total_cmp(y));
-    let q = a[((a.len() - 1) as f64 * 0.999) as usize].max(1e-12) * 1.15;
+    let q = a[a.len() - 1].max(1e-12) * 1.05;
     (-q, q)
 }
 
@@ -377,14 +377,14 @@ impl SimulationOutput {
                 Style::Dots,
                 "#1f5fbf",
             ));
-            p.series
-                .push(Series::new("+1σ noise model", s, Style::Dashed, "#222"));
             p.series.push(Series::new(
-                "−1σ noise model",
-                window(&neg, lo, hi),
+                "±1σ of the noise model",
+                s,
                 Style::Dashed,
                 "#222",
             ));
+            p.series
+                .push(Series::new("", window(&neg, lo, hi), Style::Dashed, "#222"));
             p.series.push(Series::new(
                 format!(
                     "resolution errors ({})",
@@ -444,7 +444,14 @@ impl SimulationOutput {
         vel.subtitle = format!("{tag}; least squares over the cycle's four range rates (SPEC A.5)");
         let all_v: Vec<(f64, f64)> = f.v_err.iter().flatten().copied().collect();
         vel.y_range = Some(sym_range(&all_v, &[]));
-        for k in 0..3 {
+        let mean = |v: &[(f64, f64)]| v.iter().map(|p| p.1).sum::<f64>() / v.len().max(1) as f64;
+        vel.subtitle = format!(
+            "{tag}; least squares over each cycle's range rates (SPEC A.5); mean errors x {:+.4}, y {:+.4}, z {:+.4} m/s",
+            mean(&f.v_err[0]),
+            mean(&f.v_err[1]),
+            mean(&f.v_err[2])
+        );
+        for k in [1, 2, 0] {
             vel.series.push(Series::new(
                 format!("v{} error", comp[k]),
                 f.v_err[k].clone(),

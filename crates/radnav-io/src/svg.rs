@@ -167,12 +167,24 @@ impl Plot {
     /// Render to SVG text.
     pub fn to_svg(&self) -> String {
         let (w, h) = (self.width, self.height);
-        let (ml, mr, mt, mb) = (
-            84.0,
-            24.0,
-            if self.subtitle.is_empty() { 44.0 } else { 62.0 },
-            64.0,
-        );
+        let (ml, mr) = (84.0, 24.0);
+        let mt = if self.subtitle.is_empty() { 44.0 } else { 62.0 };
+        // The legend sits below the x-axis label, entries flowing left to right.
+        let entry_w = |label: &str| 44.0 + label.chars().count() as f64 * 6.4;
+        let mut legend_rows = 0usize;
+        let mut flow = f64::INFINITY;
+        for s in self.series.iter().filter(|s| !s.label.is_empty()) {
+            // Room for the notes appended below ("1 in k shown", "off scale").
+            let ew = entry_w(&s.label) + 150.0;
+            if flow + ew > w - ml - mr {
+                legend_rows += 1;
+                flow = 0.0;
+            }
+            flow += ew;
+        }
+        let extra = legend_rows as f64 * 18.0;
+        let h = h + extra;
+        let mb = 60.0 + extra;
         let (pw, ph) = (w - ml - mr, h - mt - mb);
         let (x0, x1) = self.x_range.unwrap_or_else(|| {
             auto_range(
@@ -249,7 +261,7 @@ impl Plot {
             o,
             r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#,
             ml + pw / 2.0,
-            h - 18.0,
+            mt + ph + 40.0,
             esc(&self.x_label)
         );
         let _ = writeln!(
@@ -314,7 +326,7 @@ impl Plot {
                         1
                     };
                     if stride > 1 {
-                        let _ = write!(label, " (every {stride}th of {} shown)", pts.len());
+                        let _ = write!(label, " (1 in {stride} of {} shown)", pts.len());
                     }
                     if s.style == Style::Dots {
                         let mut d = String::new();
@@ -361,23 +373,17 @@ impl Plot {
             o,
             r#"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
         );
-        // Legend (top-left inside the frame).
+        // Legend (below the x-axis label).
         if !legend.is_empty() {
-            let lw = legend
-                .iter()
-                .map(|(l, _)| l.chars().count())
-                .max()
-                .unwrap_or(0) as f64
-                * 6.6
-                + 44.0;
-            let lh = legend.len() as f64 * 18.0 + 8.0;
-            let (lx, ly) = (ml + 10.0, mt + 10.0);
-            let _ = writeln!(
-                o,
-                "<rect x=\"{lx}\" y=\"{ly}\" width=\"{lw:.1}\" height=\"{lh}\" fill=\"white\" fill-opacity=\"0.88\" stroke=\"#888\"/>"
-            );
-            for (i, (label, s)) in legend.iter().enumerate() {
-                let y = ly + 16.0 + i as f64 * 18.0;
+            let (mut flow_x, mut y) = (f64::INFINITY, mt + ph + 44.0);
+            for (label, s) in &legend {
+                let ew = entry_w(label);
+                if flow_x + ew > w - mr {
+                    flow_x = ml;
+                    y += 18.0;
+                }
+                let lx = flow_x;
+                flow_x += ew;
                 match s.style {
                     Style::Line | Style::Dashed => {
                         let dash = if s.style == Style::Dashed {

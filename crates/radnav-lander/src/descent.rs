@@ -27,7 +27,7 @@
 //!    last slot's time stamp) by their slant-range rates (option, on by default; off
 //!    reproduces the seed, which treats the four ranges as simultaneous).
 
-use crate::ambiguity::{Observation, Prior, Resolver, Status};
+use crate::ambiguity::{Observation, Prior, Resolver, SeedResolver, Status};
 use crate::beams::BeamSet;
 use crate::noise::{wrap, NoiseParams};
 use crate::pattern::{five_directions, PatternParams};
@@ -312,6 +312,28 @@ pub type BoxedResolver = Box<dyn Resolver + Send + Sync>;
 pub type ResolverFactory<'a> =
     dyn Fn(&ResolverParams, f64, f64) -> Result<BoxedResolver, SimError> + 'a;
 
+/// The library's resolvers (SPEC A.4): `seed` builds [`SeedResolver`] for the pair
+/// (older L1, newer L2). Pass this to [`Descent::new`] unless testing another resolver.
+pub fn standard_resolver(
+    p: &ResolverParams,
+    l1_m: f64,
+    l2_m: f64,
+) -> Result<BoxedResolver, SimError> {
+    match *p {
+        ResolverParams::Seed {
+            k,
+            delta,
+            max_range_m,
+        } => Ok(Box::new(SeedResolver::new(
+            l1_m,
+            l2_m,
+            k,
+            max_range_m,
+            delta,
+        )?)),
+    }
+}
+
 /// The most beams a descent handles (fixed-size per-beam state).
 pub const MAX_BEAMS: usize = 16;
 
@@ -581,7 +603,11 @@ impl Descent {
                                 sigmas_m: None,
                                 prior: Some(Prior {
                                     range_m: st[b].d_last,
-                                    sigma_m: f64::NAN,
+                                    sigma_m: p
+                                        .noise
+                                        .range
+                                        .sigma_m(st[b].d_last, self.schedule.half_wavelength_m(fo))
+                                        .max(1e-3),
                                 }),
                             })?;
                             let status = SlotStatus::from_resolver(res.status);
@@ -870,7 +896,13 @@ mod tests {
         }
     }
 
+    /// The engine's tests run the library's resolver ...
     fn factory(p: &ResolverParams, l1: f64, l2: f64) -> Result<BoxedResolver, SimError> {
+        standard_resolver(p, l1, l2)
+    }
+
+    /// ... and this independent transcription, as an oracle.
+    fn spec_factory(p: &ResolverParams, l1: f64, l2: f64) -> Result<BoxedResolver, SimError> {
         let ResolverParams::Seed {
             k,
             delta,
@@ -882,6 +914,39 @@ mod tests {
             delta,
             dmax: max_range_m,
         }))
+    }
+
+    #[test]
+    fn library_seed_resolver_matches_the_spec_transcription() {
+        for rate in [2.0, 50.0] {
+            let mut p = paper(
+                NoiseParams::default(),
+                PatternParams::FiveDirection {
+                    omega: Omega::Uniform {
+                        lo: 7f64.to_radians(),
+                        hi: 8f64.to_radians(),
+                    },
+                    vectors: SideVectors::Unit,
+                },
+            );
+            p.trajectory.descent_rate_mps = rate;
+            let a = Descent::new(p.clone(), &factory).unwrap();
+            let b = Descent::new(p, &spec_factory).unwrap();
+            let (mut ca, mut cb) = (Collect::default(), Collect::default());
+            let oa = a.run(5, 2, &mut ca).unwrap();
+            let ob = b.run(5, 2, &mut cb).unwrap();
+            assert_eq!(oa, ob);
+            assert_eq!(ca.slots.len(), cb.slots.len());
+            for (x, y) in ca.slots.iter().zip(&cb.slots) {
+                // NaN margins compare unequal; compare the rest.
+                assert_eq!(
+                    (x.range_m, x.n, x.status),
+                    (y.range_m, y.n, y.status),
+                    "slot {}",
+                    x.index
+                );
+            }
+        }
     }
 
     fn paper(noise: NoiseParams, pattern: PatternParams) -> DescentParams {
@@ -1120,7 +1185,7 @@ mod tests {
         assert!(Descent::new(p, &factory)
             .unwrap_err()
             .to_string()
-            .contains("noise.sigma_rel"));
+            .contains("noise.range.sigma_rel"));
         let mut p = paper(NoiseParams::default(), PatternParams::Axis);
         p.trajectory.descent_rate_mps = -1.0;
         assert!(Descent::new(p, &factory).is_err());

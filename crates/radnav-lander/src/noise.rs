@@ -94,13 +94,13 @@ impl NoiseParams {
             RangeNoise::None => {}
             RangeNoise::Relative { sigma_rel } if !(nonneg(sigma_rel) && sigma_rel < 1.0) => {
                 return Err(SimError::param(
-                    "noise.sigma_rel",
+                    "noise.range.sigma_rel",
                     format!("must be in [0, 1), got {sigma_rel}"),
                 ))
             }
             RangeNoise::Absolute { sigma_m } if !nonneg(sigma_m) => {
                 return Err(SimError::param(
-                    "noise.sigma_m",
+                    "noise.range.sigma_m",
                     format!("must be finite and ≥ 0, got {sigma_m}"),
                 ))
             }
@@ -110,13 +110,13 @@ impl NoiseParams {
             } => {
                 if !snr_db_at_reference.is_finite() {
                     return Err(SimError::param(
-                        "noise.snr_db_at_reference",
+                        "noise.range.snr_db_at_reference",
                         "must be finite",
                     ));
                 }
                 if !(reference_range_m.is_finite() && reference_range_m > 0.0) {
                     return Err(SimError::param(
-                        "noise.reference_range_m",
+                        "noise.range.reference_range_m",
                         format!("must be finite and > 0, got {reference_range_m}"),
                     ));
                 }
@@ -199,6 +199,6 @@ mod tests {
             .validate()
             .unwrap_err()
             .to_string()
-            .contains("noise.sigma_rel"));
+            .contains("noise.range.sigma_rel"));
     }
 }
