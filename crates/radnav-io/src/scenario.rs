@@ -222,6 +222,15 @@ pub enum ResolverFile {
         /// D̃, m.
         max_range_m: f64,
     },
+    /// SPEC A.4 (c), joint over the beam's latest residues with the predicted prior.
+    Ml {
+        /// D̃, m.
+        max_range_m: f64,
+        /// Integrity-test failure rate, in (0, 1).
+        failure_rate: f64,
+        /// σ of the predicted slant-range rate, m/s (> 0).
+        prior_rate_sigma_mps: f64,
+    },
 }
 
 /// 1-based line of byte offset `pos` in `text`.
@@ -452,6 +461,30 @@ impl Scenario {
                     );
                 }
             }
+            ResolverFile::Ml {
+                max_range_m,
+                failure_rate,
+                prior_rate_sigma_mps,
+            } => {
+                if !(max_range_m.is_finite() && max_range_m > 0.0) {
+                    return fail(
+                        "processing.resolver.max_range_m",
+                        format!("must be finite and > 0, got {max_range_m}"),
+                    );
+                }
+                if !(failure_rate > 0.0 && failure_rate < 1.0) {
+                    return fail(
+                        "processing.resolver.failure_rate",
+                        format!("must be in (0, 1), got {failure_rate}"),
+                    );
+                }
+                if !(prior_rate_sigma_mps.is_finite() && prior_rate_sigma_mps > 0.0) {
+                    return fail(
+                        "processing.resolver.prior_rate_sigma_mps",
+                        format!("must be finite and > 0, got {prior_rate_sigma_mps}"),
+                    );
+                }
+            }
         }
         if let PatternFile::FiveDirection {
             omega_min_deg,
@@ -578,6 +611,15 @@ impl Scenario {
                     k,
                     delta,
                     max_range_m,
+                },
+                ResolverFile::Ml {
+                    max_range_m,
+                    failure_rate,
+                    prior_rate_sigma_mps,
+                } => ResolverParams::Ml {
+                    max_range_m,
+                    failure_rate,
+                    prior_rate_sigma_mps,
                 },
             },
             propagate_to_epoch: pr.propagate_to_epoch,

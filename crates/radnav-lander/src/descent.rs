@@ -27,7 +27,7 @@
 //!    last slot's time stamp) by their slant-range rates (option, on by default; off
 //!    reproduces the seed, which treats the four ranges as simultaneous).
 
-use crate::ambiguity::{Observation, Prior, Resolver, SeedResolver, Status};
+use crate::ambiguity::{MlResolver, Observation, Prior, Resolver, SeedResolver, Status};
 use crate::beams::BeamSet;
 use crate::noise::{wrap, NoiseParams};
 use crate::pattern::{five_directions, PatternParams};
@@ -51,6 +51,19 @@ pub enum ResolverParams {
         delta: f64,
         /// The range bound D̃, m (7300).
         max_range_m: f64,
+    },
+    /// Joint maximum likelihood over the beam's latest residue on every rotation
+    /// frequency, with the predicted range as prior (SPEC A.4 (c)). Older residues are
+    /// carried to the slot's time by the predicted slant-range rate
+    /// dD_i/dt = (n·V)/(−n·u_i) (not the Doppler rate). The prior's σ grows with the time
+    /// since the beam's last fix: σ_pred² = σ_D(D_last)² + (σ_rate·Δt)².
+    Ml {
+        /// The range bound D̃, m.
+        max_range_m: f64,
+        /// The integrity test's failure rate, in (0, 1).
+        failure_rate: f64,
+        /// σ_rate of the predicted slant-range rate, m/s.
+        prior_rate_sigma_mps: f64,
     },
 }
 
@@ -308,31 +321,48 @@ impl DescentSink for () {}
 /// A boxed resolver.
 pub type BoxedResolver = Box<dyn Resolver + Send + Sync>;
 
-/// Builds the resolver for a pair of half-wavelengths (older L1, newer L2).
+/// Builds a resolver for a list of half-wavelengths: for `seed` the pair (older L1,
+/// newer L2); for `ml` the slot's frequency first, then the older ones.
 pub type ResolverFactory<'a> =
-    dyn Fn(&ResolverParams, f64, f64) -> Result<BoxedResolver, SimError> + 'a;
+    dyn Fn(&ResolverParams, &[f64]) -> Result<BoxedResolver, SimError> + 'a;
 
 /// The library's resolvers (SPEC A.4): `seed` builds [`SeedResolver`] for the pair
-/// (older L1, newer L2). Pass this to [`Descent::new`] unless testing another resolver.
-pub fn standard_resolver(
-    p: &ResolverParams,
-    l1_m: f64,
-    l2_m: f64,
-) -> Result<BoxedResolver, SimError> {
+/// (older L1, newer L2), `ml` an [`MlResolver`] over the list. Pass this to
+/// [`Descent::new`] unless testing another resolver.
+pub fn standard_resolver(p: &ResolverParams, l_m: &[f64]) -> Result<BoxedResolver, SimError> {
     match *p {
         ResolverParams::Seed {
             k,
             delta,
             max_range_m,
-        } => Ok(Box::new(SeedResolver::new(
-            l1_m,
-            l2_m,
-            k,
+        } => {
+            let [l1, l2] = l_m else {
+                return Err(SimError::param(
+                    "processing.resolver.method",
+                    format!("seed pairs two frequencies, got {}", l_m.len()),
+                ));
+            };
+            Ok(Box::new(SeedResolver::new(
+                *l1,
+                *l2,
+                k,
+                max_range_m,
+                delta,
+            )?))
+        }
+        ResolverParams::Ml {
             max_range_m,
-            delta,
-        )?)),
+            failure_rate,
+            ..
+        } => Ok(Box::new(
+            MlResolver::new(l_m, max_range_m)?.with_failure_rate(failure_rate)?,
+        )),
     }
 }
+
+/// One resolution inside the engine: (range, n of the slot's frequency, the older
+/// frequency it was paired with, status, margin).
+type Resolved = (f64, i64, usize, SlotStatus, f64);
 
 /// The most beams a descent handles (fixed-size per-beam state).
 pub const MAX_BEAMS: usize = 16;
@@ -342,8 +372,11 @@ pub struct Descent {
     params: DescentParams,
     trajectory: Trajectory,
     schedule: Schedule,
-    /// resolvers[old][new] for rotation frequencies old ≠ new.
+    /// `seed`: resolvers[old][new] for rotation frequencies old ≠ new.
     resolvers: Vec<Vec<Option<BoxedResolver>>>,
+    /// `ml`: ml_resolvers[f][mask] over [L_f, then the older frequencies in `mask`,
+    /// most recent first].
+    ml_resolvers: Vec<Vec<Option<BoxedResolver>>>,
     n_slots: u64,
 }
 
@@ -361,6 +394,8 @@ impl std::fmt::Debug for Descent {
 struct BeamState {
     /// Latest residue: (frequency, B, t).
     last_residue: Option<(usize, f64, f64)>,
+    /// Latest residue on each frequency: (B, t).
+    residues: [Option<(f64, f64)>; MAX_FREQS],
     /// Latest resolved range and its time.
     d_last: f64,
     t_last: f64,
@@ -400,7 +435,41 @@ impl Descent {
         }
         let m = schedule.n_rotation();
         let mut resolvers: Vec<Vec<Option<BoxedResolver>>> = Vec::with_capacity(m);
+        let mut ml_resolvers: Vec<Vec<Option<BoxedResolver>>> = Vec::new();
+        let is_ml = matches!(params.processing.resolver, ResolverParams::Ml { .. });
+        if let ResolverParams::Ml {
+            prior_rate_sigma_mps,
+            ..
+        } = params.processing.resolver
+        {
+            if !(prior_rate_sigma_mps.is_finite() && prior_rate_sigma_mps > 0.0) {
+                return Err(SimError::param(
+                    "processing.resolver.prior_rate_sigma_mps",
+                    format!("must be finite and > 0, got {prior_rate_sigma_mps}"),
+                ));
+            }
+            for f in 0..m {
+                let mut row = Vec::with_capacity(1 << m);
+                for mask in 0..(1usize << m) {
+                    if mask == 0 || mask & (1 << f) != 0 {
+                        row.push(None);
+                        continue;
+                    }
+                    let mut l = vec![schedule.half_wavelength_m(f)];
+                    l.extend(
+                        Self::older_order(f, m)
+                            .filter(|j| mask & (1 << j) != 0)
+                            .map(|j| schedule.half_wavelength_m(j)),
+                    );
+                    row.push(Some(factory(&params.processing.resolver, &l)?));
+                }
+                ml_resolvers.push(row);
+            }
+        }
         for old in 0..m {
+            if is_ml {
+                break;
+            }
             let mut row = Vec::with_capacity(m);
             for new in 0..m {
                 row.push(if old == new {
@@ -408,8 +477,10 @@ impl Descent {
                 } else {
                     Some(factory(
                         &params.processing.resolver,
-                        schedule.half_wavelength_m(old),
-                        schedule.half_wavelength_m(new),
+                        &[
+                            schedule.half_wavelength_m(old),
+                            schedule.half_wavelength_m(new),
+                        ],
                     )?)
                 });
             }
@@ -421,8 +492,15 @@ impl Descent {
             trajectory,
             schedule,
             resolvers,
+            ml_resolvers,
             n_slots,
         })
+    }
+
+    /// The rotation frequencies other than `f`, most recently measured first
+    /// (f−1, f−2, … modulo the rotation).
+    fn older_order(f: usize, m: usize) -> impl Iterator<Item = usize> {
+        (1..m).map(move |d| (f + m - d) % m)
     }
 
     /// The parameters.
@@ -486,6 +564,7 @@ impl Descent {
         let h0 = p.trajectory.start_altitude_m;
         let mut st = [BeamState {
             last_residue: None,
+            residues: [None; MAX_FREQS],
             d_last: 0.0,
             t_last: 0.0,
             resolved_once: false,
@@ -513,6 +592,13 @@ impl Descent {
         let propagate = p.processing.propagate_to_epoch;
         let final_f = self.schedule.final_index();
         let sigma_v = p.noise.range_rate_sigma_mps;
+        let sigma_rate = match p.processing.resolver {
+            ResolverParams::Ml {
+                prior_rate_sigma_mps,
+                ..
+            } => Some(prior_rate_sigma_mps),
+            ResolverParams::Seed { .. } => None,
+        };
 
         for k in 0..self.n_slots {
             let t = self.schedule.slot_time_s(k);
@@ -586,11 +672,31 @@ impl Descent {
                     rec.n_true = Some(((noisy - bres) / l).round() as i64);
                     st[b].cycle_rate = Some(rate);
                     // 3. Resolution.
-                    let pred = self.predict(&st[b], b, t, last_velocity, last_normal, propagate);
-                    let resolved: Option<(f64, i64, usize, SlotStatus, f64)> = match st[b]
-                        .last_residue
-                    {
+                    let (pred, pred_rate) =
+                        self.predict(&st[b], b, t, last_velocity, last_normal, propagate);
+                    let resolved: Option<Resolved> = match st[b].last_residue {
                         _ if Some(f) == final_f => Some(resolve_on_prediction(pred, bres, l, f)),
+                        _ if sigma_rate.is_some() => {
+                            let r = self.resolve_ml(
+                                &st[b],
+                                f,
+                                bres,
+                                t,
+                                pred,
+                                pred_rate,
+                                sigma_rate.unwrap_or(1.0),
+                            )?;
+                            match r {
+                                None => rec.status = SlotStatus::First,
+                                Some((_, _, fo, SlotStatus::Failed, margin)) => {
+                                    rec.status = SlotStatus::Failed;
+                                    rec.paired_with = Some(fo);
+                                    rec.margin = margin;
+                                }
+                                _ => {}
+                            }
+                            r.filter(|x| x.3 != SlotStatus::Failed)
+                        }
                         Some((fo, _, _)) if fo == f || Some(fo) == final_f => {
                             Some(resolve_on_prediction(pred, bres, l, fo))
                         }
@@ -632,18 +738,22 @@ impl Descent {
                         rec.paired_with = Some(fo);
                         rec.status = status;
                         rec.margin = margin;
-                        rec.resolution_error = rec.n_true != Some(n);
-                        out.pair_resolutions[fo][f] += 1;
-                        if rec.resolution_error {
-                            out.pair_errors[fo][f] += 1;
-                        }
-                        st[b].d_last = range;
-                        st[b].t_last = t;
-                        st[b].resolved_once = true;
-                        st[b].last_wrong = rec.resolution_error;
                         st[b].cycle_range = Some((range, t));
+                        // A held epoch outputs the prediction, flagged; it claims no n.
+                        if status != SlotStatus::Held {
+                            rec.resolution_error = rec.n_true != Some(n);
+                            out.pair_resolutions[fo][f] += 1;
+                            if rec.resolution_error {
+                                out.pair_errors[fo][f] += 1;
+                            }
+                            st[b].d_last = range;
+                            st[b].t_last = t;
+                            st[b].resolved_once = true;
+                            st[b].last_wrong = rec.resolution_error;
+                        }
                     }
                     st[b].last_residue = Some((f, bres, t));
+                    st[b].residues[f] = Some((bres, t));
                 }
                 (Some(_), _) => rec.status = SlotStatus::Dropout,
                 _ => rec.status = SlotStatus::Miss,
@@ -680,8 +790,9 @@ impl Descent {
         Ok(out)
     }
 
-    /// The predicted range of beam `b` at time `t`: D_last propagated by the slant-range
-    /// rate (n·V)/(−n·u_b) when propagation is on and a velocity estimate exists.
+    /// The predicted range of beam `b` at time `t` and the predicted slant-range rate:
+    /// D_last propagated by dD_b/dt = (n·V)/(−n·u_b) (SPEC A.4 (c)) when propagation is on
+    /// and a velocity estimate exists; otherwise D_last and rate 0.
     #[inline]
     fn predict(
         &self,
@@ -691,18 +802,90 @@ impl Descent {
         velocity: Option<InstrumentVector>,
         normal: InstrumentVector,
         propagate: bool,
-    ) -> f64 {
+    ) -> (f64, f64) {
         match velocity {
             Some(v) if propagate && s.resolved_once => {
                 let c = -normal.dot(self.params.beams.u(b));
                 if c > 0.0 {
-                    s.d_last + normal.dot(v) / c * (t - s.t_last)
+                    let rate = normal.dot(v) / c;
+                    (s.d_last + rate * (t - s.t_last), rate)
                 } else {
-                    s.d_last
+                    (s.d_last, 0.0)
                 }
             }
-            _ => s.d_last,
+            _ => (s.d_last, 0.0),
         }
+    }
+
+    /// `ml` (SPEC A.4 (c)): resolve the slot's residue `bres` (frequency `f`) jointly with
+    /// the beam's latest residues on the other rotation frequencies, carried to `t` by the
+    /// predicted slant-range rate, and the prior D_pred. Returns (range, n of f, most
+    /// recent older frequency, status, margin), or `None` when no older residue exists.
+    #[allow(clippy::too_many_arguments)]
+    fn resolve_ml(
+        &self,
+        s: &BeamState,
+        f: usize,
+        bres: f64,
+        t: f64,
+        pred: f64,
+        rate: f64,
+        sigma_rate: f64,
+    ) -> Result<Option<Resolved>, SimError> {
+        let m = self.schedule.n_rotation();
+        let noise = &self.params.noise.range;
+        // Older residues used: at most one rotation of cycles old.
+        let max_age = (m as f64 + 0.5) * self.schedule.n_beams() as f64 * self.schedule.slot_s();
+        let mut res_buf = [0.0; MAX_FREQS];
+        let mut sig_buf = [0.0; MAX_FREQS];
+        let d_ref = pred.max(1.0);
+        res_buf[0] = bres;
+        sig_buf[0] = noise
+            .sigma_m(d_ref, self.schedule.half_wavelength_m(f))
+            .max(1e-3);
+        let mut len = 1;
+        let mut mask = 0usize;
+        let mut newest_older = None;
+        for j in Self::older_order(f, m) {
+            if let Some((bj, tj)) = s.residues[j] {
+                let age = t - tj;
+                if age <= max_age {
+                    let lj = self.schedule.half_wavelength_m(j);
+                    res_buf[len] = wrap(bj + rate * age, lj);
+                    let sn = noise.sigma_m(d_ref, lj);
+                    sig_buf[len] = (sn * sn + (sigma_rate * age).powi(2)).sqrt().max(1e-3);
+                    len += 1;
+                    mask |= 1 << j;
+                    newest_older.get_or_insert(j);
+                }
+            }
+        }
+        let Some(fo) = newest_older else {
+            return Ok(None);
+        };
+        let r = self.ml_resolvers[f][mask]
+            .as_ref()
+            .ok_or_else(|| SimError::param("processing.resolver", "missing ml resolver"))?;
+        let dt = t - s.t_last;
+        let s_last = if s.resolved_once {
+            noise.sigma_m(s.d_last.max(1.0), self.schedule.half_wavelength_m(f))
+        } else {
+            // The range expected at the start altitude: a rough guess.
+            0.1 * s.d_last
+        };
+        let sigma_pred = (s_last * s_last + (sigma_rate * dt).powi(2))
+            .sqrt()
+            .max(1e-3);
+        let res = r.resolve(&Observation {
+            residues_m: &res_buf[..len],
+            sigmas_m: Some(&sig_buf[..len]),
+            prior: Some(Prior {
+                range_m: pred,
+                sigma_m: sigma_pred,
+            }),
+        })?;
+        let status = SlotStatus::from_resolver(res.status);
+        Ok(Some((res.range_m, res.n[0], fo, status, res.margin)))
     }
 
     /// The cycle's estimates (SPEC A.5, A.6) and the truth at its epoch `t`.
@@ -897,19 +1080,28 @@ mod tests {
     }
 
     /// The engine's tests run the library's resolver ...
-    fn factory(p: &ResolverParams, l1: f64, l2: f64) -> Result<BoxedResolver, SimError> {
-        standard_resolver(p, l1, l2)
+    fn factory(p: &ResolverParams, l: &[f64]) -> Result<BoxedResolver, SimError> {
+        standard_resolver(p, l)
     }
 
     /// ... and this independent transcription, as an oracle.
-    fn spec_factory(p: &ResolverParams, l1: f64, l2: f64) -> Result<BoxedResolver, SimError> {
-        let ResolverParams::Seed {
-            k,
-            delta,
-            max_range_m,
-        } = *p;
+    fn spec_factory(p: &ResolverParams, l: &[f64]) -> Result<BoxedResolver, SimError> {
+        let (
+            ResolverParams::Seed {
+                k,
+                delta,
+                max_range_m,
+            },
+            [l1, l2],
+        ) = (*p, l)
+        else {
+            return Err(SimError::param(
+                "processing.resolver",
+                "the oracle is seed-only",
+            ));
+        };
         Ok(Box::new(SpecSeed {
-            l: [l1, l2],
+            l: [*l1, *l2],
             k,
             delta,
             dmax: max_range_m,
@@ -976,6 +1168,11 @@ mod tests {
     }
 
     fn check_exact(params: DescentParams, expect_switch: bool) {
+        check_exact_from(params, expect_switch, 1)
+    }
+
+    /// Every range from cycle `from` on is exact, velocity and angles to 1e-9.
+    fn check_exact_from(params: DescentParams, expect_switch: bool, from: u64) {
         let d = Descent::new(params, &factory).unwrap();
         let mut c = Collect::default();
         let out = d.run(7, 0, &mut c).unwrap();
@@ -984,6 +1181,13 @@ mod tests {
         for r in &c.slots {
             if r.cycle == 0 {
                 assert_eq!(r.status, SlotStatus::First, "{r:?}");
+                continue;
+            }
+            assert!(
+                matches!(r.status, SlotStatus::Fixed | SlotStatus::Prior),
+                "{r:?}"
+            );
+            if r.cycle < from {
                 continue;
             }
             let (got, want) = (r.range_m.unwrap(), r.true_range_m.unwrap());
@@ -996,7 +1200,7 @@ mod tests {
         }
         assert_eq!(out.status_counts[SlotStatus::First.index()], nb as u64);
         assert_eq!(out.switch.is_some(), expect_switch);
-        for cy in &c.cycles[1..] {
+        for cy in c.cycles.iter().filter(|cy| cy.cycle >= from) {
             let v = cy.velocity_mps.unwrap();
             assert!(
                 (v - cy.true_velocity_mps).norm() < 1e-9,
@@ -1176,6 +1380,54 @@ mod tests {
             .iter()
             .filter(|r| r.cycle > 0)
             .all(|r| (r.range_m.unwrap() - r.true_range_m.unwrap()).abs() < 1e-6));
+    }
+
+    fn ml_params() -> ResolverParams {
+        ResolverParams::Ml {
+            max_range_m: 7300.0,
+            failure_rate: 0.005,
+            prior_rate_sigma_mps: 0.5,
+        }
+    }
+
+    #[test]
+    fn ml_noise_free_descent_is_exact() {
+        let mut p = paper(NoiseParams::none(), PatternParams::Axis);
+        p.processing.resolver = ml_params();
+        p.terrain = Terrain::Plane(Plane::from_slope(0.05, -0.03).unwrap());
+        p.trajectory.descent_rate_mps = 20.0;
+        p.trajectory.horizontal_velocity_mps = [0.5, -0.3];
+        // The joint range is a weighted mean with the prediction and the older residues
+        // carried by the predicted rate: exact once velocity and normal are (from the
+        // second cycle with ranges on).
+        check_exact_from(p, true, 2);
+    }
+
+    #[test]
+    fn ml_noisy_descent_resolves_and_beats_one_frequency() {
+        let mut p = paper(NoiseParams::default(), PatternParams::Axis);
+        p.processing.resolver = ml_params();
+        let d = Descent::new(p, &factory).unwrap();
+        let mut c = Collect::default();
+        let out = d.run(21, 0, &mut c).unwrap();
+        assert_eq!(out.resolution_errors(), 0, "{:?}", out.pair_errors);
+        let held = out.status_counts[SlotStatus::Held.index()];
+        assert!(held < out.slots / 100, "{held} held");
+        // The joint range averages up to three residues and the prior: its error is well
+        // below the single residue's 1 % above the switch.
+        let (mut ss, mut n) = (0.0, 0u64);
+        for r in c
+            .slots
+            .iter()
+            .filter(|r| r.altitude_m > 700.0 && r.status == SlotStatus::Fixed)
+        {
+            let t = r.true_range_m.unwrap();
+            ss += ((r.range_m.unwrap() - t) / t).powi(2);
+            n += 1;
+        }
+        let rel = (ss / n as f64).sqrt();
+        assert!(rel < 0.0075 && rel > 0.002, "relative RMS {rel}");
+        assert!(!out.switch.unwrap().early);
     }
 
     #[test]
