@@ -557,6 +557,36 @@ impl Descent {
         }
         // The axis is the last direction in both models.
         let axis_k = n_dirs - 1;
+        // Plane fast path, constant over the run (constant attitude): for direction q the
+        // range is (n·p)·(−1/(n·q)) when n·q < 0, so the pattern mean is (n·p) times the
+        // mean factor over the directions that return, and the mean range rate is
+        // −(V, q̄) with q̄ the mean of those directions.
+        let mut plane_fast: [Option<(f64, f64, InstrumentVector)>; MAX_BEAMS] = [None; MAX_BEAMS];
+        let plane_normal = match &p.terrain {
+            Terrain::Plane(pl) => Some(pl.normal()),
+            Terrain::HeightMap(_) => None,
+        };
+        if let Some(n) = plane_normal {
+            for (b, pf) in plane_fast.iter_mut().enumerate().take(nb) {
+                let (mut fsum, mut qsum, mut hits, mut axis_f) =
+                    (0.0, InstrumentVector::zero(), 0u32, f64::NAN);
+                for kk in 0..n_dirs {
+                    let c = n.dot(dirs_g[b][kk]);
+                    if c < 0.0 {
+                        fsum += -1.0 / c;
+                        qsum = qsum + dirs_i[b][kk];
+                        hits += 1;
+                        if kk == axis_k {
+                            axis_f = -1.0 / c;
+                        }
+                    }
+                }
+                if hits > 0 {
+                    let inv = 1.0 / hits as f64;
+                    *pf = Some((fsum * inv, axis_f, qsum * inv));
+                }
+            }
+        }
         let mut noise_rng = Stream::new(seed, run, StreamId::RANGE_NOISE);
         let mut rate_rng = Stream::new(seed, run, StreamId::RANGE_RATE_NOISE);
         let mut drop_rng = Stream::new(seed, run, StreamId::DROPOUT);
@@ -592,6 +622,10 @@ impl Descent {
         let propagate = p.processing.propagate_to_epoch;
         let final_f = self.schedule.final_index();
         let sigma_v = p.noise.range_rate_sigma_mps;
+        let mut inv_l = [0.0; MAX_FREQS];
+        for (f, il) in inv_l.iter_mut().enumerate().take(self.schedule.n_freqs()) {
+            *il = 1.0 / self.schedule.half_wavelength_m(f);
+        }
         let sigma_rate = match p.processing.resolver {
             ResolverParams::Ml {
                 prior_rate_sigma_mps,
@@ -614,22 +648,35 @@ impl Descent {
                 }
             }
             // 1. Truth: mean over the directions that return.
-            let (mut sum_d, mut sum_v, mut hits) = (0.0, 0.0, 0u32);
-            let mut axis = None;
-            for kk in 0..n_dirs {
-                if let Some(d) = p.terrain.range(state.position_m, dirs_g[b][kk]) {
-                    sum_d += d;
-                    sum_v -= v_i.dot(dirs_i[b][kk]);
-                    hits += 1;
-                    if kk == axis_k {
-                        axis = Some(d);
+            let (true_range, true_rate, axis) = if let Some(n) = plane_normal {
+                let h = n.dot(state.position_m);
+                match plane_fast[b] {
+                    Some((f_mean, f_axis, qbar)) if h > 0.0 => (
+                        Some(h * f_mean),
+                        Some(-v_i.dot(qbar)),
+                        f_axis.is_finite().then_some(h * f_axis),
+                    ),
+                    _ => (None, None, None),
+                }
+            } else {
+                let (mut sum_d, mut sum_v, mut hits) = (0.0, 0.0, 0u32);
+                let mut axis = None;
+                for kk in 0..n_dirs {
+                    if let Some(d) = p.terrain.range(state.position_m, dirs_g[b][kk]) {
+                        sum_d += d;
+                        sum_v -= v_i.dot(dirs_i[b][kk]);
+                        hits += 1;
+                        if kk == axis_k {
+                            axis = Some(d);
+                        }
                     }
                 }
-            }
-            let (true_range, true_rate) = if hits > 0 {
-                (Some(sum_d / hits as f64), Some(sum_v / hits as f64))
-            } else {
-                (None, None)
+                if hits > 0 {
+                    let inv = 1.0 / hits as f64;
+                    (Some(sum_d * inv), Some(sum_v * inv), axis)
+                } else {
+                    (None, None, None)
+                }
             };
             // 2. Draws (always drawn, so that streams stay aligned slot by slot).
             let lost = drop_rng.bernoulli(p.noise.dropout_probability);
@@ -664,12 +711,12 @@ impl Descent {
                 (Some(d), Some(vd)) if !lost => {
                     let eps = p.noise.range.sigma_m(d, l) * xi;
                     let noisy = d + eps;
-                    let bres = wrap(noisy, l);
+                    let bres = wrap_fast(noisy, l, inv_l[f]);
                     let rate = vd + sigma_v * xi_v;
                     rec.epsilon_m = eps;
                     rec.residue_m = Some(bres);
                     rec.range_rate_mps = Some(rate);
-                    rec.n_true = Some(((noisy - bres) / l).round() as i64);
+                    rec.n_true = Some(round_fast((noisy - bres) * inv_l[f]));
                     st[b].cycle_rate = Some(rate);
                     // 3. Resolution.
                     let (pred, pred_rate) =
@@ -969,6 +1016,38 @@ impl Descent {
     }
 }
 
+/// ⌊v⌋ by truncation (one instruction on baseline x86-64, unlike `f64::floor`), for
+/// |v| < 2⁵³.
+#[inline]
+fn floor_fast(v: f64) -> f64 {
+    let t = v as i64 as f64;
+    if t > v {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// The nearest integer (halves away from zero, as `f64::round`), for |v| < 2⁵³.
+#[inline]
+fn round_fast(v: f64) -> i64 {
+    let r = floor_fast(v.abs() + 0.5);
+    (if v < 0.0 { -r } else { r }) as i64
+}
+
+/// x mod L in [0, L) with a precomputed 1/L (the same residue as [`wrap`] to rounding).
+#[inline]
+fn wrap_fast(x: f64, l: f64, inv_l: f64) -> f64 {
+    let b = x - floor_fast(x * inv_l) * l;
+    if b < 0.0 {
+        b + l
+    } else if b >= l {
+        b - l
+    } else {
+        b
+    }
+}
+
 /// Resolve a residue against a predicted range: n = max(0, round((D_pred − B)/L)).
 /// Status `Fixed` when the prediction lies inside the first interval (the residue is the
 /// range itself, D_pred < L), `Prior` otherwise.
@@ -979,7 +1058,7 @@ fn resolve_on_prediction(
     l: f64,
     fo: usize,
 ) -> (f64, i64, usize, SlotStatus, f64) {
-    let n = ((pred - b) / l).round().max(0.0) as i64;
+    let n = round_fast((pred - b) / l).max(0);
     let status = if n == 0 && pred < l {
         SlotStatus::Fixed
     } else {
@@ -1038,10 +1117,10 @@ mod tests {
                     continue;
                 }
                 let c = (d.abs(), d, x, n1, n2);
-                if best.is_none_or(|bb| c.0 < bb.0) {
+                if best.map_or(true, |bb| c.0 < bb.0) {
                     second = best;
                     best = Some(c);
-                } else if second.is_none_or(|s| c.0 < s.0) {
+                } else if second.map_or(true, |s| c.0 < s.0) {
                     second = Some(c);
                 }
             }
@@ -1380,6 +1459,36 @@ mod tests {
             .iter()
             .filter(|r| r.cycle > 0)
             .all(|r| (r.range_m.unwrap() - r.true_range_m.unwrap()).abs() < 1e-6));
+    }
+
+    #[test]
+    fn fast_helpers_match_std() {
+        for v in [
+            -3.5,
+            -2.5,
+            -0.5,
+            -0.49,
+            0.0,
+            0.49,
+            0.5,
+            1.5,
+            2.5,
+            1e9 + 0.5,
+            -7.2,
+            7.2,
+        ] {
+            assert_eq!(round_fast(v), v.round() as i64, "{v}");
+            assert_eq!(floor_fast(v), v.floor(), "{v}");
+        }
+        for x in [0.0, 1.0, 799.9999, 800.0, 4257.3, -10.0, 7299.0, 1e-300] {
+            for l in [800.0, 1463.0, 2438.0] {
+                let a = wrap_fast(x, l, 1.0 / l);
+                assert!((0.0..l).contains(&a), "{x} {l} {a}");
+                let b = wrap(x, l);
+                let d = (a - b).abs();
+                assert!(d < 1e-9 || (l - d).abs() < 1e-9, "{x} {l}: {a} vs {b}");
+            }
+        }
     }
 
     fn ml_params() -> ResolverParams {
