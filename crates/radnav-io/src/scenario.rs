@@ -193,6 +193,8 @@ pub struct ProcessingFile {
     pub propagate_to_epoch: bool,
     /// `seed`, `seed-literal` or `lsq`.
     pub surface_method: SurfaceMethodFile,
+    /// Remove the beam pattern's bias from the estimates' inputs (SPEC A.3).
+    pub calibrate_pattern: bool,
     /// `[processing.resolver]`.
     pub resolver: ResolverFile,
 }
@@ -629,6 +631,7 @@ impl Scenario {
                 SurfaceMethodFile::Lsq => SurfaceMethod::Lsq,
             },
             estimate: true,
+            calibrate_pattern: pr.calibrate_pattern,
         };
         let params = DescentParams {
             beams,

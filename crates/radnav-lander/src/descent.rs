@@ -30,7 +30,7 @@
 use crate::ambiguity::{MlResolver, Observation, Prior, Resolver, SeedResolver, Status};
 use crate::beams::BeamSet;
 use crate::noise::{wrap, NoiseParams};
-use crate::pattern::{five_directions, PatternParams};
+use crate::pattern::{five_directions, Omega, PatternParams};
 use crate::schedule::{Schedule, ScheduleParams, MAX_FREQS};
 use crate::sim_error::SimError;
 use crate::surface::{lsq_plane, seed_normal, SeedVariant, SurfaceEstimate};
@@ -91,6 +91,13 @@ pub struct ProcessingParams {
     /// Estimate velocity and surface every cycle (a trial that only counts resolutions may
     /// turn this off).
     pub estimate: bool,
+    /// Remove the beam pattern's bias from the ranges and range rates fed to the velocity
+    /// and surface estimates (SPEC A.3's optional calibration): each beam's range is
+    /// divided by c_D = mean_k(−1/q_k,x)/(−1/u_x) and its rate by c_V = mean_k(q_k,x)/u_x,
+    /// the factors of the nominal pattern (ω at the middle of its range) over level
+    /// ground below a level instrument. Off by default (the seed does not correct). The
+    /// per-slot `range_m` and `range_rate_mps` stay as measured.
+    pub calibrate_pattern: bool,
 }
 
 impl Default for ProcessingParams {
@@ -106,6 +113,7 @@ impl Default for ProcessingParams {
             propagate_to_epoch: true,
             surface_method: SurfaceMethod::Seed,
             estimate: true,
+            calibrate_pattern: false,
         }
     }
 }
@@ -622,6 +630,25 @@ impl Descent {
         let propagate = p.processing.propagate_to_epoch;
         let final_f = self.schedule.final_index();
         let sigma_v = p.noise.range_rate_sigma_mps;
+        // Pattern calibration factors (c_D, c_V) per beam, from the nominal ω.
+        let mut calib = [(1.0f64, 1.0f64); MAX_BEAMS];
+        if let (true, PatternParams::FiveDirection { omega, vectors }) =
+            (p.processing.calibrate_pattern, p.pattern)
+        {
+            let w = match omega {
+                Omega::Fixed(w) => w,
+                Omega::Uniform { lo, hi } => 0.5 * (lo + hi),
+            };
+            for (b, c) in calib.iter_mut().enumerate().take(nb) {
+                let u = beams.u(b);
+                let q = five_directions(u, w, vectors)?;
+                let cd = q.iter().map(|qk| -1.0 / qk.x()).sum::<f64>() / 5.0 / (-1.0 / u.x());
+                let cv = q.iter().map(|qk| qk.x()).sum::<f64>() / 5.0 / u.x();
+                if cd.is_finite() && cv.is_finite() && cd > 0.0 && cv > 0.0 {
+                    *c = (cd, cv);
+                }
+            }
+        }
         let mut inv_l = [0.0; MAX_FREQS];
         for (f, il) in inv_l.iter_mut().enumerate().take(self.schedule.n_freqs()) {
             *il = 1.0 / self.schedule.half_wavelength_m(f);
@@ -717,7 +744,7 @@ impl Descent {
                     rec.residue_m = Some(bres);
                     rec.range_rate_mps = Some(rate);
                     rec.n_true = Some(round_fast((noisy - bres) * inv_l[f]));
-                    st[b].cycle_rate = Some(rate);
+                    st[b].cycle_rate = Some(rate / calib[b].1);
                     // 3. Resolution.
                     let (pred, pred_rate) =
                         self.predict(&st[b], b, t, last_velocity, last_normal, propagate);
@@ -785,7 +812,7 @@ impl Descent {
                         rec.paired_with = Some(fo);
                         rec.status = status;
                         rec.margin = margin;
-                        st[b].cycle_range = Some((range, t));
+                        st[b].cycle_range = Some((range / calib[b].0, t));
                         // A held epoch outputs the prediction, flagged; it claims no n.
                         if status != SlotStatus::Held {
                             rec.resolution_error = rec.n_true != Some(n);
@@ -1489,6 +1516,43 @@ mod tests {
                 assert!(d < 1e-9 || (l - d).abs() < 1e-9, "{x} {l}: {a} vs {b}");
             }
         }
+    }
+
+    #[test]
+    fn pattern_calibration_removes_the_velocity_bias() {
+        let five = PatternParams::FiveDirection {
+            omega: Omega::Fixed(7.5f64.to_radians()),
+            vectors: SideVectors::Unit,
+        };
+        let mean_vx_err = |calibrate: bool| {
+            let mut p = paper(NoiseParams::none(), five);
+            p.trajectory.descent_rate_mps = 50.0;
+            p.processing.calibrate_pattern = calibrate;
+            let d = Descent::new(p, &factory).unwrap();
+            let mut c = Collect::default();
+            d.run(1, 0, &mut c).unwrap();
+            let e: Vec<f64> = c.cycles[1..]
+                .iter()
+                .map(|cy| cy.velocity_mps.unwrap().x() - cy.true_velocity_mps.x())
+                .collect();
+            let h: Vec<f64> = c.cycles[1..]
+                .iter()
+                .map(|cy| cy.surface.unwrap().height_m / cy.true_height_m.unwrap() - 1.0)
+                .collect();
+            (
+                e.iter().sum::<f64>() / e.len() as f64,
+                h.iter().sum::<f64>() / h.len() as f64,
+            )
+        };
+        let (raw_v, raw_h) = mean_vx_err(false);
+        // −0.68 % of the −50 m/s fall: +0.342 m/s; the height +0.78 %.
+        assert!(
+            (raw_v - 50.0 * 0.8 * (1.0 - 7.5f64.to_radians().cos())).abs() < 1e-6,
+            "{raw_v}"
+        );
+        assert!((raw_h - 0.0078).abs() < 0.0003, "{raw_h}");
+        let (cal_v, cal_h) = mean_vx_err(true);
+        assert!(cal_v.abs() < 1e-9 && cal_h.abs() < 1e-9, "{cal_v} {cal_h}");
     }
 
     fn ml_params() -> ResolverParams {
