@@ -8,6 +8,20 @@
 //! - `seed`: the seed's scan over candidates (SPEC A.4 a);
 //! - `crt`: closed-form robust Chinese remaindering (SPEC A.4 b);
 //! - `ml`: joint maximum likelihood with an optional prior and a ratio test (SPEC A.4 c).
+//!
+//! [`probability`] gives the pair success probability of SPEC A.4 and an
+//! integer-bootstrapping lower bound for N frequencies.
+//!
+//! Status per method (SPEC section 6):
+//!
+//! | method | `fixed` | `prior` | `held` | `failed` |
+//! |---|---|---|---|---|
+//! | [`SeedResolver`] | the Δ test decided (or a single candidate) | D_last chose between the two best | — | no candidate, or the Δ test failed without D_last (best candidate shown) |
+//! | [`CrtResolver`] | congruences consistent and the decision inside the guaranteed region | — | — | inconsistent congruences (no n) or outside the region (n shown) |
+//! | [`MlResolver`] | posterior probability of a wrong n ≤ the failure rate | — | test failed, range = the prior | test failed without a prior (best candidate shown) |
+//!
+//! `margin`: seed |δ_best − δ_second| (+∞ for a single candidate); crt the distance (m of
+//! residue error) from the edge of the guaranteed region; ml c_second − c_best.
 
 use thiserror::Error;
 
