@@ -316,7 +316,12 @@ mod tests {
             let (pl, hm) = plane_as_map(a, b);
             let q = GroundVector::new(-1.0, qy, qz).normalize().unwrap();
             let p = GroundVector::new(alt, 30.0, -20.0);
-            let d_plane = pl.range(p, q).unwrap();
+            // A low start over a steep slope can put the instrument below the plane: then
+            // neither model may return.
+            let Some(d_plane) = pl.range(p, q) else {
+                prop_assert!(hm.range(p, q).is_none());
+                return Ok(());
+            };
             match hm.range(p, q) {
                 Some(d) => prop_assert!((d - d_plane).abs() < 1e-5 * (1.0 + d_plane), "{d} vs {d_plane}"),
                 None => {
