@@ -40,6 +40,7 @@ pub mod sim_error;
 pub mod surface;
 pub mod terrain;
 pub mod trajectory;
+pub mod trial;
 pub mod velocity;
 
 pub use error::LanderError;

@@ -1,0 +1,1410 @@
+//! The statistical trial: many descents, streaming counters, deterministic in parallel
+//! (SPEC A.4, A.7).
+//!
+//! A trial flies descents `0..N` of a scenario with seed S; descent r draws every random
+//! number from its own streams keyed by (S, r, stream) ([`radnav_core::rng::Stream`]), so
+//! its outcome does not depend on which thread, shard or process flies it. Every counter
+//! is an integer — the sums of squared range errors and of predicted failure
+//! probabilities are fixed-point integers ([`SQ_SCALE`], [`P_SCALE`]) — so merging
+//! partial results is exactly associative and commutative: the answer is bit-identical
+//! on any number of threads, for any sharding and after any checkpoint/resume.
+//! Partial results are still merged in run-index order ([`TrialRunner::run`]).
+//!
+//! What is counted, per beam (so that `--beams 1` can report the seed's one-beam count
+//! from the same descents), in O(1) memory:
+//! - `measurements`: every slot with a return (first, resolved or failed; f4 included);
+//! - `resolution_errors`: every output range whose integer is wrong (f4 included);
+//! - per frequency pair (older, newer) of the rotation — `f1f2`, `f2f3`, `f3f1` — the
+//!   pair resolutions, their errors and the errors predicted by SPEC A.4's pairwise
+//!   rounding formula P_fail = 1 − P_s = erfc(M/(2√2·σ_e)), σ_e = √(σ1² + σ2²), with σ1,
+//!   σ2 the standard deviations of the two residues' noise (from the true ranges), M the
+//!   largest common step of the pair ([`common_step_m`]); exact for pairwise rounding
+//!   (`crt` on two frequencies, and `seed` on (f1,f2) where δ decides), an upper bound for
+//!   `seed` on the pairs where D_last decides;
+//! - per altitude band of [`BAND_M`] metres: measurements, errors and the RMS range error
+//!   of the correctly resolved ranges (against the true, pattern-mean range);
+//! - per descent: the switch to f4 and whether it came early (a wrong latest range below
+//!   600 m, SPEC A.2) — `premature_f4_switches`.
+//!
+//! Execution: two engines give the same per-slot decisions. The general one is
+//! [`Descent::run`] with a counting sink (any terrain). The fast path, used on a plane
+//! terrain without dropout when every direction of every beam hits it, precomputes per
+//! beam and run the direction cosines c_k = n·q_k, so the beam range is
+//! D_b(t) = Σ_k (−h(t)/c_k)/K (h the height above the plane, SPEC A.3) — evaluated in the
+//! engine's operation order, bit for bit; it draws only the range-noise stream (the
+//! others do not touch the resolutions), wraps without `fmod` (exact for the presets'
+//! integer half-wavelengths), and runs the seed's scan (SPEC A.4 (a)) inline in the
+//! operation order of [`crate::ambiguity::SeedResolver`] (floor through truncation,
+//! which is exact). It matches the general engine slot by slot and counter by counter
+//! (tests `fast_path_slots_match_the_engine`, `fast_path_matches_the_general_engine`).
+//! Bit-identity matters: in the seed method D_last is the older residue's own resolved
+//! range n·L1 + B1, so when the two best candidates are n ± 1 the D_last test meets an
+//! exact tie in real arithmetic, decided by the rounding of the f64 evaluation.
+//!
+//! The trial turns the cycle estimates (velocity, normal) off: it counts resolutions, and
+//! the f4 residue is resolved against D_last unpropagated (at 2 m/s the propagation
+//! moves the prediction by 0.33 m per cycle against a ±400 m rounding window).
+
+use crate::ambiguity::{
+    AmbiguityError, Observation, Resolution, Resolver, SeedResolver, Status, MAX_FREQS as RES_MAX,
+};
+use crate::descent::{
+    BoxedResolver, Descent, DescentParams, DescentSink, ResolverParams, SlotRecord, SlotStatus,
+    MAX_BEAMS,
+};
+use crate::noise::wrap;
+use crate::pattern::{five_directions, PatternParams};
+use crate::schedule::MAX_FREQS;
+use crate::sim_error::SimError;
+use crate::terrain::Terrain;
+use crate::trajectory::GroundVector;
+use radnav_core::rng::{Stream, StreamId};
+use radnav_core::InstrumentVector;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::ops::{ControlFlow, Range};
+use thiserror::Error;
+
+/// Width of an altitude band, m.
+pub const BAND_M: f64 = 500.0;
+/// Number of altitude bands: [0, 500), [500, 1000), …, [4500, ∞).
+pub const N_BANDS: usize = 10;
+/// Fixed-point scale of the summed squared range errors: 1 unit = 2⁻³² m².
+pub const SQ_SCALE: f64 = 4_294_967_296.0;
+/// Fixed-point scale of the summed predicted failure probabilities: 1 unit = 2⁻⁶⁴.
+pub const P_SCALE: f64 = 18_446_744_073_709_551_616.0;
+/// Descents per batch: the unit of parallel work and of checkpointing.
+pub const BATCH_DESCENTS: u64 = 8;
+
+/// Errors of the trial.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TrialError {
+    /// The scenario or a trial parameter is unusable.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A trial parameter is out of its domain.
+    #[error("{param}: {reason}")]
+    InvalidParameter {
+        /// The parameter (CLI flag or scenario key).
+        param: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// Partial results that cannot be merged.
+    #[error("cannot merge: {0}")]
+    Merge(String),
+}
+
+/// The resolution method of a trial (SPEC A.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrialMethod {
+    /// The seed's scan, k = 4, Δ = 0.05, D̃ = 7300 m (SPEC A.4 (a)).
+    Seed,
+    /// Pairwise robust CRT (closed-form rounding) on the two residues of each pair
+    /// ([`PairCrt`], SPEC A.4 (b) for two frequencies).
+    Crt,
+}
+
+impl TrialMethod {
+    /// Lower-case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TrialMethod::Seed => "seed",
+            TrialMethod::Crt => "crt",
+        }
+    }
+}
+
+/// Counters of one frequency pair (or of the f4 / other resolutions).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PairCounts {
+    /// Resolutions made.
+    pub measurements: u64,
+    /// Of which with a wrong integer.
+    pub errors: u64,
+    /// Σ P_fail over the resolutions, fixed point ([`P_SCALE`]).
+    pub predicted_fx: u128,
+}
+
+impl PairCounts {
+    fn add(&mut self, o: &Self) {
+        self.measurements += o.measurements;
+        self.errors += o.errors;
+        self.predicted_fx += o.predicted_fx;
+    }
+    /// The predicted number of errors.
+    pub fn predicted_errors(&self) -> f64 {
+        self.predicted_fx as f64 / P_SCALE
+    }
+}
+
+/// Counters of one altitude band.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BandCounts {
+    /// Measurements (slots with a return) in the band.
+    pub measurements: u64,
+    /// Wrong integers in the band.
+    pub errors: u64,
+    /// Correctly resolved ranges in the band.
+    pub resolved_ok: u64,
+    /// Σ (D̂ − D)² of those, fixed point ([`SQ_SCALE`]).
+    pub sq_error_fx: u128,
+}
+
+impl BandCounts {
+    fn add(&mut self, o: &Self) {
+        self.measurements += o.measurements;
+        self.errors += o.errors;
+        self.resolved_ok += o.resolved_ok;
+        self.sq_error_fx += o.sq_error_fx;
+    }
+    /// RMS range error of the correctly resolved ranges, m (NaN when none).
+    pub fn rms_error_m(&self) -> f64 {
+        if self.resolved_ok == 0 {
+            f64::NAN
+        } else {
+            (self.sq_error_fx as f64 / SQ_SCALE / self.resolved_ok as f64).sqrt()
+        }
+    }
+}
+
+/// Counters of one beam.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BeamCounts {
+    /// Slots with a return.
+    pub measurements: u64,
+    /// Wrong integers (all resolutions).
+    pub resolution_errors: u64,
+    /// Slots without an earlier residue to pair with.
+    pub first: u64,
+    /// Resolver failures (no range).
+    pub failed: u64,
+    /// Per consecutive rotation pair (index = older frequency), then "other" (pairs out
+    /// of turn, e.g. after a dropout), then "final" (f4).
+    pub pairs: Vec<PairCounts>,
+    /// Per altitude band.
+    pub bands: Vec<BandCounts>,
+}
+
+impl BeamCounts {
+    fn new(n_rotation: usize) -> Self {
+        Self {
+            pairs: vec![PairCounts::default(); n_rotation + 2],
+            bands: vec![BandCounts::default(); N_BANDS],
+            ..Default::default()
+        }
+    }
+    fn add(&mut self, o: &Self) {
+        self.measurements += o.measurements;
+        self.resolution_errors += o.resolution_errors;
+        self.first += o.first;
+        self.failed += o.failed;
+        for (a, b) in self.pairs.iter_mut().zip(&o.pairs) {
+            a.add(b);
+        }
+        for (a, b) in self.bands.iter_mut().zip(&o.bands) {
+            a.add(b);
+        }
+    }
+}
+
+/// The counters of a set of descents (mergeable, integer-only).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrialCounts {
+    /// Descents flown.
+    pub descents: u64,
+    /// Descents that switched to f4.
+    pub switches: u64,
+    /// Descents whose switch to f4 came early (a wrong latest range, SPEC A.2).
+    pub premature_f4_switches: u64,
+    /// Per beam.
+    pub beams: Vec<BeamCounts>,
+}
+
+impl TrialCounts {
+    /// Empty counters for `n_beams` beams and `n_rotation` rotation frequencies.
+    pub fn new(n_beams: usize, n_rotation: usize) -> Self {
+        Self {
+            descents: 0,
+            switches: 0,
+            premature_f4_switches: 0,
+            beams: vec![BeamCounts::new(n_rotation); n_beams],
+        }
+    }
+
+    /// Add `o` (same shape) to `self`.
+    pub fn merge(&mut self, o: &TrialCounts) -> Result<(), TrialError> {
+        if self.beams.len() != o.beams.len()
+            || self
+                .beams
+                .iter()
+                .zip(&o.beams)
+                .any(|(a, b)| a.pairs.len() != b.pairs.len() || a.bands.len() != b.bands.len())
+        {
+            return Err(TrialError::Merge(
+                "the partial results count different beams or frequencies".into(),
+            ));
+        }
+        self.descents += o.descents;
+        self.switches += o.switches;
+        self.premature_f4_switches += o.premature_f4_switches;
+        for (a, b) in self.beams.iter_mut().zip(&o.beams) {
+            a.add(b);
+        }
+        Ok(())
+    }
+
+    /// The counters of the beams `beams` (0-based) summed into one.
+    pub fn sum_beams(&self, beams: Range<usize>) -> BeamCounts {
+        let n_rot = self
+            .beams
+            .first()
+            .map_or(0, |b| b.pairs.len().saturating_sub(2));
+        let mut s = BeamCounts::new(n_rot);
+        for b in self.beams.iter().take(beams.end).skip(beams.start) {
+            s.add(b);
+        }
+        s
+    }
+}
+
+/// Exact two-sided Clopper–Pearson interval at confidence 1 − α for k successes in n
+/// trials: [B(α/2; k, n−k+1), B(1−α/2; k+1, n−k)] with B the beta quantile, computed by
+/// bisection on the binomial tail sums (P(X ≥ k | p) = α/2 for the lower bound, P(X ≤ k
+/// | p) = α/2 for the upper). For n up to 1e11 and small k the tails are summed in log
+/// space term by term from k (the Poisson regime needs at most a few thousand terms);
+/// beyond 10⁵ counted errors the normal approximation with continuity correction is used.
+pub fn clopper_pearson(k: u64, n: u64, alpha: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (kf, nf) = (k as f64, n as f64);
+    if k > 100_000 {
+        let p = kf / nf;
+        let z = inv_norm_upper(alpha / 2.0);
+        let s = (p * (1.0 - p) / nf).sqrt();
+        return (
+            (p - z * s - 0.5 / nf).max(0.0),
+            (p + z * s + 0.5 / nf).min(1.0),
+        );
+    }
+    // P(X ≤ k | n, p), summed downward from k in log space.
+    let cdf = |k: u64, p: f64| -> f64 {
+        if p <= 0.0 {
+            return 1.0;
+        }
+        if p >= 1.0 {
+            return if k >= n { 1.0 } else { 0.0 };
+        }
+        let kf = k as f64;
+        let (lp, lq) = (p.ln(), (-p).ln_1p());
+        let mut lt = ln_choose(n, k) + kf * lp + (nf - kf) * lq;
+        let mut s = 0.0;
+        let mut i = k as i64;
+        while i >= 0 {
+            let t = lt.exp();
+            s += t;
+            if t < s * 1e-17 && (i as f64) < nf * p {
+                break;
+            }
+            // term(i−1)/term(i) = i/(n−i+1) · q/p
+            let fi = i as f64;
+            lt += fi.ln() - (nf - fi + 1.0).ln() + lq - lp;
+            i -= 1;
+        }
+        s.min(1.0)
+    };
+    let bisect = |f: &dyn Fn(f64) -> f64, target: f64| -> f64 {
+        // f increasing in p; find p with f(p) = target in log-p space.
+        let (mut lo, mut hi) = (1e-300f64.ln(), 0.0f64);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid.exp()) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (0.5 * (lo + hi)).exp()
+    };
+    let lower = if k == 0 {
+        0.0
+    } else {
+        // P(X ≥ k | p) = 1 − cdf(k−1, p) = α/2.
+        bisect(&|p| 1.0 - cdf(k - 1, p), alpha / 2.0)
+    };
+    let upper = if k >= n {
+        1.0
+    } else {
+        // P(X ≤ k | p) = α/2, cdf decreasing in p.
+        bisect(&|p| -cdf(k, p), -alpha / 2.0)
+    };
+    (lower, upper)
+}
+
+/// ln C(n, k) = k·ln n + Σ_{j<k} ln(1 − j/n) − ln k! (accurate for n ≫ k, where
+/// ln Γ(n) differences would cancel).
+fn ln_choose(n: u64, k: u64) -> f64 {
+    let nf = n as f64;
+    let mut s = (k as f64) * nf.ln() - ln_gamma(k as f64 + 1.0);
+    for j in 0..k {
+        s += (-(j as f64) / nf).ln_1p();
+    }
+    s
+}
+
+/// ln Γ(x) for x ≥ 1: recurrence up to 10, then Stirling's series to x⁻⁷ (error < 1e-15
+/// relative beyond 10).
+fn ln_gamma(x: f64) -> f64 {
+    let mut x = x;
+    let mut acc = 0.0;
+    while x < 10.0 {
+        acc -= x.ln();
+        x += 1.0;
+    }
+    let x2 = 1.0 / (x * x);
+    acc + (x - 0.5) * x.ln() - x
+        + 0.5 * (2.0 * std::f64::consts::PI).ln()
+        + (1.0 / 12.0 - x2 * (1.0 / 360.0 - x2 * (1.0 / 1260.0 - x2 / 1680.0))) / x
+}
+
+/// The upper-tail standard normal quantile z with Q(z) = p (p < 0.5), by bisection on
+/// [`erfc`].
+fn inv_norm_upper(p: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 40.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if 0.5 * erfc(mid / std::f64::consts::SQRT_2) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The complementary error function erfc(x), x ≥ 0 (Numerical Recipes' Chebyshev fit
+/// `erfcc`, fractional error below 1.2e-7 everywhere). Used for predicted counts only.
+#[inline]
+pub fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let ans = t
+        * (-z * z - 1.265_512_23
+            + t * (1.000_023_68
+                + t * (0.374_091_96
+                    + t * (0.096_784_18
+                        + t * (-0.186_288_06
+                            + t * (0.278_868_07
+                                + t * (-1.135_203_98
+                                    + t * (1.488_515_87
+                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
+            .exp();
+    if x >= 0.0 {
+        ans
+    } else {
+        2.0 - ans
+    }
+}
+
+/// SPEC A.4: the probability that pairwise rounding fails,
+/// 1 − P_s = 1 − (2Φ(M/(2√(σ1² + σ2²))) − 1) = erfc(M/(2√2·√(σ1² + σ2²))).
+/// Returns 0 when the argument exceeds 6.5 (erfc(6.5) ≈ 4e-20: below the fixed-point
+/// resolution of the sums).
+#[inline]
+pub fn pair_failure_probability(m_m: f64, sigma1_m: f64, sigma2_m: f64) -> f64 {
+    let se2 = sigma1_m * sigma1_m + sigma2_m * sigma2_m;
+    // z² = M²/(8σ_e²) > 42.25 ⇔ z > 6.5
+    if se2 <= 0.0 || m_m * m_m > 338.0 * se2 {
+        return 0.0;
+    }
+    erfc(m_m / (2.0 * std::f64::consts::SQRT_2 * se2.sqrt()))
+}
+
+/// The near-integer ratio L1 : L2 ≈ p : q (coprime, q ≤ 12, relative mismatch below
+/// 1e-3) and the pair's largest common step M = (L1/p + L2/q)/2 (SPEC A.4: 609.6 m for
+/// 2438 : 1829 = 4 : 3; 365.8 m for 1829 : 1463 = 5 : 4; 487.7 m for 1463 : 2438 = 3 : 5).
+/// The printed half-wavelengths are only close to the ratios; the mean of the two steps
+/// is used (they differ by 0.17 m out of 609 for (f1,f2)).
+pub fn common_step_m(l1_m: f64, l2_m: f64) -> Result<(i64, i64, f64), TrialError> {
+    for q in 1..=12i64 {
+        let p = (l1_m / l2_m * q as f64).round() as i64;
+        if p < 1 {
+            continue;
+        }
+        let (m1, m2) = (l1_m / p as f64, l2_m / q as f64);
+        if (m1 - m2).abs() < 1e-3 * m1 && gcd(p, q) == 1 {
+            return Ok((p, q, 0.5 * (m1 + m2)));
+        }
+    }
+    Err(TrialError::InvalidParameter {
+        param: "instrument.rotation_half_wavelengths_m",
+        reason: format!("{l1_m} m : {l2_m} m is not close to a ratio of integers ≤ 12"),
+    })
+}
+
+fn gcd(a: i64, b: i64) -> i64 {
+    if b == 0 {
+        a.abs()
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+/// Pairwise robust CRT on two residues (SPEC A.4 (b) for two frequencies): with
+/// L1 ≈ p·M, L2 ≈ q·M (p, q coprime), n1·p − n2·q = r is recovered by rounding,
+/// r = round((B2 − B1)/M), then n1 ≡ r·p⁻¹ (mod q) in [0, q), n2 = (n1·p − r)/q (shifted
+/// by one period (q, p) if negative). Exact while |ε1 − ε2| < M/2 and D below the lcm
+/// p·q·M; the failure probability is exactly the pairwise formula. The range is the
+/// newer measurement's n2·L2 + B2; `margin` is M/2 − |B2 − B1 − r·M| (m), the distance
+/// from the edge of the guaranteed region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairCrt {
+    l: [f64; 2],
+    p: i64,
+    q: i64,
+    m: f64,
+    /// p⁻¹ mod q.
+    p_inv: i64,
+}
+
+impl PairCrt {
+    /// A resolver for older `l1_m`, newer `l2_m`.
+    pub fn new(l1_m: f64, l2_m: f64) -> Result<Self, TrialError> {
+        let (p, q, m) = common_step_m(l1_m, l2_m)?;
+        let p_inv = (0..q)
+            .find(|&i| (i * p).rem_euclid(q) == 1 % q)
+            .unwrap_or(0);
+        Ok(Self {
+            l: [l1_m, l2_m],
+            p,
+            q,
+            m,
+            p_inv,
+        })
+    }
+
+    /// (n1, n2, margin) for residues b1 (older), b2 (newer).
+    #[inline]
+    pub fn solve(&self, b1: f64, b2: f64) -> (i64, i64, f64) {
+        let x = (b2 - b1) / self.m;
+        let r = x.round() as i64;
+        let mut n1 = (r * self.p_inv).rem_euclid(self.q);
+        let mut n2 = (n1 * self.p - r).div_euclid(self.q);
+        if n2 < 0 {
+            n1 += self.q;
+            n2 += self.p;
+        }
+        (n1, n2, 0.5 * self.m - (x - r as f64).abs() * self.m)
+    }
+}
+
+impl Resolver for PairCrt {
+    fn half_wavelengths_m(&self) -> &[f64] {
+        &self.l
+    }
+    fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
+        let r = obs.residues_m;
+        if r.len() != 2 || !(r[0] >= 0.0 && r[0] < self.l[0] && r[1] >= 0.0 && r[1] < self.l[1]) {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "pair CRT needs two residues in [0, L), got {r:?}"
+            )));
+        }
+        let (n1, n2, margin) = self.solve(r[0], r[1]);
+        let mut n = [0i64; RES_MAX];
+        n[0] = n1;
+        n[1] = n2;
+        Ok(Resolution {
+            range_m: n2 as f64 * self.l[1] + r[1],
+            n,
+            n_len: 2,
+            status: Status::Fixed,
+            margin,
+        })
+    }
+}
+
+/// The seed method's parameters in a trial (SPEC A.4 (a): k = 4, Δ = 0.05, D̃ = 7300 m).
+pub const SEED_K: i64 = 4;
+/// Δ of the seed method.
+pub const SEED_DELTA: f64 = 0.05;
+/// D̃ of the seed method, m.
+pub const SEED_MAX_RANGE_M: f64 = 7300.0;
+
+/// A trial's setup: the scenario (as descent parameters) and the method.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialSetup {
+    /// The scenario's descent parameters (the trial turns `processing.estimate` off).
+    pub params: DescentParams,
+    /// The resolver.
+    pub method: TrialMethod,
+}
+
+/// Per-pair data of the fast path.
+#[derive(Debug, Clone)]
+struct FastPair {
+    crt: Option<PairCrt>,
+    /// x·L2 for x in the scan range (seed), and the scan bounds.
+    x_l2: Vec<f64>,
+    x_lo: i64,
+    den: f64,
+    l1: f64,
+}
+
+/// Per-run geometry of the fast path: c_k = n·q_k per beam and direction.
+#[derive(Debug, Clone, Copy)]
+struct FastGeom {
+    c: [[f64; 5]; MAX_BEAMS],
+    n_dirs: usize,
+}
+
+/// A trial, ready to fly descents.
+pub struct Trial {
+    descent: Descent,
+    method: TrialMethod,
+    n_beams: usize,
+    n_rotation: usize,
+    final_f: Option<usize>,
+    /// M per (old, new) rotation pair.
+    step_m: [[f64; MAX_FREQS]; MAX_FREQS],
+    /// Fast-path pairs [old][new].
+    fast: Vec<Vec<Option<FastPair>>>,
+    plane_normal: Option<GroundVector>,
+}
+
+impl std::fmt::Debug for Trial {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Trial")
+            .field("method", &self.method)
+            .field("descent", &self.descent)
+            .finish()
+    }
+}
+
+fn factory(
+    method: TrialMethod,
+) -> impl Fn(&ResolverParams, f64, f64) -> Result<BoxedResolver, SimError> {
+    move |p: &ResolverParams, l1: f64, l2: f64| -> Result<BoxedResolver, SimError> {
+        match method {
+            TrialMethod::Seed => {
+                let ResolverParams::Seed {
+                    k,
+                    delta,
+                    max_range_m,
+                } = *p;
+                Ok(Box::new(SeedForEngine(SeedResolver::new(
+                    l1,
+                    l2,
+                    k,
+                    max_range_m,
+                    delta,
+                )?)))
+            }
+            TrialMethod::Crt => {
+                Ok(Box::new(PairCrt::new(l1, l2).map_err(|e| {
+                    SimError::param("processing.resolver", e.to_string())
+                })?))
+            }
+        }
+    }
+}
+
+/// The seed resolver as the descent engine calls it: the engine passes D_last with a NaN
+/// sigma (the seed method uses none), which [`SeedResolver`]'s input check rejects; this
+/// adapter passes sigma 0 instead (the seed method ignores it).
+struct SeedForEngine(SeedResolver);
+
+impl Resolver for SeedForEngine {
+    fn half_wavelengths_m(&self) -> &[f64] {
+        self.0.half_wavelengths_m()
+    }
+    fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
+        let prior = obs.prior.map(|p| crate::ambiguity::Prior {
+            range_m: p.range_m,
+            sigma_m: if p.sigma_m.is_nan() { 0.0 } else { p.sigma_m },
+        });
+        self.0.resolve(&Observation { prior, ..*obs })
+    }
+}
+
+impl Trial {
+    /// Build the trial (validates the scenario, builds resolvers).
+    #[allow(clippy::needless_range_loop)]
+    pub fn new(setup: TrialSetup) -> Result<Self, TrialError> {
+        let mut params = setup.params;
+        params.processing.estimate = false;
+        if setup.method == TrialMethod::Seed {
+            params.processing.resolver = ResolverParams::Seed {
+                k: SEED_K,
+                delta: SEED_DELTA,
+                max_range_m: SEED_MAX_RANGE_M,
+            };
+        }
+        let descent = Descent::new(params, &factory(setup.method))?;
+        let sch = descent.schedule();
+        let n_rotation = sch.n_rotation();
+        let mut step_m = [[f64::NAN; MAX_FREQS]; MAX_FREQS];
+        let mut fast = Vec::with_capacity(n_rotation);
+        for old in 0..n_rotation {
+            let mut row = Vec::with_capacity(n_rotation);
+            for new in 0..n_rotation {
+                if old == new {
+                    row.push(None);
+                    continue;
+                }
+                let (l1, l2) = (sch.half_wavelength_m(old), sch.half_wavelength_m(new));
+                step_m[old][new] = common_step_m(l1, l2)?.2;
+                let fp = match setup.method {
+                    TrialMethod::Seed => {
+                        let r = SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
+                            .map_err(SimError::from)?;
+                        let (lo, hi) = r.x_range();
+                        FastPair {
+                            x_l2: (lo..=hi).map(|x| (x as f64) * l2).collect(),
+                            x_lo: lo,
+                            den: l1 + (SEED_K as f64) * l2,
+                            l1,
+                            crt: None,
+                        }
+                    }
+                    TrialMethod::Crt => FastPair {
+                        crt: Some(PairCrt::new(l1, l2)?),
+                        x_l2: Vec::new(),
+                        x_lo: 0,
+                        den: 0.0,
+                        l1,
+                    },
+                };
+                row.push(Some(fp));
+            }
+            fast.push(row);
+        }
+        let plane_normal = match &descent.params().terrain {
+            Terrain::Plane(pl) => Some(pl.normal()),
+            Terrain::HeightMap(_) => None,
+        };
+        Ok(Self {
+            n_beams: descent.params().beams.len(),
+            final_f: sch.final_index(),
+            n_rotation,
+            step_m,
+            fast,
+            plane_normal,
+            method: setup.method,
+            descent,
+        })
+    }
+
+    /// The number of beams.
+    pub fn n_beams(&self) -> usize {
+        self.n_beams
+    }
+    /// The number of rotation frequencies.
+    pub fn n_rotation(&self) -> usize {
+        self.n_rotation
+    }
+    /// The method.
+    pub fn method(&self) -> TrialMethod {
+        self.method
+    }
+    /// The descent engine (the oracle).
+    pub fn descent(&self) -> &Descent {
+        &self.descent
+    }
+    /// Empty counters of this trial's shape.
+    pub fn empty_counts(&self) -> TrialCounts {
+        TrialCounts::new(self.n_beams, self.n_rotation)
+    }
+
+    /// Counter index of a resolution paired (older `fo`, newer `f`).
+    #[inline]
+    fn pair_index(&self, fo: usize, f: usize) -> usize {
+        if Some(f) == self.final_f || Some(fo) == self.final_f {
+            self.n_rotation + 1
+        } else if fo != f && (fo + 1) % self.n_rotation == f {
+            fo
+        } else {
+            self.n_rotation
+        }
+    }
+
+    /// Fly descent `run` with the general engine, adding to `acc`.
+    pub fn fly_general(
+        &self,
+        seed: u64,
+        run: u64,
+        acc: &mut TrialCounts,
+    ) -> Result<(), TrialError> {
+        let mut sink = CountSink {
+            trial: self,
+            acc,
+            last: [None; MAX_BEAMS],
+            err: None,
+        };
+        let out = self.descent.run(seed, run, &mut sink)?;
+        if let Some(e) = sink.err.take() {
+            return Err(e);
+        }
+        acc.descents += 1;
+        if let Some(sw) = out.switch {
+            acc.switches += 1;
+            if sw.early {
+                acc.premature_f4_switches += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Fly descent `run`, by the fast path when it applies, adding to `acc`.
+    pub fn fly(&self, seed: u64, run: u64, acc: &mut TrialCounts) -> Result<(), TrialError> {
+        match self.fast_setup(seed, run)? {
+            Some(g) => self.fly_fast(seed, run, &g, acc, &mut |_, _| {}),
+            None => self.fly_general(seed, run, acc),
+        }
+    }
+
+    /// The per-beam pattern factors g_b of run `run`, when the fast path applies (plane
+    /// terrain, no dropout, every direction hits the plane).
+    fn fast_setup(&self, seed: u64, run: u64) -> Result<Option<FastGeom>, TrialError> {
+        let p = self.descent.params();
+        let Some(n) = self.plane_normal else {
+            return Ok(None);
+        };
+        if p.noise.dropout_probability > 0.0 {
+            return Ok(None);
+        }
+        let att = *self.descent.trajectory().attitude();
+        let mut omega_rng = Stream::new(seed, run, StreamId::BEAM_PATTERN);
+        let mut g = FastGeom {
+            c: [[0.0; 5]; MAX_BEAMS],
+            n_dirs: 1,
+        };
+        for (b, gb) in g.c.iter_mut().enumerate().take(self.n_beams) {
+            let u = p.beams.u(b);
+            let dirs: Vec<InstrumentVector> = match p.pattern {
+                PatternParams::Axis => vec![u],
+                PatternParams::FiveDirection { vectors, .. } => {
+                    let w = p.pattern.draw_omega(&mut omega_rng).unwrap_or(0.0);
+                    five_directions(u, w, vectors)?.to_vec()
+                }
+            };
+            for (ck, q) in gb.iter_mut().zip(&dirs) {
+                *ck = n.dot(att.to_ground(*q));
+                if *ck >= 0.0 {
+                    return Ok(None);
+                }
+            }
+            g.n_dirs = dirs.len();
+        }
+        Ok(Some(g))
+    }
+
+    /// The fast path (plane terrain): the same slot loop as [`Descent::run`] with
+    /// estimation off, specialised. See the module docs.
+    fn fly_fast(
+        &self,
+        seed: u64,
+        run: u64,
+        g: &FastGeom,
+        acc: &mut TrialCounts,
+        on_slot: &mut impl FnMut(u64, Option<i64>),
+    ) -> Result<(), TrialError> {
+        let d = &self.descent;
+        let p = d.params();
+        let sch = d.schedule();
+        let traj = d.trajectory();
+        let normal = self
+            .plane_normal
+            .unwrap_or(GroundVector::new(1.0, 0.0, 0.0));
+        let nb = self.n_beams;
+        let n_slots = d.slot_count();
+        let slot_s = sch.slot_s();
+        let noise = p.noise.range;
+        let final_f = self.final_f;
+        let switch_range = sch.switch_range_m();
+        let mut noise_rng = Stream::new(seed, run, StreamId::RANGE_NOISE);
+
+        const NONE: usize = usize::MAX;
+        let mut last_f = [NONE; MAX_BEAMS];
+        let mut last_b = [0.0f64; MAX_BEAMS];
+        let mut last_sigma = [0.0f64; MAX_BEAMS];
+        let mut d_last = [0.0f64; MAX_BEAMS];
+        let mut resolved_once = [false; MAX_BEAMS];
+        let mut last_wrong = [false; MAX_BEAMS];
+        let h0 = p.trajectory.start_altitude_m;
+        for (b, dl) in d_last.iter_mut().enumerate().take(nb) {
+            *dl = h0 / (-p.beams.u(b).x()).max(1e-6);
+        }
+        let mut switch_cycle: Option<u64> = None;
+        let mut early = false;
+        let mut k = 0u64;
+        let mut cycle = 0u64;
+        while k < n_slots {
+            let f = sch.frequency(cycle, switch_cycle);
+            let l = sch.half_wavelength_m(f);
+            let is_final = Some(f) == final_f;
+            for b in 0..nb {
+                if k >= n_slots {
+                    break;
+                }
+                let t = k as f64 * slot_s;
+                let pos = traj.state(t).position_m;
+                let alt = pos.x();
+                let h = normal.dot(pos);
+                // Drawn every slot, as the engine does, so the stream stays aligned.
+                let xi = noise_rng.normal();
+                if h <= 0.0 {
+                    // Below the plane: a miss for every direction (as the engine).
+                    k += 1;
+                    continue;
+                }
+                // The pattern mean Σ_k (−h/c_k) / K, in the engine's operation order
+                // (bit-identical truth: the seed method's D_last test meets exact ties).
+                let mut sum_d = 0.0;
+                for &c in &g.c[b][..g.n_dirs] {
+                    sum_d += -h / c;
+                }
+                let dtrue = sum_d / g.n_dirs as f64;
+                let sigma = noise.sigma_m(dtrue, l);
+                let noisy = dtrue + sigma * xi;
+                let (bres, n_true) = fast_wrap(noisy, l);
+                let bc = &mut acc.beams[b];
+                bc.measurements += 1;
+                let band = band_index(alt);
+                bc.bands[band].measurements += 1;
+                let fo = last_f[b];
+                // (range, n, paired frequency, predicted failure probability)
+                let resolved: Option<(f64, i64, usize, f64)> =
+                    if is_final || (fo != NONE && (fo == f || Some(fo) == final_f)) {
+                        let fo2 = if is_final { f } else { fo };
+                        let (r, n) = on_prediction(d_last[b], bres, l);
+                        Some((r, n, fo2, 0.0))
+                    } else if fo == NONE {
+                        bc.first += 1;
+                        None
+                    } else {
+                        let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
+                            SimError::param("processing.resolver", "missing pair resolver")
+                        })?;
+                        let pf = pair_failure_probability(self.step_m[fo][f], last_sigma[b], sigma);
+                        match self.method {
+                            TrialMethod::Seed => match fast_seed(fp, last_b[b], bres, d_last[b]) {
+                                Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
+                                None => {
+                                    bc.failed += 1;
+                                    None
+                                }
+                            },
+                            TrialMethod::Crt => {
+                                let crt = fp.crt.as_ref().ok_or_else(|| {
+                                    SimError::param("processing.resolver", "missing pair resolver")
+                                })?;
+                                let (_, n2, _) = crt.solve(last_b[b], bres);
+                                Some((n2 as f64 * l + bres, n2, fo, pf))
+                            }
+                        }
+                    };
+                on_slot(k, resolved.map(|r| r.1));
+                if let Some((range, n, fo2, pf)) = resolved {
+                    let wrong = n != n_true;
+                    let idx = self.pair_index(fo2, f);
+                    let pf = if idx < self.n_rotation { pf } else { 0.0 };
+                    let pc = &mut bc.pairs[idx];
+                    pc.measurements += 1;
+                    pc.predicted_fx += (pf * P_SCALE).round() as u128;
+                    let bd = &mut bc.bands[band];
+                    if wrong {
+                        pc.errors += 1;
+                        bc.resolution_errors += 1;
+                        bd.errors += 1;
+                    } else {
+                        let e = range - dtrue;
+                        bd.resolved_ok += 1;
+                        bd.sq_error_fx += (e * e * SQ_SCALE).round() as u128;
+                    }
+                    d_last[b] = range;
+                    resolved_once[b] = true;
+                    last_wrong[b] = wrong;
+                }
+                last_f[b] = f;
+                last_b[b] = bres;
+                last_sigma[b] = sigma;
+                k += 1;
+            }
+            if k % nb as u64 == 0 && switch_cycle.is_none() && final_f.is_some() {
+                let all = resolved_once.iter().take(nb).all(|&r| r);
+                let dmax = d_last.iter().take(nb).fold(0.0f64, |a, &v| a.max(v));
+                if all && dmax < switch_range {
+                    switch_cycle = Some(cycle + 1);
+                    early = last_wrong.iter().take(nb).any(|&w| w);
+                }
+            }
+            cycle += 1;
+        }
+        acc.descents += 1;
+        if switch_cycle.is_some() {
+            acc.switches += 1;
+            if early {
+                acc.premature_f4_switches += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Altitude band of `alt_m`.
+#[inline]
+fn band_index(alt_m: f64) -> usize {
+    let i = (alt_m.max(0.0) / BAND_M) as usize;
+    i.min(N_BANDS - 1)
+}
+
+/// B = x mod L in [0, L) and n = (x − B)/L, without `fmod`: n = trunc(x/L) corrected by
+/// one. For x ≥ 0 and an integer-valued L (the presets) B equals `rem_euclid` exactly
+/// (n·L is exact and x − n·L is exact by Sterbenz' lemma); negative x falls back on
+/// [`wrap`].
+#[inline]
+fn fast_wrap(x: f64, l: f64) -> (f64, i64) {
+    if !(0.0..1e15).contains(&x) {
+        let b = wrap(x, l);
+        return (b, ((x - b) / l).round() as i64);
+    }
+    let mut n = (x / l) as i64;
+    let mut r = x - n as f64 * l;
+    if r < 0.0 {
+        n -= 1;
+        r = x - n as f64 * l;
+    } else if r >= l {
+        n += 1;
+        r = x - n as f64 * l;
+    }
+    if !(0.0..l).contains(&r) {
+        let b = wrap(x, l);
+        return (b, ((x - b) / l).round() as i64);
+    }
+    (r, n)
+}
+
+/// Resolve against the prediction: n = max(0, round((D_pred − B)/L)) (as the engine).
+#[inline]
+fn on_prediction(pred: f64, b: f64, l: f64) -> (f64, i64) {
+    let n = ((pred - b) / l).round().max(0.0) as i64;
+    (n as f64 * l + b, n)
+}
+
+/// ⌊v⌋ through truncation (exact for |v| < 2⁶³; the engine's `floor`).
+#[inline]
+fn floor_fast(v: f64) -> f64 {
+    let t = v as i64 as f64;
+    if t > v {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// The seed's scan and decision (SPEC A.4 (a)) inline, returning n2 (None: failed). The
+/// same operations in the same order as [`SeedResolver::scan`] and its decision.
+#[inline]
+fn fast_seed(fp: &FastPair, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
+    let k = SEED_K;
+    let max_range = SEED_MAX_RANGE_M;
+    let l1 = fp.l1;
+    // (|δ|, δ, n1, n2)
+    let mut best: (f64, f64, i64, i64) = (f64::INFINITY, 0.0, -1, -1);
+    let mut second: (f64, f64, i64, i64) = (f64::INFINITY, 0.0, -1, -1);
+    let mut have = 0u32;
+    for (i, &xl2) in fp.x_l2.iter().enumerate() {
+        let x = fp.x_lo + i as i64;
+        let n1_bar = (xl2 + b2 - b1) / fp.den;
+        let n1_f = floor_fast(n1_bar + 0.5);
+        let delta = n1_bar - n1_f;
+        let n1 = n1_f as i64;
+        let n2 = x - k * n1;
+        if n1 < 0 || n2 < 0 || n1_f * l1 + b1 > max_range {
+            continue;
+        }
+        let a = delta.abs();
+        if have > 0 && a >= best.0 {
+            if have == 1 || a < second.0 {
+                second = (a, delta, n1, n2);
+            }
+        } else {
+            second = best;
+            best = (a, delta, n1, n2);
+        }
+        have += 1;
+    }
+    match have {
+        0 => None,
+        1 => Some(best.3),
+        _ => {
+            let margin = (best.1 - second.1).abs();
+            if margin >= SEED_DELTA {
+                Some(best.3)
+            } else {
+                let db = (best.2 as f64) * l1 + b1;
+                let ds = (second.2 as f64) * l1 + b1;
+                if (db - d_last).abs() <= (ds - d_last).abs() {
+                    Some(best.3)
+                } else {
+                    Some(second.3)
+                }
+            }
+        }
+    }
+}
+
+/// The counting sink of the general engine.
+struct CountSink<'a> {
+    trial: &'a Trial,
+    acc: &'a mut TrialCounts,
+    /// Per beam: σ of the latest residue's noise.
+    last: [Option<f64>; MAX_BEAMS],
+    err: Option<TrialError>,
+}
+
+impl DescentSink for CountSink<'_> {
+    fn slot(&mut self, r: &SlotRecord) {
+        if matches!(r.status, SlotStatus::Miss | SlotStatus::Dropout) {
+            return;
+        }
+        let t = self.trial;
+        let Some(dtrue) = r.true_range_m else { return };
+        let sigma = t
+            .descent
+            .params()
+            .noise
+            .range
+            .sigma_m(dtrue, r.half_wavelength_m);
+        let prev = self.last[r.beam].replace(sigma);
+        let bc = &mut self.acc.beams[r.beam];
+        bc.measurements += 1;
+        let band = band_index(r.altitude_m);
+        bc.bands[band].measurements += 1;
+        match r.status {
+            SlotStatus::First => bc.first += 1,
+            SlotStatus::Failed => bc.failed += 1,
+            _ => {
+                let (Some(fo), Some(range)) = (r.paired_with, r.range_m) else {
+                    self.err = Some(TrialError::Merge(format!(
+                        "slot {} resolved without a pairing",
+                        r.index
+                    )));
+                    return;
+                };
+                let idx = t.pair_index(fo, r.freq);
+                let pf = if idx < t.n_rotation {
+                    pair_failure_probability(t.step_m[fo][r.freq], prev.unwrap_or(0.0), sigma)
+                } else {
+                    0.0
+                };
+                let pc = &mut bc.pairs[idx];
+                pc.measurements += 1;
+                pc.predicted_fx += (pf * P_SCALE).round() as u128;
+                let bd = &mut bc.bands[band];
+                if r.resolution_error {
+                    pc.errors += 1;
+                    bc.resolution_errors += 1;
+                    bd.errors += 1;
+                } else {
+                    let e = range - dtrue;
+                    bd.resolved_ok += 1;
+                    bd.sq_error_fx += (e * e * SQ_SCALE).round() as u128;
+                }
+            }
+        }
+    }
+}
+
+/// Runs a range of descents in fixed batches on a thread pool.
+#[derive(Debug)]
+pub struct TrialRunner<'a> {
+    trial: &'a Trial,
+    seed: u64,
+    pool: rayon::ThreadPool,
+    threads: usize,
+}
+
+impl<'a> TrialRunner<'a> {
+    /// A runner on `threads` threads (0: all cores).
+    pub fn new(trial: &'a Trial, seed: u64, threads: usize) -> Result<Self, TrialError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| TrialError::InvalidParameter {
+                param: "--threads",
+                reason: e.to_string(),
+            })?;
+        let threads = pool.current_num_threads();
+        Ok(Self {
+            trial,
+            seed,
+            pool,
+            threads,
+        })
+    }
+
+    /// The number of threads.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Fly descents `runs`, adding to `acc`. Work proceeds in rounds of batches of
+    /// [`BATCH_DESCENTS`] descents (batch boundaries at multiples of [`BATCH_DESCENTS`]
+    /// from `runs.start`); each round's per-batch counters are merged into `acc` in
+    /// run-index order, then `on_round(acc, next_run)` is called — it may stop the run
+    /// (checkpointing, progress). Returns the next run index not yet flown.
+    pub fn run(
+        &self,
+        runs: Range<u64>,
+        acc: &mut TrialCounts,
+        on_round: &mut dyn FnMut(&TrialCounts, u64) -> ControlFlow<()>,
+    ) -> Result<u64, TrialError> {
+        let round_batches = (self.threads as u64) * 4;
+        let mut next = runs.start;
+        while next < runs.end {
+            let round_end = (next + round_batches * BATCH_DESCENTS).min(runs.end);
+            let starts: Vec<u64> = (next..round_end).step_by(BATCH_DESCENTS as usize).collect();
+            let parts: Vec<Result<TrialCounts, TrialError>> = self.pool.install(|| {
+                starts
+                    .par_iter()
+                    .map(|&s| {
+                        let mut c = self.trial.empty_counts();
+                        for r in s..(s + BATCH_DESCENTS).min(round_end) {
+                            self.trial.fly(self.seed, r, &mut c)?;
+                        }
+                        Ok(c)
+                    })
+                    .collect()
+            });
+            for p in parts {
+                acc.merge(&p?)?;
+            }
+            next = round_end;
+            if on_round(acc, next).is_break() {
+                break;
+            }
+        }
+        Ok(next)
+    }
+}
+
+/// The slice of descents of shard `i` of `n`: [⌊i·N/n⌋, ⌊(i+1)·N/n⌋).
+pub fn shard_runs(descents: u64, i: u64, n: u64) -> Result<Range<u64>, TrialError> {
+    if n == 0 || i >= n {
+        return Err(TrialError::InvalidParameter {
+            param: "--shard",
+            reason: format!("need I/N with 0 ≤ I < N, got {i}/{n}"),
+        });
+    }
+    let at = |j: u64| ((descents as u128 * j as u128) / n as u128) as u64;
+    Ok(at(i)..at(i + 1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::beams::BeamSet;
+    use crate::descent::ProcessingParams;
+    use crate::noise::{NoiseParams, RangeNoise};
+    use crate::pattern::{Omega, SideVectors};
+    use crate::schedule::ScheduleParams;
+    use crate::terrain::Plane;
+    use crate::trajectory::TrajectoryParams;
+
+    fn paper(sigma_rel: f64, rate: f64) -> DescentParams {
+        DescentParams {
+            beams: BeamSet::default(),
+            schedule: ScheduleParams::seed_printed(),
+            trajectory: TrajectoryParams {
+                descent_rate_mps: rate,
+                ..Default::default()
+            },
+            terrain: Terrain::Plane(Plane::level()),
+            pattern: PatternParams::FiveDirection {
+                omega: Omega::Uniform {
+                    lo: 7f64.to_radians(),
+                    hi: 8f64.to_radians(),
+                },
+                vectors: SideVectors::Unit,
+            },
+            noise: NoiseParams {
+                range: RangeNoise::Relative { sigma_rel },
+                ..NoiseParams::default()
+            },
+            processing: ProcessingParams::default(),
+        }
+    }
+
+    /// The oracle: the fast path and the general engine count exactly the same on the
+    /// same seeds, every counter (the fixed-point sums included: the truth is
+    /// bit-identical).
+    #[test]
+    fn fast_path_matches_the_general_engine() {
+        for (method, sigma, rate) in [
+            (TrialMethod::Seed, 0.01, 50.0),
+            (TrialMethod::Seed, 0.06, 50.0),
+            (TrialMethod::Crt, 0.06, 50.0),
+            (TrialMethod::Seed, 0.03, 20.0),
+        ] {
+            let t = Trial::new(TrialSetup {
+                params: paper(sigma, rate),
+                method,
+            })
+            .unwrap();
+            for run in 0..3 {
+                assert!(t.fast_setup(5, run).unwrap().is_some());
+                let mut a = t.empty_counts();
+                let mut b = t.empty_counts();
+                t.fly(5, run, &mut a).unwrap();
+                t.fly_general(5, run, &mut b).unwrap();
+                assert_eq!(a, b, "{method:?} σ {sigma} run {run}");
+                if sigma > 0.05 {
+                    assert!(a.beams[0].resolution_errors > 0, "the test must see errors");
+                }
+            }
+        }
+    }
+
+    /// Slot by slot: the fast path's integers are the engine's.
+    #[test]
+    fn fast_path_slots_match_the_engine() {
+        struct Ns(Vec<(u64, Option<i64>)>);
+        impl DescentSink for Ns {
+            fn slot(&mut self, r: &SlotRecord) {
+                self.0.push((r.index, r.n));
+            }
+        }
+        for (method, sigma) in [(TrialMethod::Seed, 0.06), (TrialMethod::Crt, 0.06)] {
+            let t = Trial::new(TrialSetup {
+                params: paper(sigma, 50.0),
+                method,
+            })
+            .unwrap();
+            for run in 0..3 {
+                let g = t.fast_setup(5, run).unwrap().unwrap();
+                let mut fast = Vec::new();
+                let mut acc = t.empty_counts();
+                t.fly_fast(5, run, &g, &mut acc, &mut |k, n| fast.push((k, n)))
+                    .unwrap();
+                let mut eng = Ns(Vec::new());
+                t.descent().run(5, run, &mut eng).unwrap();
+                assert_eq!(fast.len(), eng.0.len());
+                for (a, b) in fast.iter().zip(&eng.0) {
+                    assert_eq!(a, b, "{method:?} run {run}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn paper_descent_counts_follow_the_schedule() {
+        let t = Trial::new(TrialSetup {
+            params: paper(0.01, 2.0),
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        let mut c = t.empty_counts();
+        t.fly(1, 0, &mut c).unwrap();
+        let total: u64 = c.beams.iter().map(|b| b.measurements).sum();
+        assert_eq!(total, 54_889);
+        assert_eq!(c.beams[0].measurements, 13_723);
+        assert_eq!(c.beams[3].measurements, 13_722);
+        assert_eq!(c.switches, 1);
+        let first: u64 = c.beams.iter().map(|b| b.first).sum();
+        assert_eq!(first, 4);
+    }
+
+    #[test]
+    fn crt_errors_match_the_prediction() {
+        // σ_rel = 0.05 at 50 m/s: about a hundred pair failures in 20 descents. Neighbouring
+        // resolutions share a residue, so the scatter is up to about twice Poisson's.
+        let t = Trial::new(TrialSetup {
+            params: paper(0.05, 50.0),
+            method: TrialMethod::Crt,
+        })
+        .unwrap();
+        let r = TrialRunner::new(&t, 77, 2).unwrap();
+        let mut acc = t.empty_counts();
+        r.run(0..40, &mut acc, &mut |_, _| ControlFlow::Continue(()))
+            .unwrap();
+        let s = acc.sum_beams(0..4);
+        let (mut e, mut p) = (0u64, 0.0);
+        for pc in &s.pairs[..3] {
+            e += pc.errors;
+            p += pc.predicted_errors();
+        }
+        assert!(p > 50.0, "predicted {p}");
+        let z = (e as f64 - p) / (2.0 * p).sqrt();
+        assert!(z.abs() < 4.0, "errors {e}, predicted {p:.1}, z {z:.2}");
+    }
+
+    #[test]
+    fn runner_is_thread_count_and_split_invariant() {
+        let t = Trial::new(TrialSetup {
+            params: paper(0.03, 50.0),
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        let mut one = t.empty_counts();
+        TrialRunner::new(&t, 9, 1)
+            .unwrap()
+            .run(0..30, &mut one, &mut |_, _| ControlFlow::Continue(()))
+            .unwrap();
+        let mut two = t.empty_counts();
+        let r2 = TrialRunner::new(&t, 9, 2).unwrap();
+        r2.run(0..30, &mut two, &mut |_, _| ControlFlow::Continue(()))
+            .unwrap();
+        assert_eq!(one, two);
+        let mut split = t.empty_counts();
+        for i in 0..3 {
+            let mut part = t.empty_counts();
+            r2.run(shard_runs(30, i, 3).unwrap(), &mut part, &mut |_, _| {
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+            split.merge(&part).unwrap();
+        }
+        assert_eq!(one, split);
+        assert_eq!(one.descents, 30);
+    }
+
+    #[test]
+    fn pair_crt_round_trips() {
+        let c = PairCrt::new(2438.0, 1829.0).unwrap();
+        for i in 0..2000 {
+            let d = i as f64 * 3.6 + 0.3;
+            let (n1, n2, m) = c.solve(d % 2438.0, d % 1829.0);
+            assert_eq!((n1, n2), ((d / 2438.0) as i64, (d / 1829.0) as i64), "{d}");
+            assert!(m > 0.0);
+        }
+        let (p, q, m) = common_step_m(1829.0, 1463.0).unwrap();
+        assert_eq!((p, q), (5, 4));
+        assert!((m - 365.8).abs() < 0.1);
+        let (p, q, _) = common_step_m(1463.0, 2438.0).unwrap();
+        assert_eq!((p, q), (3, 5));
+        assert!(common_step_m(1000.0, 1000.0 / std::f64::consts::SQRT_2).is_err());
+    }
+
+    #[test]
+    fn erfc_and_clopper_pearson() {
+        // erfc(1) = 0.157299207050285, erfc(3) = 2.20904969985854e-5.
+        assert!((erfc(1.0) / 0.157_299_207_050_285 - 1.0).abs() < 2e-7);
+        assert!((erfc(3.0) / 2.209_049_699_858_54e-5 - 1.0).abs() < 2e-7);
+        // k = 0: upper = 1 − (α/2)^(1/n); n = 2 809 400 000 → 1.31e-9.
+        let (lo, hi) = clopper_pearson(0, 2_809_400_000, 0.05);
+        assert_eq!(lo, 0.0);
+        let want = 1.0 - 0.025f64.powf(1.0 / 2_809_400_000.0);
+        assert!((hi / want - 1.0).abs() < 1e-6, "{hi} vs {want}");
+        // k = 5, n = 10: scipy.stats.beta.ppf(0.025, 5, 6) = 0.18708602, ppf(0.975, 6, 5) = 0.81291398.
+        let (lo, hi) = clopper_pearson(5, 10, 0.05);
+        assert!((lo - 0.187_086_02).abs() < 1e-6, "{lo}");
+        assert!((hi - 0.812_913_98).abs() < 1e-6, "{hi}");
+        // k = 10, n = 1e9 (Poisson regime): exact Poisson limits 4.7954e-9, 1.8390e-8.
+        let (lo, hi) = clopper_pearson(10, 1_000_000_000, 0.05);
+        assert!((lo / 4.795_4e-9 - 1.0).abs() < 1e-3, "{lo}");
+        assert!((hi / 1.839_0e-8 - 1.0).abs() < 1e-3, "{hi}");
+    }
+}
