@@ -47,6 +47,18 @@ pub enum LanderCmd {
         echo '{\"residues_m\": [562, 1171, 74], \"sigmas_m\": [30, 30, 30]}' | radnav lander resolve --method ml --half-wavelengths-m 2438,1829,1463\n  \
         The older k = -1 variant: --k=-1")]
     Resolve(ResolveArgs),
+    /// Statistical trial: many descents, error counts with confidence intervals beside the
+    /// SPEC A.4 predictions (SPEC A.7); deterministic on any thread count, shardable,
+    /// resumable.
+    #[command(after_help = "Examples:\n  \
+        radnav lander montecarlo --preset paper-2mps --descents 1000 --seed 1 --json\n  \
+        radnav lander montecarlo --preset paper-2mps --descents 200000 --seed 1 --checkpoint trial.ckpt --out trial.json\n  \
+        radnav lander montecarlo --preset paper-2mps --descents 200000 --seed 1 --shard 0/3 --out part0.json\n  \
+        radnav lander merge part0.json part1.json part2.json --json")]
+    Montecarlo(crate::lander_trial::MontecarloArgs),
+    /// Merge the partial results of `montecarlo --shard I/N --out FILE` into the
+    /// single-machine answer.
+    Merge(crate::lander_trial::MergeArgs),
 }
 
 /// The beam set: the seed's four beams by default.
@@ -235,6 +247,8 @@ pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
             })
         }
         LanderCmd::Resolve(args) => run_resolve(&args),
+        LanderCmd::Montecarlo(args) => crate::lander_trial::run_montecarlo(&args),
+        LanderCmd::Merge(args) => crate::lander_trial::run_merge(&args),
     }
 }
 

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 mod filter;
 mod jsonl;
 mod lander;
+mod lander_trial;
 mod transit;
 
 /// radnav: simulate and process radar navigation measurements.

@@ -71,8 +71,8 @@ pub const BAND_M: f64 = 500.0;
 pub const N_BANDS: usize = 10;
 /// Fixed-point scale of the summed squared range errors: 1 unit = 2⁻³² m².
 pub const SQ_SCALE: f64 = 4_294_967_296.0;
-/// Fixed-point scale of the summed predicted failure probabilities: 1 unit = 2⁻⁶⁴.
-pub const P_SCALE: f64 = 18_446_744_073_709_551_616.0;
+/// Fixed-point scale of the summed predicted failure probabilities: 1 unit = 2⁻⁶².
+pub const P_SCALE: f64 = 4_611_686_018_427_387_904.0;
 /// Descents per batch: the unit of parallel work and of checkpointing.
 pub const BATCH_DESCENTS: u64 = 8;
 
@@ -547,8 +547,12 @@ struct FastPair {
     crt: Option<PairCrt>,
     /// x·L2 for x in the scan range (seed), and the scan bounds.
     x_l2: Vec<f64>,
+    /// x as f64 for the same range.
+    x_f: Vec<f64>,
     x_lo: i64,
     den: f64,
+    /// 1/den (approximate pass only).
+    inv_den: f64,
     l1: f64,
 }
 
@@ -662,8 +666,10 @@ impl Trial {
                         let (lo, hi) = r.x_range();
                         FastPair {
                             x_l2: (lo..=hi).map(|x| (x as f64) * l2).collect(),
+                            x_f: (lo..=hi).map(|x| x as f64).collect(),
                             x_lo: lo,
                             den: l1 + (SEED_K as f64) * l2,
+                            inv_den: 1.0 / (l1 + (SEED_K as f64) * l2),
                             l1,
                             crt: None,
                         }
@@ -671,8 +677,10 @@ impl Trial {
                     TrialMethod::Crt => FastPair {
                         crt: Some(PairCrt::new(l1, l2)?),
                         x_l2: Vec::new(),
+                        x_f: Vec::new(),
                         x_lo: 0,
                         den: 0.0,
+                        inv_den: 0.0,
                         l1,
                     },
                 };
@@ -912,7 +920,7 @@ impl Trial {
                     let pf = if idx < self.n_rotation { pf } else { 0.0 };
                     let pc = &mut bc.pairs[idx];
                     pc.measurements += 1;
-                    pc.predicted_fx += (pf * P_SCALE).round() as u128;
+                    pc.predicted_fx += fixed(pf * P_SCALE);
                     let bd = &mut bc.bands[band];
                     if wrong {
                         pc.errors += 1;
@@ -921,7 +929,7 @@ impl Trial {
                     } else {
                         let e = range - dtrue;
                         bd.resolved_ok += 1;
-                        bd.sq_error_fx += (e * e * SQ_SCALE).round() as u128;
+                        bd.sq_error_fx += fixed(e * e * SQ_SCALE);
                     }
                     d_last[b] = range;
                     resolved_once[b] = true;
@@ -951,6 +959,13 @@ impl Trial {
         }
         Ok(())
     }
+}
+
+/// A non-negative value rounded to the nearest integer (half up), for the fixed-point
+/// sums; saturates at 2⁶⁴ − 1 (far above any term: P ≤ 1 is 2⁶², a 2 km error 2⁵⁴).
+#[inline(always)]
+fn fixed(v: f64) -> u128 {
+    (v + 0.5) as u64 as u128
 }
 
 /// Altitude band of `alt_m`.
@@ -993,36 +1008,101 @@ fn on_prediction(pred: f64, b: f64, l: f64) -> (f64, i64) {
     (n as f64 * l + b, n)
 }
 
-/// ⌊v⌋ through truncation (exact for |v| < 2⁶³; the engine's `floor`).
-#[inline]
-fn floor_fast(v: f64) -> f64 {
-    let t = v as i64 as f64;
-    if t > v {
-        t - 1.0
+/// rint(v) (round half to even) by the 2⁵²+2⁵¹ trick, exact for |v| < 2⁵¹.
+#[inline(always)]
+fn rint(v: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    (v + MAGIC) - MAGIC
+}
+
+/// ⌊v⌋ exactly for |v| < 2⁵¹ (the engine's `floor`), without a libm call or a saturating
+/// integer conversion.
+#[inline(always)]
+fn floor_exact(v: f64) -> f64 {
+    let r = rint(v);
+    if r > v {
+        r - 1.0
     } else {
-        t
+        r
     }
 }
 
-/// The seed's scan and decision (SPEC A.4 (a)) inline, returning n2 (None: failed). The
-/// same operations in the same order as [`SeedResolver::scan`] and its decision.
+/// The largest number of scan candidates the fast seed scan handles (else: the exact
+/// full scan).
+const MAX_FAST_X: usize = 32;
+
+/// The seed's scan and decision (SPEC A.4 (a)) inline, returning n2 (None: failed),
+/// identical to [`SeedResolver`]'s.
+///
+/// Two passes. (1) With n̄1' = (x·L2 + B2 − B1)·(1/(L1 + k·L2)) — within 1e-14 of the
+/// exact n̄1 — find the approximate |δ'| of every admissible x and the second smallest,
+/// s'. (2) Evaluate exactly, in the resolver's operation order and in increasing x, only
+/// the candidates with |δ'| ≤ s' + 1e-9, and select best and second among them. The exact
+/// best and second lie in that set (their |δ| ≤ s' + 1e-14), and every candidate left out
+/// has |δ| above the exact second, so the selection (ties to the smaller x included) is
+/// the full scan's. Admissibility depends on n1, which the approximation can get wrong
+/// only where |δ| ≈ ½; when s' > 0.45, or fewer than two candidates are admissible, the
+/// exact full scan runs instead.
 #[inline]
 fn fast_seed(fp: &FastPair, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
+    let nx = fp.x_l2.len();
+    if nx > MAX_FAST_X {
+        return exact_seed(fp, b1, b2, d_last, |_| true);
+    }
+    let k_f = SEED_K as f64;
+    let l1 = fp.l1;
+    let c = b2 - b1;
+    let lim = SEED_MAX_RANGE_M - b1;
+    let mut a = [f64::INFINITY; MAX_FAST_X];
+    for (i, ai) in a.iter_mut().enumerate().take(nx) {
+        let nb = (fp.x_l2[i] + c) * fp.inv_den;
+        let n1 = floor_exact(nb + 0.5);
+        let d = (nb - n1).abs();
+        let n2 = fp.x_f[i] - k_f * n1;
+        let ok = n1 >= 0.0 && n2 >= 0.0 && n1 * l1 <= lim;
+        *ai = if ok { d } else { f64::INFINITY };
+    }
+    let (mut m1, mut m2) = (f64::INFINITY, f64::INFINITY);
+    for &v in &a[..nx] {
+        // Plain selects (minsd), not f64::min/max with their NaN handling: no NaN here.
+        let hi = if v < m1 { m1 } else { v };
+        m1 = if v < m1 { v } else { m1 };
+        m2 = if hi < m2 { hi } else { m2 };
+    }
+    if m2 > 0.45 || m2.is_nan() {
+        return exact_seed(fp, b1, b2, d_last, |_| true);
+    }
+    let thr = m2 + 1e-9;
+    exact_seed(fp, b1, b2, d_last, |i| a[i] <= thr)
+}
+
+/// The exact scan over the candidates `keep(i)` (index into the x range), and the
+/// decision: [`SeedResolver::scan`] and its decision, operation for operation.
+#[inline]
+fn exact_seed(
+    fp: &FastPair,
+    b1: f64,
+    b2: f64,
+    d_last: f64,
+    keep: impl Fn(usize) -> bool,
+) -> Option<i64> {
     let k = SEED_K;
-    let max_range = SEED_MAX_RANGE_M;
     let l1 = fp.l1;
     // (|δ|, δ, n1, n2)
     let mut best: (f64, f64, i64, i64) = (f64::INFINITY, 0.0, -1, -1);
     let mut second: (f64, f64, i64, i64) = (f64::INFINITY, 0.0, -1, -1);
     let mut have = 0u32;
     for (i, &xl2) in fp.x_l2.iter().enumerate() {
+        if !keep(i) {
+            continue;
+        }
         let x = fp.x_lo + i as i64;
         let n1_bar = (xl2 + b2 - b1) / fp.den;
-        let n1_f = floor_fast(n1_bar + 0.5);
+        let n1_f = floor_exact(n1_bar + 0.5);
         let delta = n1_bar - n1_f;
         let n1 = n1_f as i64;
         let n2 = x - k * n1;
-        if n1 < 0 || n2 < 0 || n1_f * l1 + b1 > max_range {
+        if n1 < 0 || n2 < 0 || n1_f * l1 + b1 > SEED_MAX_RANGE_M {
             continue;
         }
         let a = delta.abs();
@@ -1102,7 +1182,7 @@ impl DescentSink for CountSink<'_> {
                 };
                 let pc = &mut bc.pairs[idx];
                 pc.measurements += 1;
-                pc.predicted_fx += (pf * P_SCALE).round() as u128;
+                pc.predicted_fx += fixed(pf * P_SCALE);
                 let bd = &mut bc.bands[band];
                 if r.resolution_error {
                     pc.errors += 1;
@@ -1111,7 +1191,7 @@ impl DescentSink for CountSink<'_> {
                 } else {
                     let e = range - dtrue;
                     bd.resolved_ok += 1;
-                    bd.sq_error_fx += (e * e * SQ_SCALE).round() as u128;
+                    bd.sq_error_fx += fixed(e * e * SQ_SCALE);
                 }
             }
         }
@@ -1297,6 +1377,59 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The two-pass fast scan decides as [`SeedResolver`] on random and on exact-tie
+    /// residues, for every pair of the rotation.
+    #[test]
+    fn fast_seed_equals_the_resolver() {
+        let t = Trial::new(TrialSetup {
+            params: paper(0.01, 2.0),
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        let ls = [2438.0, 1829.0, 1463.0];
+        let mut rng = Stream::new(1, 2, StreamId(99));
+        let mut checked = 0;
+        for (o, nw) in [(0, 1), (1, 2), (2, 0)] {
+            let fp = t.fast[o][nw].as_ref().unwrap();
+            let r = SeedResolver::new(ls[o], ls[nw], 4, 7300.0, 0.05).unwrap();
+            for i in 0..200_000 {
+                let (b1, b2, dl) = if i % 2 == 0 {
+                    (
+                        rng.uniform() * ls[o],
+                        rng.uniform() * ls[nw],
+                        rng.uniform() * 7300.0,
+                    )
+                } else {
+                    // A range with small noise, and D_last on a candidate of the older
+                    // residue (the engine's systematic ties).
+                    let d = rng.uniform() * 7000.0;
+                    let b1 = wrap(d + 200.0 * rng.normal(), ls[o]);
+                    let b2 = wrap(d + 200.0 * rng.normal(), ls[nw]);
+                    let n = (rng.uniform() * 4.0) as i64;
+                    (b1, b2, n as f64 * ls[o] + b1)
+                };
+                let want = r
+                    .resolve(&Observation {
+                        residues_m: &[b1, b2],
+                        sigmas_m: None,
+                        prior: Some(crate::ambiguity::Prior {
+                            range_m: dl,
+                            sigma_m: 0.0,
+                        }),
+                    })
+                    .unwrap();
+                let want = (want.status != Status::Failed).then_some(want.n[1]);
+                assert_eq!(
+                    fast_seed(fp, b1, b2, dl),
+                    want,
+                    "pair {o}{nw}: {b1} {b2} {dl}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 600_000);
     }
 
     #[test]
