@@ -4,13 +4,10 @@
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use radnav_lander::beams::BeamSet;
-use radnav_lander::descent::{DescentParams, ProcessingParams};
-use radnav_lander::noise::{NoiseParams, RangeNoise};
-use radnav_lander::pattern::{Omega, PatternParams, SideVectors};
-use radnav_lander::schedule::{Schedule, ScheduleParams};
-use radnav_lander::terrain::{Plane, Terrain};
-use radnav_lander::trajectory::TrajectoryParams;
+use radnav_io::presets::{preset, DEFAULT_PRESET};
+use radnav_io::scenario::Scenario;
+use radnav_lander::noise::RangeNoise;
+use radnav_lander::schedule::Schedule;
 use radnav_lander::trial::{
     clopper_pearson, shard_runs, Trial, TrialCounts, TrialMethod, TrialRunner, TrialSetup, BAND_M,
     BATCH_DESCENTS, N_BANDS,
@@ -33,15 +30,16 @@ pub enum MethodArg {
     Seed,
     /// Pairwise robust CRT (closed-form rounding, SPEC A.4 b on two frequencies).
     Crt,
-    /// Joint maximum likelihood (SPEC A.4 c) — not available in this build.
+    /// Joint maximum likelihood with the propagated prior (SPEC A.4 c), by the general
+    /// descent engine (slower).
     Ml,
 }
 
 /// `radnav lander montecarlo`.
 #[derive(Args, Debug, Clone)]
 pub struct MontecarloArgs {
-    /// A built-in scenario: paper-2mps (the seed's 2 m/s descent from 4500 m) or
-    /// paper-50mps.
+    /// A built-in scenario (default paper-2mps, the seed's 2 m/s descent from 4500 m;
+    /// `radnav lander presets` lists them).
     #[arg(long, conflicts_with = "scenario")]
     preset: Option<String>,
     /// A scenario file (TOML).
@@ -135,32 +133,29 @@ struct Partial {
     summary: Option<Value>,
 }
 
-/// The preset scenarios (the seed's descents: SPEC A.2, A.3, A.7). Stands in for the
-/// scenario loader of `radnav-io` until it lands on this branch.
-fn preset_params(name: &str) -> anyhow::Result<DescentParams> {
-    let rate = match name {
-        "paper-2mps" => 2.0,
-        "paper-50mps" => 50.0,
-        other => bail!("unknown preset {other:?}; known presets: paper-2mps, paper-50mps"),
-    };
-    Ok(DescentParams {
-        beams: BeamSet::default(),
-        schedule: ScheduleParams::seed_printed(),
-        trajectory: TrajectoryParams {
-            descent_rate_mps: rate,
-            ..TrajectoryParams::default()
-        },
-        terrain: Terrain::Plane(Plane::level()),
-        pattern: PatternParams::FiveDirection {
-            omega: Omega::Uniform {
-                lo: 7f64.to_radians(),
-                hi: 8f64.to_radians(),
-            },
-            vectors: SideVectors::Unit,
-        },
-        noise: NoiseParams::default(),
-        processing: ProcessingParams::default(),
-    })
+/// The scenario's text, its label and the directory its relative paths start from.
+fn scenario_source(a: &MontecarloArgs) -> anyhow::Result<(String, String, PathBuf)> {
+    match (&a.scenario, &a.preset) {
+        (Some(_), Some(_)) => bail!("give either --preset or --scenario, not both"),
+        (Some(path), None) => Ok((
+            std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read scenario {}", path.display()))?,
+            format!("scenario:{}", path.display()),
+            path.parent()
+                .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        )),
+        (None, name) => {
+            let name = name.as_deref().unwrap_or(DEFAULT_PRESET);
+            let p = preset(name).ok_or_else(|| {
+                anyhow::anyhow!("unknown preset {name:?}; `radnav lander presets` lists them")
+            })?;
+            Ok((
+                p.text.to_string(),
+                format!("preset:{name}"),
+                PathBuf::from("."),
+            ))
+        }
+    }
 }
 
 fn fnv1a(s: &str) -> String {
@@ -234,15 +229,9 @@ fn first_difference(a: &RunConfig, b: &RunConfig) -> String {
 
 /// `radnav lander montecarlo`.
 pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
-    let (label, mut params) = match (&a.preset, &a.scenario) {
-        (Some(p), None) => (format!("preset:{p}"), preset_params(p)?),
-        (None, Some(f)) => bail!(
-            "--scenario {}: scenario files are not supported by this build yet (use --preset paper-2mps or paper-50mps)",
-            f.display()
-        ),
-        (None, None) => bail!("give --preset NAME or --scenario FILE"),
-        (Some(_), Some(_)) => bail!("give either --preset or --scenario, not both"),
-    };
+    let (text, label, base) = scenario_source(a)?;
+    let scenario = Scenario::parse(&text, &label)?;
+    let mut params = scenario.to_params(&text, &label, &base)?;
     if let Some(s) = a.noise_rel {
         if !(s.is_finite() && (0.0..1.0).contains(&s)) {
             bail!("--noise-rel: must be in [0, 1), got {s}");
@@ -252,9 +241,7 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
     let method = match a.method {
         MethodArg::Seed => TrialMethod::Seed,
         MethodArg::Crt => TrialMethod::Crt,
-        MethodArg::Ml => bail!(
-            "--method ml: the joint maximum-likelihood resolver has not landed in this build; use seed or crt"
-        ),
+        MethodArg::Ml => TrialMethod::Ml,
     };
     if a.descents == 0 {
         bail!("--descents: must be at least 1");

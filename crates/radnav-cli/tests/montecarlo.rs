@@ -56,9 +56,10 @@ fn one_and_two_threads_agree_and_counts_follow_the_schedule() {
     let a = summary(&with(&["--descents", "40", "--threads", "1"]));
     let b = summary(&with(&["--descents", "40", "--threads", "2"]));
     assert_eq!(counts_only(a.clone()), counts_only(b));
-    // 4500 m at 50 m/s: 90 s / 40.992 ms → 2196 slots per descent, all with a return.
+    // The preset flies 4500 m → 500 m at 50 m/s: 80 s / 40.992 ms → 1952 slots per
+    // descent, all with a return.
     assert_eq!(a["descents"], 40);
-    assert_eq!(a["measurements"], 40 * 2196);
+    assert_eq!(a["measurements"], 40 * 1952);
     assert!(
         a["resolution_errors"].as_u64().unwrap() > 0,
         "σ 0.04 must fail sometimes"
@@ -71,7 +72,7 @@ fn one_and_two_threads_agree_and_counts_follow_the_schedule() {
     assert!(ci[0].as_f64().unwrap() <= rate && rate <= ci[1].as_f64().unwrap());
     // One beam counts a quarter of the slots of the same descents.
     let one = summary(&with(&["--descents", "40", "--beams", "1"]));
-    assert_eq!(one["measurements"], 40 * 549);
+    assert_eq!(one["measurements"], 40 * 488);
 }
 
 #[test]

@@ -7,6 +7,7 @@
 
 pub mod frame;
 pub mod rng;
+pub mod stats;
 
 pub use frame::{FrameVector, Instrument, InstrumentVector};
 

@@ -49,8 +49,8 @@ use crate::ambiguity::{
     AmbiguityError, Observation, Resolution, Resolver, SeedResolver, Status, MAX_FREQS as RES_MAX,
 };
 use crate::descent::{
-    BoxedResolver, Descent, DescentParams, DescentSink, ResolverParams, SlotRecord, SlotStatus,
-    MAX_BEAMS,
+    standard_resolver, BoxedResolver, Descent, DescentParams, DescentSink, ResolverParams,
+    SlotRecord, SlotStatus, MAX_BEAMS,
 };
 use crate::noise::wrap;
 use crate::pattern::{five_directions, PatternParams};
@@ -104,6 +104,11 @@ pub enum TrialMethod {
     /// Pairwise robust CRT (closed-form rounding) on the two residues of each pair
     /// ([`PairCrt`], SPEC A.4 (b) for two frequencies).
     Crt,
+    /// The descent engine's joint maximum likelihood over the beam's latest residues with
+    /// the propagated prior (SPEC A.4 (c)); flown by the general engine only. The
+    /// scenario's `ml` parameters are used when it has them, else D̃ = 7300 m, failure
+    /// rate 0.005, σ_rate 0.5 m/s. No pair prediction applies (reported as 0).
+    Ml,
 }
 
 impl TrialMethod {
@@ -112,6 +117,7 @@ impl TrialMethod {
         match self {
             TrialMethod::Seed => "seed",
             TrialMethod::Crt => "crt",
+            TrialMethod::Ml => "ml",
         }
     }
 }
@@ -180,6 +186,9 @@ pub struct BeamCounts {
     pub first: u64,
     /// Resolver failures (no range).
     pub failed: u64,
+    /// Epochs held on the prediction (flagged, `ml`): no integer claimed.
+    #[serde(default)]
+    pub held: u64,
     /// Per consecutive rotation pair (index = older frequency), then "other" (pairs out
     /// of turn, e.g. after a dropout), then "final" (f4).
     pub pairs: Vec<PairCounts>,
@@ -200,6 +209,7 @@ impl BeamCounts {
         self.resolution_errors += o.resolution_errors;
         self.first += o.first;
         self.failed += o.failed;
+        self.held += o.held;
         for (a, b) in self.pairs.iter_mut().zip(&o.pairs) {
             a.add(b);
         }
@@ -588,15 +598,27 @@ impl std::fmt::Debug for Trial {
 
 fn factory(
     method: TrialMethod,
-) -> impl Fn(&ResolverParams, f64, f64) -> Result<BoxedResolver, SimError> {
-    move |p: &ResolverParams, l1: f64, l2: f64| -> Result<BoxedResolver, SimError> {
-        match method {
-            TrialMethod::Seed => {
-                let ResolverParams::Seed {
+) -> impl Fn(&ResolverParams, &[f64]) -> Result<BoxedResolver, SimError> {
+    move |p: &ResolverParams, l: &[f64]| -> Result<BoxedResolver, SimError> {
+        let pair = || -> Result<(f64, f64), SimError> {
+            match *l {
+                [l1, l2] => Ok((l1, l2)),
+                _ => Err(SimError::param(
+                    "processing.resolver",
+                    format!("a pair resolver takes two frequencies, got {}", l.len()),
+                )),
+            }
+        };
+        match (method, *p) {
+            (
+                TrialMethod::Seed,
+                ResolverParams::Seed {
                     k,
                     delta,
                     max_range_m,
-                } = *p;
+                },
+            ) => {
+                let (l1, l2) = pair()?;
                 Ok(Box::new(SeedForEngine(SeedResolver::new(
                     l1,
                     l2,
@@ -605,11 +627,13 @@ fn factory(
                     delta,
                 )?)))
             }
-            TrialMethod::Crt => {
+            (TrialMethod::Crt, _) => {
+                let (l1, l2) = pair()?;
                 Ok(Box::new(PairCrt::new(l1, l2).map_err(|e| {
                     SimError::param("processing.resolver", e.to_string())
                 })?))
             }
+            _ => standard_resolver(p, l),
         }
     }
 }
@@ -638,12 +662,23 @@ impl Trial {
     pub fn new(setup: TrialSetup) -> Result<Self, TrialError> {
         let mut params = setup.params;
         params.processing.estimate = false;
-        if setup.method == TrialMethod::Seed {
-            params.processing.resolver = ResolverParams::Seed {
-                k: SEED_K,
-                delta: SEED_DELTA,
-                max_range_m: SEED_MAX_RANGE_M,
-            };
+        match setup.method {
+            TrialMethod::Seed | TrialMethod::Crt => {
+                params.processing.resolver = ResolverParams::Seed {
+                    k: SEED_K,
+                    delta: SEED_DELTA,
+                    max_range_m: SEED_MAX_RANGE_M,
+                };
+            }
+            TrialMethod::Ml => {
+                if !matches!(params.processing.resolver, ResolverParams::Ml { .. }) {
+                    params.processing.resolver = ResolverParams::Ml {
+                        max_range_m: SEED_MAX_RANGE_M,
+                        failure_rate: 0.005,
+                        prior_rate_sigma_mps: 0.5,
+                    };
+                }
+            }
         }
         let descent = Descent::new(params, &factory(setup.method))?;
         let sch = descent.schedule();
@@ -658,7 +693,11 @@ impl Trial {
                     continue;
                 }
                 let (l1, l2) = (sch.half_wavelength_m(old), sch.half_wavelength_m(new));
-                step_m[old][new] = common_step_m(l1, l2)?.2;
+                step_m[old][new] = match common_step_m(l1, l2) {
+                    Ok(v) => v.2,
+                    Err(e) if setup.method != TrialMethod::Ml => return Err(e),
+                    Err(_) => f64::NAN,
+                };
                 let fp = match setup.method {
                     TrialMethod::Seed => {
                         let r = SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
@@ -674,8 +713,8 @@ impl Trial {
                             crt: None,
                         }
                     }
-                    TrialMethod::Crt => FastPair {
-                        crt: Some(PairCrt::new(l1, l2)?),
+                    TrialMethod::Crt | TrialMethod::Ml => FastPair {
+                        crt: PairCrt::new(l1, l2).ok(),
                         x_l2: Vec::new(),
                         x_f: Vec::new(),
                         x_lo: 0,
@@ -779,6 +818,9 @@ impl Trial {
         let Some(n) = self.plane_normal else {
             return Ok(None);
         };
+        if self.method == TrialMethod::Ml {
+            return Ok(None);
+        }
         if p.noise.dropout_probability > 0.0 {
             return Ok(None);
         }
@@ -904,7 +946,7 @@ impl Trial {
                                     None
                                 }
                             },
-                            TrialMethod::Crt => {
+                            TrialMethod::Crt | TrialMethod::Ml => {
                                 let crt = fp.crt.as_ref().ok_or_else(|| {
                                     SimError::param("processing.resolver", "missing pair resolver")
                                 })?;
@@ -1166,6 +1208,7 @@ impl DescentSink for CountSink<'_> {
         match r.status {
             SlotStatus::First => bc.first += 1,
             SlotStatus::Failed => bc.failed += 1,
+            SlotStatus::Held => bc.held += 1,
             _ => {
                 let (Some(fo), Some(range)) = (r.paired_with, r.range_m) else {
                     self.err = Some(TrialError::Merge(format!(
@@ -1175,7 +1218,7 @@ impl DescentSink for CountSink<'_> {
                     return;
                 };
                 let idx = t.pair_index(fo, r.freq);
-                let pf = if idx < t.n_rotation {
+                let pf = if idx < t.n_rotation && t.method != TrialMethod::Ml {
                     pair_failure_probability(t.step_m[fo][r.freq], prev.unwrap_or(0.0), sigma)
                 } else {
                     0.0

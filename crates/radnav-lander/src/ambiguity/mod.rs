@@ -11,8 +11,13 @@
 
 use thiserror::Error;
 
+pub mod crt;
+pub mod ml;
+pub mod probability;
 pub mod seed;
 
+pub use crt::CrtResolver;
+pub use ml::MlResolver;
 pub use seed::SeedResolver;
 
 /// The largest number of frequencies a resolver handles (fixed-size, no allocation).
