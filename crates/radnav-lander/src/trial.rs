@@ -1475,6 +1475,36 @@ mod tests {
         assert_eq!(checked, 600_000);
     }
 
+    /// Timing of the fast path against the general engine (release build):
+    /// `cargo test --release -p radnav-lander --lib trial::tests::timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn timing_fast_vs_general() {
+        let t = Trial::new(TrialSetup {
+            params: paper(0.01, 2.0),
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        let n = 8;
+        let slots = (n * t.descent().slot_count()) as f64;
+        let mut acc = t.empty_counts();
+        let t0 = std::time::Instant::now();
+        for r in 0..n {
+            t.fly(3, r, &mut acc).unwrap();
+        }
+        let fast = t0.elapsed().as_secs_f64() * 1e9 / slots;
+        let mut acc2 = t.empty_counts();
+        let t0 = std::time::Instant::now();
+        for r in 0..n {
+            t.fly_general(3, r, &mut acc2).unwrap();
+        }
+        let general = t0.elapsed().as_secs_f64() * 1e9 / slots;
+        assert_eq!(acc, acc2);
+        eprintln!(
+            "fast path {fast:.1} ns/slot, general engine {general:.1} ns/slot (wall, 1 thread)"
+        );
+    }
+
     #[test]
     fn paper_descent_counts_follow_the_schedule() {
         let t = Trial::new(TrialSetup {
@@ -1562,6 +1592,34 @@ mod tests {
         let (p, q, _) = common_step_m(1463.0, 2438.0).unwrap();
         assert_eq!((p, q), (3, 5));
         assert!(common_step_m(1000.0, 1000.0 / std::f64::consts::SQRT_2).is_err());
+    }
+
+    /// Two independent implementations agree: this module's tail-sum bisection and
+    /// radnav-core's incomplete-beta Clopper–Pearson; the erfc fit and radnav-core's
+    /// normal tail.
+    #[test]
+    fn agrees_with_radnav_core_stats() {
+        use radnav_core::stats;
+        for (k, n) in [
+            (0u64, 10u64),
+            (3, 27_446_000),
+            (10, 109_778_000),
+            (26_719, 109_778_000),
+            (5, 10),
+            (99, 100),
+        ] {
+            let (lo, hi) = clopper_pearson(k, n, 0.05);
+            let (lo2, hi2) = stats::clopper_pearson(k, n, 0.95).unwrap();
+            assert!(
+                (lo - lo2).abs() <= 1e-6 * lo2.max(1e-300) + 1e-300,
+                "{k}/{n}: {lo} vs {lo2}"
+            );
+            assert!((hi - hi2).abs() <= 1e-6 * hi2, "{k}/{n}: {hi} vs {hi2}");
+        }
+        for x in [0.5, 1.0, 2.0, 4.0, 6.0] {
+            let want = 2.0 * stats::normal_sf(x * std::f64::consts::SQRT_2);
+            assert!((erfc(x) / want - 1.0).abs() < 2e-7, "erfc({x})");
+        }
     }
 
     #[test]
