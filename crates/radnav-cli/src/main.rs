@@ -8,6 +8,7 @@ mod filter;
 mod jsonl;
 mod lander;
 mod lander_sim;
+mod lander_trial;
 mod transit;
 
 /// radnav: simulate and process radar navigation measurements.
