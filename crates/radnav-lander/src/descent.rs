@@ -1046,7 +1046,7 @@ impl Descent {
 /// ⌊v⌋ by truncation (one instruction on baseline x86-64, unlike `f64::floor`), for
 /// |v| < 2⁵³.
 #[inline]
-fn floor_fast(v: f64) -> f64 {
+pub(crate) fn floor_fast(v: f64) -> f64 {
     let t = v as i64 as f64;
     if t > v {
         t - 1.0
@@ -1057,14 +1057,14 @@ fn floor_fast(v: f64) -> f64 {
 
 /// The nearest integer (halves away from zero, as `f64::round`), for |v| < 2⁵³.
 #[inline]
-fn round_fast(v: f64) -> i64 {
+pub(crate) fn round_fast(v: f64) -> i64 {
     let r = floor_fast(v.abs() + 0.5);
     (if v < 0.0 { -r } else { r }) as i64
 }
 
 /// x mod L in [0, L) with a precomputed 1/L (the same residue as [`wrap`] to rounding).
 #[inline]
-fn wrap_fast(x: f64, l: f64, inv_l: f64) -> f64 {
+pub(crate) fn wrap_fast(x: f64, l: f64, inv_l: f64) -> f64 {
     let b = x - floor_fast(x * inv_l) * l;
     if b < 0.0 {
         b + l

@@ -48,11 +48,12 @@
 use crate::ambiguity::{
     AmbiguityError, Observation, Resolution, Resolver, SeedResolver, Status, MAX_FREQS as RES_MAX,
 };
+use crate::descent::{round_fast, wrap_fast};
 use crate::descent::{
     standard_resolver, BoxedResolver, Descent, DescentParams, DescentSink, ResolverParams,
     SlotRecord, SlotStatus, MAX_BEAMS,
 };
-use crate::noise::wrap;
+
 use crate::pattern::{five_directions, PatternParams};
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
@@ -571,6 +572,9 @@ struct FastPair {
 struct FastGeom {
     c: [[f64; 5]; MAX_BEAMS],
     n_dirs: usize,
+    /// The pattern-mean range factor per beam, Σ_k (−1/c_k) · (1/K), in the engine's
+    /// operation order (the engine's plane fast path), so the truth is h·f bit for bit.
+    f_mean: [f64; MAX_BEAMS],
 }
 
 /// A trial, ready to fly descents.
@@ -829,6 +833,7 @@ impl Trial {
         let mut g = FastGeom {
             c: [[0.0; 5]; MAX_BEAMS],
             n_dirs: 1,
+            f_mean: [0.0; MAX_BEAMS],
         };
         for (b, gb) in g.c.iter_mut().enumerate().take(self.n_beams) {
             let u = p.beams.u(b);
@@ -846,6 +851,8 @@ impl Trial {
                 }
             }
             g.n_dirs = dirs.len();
+            let fsum: f64 = gb[..dirs.len()].iter().fold(0.0, |acc, &c| acc + -1.0 / c);
+            g.f_mean[b] = fsum * (1.0 / dirs.len() as f64);
         }
         Ok(Some(g))
     }
@@ -874,6 +881,10 @@ impl Trial {
         let final_f = self.final_f;
         let switch_range = sch.switch_range_m();
         let mut noise_rng = Stream::new(seed, run, StreamId::RANGE_NOISE);
+        let mut inv_l = [0.0; MAX_FREQS];
+        for (fi, il) in inv_l.iter_mut().enumerate().take(sch.n_freqs()) {
+            *il = 1.0 / sch.half_wavelength_m(fi);
+        }
 
         const NONE: usize = usize::MAX;
         let mut last_f = [NONE; MAX_BEAMS];
@@ -909,16 +920,14 @@ impl Trial {
                     k += 1;
                     continue;
                 }
-                // The pattern mean Σ_k (−h/c_k) / K, in the engine's operation order
+                // The pattern mean h·f_b, as the engine's plane fast path computes it
                 // (bit-identical truth: the seed method's D_last test meets exact ties).
-                let mut sum_d = 0.0;
-                for &c in &g.c[b][..g.n_dirs] {
-                    sum_d += -h / c;
-                }
-                let dtrue = sum_d / g.n_dirs as f64;
+                let dtrue = h * g.f_mean[b];
                 let sigma = noise.sigma_m(dtrue, l);
                 let noisy = dtrue + sigma * xi;
-                let (bres, n_true) = fast_wrap(noisy, l);
+                // The engine's residue and true integer, bit for bit.
+                let bres = wrap_fast(noisy, l, inv_l[f]);
+                let n_true = round_fast((noisy - bres) * inv_l[f]);
                 let bc = &mut acc.beams[b];
                 bc.measurements += 1;
                 let band = band_index(alt);
@@ -1017,36 +1026,10 @@ fn band_index(alt_m: f64) -> usize {
     i.min(N_BANDS - 1)
 }
 
-/// B = x mod L in [0, L) and n = (x − B)/L, without `fmod`: n = trunc(x/L) corrected by
-/// one. For x ≥ 0 and an integer-valued L (the presets) B equals `rem_euclid` exactly
-/// (n·L is exact and x − n·L is exact by Sterbenz' lemma); negative x falls back on
-/// [`wrap`].
-#[inline]
-fn fast_wrap(x: f64, l: f64) -> (f64, i64) {
-    if !(0.0..1e15).contains(&x) {
-        let b = wrap(x, l);
-        return (b, ((x - b) / l).round() as i64);
-    }
-    let mut n = (x / l) as i64;
-    let mut r = x - n as f64 * l;
-    if r < 0.0 {
-        n -= 1;
-        r = x - n as f64 * l;
-    } else if r >= l {
-        n += 1;
-        r = x - n as f64 * l;
-    }
-    if !(0.0..l).contains(&r) {
-        let b = wrap(x, l);
-        return (b, ((x - b) / l).round() as i64);
-    }
-    (r, n)
-}
-
 /// Resolve against the prediction: n = max(0, round((D_pred − B)/L)) (as the engine).
 #[inline]
 fn on_prediction(pred: f64, b: f64, l: f64) -> (f64, i64) {
-    let n = ((pred - b) / l).round().max(0.0) as i64;
+    let n = round_fast((pred - b) / l).max(0);
     (n as f64 * l + b, n)
 }
 
@@ -1331,7 +1314,7 @@ mod tests {
     use super::*;
     use crate::beams::BeamSet;
     use crate::descent::ProcessingParams;
-    use crate::noise::{NoiseParams, RangeNoise};
+    use crate::noise::{wrap, NoiseParams, RangeNoise};
     use crate::pattern::{Omega, SideVectors};
     use crate::schedule::ScheduleParams;
     use crate::terrain::Plane;
