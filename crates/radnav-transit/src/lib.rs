@@ -11,6 +11,9 @@
 //! - [`lsq`]: weighted Gauss–Newton on all six times, covariance and χ² (SPEC B.2);
 //! - [`topocentric`]: site and radio axis → ENU position/velocity, az/el, ECEF (SPEC B.3);
 //! - [`errors`]: Jacobian error propagation and the straight-line error E_t (SPEC B.4);
+//! - [`echo`], [`pass`], [`scenario`]: echo simulation of a pass (SPEC B.5);
+//! - [`chain`]: from echoes to the track (threshold, filters, crossings; SPEC B.6–B.7);
+//! - [`montecarlo`]: many passes, errors per filter choice;
 //!
 //! ```
 //! use radnav_transit::geometry::{crossing_times, BeamOffsets, Beams, PlaneVector, Track};
@@ -33,5 +36,13 @@ pub mod linalg;
 pub mod lsq;
 pub mod solve;
 pub mod topocentric;
+
+// Signal chain (SPEC B.5–B.7).
+pub mod chain;
+pub mod echo;
+pub mod montecarlo;
+pub mod pass;
+pub mod scenario;
+pub mod signal_error;
 
 pub use error::TransitError;
