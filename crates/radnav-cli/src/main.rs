@@ -8,6 +8,7 @@ mod filter;
 mod jsonl;
 mod lander;
 mod transit;
+mod transit_sim;
 
 /// radnav: simulate and process radar navigation measurements.
 ///

@@ -48,6 +48,21 @@ pub enum TransitCmd {
         echo '{\"times_s\": [-0.341619, 1.141619, -0.341619, 1.141619, -1.141619, 0.341619]}' | radnav transit solve --a-m 300 --b-m 400\n  \
         Negative option values need the --flag=value form: --x0-m=-100")]
     Solve(SolveArgs),
+    /// Simulate a pass (SPEC B.5): writes echoes.csv (t_s, ch1, ch2, ch3) and truth.json.
+    #[command(
+        after_help = "Example:\n  radnav transit simulate --preset paper --seed 7 --out /tmp/pass"
+    )]
+    Simulate(crate::transit_sim::SimulateArgs),
+    /// Process an echoes.csv (SPEC B.6-B.7): threshold, filter, crossing times, track.
+    #[command(
+        after_help = "Example:\n  radnav transit process /tmp/pass/echoes.csv --a-m 4000 --b-m 4000 --threshold 0.5 --filter dual --json --plot"
+    )]
+    Process(crate::transit_sim::ProcessArgs),
+    /// Simulate and process N passes with every filter choice; error statistics.
+    #[command(
+        after_help = "Example:\n  radnav transit montecarlo --preset paper --passes 100 --seed 1 --json"
+    )]
+    Montecarlo(crate::transit_sim::MonteCarloArgs),
 }
 
 #[derive(Args, Debug)]
@@ -213,6 +228,9 @@ fn times6(v: &[f64]) -> anyhow::Result<CrossingTimes> {
 
 pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
     match cmd {
+        TransitCmd::Simulate(args) => crate::transit_sim::simulate(args),
+        TransitCmd::Process(args) => crate::transit_sim::process_cmd(args),
+        TransitCmd::Montecarlo(args) => crate::transit_sim::montecarlo_cmd(args),
         TransitCmd::Solve(args) => {
             let offsets = BeamOffsets::new(args.a_m, args.b_m).context("--a-m/--b-m")?;
             if !(args.x0_m.is_finite() && args.y0_m.is_finite()) {

@@ -1,0 +1,487 @@
+//! `radnav transit simulate | process | montecarlo`: the echo signal chain of Part B
+//! (SPEC B.5–B.7), over radnav-transit's `pass`, `chain` and `montecarlo` modules.
+
+use anyhow::{bail, Context};
+use clap::Args;
+use radnav_transit::chain::{process, ChainConfig, ChainOutput, FilterKind};
+use radnav_transit::geometry::BeamOffsets;
+use radnav_transit::montecarlo;
+use radnav_transit::pass::simulate_scenario;
+use radnav_transit::scenario::Scenario;
+use serde_json::json;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Where the scenario comes from.
+#[derive(Args, Debug)]
+pub struct ScenarioArgs {
+    /// A built-in preset (`paper`).
+    #[arg(long, conflicts_with = "scenario")]
+    preset: Option<String>,
+    /// A scenario file (TOML; see scenarios/transit-paper.toml).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+}
+
+impl ScenarioArgs {
+    fn load(&self) -> anyhow::Result<Scenario> {
+        match (&self.preset, &self.scenario) {
+            (_, Some(path)) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading scenario {}", path.display()))?;
+                Ok(Scenario::from_toml(&text, &path.display().to_string())?)
+            }
+            (Some(name), None) => Ok(Scenario::preset(name)?),
+            (None, None) => Ok(Scenario::preset("paper")?),
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Seed of the random streams.
+    #[arg(long, default_value = "1")]
+    seed: u64,
+    /// Pass index (a second key of the random streams, as in montecarlo).
+    #[arg(long, default_value = "0")]
+    pass: u64,
+    /// Output directory (created if absent; echoes.csv and truth.json replaced).
+    #[arg(long, default_value = ".")]
+    out: PathBuf,
+    /// Print the summary as one compact JSON line.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ProcessArgs {
+    /// echoes.csv with the header `t_s,ch1,ch2,ch3` and uniformly spaced times.
+    file: PathBuf,
+    /// Beam offset a along OY, metres.
+    #[arg(long = "a-m")]
+    a_m: f64,
+    /// Beam offset b along OX, metres.
+    #[arg(long = "b-m")]
+    b_m: f64,
+    /// Threshold as a fraction of the largest peak over the channels (default: the
+    /// scenario's).
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// raw | narrow | wide | dual | imm | narrow-rts.
+    #[arg(long, default_value = "dual")]
+    filter: String,
+    /// Noise σ of the raw samples (default: estimated from the data).
+    #[arg(long = "noise-sigma")]
+    noise_sigma: Option<f64>,
+    /// Filter tuning (q's, α, β, hysteresis) from this preset or scenario (default paper).
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Print the result as one compact JSON line (last on stdout).
+    #[arg(long)]
+    json: bool,
+    /// Write an SVG of the channels raw and filtered with the crossings marked (default
+    /// path: FILE with the extension replaced by `-<filter>.svg`).
+    #[arg(long, num_args = 0..=1)]
+    #[allow(clippy::option_option)]
+    plot: Option<Option<PathBuf>>,
+}
+
+#[derive(Args, Debug)]
+pub struct MonteCarloArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Number of passes.
+    #[arg(long)]
+    passes: usize,
+    /// Seed.
+    #[arg(long, default_value = "1")]
+    seed: u64,
+    /// Print the summary as one compact JSON line (last on stdout).
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
+    let s = args.scenario.load()?;
+    let p = simulate_scenario(&s, args.seed, args.pass)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let csv_path = args.out.join("echoes.csv");
+    let mut csv = String::with_capacity(p.channels[0].len() * 48);
+    csv.push_str("t_s,ch1,ch2,ch3\n");
+    for k in 0..p.channels[0].len() {
+        let t = p.t0_s + k as f64 * p.dt_s;
+        let _ = writeln!(
+            csv,
+            "{t:.9},{},{},{}",
+            p.channels[0][k], p.channels[1][k], p.channels[2][k]
+        );
+    }
+    std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
+    let truth_path = args.out.join("truth.json");
+    let mut truth = serde_json::to_value(&p.truth)?;
+    truth["scenario"] = json!(s.name);
+    truth["seed"] = json!(args.seed);
+    truth["pass"] = json!(args.pass);
+    std::fs::write(&truth_path, serde_json::to_string_pretty(&truth)? + "\n")
+        .with_context(|| format!("writing {}", truth_path.display()))?;
+    let summary = json!({
+        "echoes": csv_path.display().to_string(),
+        "truth": truth_path.display().to_string(),
+        "samples": p.channels[0].len(),
+        "seed": args.seed,
+        "scenario": s.name,
+    });
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        println!(
+            "wrote {} ({} samples per channel) and {}",
+            csv_path.display(),
+            p.channels[0].len(),
+            truth_path.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// (t0, dt, channels) of an echoes.csv.
+fn read_echoes(path: &Path) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines().enumerate();
+    let header = lines.next().map(|(_, l)| l.trim()).unwrap_or("");
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    if cols != ["t_s", "ch1", "ch2", "ch3"] {
+        bail!(
+            "{}: line 1: header must be `t_s,ch1,ch2,ch3`, got `{header}`",
+            path.display()
+        );
+    }
+    let mut t = Vec::new();
+    let mut ch: [Vec<f64>; 3] = Default::default();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let vals: Vec<&str> = line.split(',').map(str::trim).collect();
+        if vals.len() != 4 {
+            bail!(
+                "{}: line {}: expected 4 values, got {}",
+                path.display(),
+                i + 1,
+                vals.len()
+            );
+        }
+        let mut row = [0.0; 4];
+        for (j, v) in vals.iter().enumerate() {
+            row[j] = v
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .with_context(|| {
+                    format!(
+                        "{}: line {}: `{}` in column {} is not a finite number",
+                        path.display(),
+                        i + 1,
+                        v,
+                        cols[j]
+                    )
+                })?;
+        }
+        t.push(row[0]);
+        for c in 0..3 {
+            ch[c].push(row[c + 1]);
+        }
+    }
+    if t.len() < 3 {
+        bail!("{}: fewer than 3 samples", path.display());
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if dt.is_nan() || dt <= 0.0 {
+        bail!("{}: times must increase", path.display());
+    }
+    for (k, &tk) in t.iter().enumerate() {
+        let want = t[0] + k as f64 * dt;
+        if (tk - want).abs() > 1e-3 * dt {
+            bail!(
+                "{}: line {}: time {tk} is off the uniform grid (expected {want}; sampling must be uniform)",
+                path.display(),
+                k + 2
+            );
+        }
+    }
+    Ok((t[0], dt, ch))
+}
+
+pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
+    let s = args.scenario.load()?;
+    let kind: FilterKind = args.filter.parse()?;
+    let offsets = BeamOffsets::new(args.a_m, args.b_m).context("--a-m/--b-m")?;
+    let mut cfg = ChainConfig::from_scenario(&s);
+    if let Some(th) = args.threshold {
+        if !(th > 0.0 && th < 1.0) {
+            bail!("--threshold must lie in (0, 1), got {th}");
+        }
+        cfg.threshold = th;
+    }
+    if let Some(n) = args.noise_sigma {
+        if !(n.is_finite() && n > 0.0) {
+            bail!("--noise-sigma must be positive and finite, got {n}");
+        }
+        cfg.noise_sigma = Some(n);
+    }
+    let (t0, dt, ch) = read_echoes(&args.file)?;
+    let refs = [&ch[0][..], &ch[1][..], &ch[2][..]];
+    let out = process(refs, t0, dt, offsets, kind, &cfg)?;
+    let mut plot_path = None;
+    if let Some(p) = &args.plot {
+        let path = match p {
+            Some(p) => p.clone(),
+            None => {
+                let stem = args.file.with_extension("");
+                PathBuf::from(format!("{}-{}.svg", stem.display(), kind.name()))
+            }
+        };
+        let svg = plot_svg(&refs, t0, dt, &out);
+        std::fs::write(&path, svg).with_context(|| format!("writing {}", path.display()))?;
+        plot_path = Some(path.display().to_string());
+    }
+    let tr = &out.track;
+    let letters = ["t_a_s", "t_b_s", "t_c_s", "t_d_s", "t_e_s", "t_f_s"];
+    let mut v = json!({
+        "filter": kind.name(),
+        "l_mps": tr.l_mps, "m_mps": tr.m_mps, "v_f_mps": tr.v_f_mps, "mu_deg": tr.mu_deg,
+        "r_m": tr.r_m, "x0_m": tr.x0_m, "y0_m": tr.y0_m, "t0_s": tr.t0_s,
+        "method": tr.method,
+        "sigma": {
+            "l_mps": tr.sigma_l_mps, "m_mps": tr.sigma_m_mps, "v_f_mps": tr.sigma_v_f_mps,
+            "mu_deg": tr.sigma_mu_deg, "r_m": tr.sigma_r_m,
+        },
+        "chi2": tr.chi2,
+        "times_s": out.times_s,
+        "sigmas_t_s": out.sigmas_t_s,
+        "durations_s": out.durations_s,
+        "offsets_s": {"t_ca_s": out.offsets_s[0], "t_ce_s": out.offsets_s[1]},
+        "threshold": cfg.threshold,
+        "threshold_level": out.threshold_level,
+        "peak": out.peak,
+        "noise_sigma": out.noise_sigma,
+        "switches": out.switches(),
+        "samples": out.samples,
+    });
+    for (k, name) in letters.iter().enumerate() {
+        v[*name] = json!(out.times_s[k]);
+    }
+    if let Some(c) = &out.closed_form {
+        v["closed_form"] = json!({
+            "l_mps": c.l_mps(), "m_mps": c.m_mps(), "v_f_mps": c.v_f_mps(),
+            "mu_deg": c.mu_rad().to_degrees(), "r_m": c.r_m, "closure_s": c.closure_s,
+        });
+    }
+    if let Some(e) = &out.closed_form_error {
+        v["closed_form_error"] = json!(e);
+    }
+    if let Some(e) = &out.lsq_error {
+        v["lsq_error"] = json!(e);
+    }
+    if let Some(p) = &plot_path {
+        v["plot"] = json!(p);
+    }
+    let stdout = std::io::stdout();
+    let mut o = stdout.lock();
+    if args.json {
+        writeln!(o, "{}", serde_json::to_string(&v)?)?;
+    } else {
+        writeln!(
+            o,
+            "filter {}  noise sigma {:.4}  threshold {:.4} (fraction {} of peak {:.4})",
+            kind.name(),
+            out.noise_sigma,
+            out.threshold_level,
+            cfg.threshold,
+            out.peak
+        )?;
+        for (i, name) in ["A", "B", "C", "D", "E", "F"].iter().enumerate() {
+            writeln!(
+                o,
+                "t_{name} = {:.6} s ± {:.2e}",
+                out.times_s[i], out.sigmas_t_s[i]
+            )?;
+        }
+        writeln!(
+            o,
+            "durations t_AB, t_CD, t_EF = {:.6}, {:.6}, {:.6} s",
+            out.durations_s[0], out.durations_s[1], out.durations_s[2]
+        )?;
+        writeln!(
+            o,
+            "offsets t_CA, t_CE = {:.6}, {:.6} s",
+            out.offsets_s[0], out.offsets_s[1]
+        )?;
+        let pm = |x: Option<f64>| x.map(|s| format!(" ± {s:.3}")).unwrap_or_default();
+        writeln!(
+            o,
+            "track ({}): l = {:.3}{} m/s, m = {:.3}{} m/s",
+            tr.method,
+            tr.l_mps,
+            pm(tr.sigma_l_mps),
+            tr.m_mps,
+            pm(tr.sigma_m_mps)
+        )?;
+        writeln!(
+            o,
+            "  V_f = {:.3}{} m/s, mu = {:.3}{} deg, R = {:.1}{} m",
+            tr.v_f_mps,
+            pm(tr.sigma_v_f_mps),
+            tr.mu_deg,
+            pm(tr.sigma_mu_deg),
+            tr.r_m,
+            pm(tr.sigma_r_m)
+        )?;
+        writeln!(
+            o,
+            "  point ({:.1}, {:.1}) m at t0 = {:.6} s; switches {}",
+            tr.x0_m,
+            tr.y0_m,
+            tr.t0_s,
+            out.switches()
+        )?;
+        if let Some(p) = &plot_path {
+            writeln!(o, "plot: {p}")?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
+    if args.passes == 0 {
+        bail!("--passes must be at least 1");
+    }
+    let s = args.scenario.load()?;
+    let n = args.passes;
+    let summary = montecarlo::run(&s, n, args.seed, &FilterKind::ALL, |i| {
+        if (i + 1) % 10 == 0 || i + 1 == n {
+            eprint!("\rpass {}/{}", i + 1, n);
+            if i + 1 == n {
+                eprintln!();
+            }
+        }
+    })?;
+    if args.json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        println!(
+            "{} passes of {} (SNR {}, threshold {}), seed {}: {} samples in {:.2} s ({:.3e} samples/s)",
+            summary.passes, summary.scenario, summary.snr, summary.threshold, summary.seed,
+            summary.samples, summary.wall_s, summary.samples_per_s
+        );
+        println!(
+            "{:>10} {:>12} {:>12} {:>10} {:>10} {:>9} {:>9} {:>6} {:>9}",
+            "filter",
+            "dur_rel_rms",
+            "dur_rel_mean",
+            "off_rel",
+            "V_f_rel",
+            "mu_deg",
+            "R_rel",
+            "fail",
+            "sw/pass"
+        );
+        for k in FilterKind::ALL {
+            if let Some(f) = summary.filters.get(k.name()) {
+                println!(
+                    "{:>10} {:>12.5} {:>12.5} {:>10.5} {:>10.5} {:>9.3} {:>9.5} {:>6} {:>9.2}",
+                    k.name(),
+                    f.duration_rel_err_rms,
+                    f.duration_rel_err_mean,
+                    f.offset_rel_err_rms,
+                    f.v_f_rel_err_rms,
+                    f.mu_err_rms_deg,
+                    f.r_rel_err_rms,
+                    f.failures,
+                    f.switches_per_pass
+                );
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A hand-written SVG: per channel a panel with the raw samples (grey), the processed
+/// signal (colour), the threshold (dashed) and the entry/exit crossings (red lines).
+fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -> String {
+    let (w, ph, margin) = (1000.0, 200.0, 40.0);
+    let h = 3.0 * ph + 2.0 * margin;
+    let n = raw[0].len();
+    let t_end = t0 + (n.saturating_sub(1)) as f64 * dt;
+    let ymax = raw
+        .iter()
+        .flat_map(|c| c.iter())
+        .fold(out.peak, |a, &b| a.max(b))
+        .max(1e-300);
+    let x_of = |t: f64| margin + (t - t0) / (t_end - t0).max(1e-300) * (w - 2.0 * margin);
+    let step = (n / 2000).max(1);
+    let colours = ["#1f77b4", "#2ca02c", "#9467bd"];
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    for c in 0..3 {
+        let top = margin + c as f64 * ph;
+        let y_of = |v: f64| top + ph - 10.0 - (v / ymax).clamp(-0.1, 1.1) * (ph - 20.0);
+        let _ = writeln!(
+            s,
+            r#"<rect x="{margin}" y="{top}" width="{}" height="{ph}" fill="none" stroke="black" stroke-width="0.5"/>"#,
+            w - 2.0 * margin
+        );
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" font-size="12" font-family="sans-serif">ch{} ({})</text>"#,
+            margin + 5.0,
+            top + 14.0,
+            c + 1,
+            out.filter.name()
+        );
+        for (series, colour, width) in [
+            (raw[c], "#bbbbbb", 0.6),
+            (&out.channels[c].samples[..], colours[c], 1.2),
+        ] {
+            let mut pts = String::new();
+            for k in (0..series.len()).step_by(step) {
+                let _ = write!(
+                    pts,
+                    "{:.1},{:.1} ",
+                    x_of(t0 + k as f64 * dt),
+                    y_of(series[k])
+                );
+            }
+            let _ = writeln!(
+                s,
+                r#"<polyline fill="none" stroke="{colour}" stroke-width="{width}" points="{pts}"/>"#
+            );
+        }
+        let yl = y_of(out.threshold_level);
+        let _ = writeln!(
+            s,
+            r#"<line x1="{margin}" y1="{yl:.1}" x2="{}" y2="{yl:.1}" stroke="black" stroke-dasharray="4 3" stroke-width="0.8"/>"#,
+            w - margin
+        );
+        for k in [2 * c, 2 * c + 1] {
+            let x = x_of(out.times_s[k]);
+            let _ = writeln!(
+                s,
+                r#"<line x1="{x:.1}" y1="{top}" x2="{x:.1}" y2="{}" stroke="red" stroke-width="1"/>"#,
+                top + ph
+            );
+        }
+    }
+    s.push_str("</svg>\n");
+    s
+}
