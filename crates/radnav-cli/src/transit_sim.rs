@@ -283,6 +283,9 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
             "mu_deg": c.mu_rad().to_degrees(), "r_m": c.r_m, "closure_s": c.closure_s,
         });
     }
+    if let Some(l) = &out.lsq_track {
+        v["lsq"] = serde_json::to_value(l)?;
+    }
     if let Some(e) = &out.closed_form_error {
         v["closed_form_error"] = json!(e);
     }

@@ -14,9 +14,10 @@
 //! 4. **Crossing times** by linear interpolation (SPEC B.7 eq. 23) with a Schmitt trigger
 //!    of half-band `hysteresis_sigmas` × the processed signal's noise σ; each channel's
 //!    longest pulse gives its entry and exit.
-//! 5. **Track** by the closed form of SPEC B.2 and the weighted least squares on all six
-//!    times with the crossings' variances (a guide for filtered signals, whose noise is
-//!    correlated), with the V_f and μ uncertainties propagated from the covariance.
+//! 5. **Track** by the closed form of SPEC B.2 (reported) and the weighted least squares on
+//!    all six times with the crossings' variances (a guide for filtered signals, whose noise
+//!    is correlated), whose covariance gives the reported uncertainties, V_f's and μ's by
+//!    first-order propagation.
 //!
 //! **Filter lag.** A causal filter is late on a changing signal. The constant-rate model
 //! follows a ramp without lag; what it cannot follow is curvature, and its error there is
@@ -157,7 +158,7 @@ pub struct FilteredChannel {
 /// The track solution with its uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TrackEstimate {
-    /// "lsq" or "closed_form".
+    /// "closed_form" (σ and χ² then from the lsq fit, when it succeeded) or "lsq".
     pub method: &'static str,
     /// l, m/s.
     pub l_mps: f64,
@@ -175,7 +176,7 @@ pub struct TrackEstimate {
     pub v_f_mps: f64,
     /// μ, degrees.
     pub mu_deg: f64,
-    /// 1-σ of l, m/s (lsq only; NaN-free: 0 when unknown is never used — see `method`).
+    /// 1-σ of l, m/s (from the lsq covariance; `None` without an lsq fit).
     pub sigma_l_mps: Option<f64>,
     /// 1-σ of m, m/s.
     pub sigma_m_mps: Option<f64>,
@@ -216,9 +217,15 @@ pub struct ChainOutput {
     pub closed_form_error: Option<String>,
     /// The weighted least-squares fit.
     pub lsq: Option<LsqSolution>,
+    /// The lsq fit as a track estimate.
+    pub lsq_track: Option<TrackEstimate>,
     /// Why the least squares failed, if it did.
     pub lsq_error: Option<String>,
-    /// The reported track: the lsq fit when it succeeded, else the closed form.
+    /// The reported track: the closed form when it succeeded (with the lsq fit's σ and χ²
+    /// as its uncertainty), else the lsq fit. The closed form is preferred because the lsq
+    /// weights (crossing variances from a single σ per signal) are only a guide for filtered
+    /// signals: on the preset `paper` with the dual filter the lsq V_f error was 3.3 % RMS
+    /// against 2.0 % for the closed form (40 passes).
     pub track: TrackEstimate,
     /// Samples processed (all channels).
     pub samples: usize,
@@ -412,9 +419,20 @@ pub fn process(
     } else {
         (None, Some("a crossing has no usable variance".to_string()))
     };
-    let track = match (&lsq, &cf) {
-        (Some(l), _) => lsq_estimate(l),
-        (None, Some(c)) => closed_estimate(c),
+    let track = match (&cf, &lsq) {
+        (Some(c), Some(l)) => {
+            let mut t = closed_estimate(c);
+            let e = lsq_estimate(l);
+            t.sigma_l_mps = e.sigma_l_mps;
+            t.sigma_m_mps = e.sigma_m_mps;
+            t.sigma_r_m = e.sigma_r_m;
+            t.sigma_v_f_mps = e.sigma_v_f_mps;
+            t.sigma_mu_deg = e.sigma_mu_deg;
+            t.chi2 = e.chi2;
+            t
+        }
+        (Some(c), None) => closed_estimate(c),
+        (None, Some(l)) => lsq_estimate(l),
         (None, None) => {
             return Err(invalid(
                 "track",
@@ -439,6 +457,7 @@ pub fn process(
         offsets_s,
         closed_form: cf,
         closed_form_error: cf_err,
+        lsq_track: lsq.as_ref().map(lsq_estimate),
         lsq,
         lsq_error: lsq_err,
         track,

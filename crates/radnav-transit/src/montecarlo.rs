@@ -216,6 +216,27 @@ mod tests {
         }
     }
 
+    /// The switching claim on the preset (slow: `cargo test --release -p radnav-transit
+    /// dual_beats -- --ignored`): over 100 passes the dual filter's duration error is no
+    /// worse than either single filter's (within 10 %) and below the raw signal's, with
+    /// switches made.
+    #[test]
+    #[ignore]
+    fn dual_beats_single_filters_on_paper() {
+        let s = Scenario::preset("paper").unwrap();
+        for seed in [1, 2] {
+            let r = run(&s, 100, seed, &FilterKind::MAIN, |_| {}).unwrap();
+            let d = |k: &str| r.filters[k].duration_rel_err_rms;
+            assert!(
+                d("dual") <= 1.1 * d("narrow").min(d("wide")),
+                "seed {seed}: {:?}",
+                r.filters
+            );
+            assert!(d("dual") < d("raw"));
+            assert!(r.filters["dual"].switches > 0);
+        }
+    }
+
     /// Tuning aid: `cargo test --release -p radnav-transit tune -- --ignored --nocapture`.
     #[test]
     #[ignore]
