@@ -551,6 +551,68 @@ mod tests {
         assert!(est < 1e-3 * p.truth.peak);
     }
 
+    fn noise_free_vf_error(s: &Scenario) -> (f64, f64) {
+        let p = simulate_scenario(s, 1, 0).unwrap();
+        let mut cfg = ChainConfig::from_scenario(s);
+        cfg.noise_sigma = Some(s.signal.noise_sigma);
+        let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
+        let out = process(
+            ch,
+            p.t0_s,
+            p.dt_s,
+            s.offsets().unwrap(),
+            FilterKind::Raw,
+            &cfg,
+        )
+        .unwrap();
+        (
+            out.track.v_f_mps / p.truth.v_f_mps - 1.0,
+            out.track.mu_deg - p.truth.mu_deg,
+        )
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(12))]
+        /// Round trip: a noise-free simulated pass (independent exact-angle model)
+        /// processed back gives the track it was simulated with.
+        #[test]
+        fn simulate_then_process_round_trip(
+            l in 3000.0f64..8000.0, m in -3000.0f64..3000.0, y0 in -2000.0f64..2000.0,
+            airy in proptest::bool::ANY,
+        ) {
+            let mut s = Scenario::preset("paper").unwrap();
+            s.signal.snr = 1.0e6;
+            s.signal.sample_rate_hz = 100.0;
+            s.pass.t_start_s = -8.0;
+            s.pass.t_end_s = 8.0;
+            s.pass.l_mps = l;
+            s.pass.m_mps = m;
+            s.pass.y0_m = y0;
+            if airy {
+                s.beams.pattern = crate::scenario::PatternKind::Airy;
+            }
+            let (ev, emu) = noise_free_vf_error(&s);
+            proptest::prop_assert!(ev.abs() < 2e-3, "V_f error {}", ev);
+            proptest::prop_assert!(emu.abs() < 0.1, "mu error {} deg", emu);
+        }
+    }
+
+    #[test]
+    fn transmit_pattern_biases_the_solution() {
+        // A transmit beam centred on the radio axis tilts each channel's product pattern
+        // toward the axis: the contours are no longer circles about the beam centres, and
+        // the B.2 solution (which assumes them) is biased even without noise.
+        let mut s = Scenario::preset("paper").unwrap();
+        s.signal.snr = 1.0e6;
+        let (even_v, even_mu) = noise_free_vf_error(&s);
+        s.beams.transmit_theta_3db_deg = Some(1.5);
+        let (tx_v, tx_mu) = noise_free_vf_error(&s);
+        assert!(
+            tx_v.abs() > 10.0 * even_v.abs() || tx_mu.abs() > 10.0 * even_mu.abs(),
+            "even ({even_v}, {even_mu}) transmit ({tx_v}, {tx_mu})"
+        );
+    }
+
     #[test]
     fn noise_sigma_estimate_is_close() {
         let s = Scenario::preset("paper").unwrap();
