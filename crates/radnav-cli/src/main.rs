@@ -10,6 +10,7 @@ mod lander;
 mod lander_sim;
 mod lander_trial;
 mod transit;
+mod transit_sim;
 
 /// radnav: simulate and process radar navigation measurements.
 ///
