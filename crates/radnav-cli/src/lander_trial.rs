@@ -9,8 +9,8 @@ use radnav_io::scenario::Scenario;
 use radnav_lander::noise::RangeNoise;
 use radnav_lander::schedule::Schedule;
 use radnav_lander::trial::{
-    clopper_pearson, shard_runs, Trial, TrialCounts, TrialMethod, TrialRunner, TrialSetup, BAND_M,
-    BATCH_DESCENTS, N_BANDS,
+    shard_runs, Trial, TrialCounts, TrialMethod, TrialRunner, TrialSetup, BAND_M, BATCH_DESCENTS,
+    N_BANDS,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
@@ -390,7 +390,7 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
         part.threads,
         part.slots_simulated,
         &a.shard,
-    );
+    )?;
     part.summary = Some(summary.clone());
     if let Some(out) = &a.out {
         write_atomic(out, &serde_json::to_string_pretty(&part)?)?;
@@ -467,7 +467,7 @@ pub fn run_merge(a: &MergeArgs) -> anyhow::Result<ExitCode> {
         slots += part.slots_simulated;
         threads = threads.max(part.threads);
     }
-    let summary = summarize(&config, &counts, wall, threads, slots, &None);
+    let summary = summarize(&config, &counts, wall, threads, slots, &None)?;
     if let Some(out) = &a.out {
         let whole = Partial {
             format: FORMAT.into(),
@@ -496,7 +496,7 @@ fn summarize(
     threads: usize,
     slots: u64,
     shard: &Option<String>,
-) -> Value {
+) -> anyhow::Result<Value> {
     let nb = if c.beams == 1 { 1 } else { counts.beams.len() };
     let s = counts.sum_beams(0..nb);
     let n_rot = s.pairs.len().saturating_sub(2);
@@ -513,7 +513,7 @@ fn summarize(
     }
     let other = &s.pairs[n_rot];
     let fin = &s.pairs[n_rot + 1];
-    let (lo, hi) = clopper_pearson(s.resolution_errors, s.measurements, 0.05);
+    let (lo, hi) = radnav_core::stats::clopper_pearson(s.resolution_errors, s.measurements, 0.95)?;
     let bands: Vec<Value> = s
         .bands
         .iter()
@@ -542,7 +542,7 @@ fn summarize(
     } else {
         f64::NAN
     };
-    json!({
+    Ok(json!({
         "descents": counts.descents,
         "measurements": s.measurements,
         "resolution_errors": s.resolution_errors,
@@ -568,7 +568,7 @@ fn summarize(
         "noise_rel": c.noise_rel,
         "scenario": c.scenario,
         "shard": shard,
-    })
+    }))
 }
 
 fn print_summary(s: &Value, as_json: bool) -> anyhow::Result<()> {

@@ -280,123 +280,10 @@ impl TrialCounts {
     }
 }
 
-/// Exact two-sided Clopper–Pearson interval at confidence 1 − α for k successes in n
-/// trials: [B(α/2; k, n−k+1), B(1−α/2; k+1, n−k)] with B the beta quantile, computed by
-/// bisection on the binomial tail sums (P(X ≥ k | p) = α/2 for the lower bound, P(X ≤ k
-/// | p) = α/2 for the upper). For n up to 1e11 and small k the tails are summed in log
-/// space term by term from k (the Poisson regime needs at most a few thousand terms);
-/// beyond 10⁵ counted errors the normal approximation with continuity correction is used.
-pub fn clopper_pearson(k: u64, n: u64, alpha: f64) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let (kf, nf) = (k as f64, n as f64);
-    if k > 100_000 {
-        let p = kf / nf;
-        let z = inv_norm_upper(alpha / 2.0);
-        let s = (p * (1.0 - p) / nf).sqrt();
-        return (
-            (p - z * s - 0.5 / nf).max(0.0),
-            (p + z * s + 0.5 / nf).min(1.0),
-        );
-    }
-    // P(X ≤ k | n, p), summed downward from k in log space.
-    let cdf = |k: u64, p: f64| -> f64 {
-        if p <= 0.0 {
-            return 1.0;
-        }
-        if p >= 1.0 {
-            return if k >= n { 1.0 } else { 0.0 };
-        }
-        let kf = k as f64;
-        let (lp, lq) = (p.ln(), (-p).ln_1p());
-        let mut lt = ln_choose(n, k) + kf * lp + (nf - kf) * lq;
-        let mut s = 0.0;
-        let mut i = k as i64;
-        while i >= 0 {
-            let t = lt.exp();
-            s += t;
-            if t < s * 1e-17 && (i as f64) < nf * p {
-                break;
-            }
-            // term(i−1)/term(i) = i/(n−i+1) · q/p
-            let fi = i as f64;
-            lt += fi.ln() - (nf - fi + 1.0).ln() + lq - lp;
-            i -= 1;
-        }
-        s.min(1.0)
-    };
-    let bisect = |f: &dyn Fn(f64) -> f64, target: f64| -> f64 {
-        // f increasing in p; find p with f(p) = target in log-p space.
-        let (mut lo, mut hi) = (1e-300f64.ln(), 0.0f64);
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if f(mid.exp()) < target {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        (0.5 * (lo + hi)).exp()
-    };
-    let lower = if k == 0 {
-        0.0
-    } else {
-        // P(X ≥ k | p) = 1 − cdf(k−1, p) = α/2.
-        bisect(&|p| 1.0 - cdf(k - 1, p), alpha / 2.0)
-    };
-    let upper = if k >= n {
-        1.0
-    } else {
-        // P(X ≤ k | p) = α/2, cdf decreasing in p.
-        bisect(&|p| -cdf(k, p), -alpha / 2.0)
-    };
-    (lower, upper)
-}
-
-/// ln C(n, k) = k·ln n + Σ_{j<k} ln(1 − j/n) − ln k! (accurate for n ≫ k, where
-/// ln Γ(n) differences would cancel).
-fn ln_choose(n: u64, k: u64) -> f64 {
-    let nf = n as f64;
-    let mut s = (k as f64) * nf.ln() - ln_gamma(k as f64 + 1.0);
-    for j in 0..k {
-        s += (-(j as f64) / nf).ln_1p();
-    }
-    s
-}
-
-/// ln Γ(x) for x ≥ 1: recurrence up to 10, then Stirling's series to x⁻⁷ (error < 1e-15
-/// relative beyond 10).
-fn ln_gamma(x: f64) -> f64 {
-    let mut x = x;
-    let mut acc = 0.0;
-    while x < 10.0 {
-        acc -= x.ln();
-        x += 1.0;
-    }
-    let x2 = 1.0 / (x * x);
-    acc + (x - 0.5) * x.ln() - x
-        + 0.5 * (2.0 * std::f64::consts::PI).ln()
-        + (1.0 / 12.0 - x2 * (1.0 / 360.0 - x2 * (1.0 / 1260.0 - x2 / 1680.0))) / x
-}
-
-/// The upper-tail standard normal quantile z with Q(z) = p (p < 0.5), by bisection on
-/// [`erfc`].
-fn inv_norm_upper(p: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, 40.0);
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if 0.5 * erfc(mid / std::f64::consts::SQRT_2) > p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 /// The complementary error function erfc(x), x ≥ 0 (Numerical Recipes' Chebyshev fit
-/// `erfcc`, fractional error below 1.2e-7 everywhere). Used for predicted counts only.
+/// `erfcc`, fractional error below 1.2e-7 everywhere). Used for the predicted counts in
+/// the per-slot hot loop, where one `exp` is all it costs; the accurate Φ and the
+/// Clopper–Pearson interval of the summaries are radnav-core's `stats`.
 #[inline]
 pub fn erfc(x: f64) -> f64 {
     let z = x.abs();
@@ -1577,36 +1464,22 @@ mod tests {
         assert!(common_step_m(1000.0, 1000.0 / std::f64::consts::SQRT_2).is_err());
     }
 
-    /// Two independent implementations agree: this module's tail-sum bisection and
-    /// radnav-core's incomplete-beta Clopper–Pearson; the erfc fit and radnav-core's
-    /// normal tail.
+    /// The hot loop's erfc fit agrees with radnav-core's normal tail.
     #[test]
-    fn agrees_with_radnav_core_stats() {
+    fn erfc_fit_agrees_with_radnav_core_stats() {
         use radnav_core::stats;
-        for (k, n) in [
-            (0u64, 10u64),
-            (3, 27_446_000),
-            (10, 109_778_000),
-            (26_719, 109_778_000),
-            (5, 10),
-            (99, 100),
-        ] {
-            let (lo, hi) = clopper_pearson(k, n, 0.05);
-            let (lo2, hi2) = stats::clopper_pearson(k, n, 0.95).unwrap();
-            assert!(
-                (lo - lo2).abs() <= 1e-6 * lo2.max(1e-300) + 1e-300,
-                "{k}/{n}: {lo} vs {lo2}"
-            );
-            assert!((hi - hi2).abs() <= 1e-6 * hi2, "{k}/{n}: {hi} vs {hi2}");
-        }
         for x in [0.5, 1.0, 2.0, 4.0, 6.0] {
             let want = 2.0 * stats::normal_sf(x * std::f64::consts::SQRT_2);
             assert!((erfc(x) / want - 1.0).abs() < 2e-7, "erfc({x})");
         }
     }
 
+    /// The trial's reported intervals (radnav-core's Clopper–Pearson) on the trial's
+    /// regimes: zero errors in the seed's 2.8e9, small counts, the Poisson regime.
     #[test]
     fn erfc_and_clopper_pearson() {
+        let clopper_pearson =
+            |k, n, alpha: f64| radnav_core::stats::clopper_pearson(k, n, 1.0 - alpha).unwrap();
         // erfc(1) = 0.157299207050285, erfc(3) = 2.20904969985854e-5.
         assert!((erfc(1.0) / 0.157_299_207_050_285 - 1.0).abs() < 2e-7);
         assert!((erfc(3.0) / 2.209_049_699_858_54e-5 - 1.0).abs() < 2e-7);
