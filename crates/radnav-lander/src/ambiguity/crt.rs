@@ -37,8 +37,8 @@
 //! look consistent, as with any residue-only check.
 
 use super::{
-    check_half_wavelengths, check_observation, AmbiguityError, Observation, Resolution, Resolver,
-    Status, MAX_FREQS,
+    check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
+    Resolution, Resolver, Status, MAX_FREQS,
 };
 
 /// The largest integer ratio searched for the first half-wavelength.
@@ -259,12 +259,7 @@ impl CrtResolver {
     /// [`Ratios::find`]) covering the range bound `max_range_m`.
     pub fn new(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
         check_half_wavelengths(l_m, "half_wavelengths_m")?;
-        if !(max_range_m.is_finite() && max_range_m > 0.0) {
-            return Err(AmbiguityError::InvalidParameter {
-                param: "max_range_m",
-                reason: format!("must be finite and positive, got {max_range_m}"),
-            });
-        }
+        check_max_range(max_range_m)?;
         let ratios = Ratios::find(l_m, max_range_m)?;
         Self::with_ratios(l_m, ratios)
     }

@@ -56,8 +56,8 @@
 //! near 0 m without a prior (hence 98.4 % at 1 %).
 
 use super::{
-    check_half_wavelengths, check_observation, AmbiguityError, Observation, Resolution, Resolver,
-    Status, MAX_FREQS,
+    check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
+    Resolution, Resolver, Status, MAX_FREQS,
 };
 
 /// The largest number of candidate vectors a search may visit (Σ_i D̃/L_i + 1).
@@ -144,12 +144,7 @@ impl MlResolver {
     /// `max_range_m`, with the default failure rate and relative sigma.
     pub fn new(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
         check_half_wavelengths(l_m, "half_wavelengths_m")?;
-        if !(max_range_m.is_finite() && max_range_m > 0.0) {
-            return Err(AmbiguityError::InvalidParameter {
-                param: "max_range_m",
-                reason: format!("must be finite and positive, got {max_range_m}"),
-            });
-        }
+        check_max_range(max_range_m)?;
         let count: f64 = l_m.iter().map(|x| (max_range_m / x).ceil()).sum::<f64>() + 1.0;
         if count > MAX_ML_CANDIDATES as f64 {
             return Err(AmbiguityError::InvalidParameter {

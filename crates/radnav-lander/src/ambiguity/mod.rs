@@ -126,6 +126,18 @@ pub trait Resolver {
     fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError>;
 }
 
+/// Check the range bound D̃: finite and positive (m).
+pub(crate) fn check_max_range(max_range_m: f64) -> Result<(), AmbiguityError> {
+    if max_range_m.is_finite() && max_range_m > 0.0 {
+        Ok(())
+    } else {
+        Err(AmbiguityError::InvalidParameter {
+            param: "max_range_m",
+            reason: format!("must be finite and positive, got {max_range_m}"),
+        })
+    }
+}
+
 /// Check a set of half-wavelengths: at least two, at most [`MAX_FREQS`], each finite and
 /// positive. `param` names the parameter in the error.
 pub(crate) fn check_half_wavelengths(l: &[f64], param: &'static str) -> Result<(), AmbiguityError> {

@@ -25,8 +25,8 @@
 //! - D_last exactly halfway between D_best and D_second: the best candidate is kept.
 
 use super::{
-    check_half_wavelengths, check_observation, AmbiguityError, Observation, Resolution, Resolver,
-    Status, MAX_FREQS,
+    check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
+    Resolution, Resolver, Status, MAX_FREQS,
 };
 
 /// The largest number of candidates x one scan may visit (a guard against absurd
@@ -105,12 +105,7 @@ impl SeedResolver {
                 reason: format!("must be an integer ≥ -1, got {k}"),
             });
         }
-        if !(max_range_m.is_finite() && max_range_m > 0.0) {
-            return Err(AmbiguityError::InvalidParameter {
-                param: "max_range_m",
-                reason: format!("must be finite and positive, got {max_range_m}"),
-            });
-        }
+        check_max_range(max_range_m)?;
         if !(delta > 0.0 && delta < 1.0) {
             return Err(AmbiguityError::InvalidParameter {
                 param: "delta",
