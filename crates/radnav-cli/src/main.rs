@@ -9,6 +9,8 @@ mod jsonl;
 mod lander;
 mod lander_sim;
 mod lander_trial;
+#[allow(dead_code)] // used by the analyze commands and the report (issue 8)
+mod study;
 mod transit;
 mod transit_sim;
 

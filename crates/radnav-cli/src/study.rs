@@ -1,0 +1,114 @@
+//! One analysis study (`radnav transit analyze <study>`, `radnav lander analyze <study>`):
+//! the rows behind a figure, the figure itself, the CSV of the same numbers, and the notes
+//! that compare it with the seed. `radnav report` gathers studies into one page, so a
+//! study is a value first and files second.
+
+use anyhow::Context;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// A named file produced by a study (an SVG figure or a CSV table).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyFile {
+    /// File name, no directory (e.g. `sensitivity.svg`).
+    pub name: String,
+    /// Caption for the report (what is plotted, against what).
+    pub caption: String,
+    /// File contents (SVG or CSV text).
+    pub contents: String,
+}
+
+/// The result of one study.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Study {
+    /// Study name as typed on the command line (e.g. `sensitivity`).
+    pub name: String,
+    /// Which system: `"transit"` or `"lander"`.
+    pub system: String,
+    /// Human title (e.g. "Relative errors of V_f, μ and R against timing error").
+    pub title: String,
+    /// One JSON object per plotted point (`--json` prints `{"study", "rows"}`).
+    pub rows: Vec<Value>,
+    /// SVG figures.
+    pub figures: Vec<StudyFile>,
+    /// CSV tables (the numbers behind the figures).
+    pub tables: Vec<StudyFile>,
+    /// The seed's claim for this study (for the report), with the seed figure named.
+    pub seed_claim: String,
+    /// What radnav measured, in one or two sentences with numbers.
+    pub measured: String,
+    /// Why the two differ (or "agrees" with the margin), for the report.
+    pub difference: String,
+    /// Parameters used (SNR, passes, seed, …), reported beside the rows.
+    pub parameters: Value,
+}
+
+impl Study {
+    /// The `--json` summary: `{"study": NAME, "rows": [...], ...}`.
+    pub fn to_json(&self) -> Value {
+        json!({
+            "study": self.name,
+            "system": self.system,
+            "title": self.title,
+            "rows": self.rows,
+            "parameters": self.parameters,
+            "files": self
+                .figures
+                .iter()
+                .chain(&self.tables)
+                .map(|f| f.name.clone())
+                .collect::<Vec<_>>(),
+            "seed_claim": self.seed_claim,
+            "measured": self.measured,
+            "difference": self.difference,
+        })
+    }
+
+    /// Write the figures and tables into `dir` (created if missing; files of the same
+    /// name replaced). Returns the paths written.
+    pub fn write(&self, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+        let mut written = Vec::new();
+        for f in self.figures.iter().chain(&self.tables) {
+            let path = dir.join(&f.name);
+            std::fs::write(&path, &f.contents)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            written.push(path);
+        }
+        Ok(written)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_has_study_and_rows_and_files_are_written() {
+        let s = Study {
+            name: "demo".into(),
+            system: "transit".into(),
+            rows: vec![json!({"x": 1.0})],
+            figures: vec![StudyFile {
+                name: "demo.svg".into(),
+                caption: "c".into(),
+                contents: "<svg/>".into(),
+            }],
+            tables: vec![StudyFile {
+                name: "demo.csv".into(),
+                caption: "c".into(),
+                contents: "x\n1\n".into(),
+            }],
+            ..Study::default()
+        };
+        let j = s.to_json();
+        assert_eq!(j["study"], "demo");
+        assert_eq!(j["rows"][0]["x"], 1.0);
+        let dir = std::env::temp_dir().join(format!("radnav-study-{}", std::process::id()));
+        let paths = s.write(&dir).unwrap();
+        assert_eq!(paths.len(), 2);
+        assert_eq!(std::fs::read_to_string(&paths[1]).unwrap(), "x\n1\n");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
