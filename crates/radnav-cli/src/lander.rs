@@ -69,6 +69,15 @@ pub enum LanderCmd {
         radnav lander simulate --preset paper-50mps --seed 7 --out runs/50mps --json\n  \
         radnav lander preset paper-2mps > my.toml && radnav lander simulate --scenario my.toml")]
     Simulate(crate::lander_sim::SimulateArgs),
+    /// Error analysis and the seed's figures (SPEC A.2, A.4, A.7): `unambiguous-range`
+    /// (n_max and the range of every frequency pair and the triple), `success` (failure
+    /// probability against noise and altitude, formula beside Monte Carlo for seed, crt
+    /// and ml) and `descent` (seed Fig. 4–7 from the 2 m/s and 50 m/s descents).
+    #[command(after_help = "Examples:\n  \
+        radnav lander analyze unambiguous-range --json\n  \
+        radnav lander analyze success --trials 20000 --out analysis/\n  \
+        radnav lander analyze descent --seed 1 --out analysis/")]
+    Analyze(crate::lander_analyze::AnalyzeArgs),
     /// List the built-in scenarios.
     Presets,
     /// Print a built-in scenario as an editable TOML file.
@@ -297,6 +306,7 @@ pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
         LanderCmd::Montecarlo(args) => crate::lander_trial::run_montecarlo(&args),
         LanderCmd::Merge(args) => crate::lander_trial::run_merge(&args),
         LanderCmd::Simulate(args) => crate::lander_sim::run_simulate(&args),
+        LanderCmd::Analyze(args) => crate::lander_analyze::run_analyze(&args),
         LanderCmd::Presets => crate::lander_sim::run_presets(),
         LanderCmd::Preset(args) => crate::lander_sim::run_preset(&args),
     }

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 mod filter;
 mod jsonl;
 mod lander;
+mod lander_analyze;
 mod lander_sim;
 mod lander_trial;
 #[allow(dead_code)] // used by the analyze commands and the report (issue 8)

@@ -12,7 +12,10 @@
 //! - the descent simulation (SPEC A.2, A.3): [`trajectory`] (truth motion and attitude),
 //!   [`terrain`] (plane and height map), [`pattern`] (finite beam width), [`schedule`]
 //!   (slots and frequencies), [`noise`] (range, range-rate noise, dropout) and
-//!   [`descent`] (the engine and the processing chain, reporting each slot to a sink).
+//!   [`descent`] (the engine and the processing chain, reporting each slot to a sink);
+//! - [`analysis`]: the error analysis behind `radnav lander analyze` (unambiguous ranges,
+//!   failure probability by Monte Carlo beside the SPEC A.4 formulas, descent errors by
+//!   altitude band; SPEC A.7).
 //!
 //! ```
 //! use radnav_lander::beams::BeamSet;
@@ -29,6 +32,7 @@
 //! ```
 
 pub mod ambiguity;
+pub mod analysis;
 pub mod beams;
 pub mod descent;
 pub mod error;
