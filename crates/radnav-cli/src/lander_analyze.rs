@@ -415,6 +415,9 @@ fn unambiguous_range_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
 // ---------------------------------------------------------------------------------------
 // success
 
+/// The smallest failure bound reported for `ml` (2ε): 1 − P_IB is not resolved below it.
+const ML_BOUND_FLOOR: f64 = 2.0 * f64::EPSILON;
+
 /// One method of the success study: the resolver and its formula.
 struct Method {
     name: &'static str,
@@ -462,7 +465,9 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
     let step = radnav_lander::ambiguity::crt::Ratios::find(&pair, dmax)?.step_m;
     let formula = |m: &Method, sig: &[f64]| -> anyhow::Result<f64> {
         Ok(if m.name == "ml" {
-            (1.0 - bootstrap_success_lower_bound(&l, sig, dmax)?).max(0.0)
+            // 1 − P_IB cannot be resolved below a few ulps of 1 in f64: report 2ε there,
+            // still an upper bound.
+            (1.0 - bootstrap_success_lower_bound(&l, sig, dmax)?).max(ML_BOUND_FLOOR)
         } else {
             pair_failure_probability(step, sig[0], sig[1])?
         })
@@ -554,7 +559,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         let mut p = Plot::new(title, x_label, "log10 failure probability");
         p.subtitle = format!(
             "{}: formulas (lines) and Monte Carlo (markers, {} trials per point, bars: 95 % \
-             Clopper–Pearson); zero failures show as the bar only",
+             Clopper–Pearson intervals)",
             sc.name, opts.trials
         );
         // Formula curves.
@@ -585,6 +590,10 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             Style::Dashed,
             "#d62728",
         ));
+        // Zero failures: only the 95 % upper bound is known (the same for every method
+        // with the same trials), drawn once as a grey tick.
+        let mut zero_ticks = Vec::new();
+        let mut zero_count = 0usize;
         for m in &methods {
             let mine: Vec<&Value> = rows
                 .iter()
@@ -596,10 +605,13 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 let x = r["x"].as_f64().unwrap_or(f64::NAN);
                 let lo = r["ci95_lo"].as_f64().unwrap_or(0.0);
                 let hi = r["ci95_hi"].as_f64().unwrap_or(1.0);
-                bars.extend([(x, lg(lo).max(floor)), (x, lg(hi)), (f64::NAN, f64::NAN)]);
                 let ph = r["p_fail_mc"].as_f64().unwrap_or(0.0);
                 if ph > 0.0 {
                     pts.push((x, lg(ph)));
+                    bars.extend([(x, lg(lo).max(floor)), (x, lg(hi)), (f64::NAN, f64::NAN)]);
+                } else {
+                    zero_count += 1;
+                    zero_ticks.extend([(x, lg(hi) - 0.3), (x, lg(hi)), (f64::NAN, f64::NAN)]);
                 }
             }
             p.series.push(Series::new(
@@ -609,6 +621,17 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 m.color,
             ));
             p.series.push(Series::new("", bars, Style::Line, m.color));
+        }
+        if zero_count > 0 {
+            p.series.push(Series::new(
+                format!(
+                    "no failure in {} trials: 95 % upper bound ({zero_count} method·points)",
+                    opts.trials
+                ),
+                zero_ticks,
+                Style::Line,
+                "#888",
+            ));
         }
         p.y_range = Some((floor, 0.2));
         p
@@ -781,6 +804,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "switch_range_m": switch,
             "noise_model": format!("{noise:?}"),
             "ml_failure_rate": radnav_lander::ambiguity::ml::DEFAULT_FAILURE_RATE,
+            "ml_bound_floor": ML_BOUND_FLOOR,
             "truth": "fixed true range per point; residue errors independent N(0, σ_i²); no prior",
         }),
     })
