@@ -969,14 +969,24 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "Range error against altitude for the 50 m/s descent (not in the seed).",
         ),
     ];
-    let svgs: Vec<&String> = d2.svgs.iter().chain(&d50.svgs).map(|(_, s)| s).collect();
+    let mut svgs: Vec<String> = d2
+        .svgs
+        .iter()
+        .chain(&d50.svgs)
+        .map(|(_, s)| s.clone())
+        .collect();
+    // `simulate` titles its range figure after seed Fig. 4 whatever the descent; at
+    // 50 m/s it is the seed's Fig. 7.
+    if let Some(s) = svgs.get_mut(3) {
+        *s = s.replacen("(seed Fig. 4)", "at 50 m/s (seed Fig. 7)", 1);
+    }
     let figures: Vec<StudyFile> = captions
         .iter()
         .zip(svgs)
         .map(|((name, caption), svg)| StudyFile {
             name: name.to_string(),
             caption: caption.to_string(),
-            contents: svg.clone(),
+            contents: svg,
         })
         .collect();
 

@@ -261,6 +261,30 @@ fn out_writes_the_figure_and_table() {
 }
 
 #[test]
+fn descent_out_writes_the_seed_figures() {
+    let dir = temp_dir("descent");
+    radnav()
+        .args(["lander", "analyze", "descent", "--json", "--out"])
+        .arg(&dir)
+        .assert()
+        .success();
+    for (f, title) in [
+        ("descent_fig4_range_vs_altitude_2mps.svg", "Fig. 4"),
+        ("descent_fig5_range_error_4000_4500m_2mps.svg", "Fig. 5"),
+        ("descent_fig6_range_error_below_200m_2mps.svg", "Fig. 6"),
+        ("descent_fig7_range_vs_altitude_50mps.svg", "Fig. 7"),
+    ] {
+        let svg = std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(svg.contains("<svg") && svg.contains(title), "{f}");
+    }
+    let csv = std::fs::read_to_string(dir.join("descent_bands.csv")).unwrap();
+    assert!(csv.starts_with("descent,preset,band_lo_m"));
+    // Nothing but the study's files (the descents' CSVs stay in the temporary directory).
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 6);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn unknown_study_is_refused_with_the_valid_names() {
     radnav()
         .args(["lander", "analyze", "nope"])

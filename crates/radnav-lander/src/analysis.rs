@@ -554,6 +554,25 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// Exact integer-ratio moduli L_i = Γ_i·M: n_max = lcm(Γ)/Γ_max equals the
+        /// brute-force repeat count for random ratios and steps.
+        #[test]
+        fn n_max_equals_brute_force_for_exact_ratios(
+            g in proptest::collection::vec(2i64..9, 2..4),
+            m in 50.0f64..400.0,
+        ) {
+            proptest::prop_assume!(g.iter().fold(0, |a, &x| gcd(a, x)) == 1);
+            let l: Vec<f64> = g.iter().map(|&x| x as f64 * m).collect();
+            let lcm = g.iter().fold(1i64, |a, &x| a / gcd(a, x) * x);
+            let idx: Vec<usize> = (0..l.len()).collect();
+            let r = unambiguous_range(&l, &idx, 4, 0.999 * lcm as f64 * m, 0.05).unwrap();
+            let (n_bf, range_bf) = brute_force_n_max(&l, 1e-6 * m);
+            proptest::prop_assert_eq!(r.n_max, n_bf);
+            proptest::prop_assert!((r.range_m - range_bf).abs() < 1e-6 * range_bf);
+        }
+    }
+
     #[test]
     fn seed_formula_agrees_only_for_consecutive_ratios() {
         let rows = unambiguous_ranges(&PRINTED, 4, 7300.0, 0.05).unwrap();
