@@ -14,6 +14,7 @@
 //! - [`echo`], [`pass`], [`scenario`]: echo simulation of a pass (SPEC B.5);
 //! - [`chain`]: from echoes to the track (threshold, filters, crossings; SPEC B.6–B.7);
 //! - [`montecarlo`]: many passes, errors per filter choice;
+//! - [`analysis`]: the seed's error analysis (SPEC B.4, B.7, B.8) as row-returning studies;
 //!
 //! # Conventions
 //! - Picture plane (SPEC B.1): OX horizontal toward increasing azimuth, OY toward
@@ -44,6 +45,7 @@
 //! assert!((sol.r_m - 800.0).abs() < 1e-9);
 //! ```
 
+pub mod analysis;
 pub mod error;
 pub mod errors;
 pub mod geometry;
