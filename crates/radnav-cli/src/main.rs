@@ -12,6 +12,7 @@ mod lander_trial;
 #[allow(dead_code)] // used by the analyze commands and the report (issue 8)
 mod study;
 mod transit;
+mod transit_analyze;
 mod transit_sim;
 
 /// radnav: simulate and process radar navigation measurements.

@@ -63,6 +63,12 @@ pub enum TransitCmd {
         after_help = "Example:\n  radnav transit montecarlo --preset paper --passes 100 --seed 1 --json"
     )]
     Montecarlo(crate::transit_sim::MonteCarloArgs),
+    /// The seed's error analysis (SPEC B.8): sensitivity | beamwidth | threshold |
+    /// filters | interpolation — a figure, a CSV and JSON rows per study.
+    #[command(
+        after_help = "Examples:\n  radnav transit analyze beamwidth --json\n  radnav transit analyze filters --passes 100 --out /tmp/analysis"
+    )]
+    Analyze(crate::transit_analyze::AnalyzeArgs),
 }
 
 #[derive(Args, Debug)]
@@ -231,6 +237,7 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
         TransitCmd::Simulate(args) => crate::transit_sim::simulate(args),
         TransitCmd::Process(args) => crate::transit_sim::process_cmd(args),
         TransitCmd::Montecarlo(args) => crate::transit_sim::montecarlo_cmd(args),
+        TransitCmd::Analyze(args) => crate::transit_analyze::run(args),
         TransitCmd::Solve(args) => {
             let offsets = BeamOffsets::new(args.a_m, args.b_m).context("--a-m/--b-m")?;
             if !(args.x0_m.is_finite() && args.y0_m.is_finite()) {

@@ -358,6 +358,8 @@ pub struct ThresholdRow {
     pub threshold: f64,
     /// Filter used.
     pub filter: &'static str,
+    /// SNR = A/σ of the simulated passes.
+    pub snr: f64,
     /// RMS relative error of V_f.
     pub v_f_rel_err: f64,
     /// RMS error of Y0 (the track's ordinate at X = 0), m.
@@ -437,6 +439,7 @@ pub fn threshold(
         rows.push(ThresholdRow {
             threshold: th,
             filter: filter.name(),
+            snr: sc.signal.snr,
             v_f_rel_err: rms(sv, ok),
             y0_err_m: y0_rms,
             y0_rel_err: y0_rms / y0_true.abs(),
@@ -608,7 +611,7 @@ pub fn interpolation(
     let sigma = sp.echo.noise_sigma;
     let mut rows = Vec::new();
     for (ni, &n) in samples_per_pulse.iter().enumerate() {
-        if !(n.is_finite() && n >= 2.0 && n <= 1.0e5) {
+        if !(2.0..=1.0e5).contains(&n) {
             return Err(invalid(
                 "samples per pulse",
                 format!("must lie in [2, 1e5], got {n}"),
