@@ -220,7 +220,7 @@ const SENS_HEADER: &[&str] = &[
 ];
 
 fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
-    let deltas: Vec<f64> = (0..=10).map(|k| k as f64 * 0.001).collect();
+    let deltas: Vec<f64> = (0..=10).map(|k| k as f64 / 1000.0).collect();
     let rows = analysis::sensitivity(s, &deltas, opts.trials, opts.seed)?;
     let track = analysis::scenario_track(s)?;
     let mu_deg = track.heading_rad().to_degrees();
@@ -446,7 +446,7 @@ const THRESH_HEADER: &[&str] = &[
 ];
 
 fn threshold(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
-    let ths: Vec<f64> = (1..=8).map(|k| k as f64 * 0.1).collect();
+    let ths: Vec<f64> = (1..=8).map(|k| k as f64 / 10.0).collect();
     let filter = FilterKind::Dual;
     let snrs = [s.signal.snr, HIGH_SNR_FACTOR * s.signal.snr];
     let mut rows = Vec::new();
@@ -813,8 +813,9 @@ fn interpolation(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         seed_claim: "Seed 001 (SPEC B.7): the RMS error of the durations is 5.0493e-6 with linear interpolation against 0.0417 with the step method, and a polynomial of degree one is enough. The seed states neither the sampling nor the noise.".into(),
         measured,
         difference: format!(
-            "Step interpolation reaches the seed's 0.0417 at about {n_step} samples per pulse (its RMS is h·√(c(1−c))/T, c the fractional part of T/h). At that sampling linear interpolation gives {:.1e}, not 5e-6: its error comes from the pulse's curvature and falls as N⁻²; the seed's ratio of about 8 000 between the two is reached only at finer sampling. Degrees 2–3 help only on noise-free signals; with noise at the preset's SNR all methods give the same error (the noise dominates), which supports the seed's \"degree one is enough\".",
-            get("noise-free", "linear", n_step)
+            "Step interpolation reaches the seed's 0.0417 at about {n_step} samples per pulse (its RMS is h·√(c(1−c))/T, c the fractional part of T/h). At that sampling linear interpolation gives {:.1e}, not 5e-6: its error comes from the pulse's curvature and falls as N⁻², the step error only as N⁻¹. The seed's ratio (0.0417/5.0493e-6 ≈ 8 300) is reached at finer sampling: at {preset_n} samples per pulse the ratio is {:.0}, with both errors far below the seed's. Degrees 2–3 help only on noise-free signals; with noise at the preset's SNR all methods give the same error (the noise dominates), which supports the seed's \"degree one is enough\".",
+            get("noise-free", "linear", n_step),
+            get("noise-free", "step", preset_n) / get("noise-free", "linear", preset_n),
         ),
         parameters: json!({
             "trials": trials, "samples_per_pulse": n,
