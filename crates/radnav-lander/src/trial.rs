@@ -439,19 +439,12 @@ pub struct TrialSetup {
     pub method: TrialMethod,
 }
 
-/// Per-pair data of the fast path.
+/// Per-pair data of the fast path: the pair's resolver, called without the trait's
+/// input checks (the fast path's residues lie in [0, L) by construction).
 #[derive(Debug, Clone)]
 struct FastPair {
     crt: Option<PairCrt>,
-    /// x·L2 for x in the scan range (seed), and the scan bounds.
-    x_l2: Vec<f64>,
-    /// x as f64 for the same range.
-    x_f: Vec<f64>,
-    x_lo: i64,
-    den: f64,
-    /// 1/den (approximate pass only).
-    inv_den: f64,
-    l1: f64,
+    seed: Option<SeedResolver>,
 }
 
 /// Per-run geometry of the fast path: c_k = n·q_k per beam and direction.
@@ -475,6 +468,8 @@ pub struct Trial {
     step_m: [[f64; MAX_FREQS]; MAX_FREQS],
     /// Fast-path pairs [old][new].
     fast: Vec<Vec<Option<FastPair>>>,
+    /// [`Self::pair_index`] for every (old, new), precomputed (no division in the loop).
+    pair_idx: [[usize; MAX_FREQS]; MAX_FREQS],
     plane_normal: Option<GroundVector>,
 }
 
@@ -590,28 +585,16 @@ impl Trial {
                     Err(_) => f64::NAN,
                 };
                 let fp = match setup.method {
-                    TrialMethod::Seed => {
-                        let r = SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
-                            .map_err(SimError::from)?;
-                        let (lo, hi) = r.x_range();
-                        FastPair {
-                            x_l2: (lo..=hi).map(|x| (x as f64) * l2).collect(),
-                            x_f: (lo..=hi).map(|x| x as f64).collect(),
-                            x_lo: lo,
-                            den: l1 + (SEED_K as f64) * l2,
-                            inv_den: 1.0 / (l1 + (SEED_K as f64) * l2),
-                            l1,
-                            crt: None,
-                        }
-                    }
+                    TrialMethod::Seed => FastPair {
+                        seed: Some(
+                            SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
+                                .map_err(SimError::from)?,
+                        ),
+                        crt: None,
+                    },
                     TrialMethod::Crt | TrialMethod::Ml => FastPair {
                         crt: PairCrt::new(l1, l2).ok(),
-                        x_l2: Vec::new(),
-                        x_f: Vec::new(),
-                        x_lo: 0,
-                        den: 0.0,
-                        inv_den: 0.0,
-                        l1,
+                        seed: None,
                     },
                 };
                 row.push(Some(fp));
@@ -622,16 +605,23 @@ impl Trial {
             Terrain::Plane(pl) => Some(pl.normal()),
             Terrain::HeightMap(_) => None,
         };
-        Ok(Self {
+        let mut t = Self {
             n_beams: descent.params().beams.len(),
             final_f: sch.final_index(),
             n_rotation,
             step_m,
             fast,
+            pair_idx: [[0; MAX_FREQS]; MAX_FREQS],
             plane_normal,
             method: setup.method,
             descent,
-        })
+        };
+        for fo in 0..MAX_FREQS {
+            for f in 0..MAX_FREQS {
+                t.pair_idx[fo][f] = t.pair_index(fo, f);
+            }
+        }
+        Ok(t)
     }
 
     /// The number of beams.
@@ -788,14 +778,23 @@ impl Trial {
         let mut early = false;
         let mut k = 0u64;
         let mut cycle = 0u64;
+        let n_rot = self.n_rotation;
+        // cycle mod n_rotation, kept incrementally (Schedule::frequency without a division)
+        let mut rot = 0usize;
         while k < n_slots {
-            let f = sch.frequency(cycle, switch_cycle);
+            let f = match (switch_cycle, final_f) {
+                (Some(sc), Some(ff)) if cycle >= sc => ff,
+                _ => rot,
+            };
+            debug_assert_eq!(f, sch.frequency(cycle, switch_cycle));
             let l = sch.half_wavelength_m(f);
             let is_final = Some(f) == final_f;
+            let mut beams_done = 0usize;
             for b in 0..nb {
                 if k >= n_slots {
                     break;
                 }
+                beams_done += 1;
                 let t = k as f64 * slot_s;
                 let pos = traj.state(t).position_m;
                 let alt = pos.x();
@@ -835,13 +834,18 @@ impl Trial {
                         })?;
                         let pf = pair_failure_probability(self.step_m[fo][f], last_sigma[b], sigma);
                         match self.method {
-                            TrialMethod::Seed => match fast_seed(fp, last_b[b], bres, d_last[b]) {
-                                Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
-                                None => {
-                                    bc.failed += 1;
-                                    None
+                            TrialMethod::Seed => {
+                                let seed = fp.seed.as_ref().ok_or_else(|| {
+                                    SimError::param("processing.resolver", "missing pair resolver")
+                                })?;
+                                match seed_n2(seed, last_b[b], bres, d_last[b]) {
+                                    Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
+                                    None => {
+                                        bc.failed += 1;
+                                        None
+                                    }
                                 }
-                            },
+                            }
                             TrialMethod::Crt | TrialMethod::Ml => {
                                 let crt = fp.crt.as_ref().ok_or_else(|| {
                                     SimError::param("processing.resolver", "missing pair resolver")
@@ -854,7 +858,7 @@ impl Trial {
                 on_slot(k, resolved.map(|r| r.1));
                 if let Some((range, n, fo2, pf)) = resolved {
                     let wrong = n != n_true;
-                    let idx = self.pair_index(fo2, f);
+                    let idx = self.pair_idx[fo2][f];
                     let pf = if idx < self.n_rotation { pf } else { 0.0 };
                     let pc = &mut bc.pairs[idx];
                     pc.measurements += 1;
@@ -878,7 +882,8 @@ impl Trial {
                 last_sigma[b] = sigma;
                 k += 1;
             }
-            if k % nb as u64 == 0 && switch_cycle.is_none() && final_f.is_some() {
+            // (k is a multiple of nb exactly when the cycle completed all beams)
+            if beams_done == nb && switch_cycle.is_none() && final_f.is_some() {
                 let all = resolved_once.iter().take(nb).all(|&r| r);
                 let dmax = d_last.iter().take(nb).fold(0.0f64, |a, &v| a.max(v));
                 if all && dmax < switch_range {
@@ -887,6 +892,7 @@ impl Trial {
                 }
             }
             cycle += 1;
+            rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
         }
         acc.descents += 1;
         if switch_cycle.is_some() {
@@ -920,132 +926,13 @@ fn on_prediction(pred: f64, b: f64, l: f64) -> (f64, i64) {
     (n as f64 * l + b, n)
 }
 
-/// rint(v) (round half to even) by the 2⁵²+2⁵¹ trick, exact for |v| < 2⁵¹.
+/// The seed method's decision for the fast path: n2 of the newer residue (None: failed),
+/// by [`SeedResolver::resolve_pair`] — the resolver's own two-pass scan, so the fast
+/// path and the engine share one implementation.
 #[inline(always)]
-fn rint(v: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
-    (v + MAGIC) - MAGIC
-}
-
-/// ⌊v⌋ exactly for |v| < 2⁵¹ (the engine's `floor`), without a libm call or a saturating
-/// integer conversion.
-#[inline(always)]
-fn floor_exact(v: f64) -> f64 {
-    let r = rint(v);
-    if r > v {
-        r - 1.0
-    } else {
-        r
-    }
-}
-
-/// The largest number of scan candidates the fast seed scan handles (else: the exact
-/// full scan).
-const MAX_FAST_X: usize = 32;
-
-/// The seed's scan and decision (SPEC A.4 (a)) inline, returning n2 (None: failed),
-/// identical to [`SeedResolver`]'s.
-///
-/// Two passes. (1) With n̄1' = (x·L2 + B2 − B1)·(1/(L1 + k·L2)) — within 1e-14 of the
-/// exact n̄1 — find the approximate |δ'| of every admissible x and the second smallest,
-/// s'. (2) Evaluate exactly, in the resolver's operation order and in increasing x, only
-/// the candidates with |δ'| ≤ s' + 1e-9, and select best and second among them. The exact
-/// best and second lie in that set (their |δ| ≤ s' + 1e-14), and every candidate left out
-/// has |δ| above the exact second, so the selection (ties to the smaller x included) is
-/// the full scan's. Admissibility depends on n1, which the approximation can get wrong
-/// only where |δ| ≈ ½; when s' > 0.45, or fewer than two candidates are admissible, the
-/// exact full scan runs instead.
-#[inline]
-fn fast_seed(fp: &FastPair, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
-    let nx = fp.x_l2.len();
-    if nx > MAX_FAST_X {
-        return exact_seed(fp, b1, b2, d_last, |_| true);
-    }
-    let k_f = SEED_K as f64;
-    let l1 = fp.l1;
-    let c = b2 - b1;
-    let lim = SEED_MAX_RANGE_M - b1;
-    let mut a = [f64::INFINITY; MAX_FAST_X];
-    for (i, ai) in a.iter_mut().enumerate().take(nx) {
-        let nb = (fp.x_l2[i] + c) * fp.inv_den;
-        let n1 = floor_exact(nb + 0.5);
-        let d = (nb - n1).abs();
-        let n2 = fp.x_f[i] - k_f * n1;
-        let ok = n1 >= 0.0 && n2 >= 0.0 && n1 * l1 <= lim;
-        *ai = if ok { d } else { f64::INFINITY };
-    }
-    let (mut m1, mut m2) = (f64::INFINITY, f64::INFINITY);
-    for &v in &a[..nx] {
-        // Plain selects (minsd), not f64::min/max with their NaN handling: no NaN here.
-        let hi = if v < m1 { m1 } else { v };
-        m1 = if v < m1 { v } else { m1 };
-        m2 = if hi < m2 { hi } else { m2 };
-    }
-    if m2 > 0.45 || m2.is_nan() {
-        return exact_seed(fp, b1, b2, d_last, |_| true);
-    }
-    let thr = m2 + 1e-9;
-    exact_seed(fp, b1, b2, d_last, |i| a[i] <= thr)
-}
-
-/// The exact scan over the candidates `keep(i)` (index into the x range), and the
-/// decision: [`SeedResolver::scan`] and its decision, operation for operation.
-#[inline]
-fn exact_seed(
-    fp: &FastPair,
-    b1: f64,
-    b2: f64,
-    d_last: f64,
-    keep: impl Fn(usize) -> bool,
-) -> Option<i64> {
-    let k = SEED_K;
-    let l1 = fp.l1;
-    // (|δ|, δ, n1, n2)
-    let mut best: (f64, f64, i64, i64) = (f64::INFINITY, 0.0, -1, -1);
-    let mut second: (f64, f64, i64, i64) = (f64::INFINITY, 0.0, -1, -1);
-    let mut have = 0u32;
-    for (i, &xl2) in fp.x_l2.iter().enumerate() {
-        if !keep(i) {
-            continue;
-        }
-        let x = fp.x_lo + i as i64;
-        let n1_bar = (xl2 + b2 - b1) / fp.den;
-        let n1_f = floor_exact(n1_bar + 0.5);
-        let delta = n1_bar - n1_f;
-        let n1 = n1_f as i64;
-        let n2 = x - k * n1;
-        if n1 < 0 || n2 < 0 || n1_f * l1 + b1 > SEED_MAX_RANGE_M {
-            continue;
-        }
-        let a = delta.abs();
-        if have > 0 && a >= best.0 {
-            if have == 1 || a < second.0 {
-                second = (a, delta, n1, n2);
-            }
-        } else {
-            second = best;
-            best = (a, delta, n1, n2);
-        }
-        have += 1;
-    }
-    match have {
-        0 => None,
-        1 => Some(best.3),
-        _ => {
-            let margin = (best.1 - second.1).abs();
-            if margin >= SEED_DELTA {
-                Some(best.3)
-            } else {
-                let db = (best.2 as f64) * l1 + b1;
-                let ds = (second.2 as f64) * l1 + b1;
-                if (db - d_last).abs() <= (ds - d_last).abs() {
-                    Some(best.3)
-                } else {
-                    Some(second.3)
-                }
-            }
-        }
-    }
+fn seed_n2(r: &SeedResolver, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
+    let res = r.resolve_pair(b1, b2, Some(d_last));
+    (res.status != Status::Failed).then_some(res.n[1])
 }
 
 /// The counting sink of the general engine.
@@ -1292,8 +1179,9 @@ mod tests {
         }
     }
 
-    /// The two-pass fast scan decides as [`SeedResolver`] on random and on exact-tie
-    /// residues, for every pair of the rotation.
+    /// The fast path's seed decision (the resolver's two-pass scan, without input checks)
+    /// equals the full scan of every candidate and the checked `resolve`, on random and on
+    /// exact-tie residues, for every pair of the rotation.
     #[test]
     fn fast_seed_equals_the_resolver() {
         let t = Trial::new(TrialSetup {
@@ -1305,7 +1193,7 @@ mod tests {
         let mut rng = Stream::new(1, 2, StreamId(99));
         let mut checked = 0;
         for (o, nw) in [(0, 1), (1, 2), (2, 0)] {
-            let fp = t.fast[o][nw].as_ref().unwrap();
+            let fp = t.fast[o][nw].as_ref().unwrap().seed.as_ref().unwrap();
             let r = SeedResolver::new(ls[o], ls[nw], 4, 7300.0, 0.05).unwrap();
             for i in 0..200_000 {
                 let (b1, b2, dl) = if i % 2 == 0 {
@@ -1334,8 +1222,11 @@ mod tests {
                     })
                     .unwrap();
                 let want = (want.status != Status::Failed).then_some(want.n[1]);
+                let full = r.resolve_pair_full_scan(b1, b2, Some(dl));
+                let full = (full.status != Status::Failed).then_some(full.n[1]);
+                assert_eq!(full, want, "pair {o}{nw}: {b1} {b2} {dl}");
                 assert_eq!(
-                    fast_seed(fp, b1, b2, dl),
+                    seed_n2(fp, b1, b2, dl),
                     want,
                     "pair {o}{nw}: {b1} {b2} {dl}"
                 );
