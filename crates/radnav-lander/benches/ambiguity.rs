@@ -68,6 +68,31 @@ fn bench(c: &mut Criterion) {
             black_box(seed.resolve(black_box(&o)))
         })
     });
+    // The same resolutions through the allocation-free, unchecked hot-path methods the
+    // statistical trial uses.
+    g.bench_function("seed_f1f2_k4_resolve_pair", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let e = &ep[i];
+            black_box(seed.resolve_pair(
+                black_box(e.b[0]),
+                black_box(e.b[1]),
+                Some(e.prior.range_m),
+            ))
+        })
+    });
+    g.bench_function("crt_f1f2_resolve_residues", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            black_box(crt2.resolve_residues(black_box(&ep[i].b[..2]), None))
+        })
+    });
+    g.bench_function("crt_f1f2f3_resolve_residues", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            black_box(crt3.resolve_residues(black_box(&ep[i].b), None))
+        })
+    });
     g.bench_function("crt_f1f2", |bch| {
         bch.iter(|| {
             i = (i + 1) % N;

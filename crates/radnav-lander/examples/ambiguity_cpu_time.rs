@@ -21,7 +21,7 @@ fn cpu_ns() -> Option<u64> {
 }
 
 fn time<F: FnMut(usize)>(name: &str, reps: usize, mut f: F) {
-    // best of 7 runs of `reps` calls
+    // best of 7 runs of `reps` calls (CPU time of this thread)
     let mut best = f64::INFINITY;
     for _ in 0..7 {
         let (Some(t0), w0) = (cpu_ns(), std::time::Instant::now()) else {
@@ -66,7 +66,10 @@ fn main() {
     let crt2 = CrtResolver::new(&L[..2], 7300.0).unwrap();
     let crt3 = CrtResolver::new(&L, 7300.0).unwrap();
     let ml = MlResolver::new(&L, 7300.0).unwrap();
-    let reps = 200_000;
+    // The scheduler's CPU clock may tick coarsely (4 ms on this VM): 2e6 calls per run
+    // keep that below 2 ns per call for the fast resolvers.
+    let reps = 2_000_000;
+    let reps_ml = 200_000;
     let obs = |k: usize, m: usize, s: bool, p: bool| Observation {
         residues_m: &b[k % n][..m],
         sigmas_m: if s { Some(&sig[k % n][..m]) } else { None },
@@ -75,19 +78,29 @@ fn main() {
     time("seed (f1,f2) k=4", reps, |k| {
         black_box(seed.resolve(black_box(&obs(k, 2, false, true))).ok());
     });
+    time("seed (f1,f2) resolve_pair", reps, |k| {
+        let x = &b[k % n];
+        black_box(seed.resolve_pair(black_box(x[0]), black_box(x[1]), Some(pri[k % n].range_m)));
+    });
+    time("crt (f1,f2) resolve_residues", reps, |k| {
+        black_box(crt2.resolve_residues(black_box(&b[k % n][..2]), None));
+    });
+    time("crt (f1,f2,f3) resolve_resid.", reps, |k| {
+        black_box(crt3.resolve_residues(black_box(&b[k % n]), None));
+    });
     time("crt (f1,f2)", reps, |k| {
         black_box(crt2.resolve(black_box(&obs(k, 2, false, false))).ok());
     });
     time("crt (f1,f2,f3)", reps, |k| {
         black_box(crt3.resolve(black_box(&obs(k, 3, false, false))).ok());
     });
-    time("ml 3 freq, sigmas", reps, |k| {
+    time("ml 3 freq, sigmas", reps_ml, |k| {
         black_box(ml.resolve(black_box(&obs(k, 3, true, false))).ok());
     });
-    time("ml 3 freq, sigmas + prior", reps, |k| {
+    time("ml 3 freq, sigmas + prior", reps_ml, |k| {
         black_box(ml.resolve(black_box(&obs(k, 3, true, true))).ok());
     });
-    time("ml 3 freq, relative", reps, |k| {
+    time("ml 3 freq, relative", reps_ml, |k| {
         black_box(ml.resolve(black_box(&obs(k, 3, false, false))).ok());
     });
 }

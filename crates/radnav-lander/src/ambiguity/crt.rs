@@ -409,9 +409,26 @@ impl CrtResolver {
         obs: &Observation<'_>,
     ) -> Result<(Resolution, bool), AmbiguityError> {
         let l = &self.l[..self.len];
-        check_observation(l, obs, false)?;
         let b = obs.residues_m;
-        let r = self.reference;
+        // The common case (residues only, all in [0, L)) is checked inline; anything else
+        // goes through the full check with its error messages.
+        let plain = obs.sigmas_m.is_none()
+            && obs.prior.is_none()
+            && b.len() == self.len
+            && b.iter().zip(l).all(|(&x, &li)| x >= 0.0 && x < li);
+        if !plain {
+            check_observation(l, obs, false)?;
+        }
+        Ok(self.resolve_residues(b, obs.sigmas_m))
+    }
+
+    /// [`Self::resolve_detailed`] without input checks and without allocation: the
+    /// residues `b` (one per frequency, in [0, L_i)) and optional sigmas. Two and three
+    /// frequencies on the table path take a fixed-size, division-free route. The caller
+    /// guarantees the input; otherwise the answer is unspecified (`failed` when the
+    /// lengths are wrong), but there is no panic.
+    #[inline]
+    pub fn resolve_residues(&self, b: &[f64], sigmas: Option<&[f64]>) -> (Resolution, bool) {
         let failed = (
             Resolution {
                 range_m: f64::NAN,
@@ -422,6 +439,112 @@ impl CrtResolver {
             },
             false,
         );
+        if b.len() != self.len || sigmas.is_some_and(|s| s.len() != self.len) {
+            return failed;
+        }
+        let table = !self.table.is_empty() && !self.qa.is_empty();
+        match (self.len, table, sigmas) {
+            (2, true, None) => {
+                if let (Ok(bb), Some(oth)) = (<[f64; 2]>::try_from(b), self.others::<1>()) {
+                    return self.fixed::<2, 1>(&bb, &oth).unwrap_or(failed);
+                }
+            }
+            (3, true, None) => {
+                if let (Ok(bb), Some(oth)) = (<[f64; 3]>::try_from(b), self.others::<2>()) {
+                    return self.fixed::<3, 2>(&bb, &oth).unwrap_or(failed);
+                }
+            }
+            _ => {}
+        }
+        self.general(b, sigmas).unwrap_or(failed)
+    }
+
+    /// The indices j ≠ r (K = len − 1 of them), when K matches.
+    #[inline(always)]
+    fn others<const K: usize>(&self) -> Option<[usize; K]> {
+        if self.len != K + 1 {
+            return None;
+        }
+        let mut o = [0usize; K];
+        let mut p = 0;
+        for j in 0..self.len {
+            if j != self.reference && p < K {
+                o[p] = j;
+                p += 1;
+            }
+        }
+        Some(o)
+    }
+
+    /// The table path for N = K + 1 frequencies, unweighted mean: fixed-size arrays,
+    /// no integer division, no libm call (⌊·⌋ by [`floor_small`]). None: failed.
+    #[inline(always)]
+    fn fixed<const N: usize, const K: usize>(
+        &self,
+        b: &[f64; N],
+        oth: &[usize; K],
+    ) -> Option<(Resolution, bool)> {
+        let r = self.reference;
+        let br = *b.get(r)?;
+        let mut slot = [0usize; K];
+        let mut idx = 0i64;
+        for (s, &j) in slot.iter_mut().zip(oth) {
+            let v = (b[j] - br) * self.inv_step[j] + 0.5;
+            // |v| ≤ L/(M·g) + 1 is small (the table exists), far below 2⁵¹.
+            let qj = floor_small(v) as i64;
+            let off = qj - self.q_min[j];
+            if off < 0 || off >= self.q_count[j] {
+                return None; // cannot happen for residues in [0, L)
+            }
+            *s = self.qtab_start[j] + off as usize;
+            idx += *self.qa.get(*s)?;
+        }
+        let n_r = *self.table.get(usize::try_from(idx).ok()?)?;
+        if n_r < 0 {
+            return None;
+        }
+        let p = self.period as usize;
+        let mut n = [0i64; MAX_FREQS];
+        n[r] = n_r;
+        for (&s, &j) in slot.iter().zip(oth) {
+            n[j] = *self.nj.get(s * p + n_r as usize)?;
+        }
+        let mut d = [0.0; N];
+        for (j, dj) in d.iter_mut().enumerate() {
+            *dj = n[j] as f64 * self.l[j] + b[j];
+        }
+        // the same operation order as the general path
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut d_hat = 0.0;
+        for &dj in &d {
+            lo = lo.min(dj);
+            hi = hi.max(dj);
+            d_hat += dj;
+        }
+        d_hat *= self.inv_len;
+        let margin = self.tau_eff_m - 0.5 * (hi - lo);
+        let inside = margin > 0.0;
+        Some((
+            Resolution {
+                range_m: d_hat,
+                n,
+                n_len: N,
+                status: if inside {
+                    Status::Fixed
+                } else {
+                    Status::Failed
+                },
+                margin,
+            },
+            inside,
+        ))
+    }
+
+    /// Any number of frequencies, weighted or not (table or arithmetic merging).
+    /// None: failed.
+    fn general(&self, b: &[f64], sigmas: Option<&[f64]>) -> Option<(Resolution, bool)> {
+        let l = &self.l[..self.len];
+        let r = self.reference;
         let mut q = [0i64; MAX_FREQS];
         let mut n = [0i64; MAX_FREQS];
         let fast = !self.table.is_empty() && !self.qa.is_empty();
@@ -436,14 +559,12 @@ impl CrtResolver {
                 let qj = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
                 let off = qj - self.q_min[j];
                 if off < 0 || off >= self.q_count[j] {
-                    return Ok(failed); // cannot happen for residues in [0, L)
+                    return None; // cannot happen for residues in [0, L)
                 }
                 slot[j] = self.qtab_start[j] + off as usize;
                 idx += self.qa[slot[j]];
             }
-            let Some(n_r) = self.table.get(idx as usize).copied().filter(|&v| v >= 0) else {
-                return Ok(failed);
-            };
+            let n_r = self.table.get(idx as usize).copied().filter(|&v| v >= 0)?;
             let p = self.period as usize;
             for j in 0..self.len {
                 n[j] = if j == r {
@@ -461,9 +582,7 @@ impl CrtResolver {
                 q[j] = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
                 a[j] = (q[j].rem_euclid(self.modulus[j]) * self.inverse[j]) % self.modulus[j];
             }
-            let Some(n_r) = self.combine(&a) else {
-                return Ok(failed);
-            };
+            let n_r = self.combine(&a)?;
             for j in 0..self.len {
                 n[j] = if j == r {
                     n_r
@@ -474,7 +593,7 @@ impl CrtResolver {
         }
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut d_hat = 0.0;
-        match obs.sigmas_m {
+        match sigmas {
             None => {
                 for j in 0..self.len {
                     let d = n[j] as f64 * l[j] + b[j];
@@ -499,7 +618,7 @@ impl CrtResolver {
         }
         let margin = self.tau_eff_m - 0.5 * (hi - lo);
         let inside = margin > 0.0;
-        Ok((
+        Some((
             Resolution {
                 range_m: d_hat,
                 n,
@@ -514,6 +633,16 @@ impl CrtResolver {
             inside,
         ))
     }
+}
+
+/// ⌊v⌋ exactly for |v| < 2⁵¹ without a libm call (baseline x86-64 has no `roundsd`):
+/// rint by the 2⁵²+2⁵¹ trick (exact there: the sum lies in [2⁵², 2⁵³), spacing 1), minus
+/// one when it rounded up.
+#[inline(always)]
+fn floor_small(v: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let r = (v + MAGIC) - MAGIC;
+    r - f64::from(u8::from(r > v))
 }
 
 impl Resolver for CrtResolver {
@@ -531,6 +660,65 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// The fixed-size route (two and three frequencies) gives bit for bit the general
+    /// route's answer, on noisy residues over the whole range, for the printed, the
+    /// exact-c and exact-ratio moduli.
+    #[test]
+    fn fixed_route_equals_the_general_route() {
+        let c = radnav_core::SPEED_OF_LIGHT_MPS;
+        let exact = [c / 123_040.0, c / 164_060.0, c / 205_000.0];
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0xC27);
+        let sets: Vec<Vec<f64>> = vec![
+            vec![2438.0, 1829.0, 1463.0],
+            vec![2438.0, 1829.0],
+            vec![1829.0, 1463.0],
+            vec![1463.0, 2438.0],
+            exact.to_vec(),
+            exact[..2].to_vec(),
+            vec![500.0, 400.0],
+            vec![700.0, 500.0, 300.0],
+        ];
+        let mut fixed_used = 0;
+        for l in &sets {
+            let r = CrtResolver::new(l, 7300.0).unwrap();
+            for _ in 0..20_000 {
+                let d: f64 = rng.random_range(0.0..7300.0);
+                let s = rng.random_range(0.0..0.05) * d;
+                let b: Vec<f64> = l
+                    .iter()
+                    .map(|&li| {
+                        let e: f64 = s * (rng.random::<f64>() - 0.5) * 3.4;
+                        (d + e).rem_euclid(li).min(li * (1.0 - f64::EPSILON))
+                    })
+                    .collect();
+                let got = r.resolve_residues(&b, None);
+                let want = r.general(&b, None);
+                match want {
+                    Some(w) => {
+                        assert_eq!(got.0.status, w.0.status, "{l:?} {b:?}");
+                        assert_eq!(got.0.n(), w.0.n(), "{l:?} {b:?}");
+                        assert_eq!(got.0.range_m.to_bits(), w.0.range_m.to_bits());
+                        assert_eq!(got.0.margin.to_bits(), w.0.margin.to_bits());
+                        assert_eq!(got.1, w.1);
+                    }
+                    None => assert_eq!(got.0.n_len, 0, "{l:?} {b:?}"),
+                }
+                // and the checked API agrees
+                let api = r.resolve(&obs(&b)).unwrap();
+                assert_eq!(api.n(), got.0.n());
+                fixed_used += usize::from(!r.table.is_empty() && l.len() <= 3);
+            }
+        }
+        assert!(fixed_used > 100_000);
+        // wrong lengths: failed, no panic
+        let r = CrtResolver::new(&[2438.0, 1829.0], 7300.0).unwrap();
+        assert_eq!(r.resolve_residues(&[1.0], None).0.status, Status::Failed);
+        assert_eq!(
+            r.resolve_residues(&[1.0, 2.0], Some(&[1.0])).0.status,
+            Status::Failed
+        );
+    }
 
     fn obs(b: &[f64]) -> Observation<'_> {
         Observation {
