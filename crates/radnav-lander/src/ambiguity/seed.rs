@@ -16,9 +16,21 @@
 //! `((x·L2) + B2) − B1` divided by `L1 + k·L2`), so the decision is bit-for-bit that of a
 //! literal implementation of the SPEC, including near and exact ties.
 //!
-//! Speed ([`SeedResolver::resolve_pair`], used by [`Resolver::resolve`]): when the scan has
-//! at most [`FAST_SCAN_MAX`] candidates and k ≥ 0, a two-pass scan decides instead of the
-//! full one. (1) With n̄1' = (x·L2 + (B2 − B1))·(1/(L1 + k·L2)) — within 1e-12 of the
+//! Speed ([`SeedResolver::resolve_pair`], used by [`Resolver::resolve`] and by the
+//! statistical trial): when the scan has at most [`FAST_SCAN_MAX`] candidates and k ≥ 0,
+//! up to three stages decide, each returning exactly the full scan's best and second.
+//!
+//! *Grid stage.* n̄1(x) = α·x + β with α = L2/(L1 + k·L2), β = (B2 − B1)/(L1 + k·L2). With
+//! α ≈ P/G (coprime, G ≤ 64, every x of the scan on its own class j = x·P mod G, drift
+//! G·|α − P/G|·max|x| ≤ 0.05; 3/16, 4/21, 5/23 for the seed's pairs at k = 4),
+//! G·|δ(x)| is the circular distance of j from t = −G·β mod G, within the drift. The four
+//! classes nearest to t are evaluated approximately; every other candidate lies at least
+//! 2 classes from t, so its |δ| ≥ (2 − 0.05)/G. When the second best of the four is below
+//! that bound, best and second are among them: if they are clearly ordered (by more than
+//! 1e-9, with no third candidate that close) they are evaluated exactly (two divisions),
+//! otherwise all that close are, in increasing x (ties to the smaller x). Else:
+//!
+//! *Two-pass scan.* (1) With n̄1' = (x·L2 + (B2 − B1))·(1/(L1 + k·L2)) — within 1e-12 of the
 //! exact n̄1 — it finds the approximate |δ'| of every admissible x and the second
 //! smallest, s'. (2) It evaluates exactly, in the SPEC's operation order and in increasing
 //! x, only the candidates with |δ'| ≤ s' + 1e-9, and selects best and second among them.
@@ -26,8 +38,9 @@
 //! left out has |δ| above the exact second, so the selection (ties to the smaller x
 //! included) is the full scan's. Admissibility depends on n1, which the approximation can
 //! get wrong only where |δ| ≈ ½; when s' > 0.45, or fewer than two candidates are
-//! admissible, the exact full scan runs instead. Tests compare both scans on random and
-//! exact-tie residues.
+//! admissible, the exact full scan runs instead. Tests compare the fast stages with the
+//! full scan on random, trial-like (D_last on a candidate: exact ties in real arithmetic)
+//! and exact-tie residues.
 //!
 //! Cases the SPEC leaves open, and what this implementation does:
 //! - a single admissible candidate: it is taken, status `fixed`, margin `+∞` (there is
@@ -327,7 +340,7 @@ impl SeedResolver {
         }
     }
 
-    /// Steps 1–3 by the two-pass fast scan (module docs): the best and second candidates,
+    /// Steps 1–3 by the fast stages (module docs): the best and second candidates,
     /// identical to [`Self::scan`]'s (`admissible` is 2 when both exist — the fast scan
     /// does not count them all). Falls back on the full scan when it cannot decide.
     #[inline]
