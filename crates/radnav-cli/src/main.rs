@@ -9,6 +9,7 @@ mod jsonl;
 mod lander;
 mod lander_sim;
 mod lander_trial;
+mod report;
 #[allow(dead_code)] // used by the analyze commands and the report (issue 8)
 mod study;
 mod transit;
@@ -41,6 +42,12 @@ enum System {
     /// other tools.
     #[command(subcommand)]
     Filter(filter::FilterCmd),
+    /// Run the seed presets of both systems and write a self-contained HTML report
+    /// (index.html with every figure inline, the figures and CSV files beside it).
+    #[command(
+        after_help = "Example:\n  radnav report --out radnav-report\n  radnav report --quick --out /tmp/r   (reduced budgets)"
+    )]
+    Report(report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +56,7 @@ fn main() -> ExitCode {
         System::Lander(cmd) => lander::run(cmd),
         System::Transit(cmd) => transit::run(cmd),
         System::Filter(cmd) => filter::run(cmd),
+        System::Report(args) => report::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -417,9 +417,9 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
 
 /// A hand-written SVG: per channel a panel with the raw samples (grey), the processed
 /// signal (colour), the threshold (dashed) and the entry/exit crossings (red lines).
-fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -> String {
+pub(crate) fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -> String {
     let (w, ph, margin) = (1000.0, 200.0, 40.0);
-    let h = 3.0 * ph + 2.0 * margin;
+    let h = 3.0 * ph + 2.0 * margin + 20.0;
     let n = raw[0].len();
     let t_end = t0 + (n.saturating_sub(1)) as f64 * dt;
     let ymax = raw
@@ -485,6 +485,31 @@ fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -> String {
             );
         }
     }
+    // Time axis under the last panel, and a title saying what is drawn.
+    let bottom = margin + 3.0 * ph;
+    let (ticks, _) = radnav_io::svg::nice_ticks(t0, t_end, 10);
+    for t in ticks {
+        let x = x_of(t);
+        let _ = writeln!(
+            s,
+            r#"<line x1="{x:.1}" y1="{bottom}" x2="{x:.1}" y2="{}" stroke="black" stroke-width="0.8"/><text x="{x:.1}" y="{}" font-size="11" font-family="sans-serif" text-anchor="middle">{}</text>"#,
+            bottom + 5.0,
+            bottom + 17.0,
+            radnav_io::svg::fmt_tick_label(t, t_end - t0)
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle">time t (s)</text>"#,
+        w / 2.0,
+        bottom + 33.0
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="24" font-size="14" font-family="sans-serif" text-anchor="middle">Envelope per channel: raw (grey), {} filter (colour), threshold (dashed), crossings (red)</text>"#,
+        w / 2.0,
+        out.filter.name()
+    );
     s.push_str("</svg>\n");
     s
 }

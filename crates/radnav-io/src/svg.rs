@@ -119,21 +119,32 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> (Vec<f64>, f64) {
     (t, step)
 }
 
+/// The label of tick `v` on an axis spanning `span` with the ticks of
+/// [`nice_ticks`]`(…, 10)` (for hand-drawn figures that reuse the plot's conventions).
+pub fn fmt_tick_label(v: f64, span: f64) -> String {
+    let (_, step) = nice_ticks(0.0, span.abs(), 10);
+    fmt_tick(v, step)
+}
+
+/// A tick label with as many decimals as the step needs (2.5 → one, 0.25 → two, 250 → none),
+/// so that no two ticks print alike and none is rounded to a neighbour's value.
 fn fmt_tick(v: f64, step: f64) -> String {
-    let dec = if step >= 1.0 {
-        0
-    } else {
-        (-step.log10()).ceil().max(0.0) as usize + 1
-    };
-    let s = format!("{v:.dec$}");
-    if dec > 0 {
-        let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
-        if s == "-0" {
-            "0".into()
-        } else {
-            s
+    let mut dec = 0usize;
+    while dec < 12 {
+        let scaled = step.abs() * 10f64.powi(dec as i32);
+        if (scaled - scaled.round()).abs() <= 1e-6 * scaled.max(1.0) {
+            break;
         }
-    } else if s == "-0" {
+        dec += 1;
+    }
+    let mut s = format!("{v:.dec$}");
+    if dec > 0 {
+        s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    }
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
         "0".into()
     } else {
         s
@@ -447,6 +458,13 @@ mod tests {
         let (t, s) = nice_ticks(-0.013, 0.021, 7);
         assert_eq!(s, 0.005);
         assert_eq!(fmt_tick(t[0], s), "-0.01");
+        // A step of 2.5 needs one decimal: 2.5 and 7.5 must not print as 2 and 8.
+        let (t, s) = nice_ticks(0.0, 13.0, 6);
+        assert_eq!(s, 2.5);
+        let labels: Vec<String> = t.iter().map(|&v| fmt_tick(v, s)).collect();
+        assert_eq!(labels, ["0", "2.5", "5", "7.5", "10", "12.5"]);
+        assert_eq!(fmt_tick(-0.0001, 0.25), "0");
+        assert_eq!(fmt_tick(1250.0, 250.0), "1250");
     }
 
     #[test]
