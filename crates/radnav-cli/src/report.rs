@@ -117,14 +117,46 @@ fn build(args: &ReportArgs) -> anyhow::Result<Report> {
         timings.push((name.to_string(), t.elapsed().as_secs_f64()));
         anyhow::Ok(s)
     };
-    let lander_items = vec![Item {
+    let lopts = crate::lander_analyze::AnalyzeOptions {
+        seed: args.seed,
+        trials: if args.quick { 2_000 } else { 20_000 },
+        ..crate::lander_analyze::AnalyzeOptions::default()
+    };
+    let lander_study = |name: &str, seed_ref: &str| -> (String, String, String) {
+        (
+            name.to_string(),
+            seed_ref.to_string(),
+            format!(
+                "radnav lander analyze {name} --seed {} --trials {} --out DIR",
+                lopts.seed, lopts.trials
+            ),
+        )
+    };
+    let mut lander_items = Vec::new();
+    for (name, seed_ref, command) in [
+        lander_study("descent", "Fig. 4–7"),
+        lander_study("unambiguous-range", "§2, n_max (SPEC A.7.1)"),
+        lander_study(
+            "success",
+            "§2, probability of correct resolution (SPEC A.4)",
+        ),
+    ] {
+        lander_items.push(Item {
+            seed_ref,
+            study: timed(&format!("lander/{name}"), &mut || {
+                crate::lander_analyze::study(&name, &lopts)
+            })?,
+            command,
+        });
+    }
+    lander_items.push(Item {
         seed_ref: "§5, statistical trial (SPEC A.7.3)".into(),
         study: timed("lander/trial", &mut || trial_study(args))?,
         command: format!(
             "radnav lander montecarlo --preset paper-2mps --descents {} --seed {} --method seed --json",
             args.descents, args.seed
         ),
-    }];
+    });
     let transit_items = vec![Item {
         seed_ref: "Fig. 6".into(),
         study: timed("transit/signals", &mut || signals_study(args.seed))?,
@@ -217,8 +249,9 @@ fn trial_study(args: &ReportArgs) -> anyhow::Result<Study> {
         );
     }
     let ci = &v["failure_rate_ci95"];
+    let f12 = &v["by_pair"]["f1f2"];
     let measured = format!(
-        "{} descents (4 beams, seed {}): {} resolution errors in {} measurements, failure rate {:.3e} (95 % CI [{:.2e}, {:.2e}]); the SPEC A.4 formula predicts {:.1}; premature f4 switches: {}; {:.1} s on {} threads.",
+        "{} descents (4 beams, seed {}): {} resolution errors in {} measurements, failure rate {:.3e} (95 % CI [{:.2e}, {:.2e}]). On (f1,f2), where the Δ test decides, {} errors against {:.1} predicted by the SPEC A.4 pair formula; summed over all pairs the formula gives {:.1}, an upper bound for the seed's scan, which falls back on D_last on (f2,f3) and (f3,f1). Premature f4 switches: {}; {:.1} s on {} threads.",
         descents,
         args.seed,
         v["resolution_errors"],
@@ -226,6 +259,8 @@ fn trial_study(args: &ReportArgs) -> anyhow::Result<Study> {
         num("failure_rate"),
         ci[0].as_f64().unwrap_or(f64::NAN),
         ci[1].as_f64().unwrap_or(f64::NAN),
+        f12["errors"],
+        f12["predicted_errors"].as_f64().unwrap_or(f64::NAN),
         num("predicted_errors"),
         v["premature_f4_switches"],
         num("wall_s"),

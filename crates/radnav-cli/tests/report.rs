@@ -128,7 +128,17 @@ fn report_opens_in_a_headless_browser_with_every_figure_loaded() {
 
 /// Figure ids (prefixes) that must be on the page: seed 000 Fig. 4–7 (descents), seed
 /// 001 Fig. 1–3 and 6.
-const REQUIRED_FIGURES: &[&str] = &["fig-transit-signals-"];
+const REQUIRED_FIGURES: &[&str] = &[
+    // seed 000 Fig. 4 (range vs altitude, 2 m/s), 5 (errors at 4000–4500 m),
+    // 6 (low altitude), 7 (50 m/s): the descent study's figures in that order.
+    "fig-lander-descent-0",
+    "fig-lander-descent-1",
+    "fig-lander-descent-2",
+    "fig-lander-descent-3",
+    "fig-lander-unambiguous-range-0",
+    "fig-lander-success-0",
+    "fig-transit-signals-",
+];
 
 #[test]
 fn report_rejects_zero_descents() {
