@@ -157,14 +157,42 @@ fn build(args: &ReportArgs) -> anyhow::Result<Report> {
             args.descents, args.seed
         ),
     });
-    let transit_items = vec![Item {
+    let topts = crate::transit_analyze::AnalyzeOptions {
+        seed: args.seed,
+        passes: if args.quick { 8 } else { 50 },
+        trials: if args.quick { 300 } else { 2000 },
+        ..crate::transit_analyze::AnalyzeOptions::default()
+    };
+    let mut transit_items = Vec::new();
+    for (name, seed_ref) in [
+        ("sensitivity", "Fig. 1"),
+        ("beamwidth", "Fig. 2"),
+        ("threshold", "Fig. 3"),
+        ("filters", "table of duration errors (§4)"),
+        (
+            "interpolation",
+            "eq. 22–23, interpolation of crossing times",
+        ),
+    ] {
+        transit_items.push(Item {
+            seed_ref: seed_ref.into(),
+            study: timed(&format!("transit/{name}"), &mut || {
+                crate::transit_analyze::study(name, &topts)
+            })?,
+            command: format!(
+                "radnav transit analyze {name} --seed {} --passes {} --trials {} --out DIR",
+                topts.seed, topts.passes, topts.trials
+            ),
+        });
+    }
+    transit_items.push(Item {
         seed_ref: "Fig. 6".into(),
         study: timed("transit/signals", &mut || signals_study(args.seed))?,
         command: format!(
             "radnav transit simulate --preset paper --seed {s} --out pass && radnav transit process pass/echoes.csv --a-m A --b-m B --threshold 0.5 --filter dual --plot",
             s = args.seed
         ),
-    }];
+    });
     Ok(Report {
         sections: vec![
             Section {

@@ -137,7 +137,13 @@ const REQUIRED_FIGURES: &[&str] = &[
     "fig-lander-descent-3",
     "fig-lander-unambiguous-range-0",
     "fig-lander-success-0",
-    "fig-transit-signals-",
+    // seed 001 Fig. 1, 2, 3 and 6.
+    "fig-transit-sensitivity-0",
+    "fig-transit-beamwidth-0",
+    "fig-transit-threshold-0",
+    "fig-transit-filters-0",
+    "fig-transit-interpolation-0",
+    "fig-transit-signals-0",
 ];
 
 #[test]
