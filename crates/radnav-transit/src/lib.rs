@@ -12,6 +12,8 @@
 //! - [`topocentric`]: site and radio axis → ENU position/velocity, az/el, ECEF (SPEC B.3);
 //! - [`errors`]: Jacobian error propagation and the straight-line error E_t (SPEC B.4);
 //! - [`echo`], [`pass`], [`scenario`]: echo simulation of a pass (SPEC B.5);
+//! - [`orbit`]: a pass from a real orbit (TLE/OMM through SGP4, TEME → ECEF → ENU →
+//!   antenna frame) for the echo model, so the straight-line error is measured (SPEC B.4–B.5);
 //! - [`chain`]: from echoes to the track (threshold, filters, crossings; SPEC B.6–B.7);
 //! - [`montecarlo`]: many passes, errors per filter choice;
 //!
@@ -56,6 +58,7 @@ pub mod topocentric;
 pub mod chain;
 pub mod echo;
 pub mod montecarlo;
+pub mod orbit;
 pub mod pass;
 pub mod scenario;
 pub mod signal_error;
