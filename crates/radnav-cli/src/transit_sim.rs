@@ -17,10 +17,11 @@ use std::process::ExitCode;
 /// Where the scenario comes from.
 #[derive(Args, Debug)]
 pub struct ScenarioArgs {
-    /// A built-in preset (`paper`).
+    /// A built-in preset (`paper`; `iss`, `debris`: passes from real orbits).
     #[arg(long, conflicts_with = "scenario")]
     preset: Option<String>,
-    /// A scenario file (TOML; see scenarios/transit-paper.toml).
+    /// A scenario file (TOML; see scenarios/transit-paper.toml, and
+    /// scenarios/transit-iss.toml for a pass from a TLE over a site).
     #[arg(long)]
     scenario: Option<PathBuf>,
 }
@@ -28,11 +29,8 @@ pub struct ScenarioArgs {
 impl ScenarioArgs {
     fn load(&self) -> anyhow::Result<Scenario> {
         match (&self.preset, &self.scenario) {
-            (_, Some(path)) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading scenario {}", path.display()))?;
-                Ok(Scenario::from_toml(&text, &path.display().to_string())?)
-            }
+            // An [orbit]'s element file is relative to the scenario file.
+            (_, Some(path)) => Ok(Scenario::from_file(path)?),
             (Some(name), None) => Ok(Scenario::preset(name)?),
             (None, None) => Ok(Scenario::preset("paper")?),
         }

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crate::chain::{process, ChainConfig, FilterKind};
-use crate::pass::StraightPass;
+use crate::pass::ScenarioPass;
 use crate::scenario::Scenario;
 use crate::signal_error::SignalError;
 
@@ -93,7 +93,7 @@ pub fn run(
     mut progress: impl FnMut(usize),
 ) -> Result<Summary, SignalError> {
     let start = Instant::now();
-    let sp = StraightPass::from_scenario(scenario)?;
+    let sp = ScenarioPass::from_scenario(scenario)?;
     let offsets = scenario.offsets()?;
     let cfg = ChainConfig::from_scenario(scenario);
     let mut acc: Vec<Acc> = filters.iter().map(|_| Acc::default()).collect();

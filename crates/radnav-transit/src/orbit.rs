@@ -652,6 +652,32 @@ impl OrbitTrack {
                 (t, Some(p))
             }
         };
+        Self::at(observer, pointing_min, pass, offset_m)
+    }
+
+    /// Point the radio axis at the object's position `pointing_min` after the epoch
+    /// (offset by `offset_m` as in [`OrbitTrack::new`]); `pass` is kept for reports.
+    pub fn at_time(
+        set: ElementSet,
+        site: Site,
+        pointing_min: f64,
+        pass: Option<PassWindow>,
+        offset_m: [f64; 2],
+    ) -> Result<Self, OrbitError> {
+        let observer = Observer {
+            set,
+            frame: SiteFrame::new(site)?,
+        };
+        Self::at(observer, pointing_min, pass, offset_m)
+    }
+
+    fn at(
+        observer: Observer,
+        pointing_min: f64,
+        pass: Option<PassWindow>,
+        offset_m: [f64; 2],
+    ) -> Result<Self, OrbitError> {
+        let site = observer.frame.site;
         let s = observer.enu(pointing_min)?;
         let r = s.position_m;
         let (_, el, range) = look_angles(r);

@@ -7,18 +7,53 @@
 //!
 //! The preset `paper` is `scenarios/transit-paper.toml`, embedded at build time; its
 //! comments document every choice.
+//!
+//! A scenario has either a `[pass]` section (SPEC B.1's straight picture-plane track) or
+//! an `[orbit]` section (a TLE/OMM element set over a site, [`crate::orbit`]). For an orbit
+//! the element file is read (relative to the scenario file, see [`Scenario::from_file`]),
+//! the pass found and the radio axis pointed when the scenario is loaded; the scenario's
+//! `pass` then holds the tangent straight track at the pointing time (the straight-line
+//! approximation of the pass: what the processing assumes), and `orbit` what the
+//! simulation uses. The presets `iss` and `debris` are `scenarios/transit-iss.toml` and
+//! `scenarios/transit-debris.toml` with their element files embedded.
 
 use serde::Deserialize;
+use std::path::Path;
 
 use crate::echo::{BeamPattern, EchoModel, Illumination};
 use crate::geometry::{BeamOffsets, PlaneVector};
+use crate::orbit::{
+    parse_element_sets, select, ElementSet, OrbitTrack, PassSearch, PassWindow, Pointing,
+};
+use crate::pass::tangent_track;
 use crate::signal_error::{finite, invalid, positive, SignalError};
+use crate::topocentric::Site;
 
 /// The text of the preset `paper`.
 pub const PAPER_TOML: &str = include_str!("../../../scenarios/transit-paper.toml");
+/// The text of the preset `iss` (an ISS pass over a site; SPEC B.5 orbit pass).
+pub const ISS_TOML: &str = include_str!("../../../scenarios/transit-iss.toml");
+/// The text of the preset `debris` (a debris object rising through 30°).
+pub const DEBRIS_TOML: &str = include_str!("../../../scenarios/transit-debris.toml");
+
+/// Element files embedded for the presets, by their path relative to `scenarios/`.
+pub const EMBEDDED_ELEMENTS: [(&str, &str); 3] = [
+    (
+        "elements/iss-2008.tle",
+        include_str!("../../../scenarios/elements/iss-2008.tle"),
+    ),
+    (
+        "elements/iss-2008.omm.json",
+        include_str!("../../../scenarios/elements/iss-2008.omm.json"),
+    ),
+    (
+        "elements/vallado-leo.tle",
+        include_str!("../../../scenarios/elements/vallado-leo.tle"),
+    ),
+];
 
 /// Names of the built-in presets.
-pub const PRESETS: [&str; 1] = ["paper"];
+pub const PRESETS: [&str; 3] = ["paper", "iss", "debris"];
 
 /// Beam pattern family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
@@ -52,6 +87,15 @@ pub struct BeamsSection {
     pub transmit_pattern: PatternKind,
 }
 
+/// Reads an element file named as in the scenario: (text, name for errors), or a message.
+pub type ElementReader<'a> = dyn Fn(&str) -> Result<(String, String), String> + 'a;
+
+fn read_file(p: &Path) -> Result<(String, String), String> {
+    std::fs::read_to_string(p)
+        .map(|t| (t, p.display().to_string()))
+        .map_err(|e| format!("cannot read {}: {e}", p.display()))
+}
+
 /// `[pass]`: a straight picture-plane track.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -79,6 +123,194 @@ pub struct PassSection {
     /// 1-σ noise of the measured radial velocity, m/s.
     #[serde(default)]
     pub sigma_radial_velocity_mps: f64,
+}
+
+/// Which point of an orbit pass the radio axis is pointed at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PointingKind {
+    /// The closest approach of the first pass culminating above `min_peak_elevation_deg`.
+    #[default]
+    Closest,
+    /// The object's position at `pointing_time_min`.
+    Time,
+    /// The instant that pass rises through `pointing_elevation_deg`.
+    Elevation,
+}
+
+/// `[orbit]`: a pass from a real orbit over a site (instead of `[pass]`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitSection {
+    /// TLE (2- or 3-line) or OMM JSON file, relative to the scenario file.
+    pub elements_file: String,
+    /// Object name or NORAD number (required when the file holds several sets).
+    #[serde(default)]
+    pub object: Option<String>,
+    /// Site WGS84 latitude, degrees.
+    pub latitude_deg: f64,
+    /// Site longitude, degrees east.
+    pub longitude_deg: f64,
+    /// Site height above the ellipsoid, m.
+    #[serde(default)]
+    pub height_m: f64,
+    /// Where the radio axis points.
+    #[serde(default)]
+    pub pointing: PointingKind,
+    /// With `pointing = "time"`: minutes after the element set's epoch.
+    #[serde(default)]
+    pub pointing_time_min: Option<f64>,
+    /// With `pointing = "elevation"`: the rising elevation, degrees.
+    #[serde(default)]
+    pub pointing_elevation_deg: Option<f64>,
+    /// Pass search start, minutes after the epoch.
+    #[serde(default)]
+    pub search_start_min: f64,
+    /// Pass search length, minutes.
+    #[serde(default = "one_day_min")]
+    pub search_span_min: f64,
+    /// Least culmination elevation of an accepted pass, degrees.
+    #[serde(default = "ten")]
+    pub min_peak_elevation_deg: f64,
+    /// Picture-plane point (X0, Y0) of the object at the pointing time, m.
+    #[serde(default)]
+    pub offset_x_m: f64,
+    /// See `offset_x_m`.
+    #[serde(default)]
+    pub offset_y_m: f64,
+    /// Start of the recording, s from the pointing time.
+    pub t_start_s: f64,
+    /// End of the recording, s from the pointing time.
+    pub t_end_s: f64,
+    /// 1-σ noise of the measured slant range, m.
+    #[serde(default)]
+    pub sigma_range_m: f64,
+    /// 1-σ noise of the measured radial velocity, m/s.
+    #[serde(default)]
+    pub sigma_radial_velocity_mps: f64,
+}
+
+fn one_day_min() -> f64 {
+    1440.0
+}
+fn ten() -> f64 {
+    10.0
+}
+
+/// A resolved `[orbit]`: the section, its element set and the pointing found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrbitScenario {
+    /// The section as written.
+    pub section: OrbitSection,
+    /// The element set selected.
+    pub elements: ElementSet,
+    /// Pointing instant, minutes after the epoch.
+    pub pointing_min: f64,
+    /// The pass found (None when pointing at a given time).
+    pub pass: Option<PassWindow>,
+}
+
+impl OrbitScenario {
+    /// The site.
+    pub fn site(&self) -> Site {
+        Site {
+            latitude_deg: self.section.latitude_deg,
+            longitude_deg: self.section.longitude_deg,
+            height_m: self.section.height_m,
+        }
+    }
+
+    /// The radar looking at the pass (axis pointed as resolved).
+    pub fn track(&self) -> Result<OrbitTrack, SignalError> {
+        OrbitTrack::at_time(
+            self.elements.clone(),
+            self.site(),
+            self.pointing_min,
+            self.pass,
+            [self.section.offset_x_m, self.section.offset_y_m],
+        )
+        .map_err(|e| invalid("orbit", e.to_string()))
+    }
+
+    fn resolve(
+        section: OrbitSection,
+        source_name: &str,
+        read: &ElementReader<'_>,
+    ) -> Result<(Self, OrbitTrack), SignalError> {
+        let o = &section;
+        for (k, v) in [
+            ("orbit.latitude_deg", o.latitude_deg),
+            ("orbit.longitude_deg", o.longitude_deg),
+            ("orbit.height_m", o.height_m),
+            ("orbit.search_start_min", o.search_start_min),
+            ("orbit.min_peak_elevation_deg", o.min_peak_elevation_deg),
+            ("orbit.offset_x_m", o.offset_x_m),
+            ("orbit.offset_y_m", o.offset_y_m),
+            ("orbit.t_start_s", o.t_start_s),
+            ("orbit.t_end_s", o.t_end_s),
+        ] {
+            finite(k, v)?;
+        }
+        positive("orbit.search_span_min", o.search_span_min)?;
+        if !(-90.0..=90.0).contains(&o.latitude_deg) {
+            return Err(invalid(
+                "orbit.latitude_deg",
+                format!("must lie in [-90, 90], got {}", o.latitude_deg),
+            ));
+        }
+        let pointing = match (o.pointing, o.pointing_time_min, o.pointing_elevation_deg) {
+            (PointingKind::Closest, None, None) => Pointing::Closest,
+            (PointingKind::Time, Some(m), None) => Pointing::Time {
+                minutes: finite("orbit.pointing_time_min", m)?,
+            },
+            (PointingKind::Elevation, None, Some(e)) => Pointing::Elevation {
+                elevation_deg: finite("orbit.pointing_elevation_deg", e)?,
+            },
+            (kind, _, _) => {
+                return Err(invalid(
+                    "orbit.pointing",
+                    format!(
+                        "{kind:?} pointing: give pointing_time_min only with pointing = \"time\" (and then it is required), pointing_elevation_deg only with pointing = \"elevation\" (likewise)"
+                    ),
+                ))
+            }
+        };
+        let (text, file_name) = read(&o.elements_file).map_err(|e| SignalError::Scenario {
+            source_name: source_name.to_string(),
+            message: format!("orbit.elements_file {:?}: {e}", o.elements_file),
+        })?;
+        let scen_err = |e: crate::orbit::OrbitError| SignalError::Scenario {
+            source_name: source_name.to_string(),
+            message: format!("orbit: {e}"),
+        };
+        let sets = parse_element_sets(&text, &file_name).map_err(scen_err)?;
+        let set = select(sets, o.object.as_deref(), &file_name).map_err(scen_err)?;
+        let site = Site {
+            latitude_deg: o.latitude_deg,
+            longitude_deg: o.longitude_deg,
+            height_m: o.height_m,
+        };
+        let search = PassSearch {
+            start_min: o.search_start_min,
+            span_min: o.search_span_min,
+            min_peak_elevation_deg: o.min_peak_elevation_deg,
+        };
+        let track = OrbitTrack::new(
+            set.clone(),
+            site,
+            pointing,
+            &search,
+            [o.offset_x_m, o.offset_y_m],
+        )
+        .map_err(scen_err)?;
+        let r = Self {
+            pointing_min: track.pointing_min,
+            pass: track.pass,
+            section,
+            elements: set,
+        };
+        Ok((r, track))
+    }
 }
 
 /// `[signal]`.
@@ -119,37 +351,125 @@ pub struct ProcessingSection {
 }
 
 /// A whole scenario.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     /// A name for reports.
-    #[serde(default)]
     pub name: String,
     /// The radar's beams.
     pub beams: BeamsSection,
-    /// The pass.
+    /// The pass: as written, or for an orbit scenario its tangent straight track at the
+    /// pointing time (derived).
     pub pass: PassSection,
+    /// The orbit, when the scenario has an `[orbit]` section.
+    pub orbit: Option<OrbitScenario>,
     /// The signal.
     pub signal: SignalSection,
     /// The processing.
     pub processing: ProcessingSection,
 }
 
+/// The file layout: `[pass]` or `[orbit]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    #[serde(default)]
+    name: String,
+    beams: BeamsSection,
+    #[serde(default)]
+    pass: Option<PassSection>,
+    #[serde(default)]
+    orbit: Option<OrbitSection>,
+    signal: SignalSection,
+    processing: ProcessingSection,
+}
+
 impl Scenario {
-    /// Parse and check a scenario; `source_name` names it in errors.
+    /// Parse and check a scenario; `source_name` names it in errors. An `[orbit]`'s
+    /// element file is read relative to the current directory (see [`Self::from_file`]).
     pub fn from_toml(text: &str, source_name: &str) -> Result<Self, SignalError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| SignalError::Scenario {
+        Self::from_toml_with(text, source_name, &|p| read_file(Path::new(p)))
+    }
+
+    /// Read and check a scenario file; an `[orbit]`'s element file is relative to it.
+    pub fn from_file(path: &Path) -> Result<Self, SignalError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SignalError::Scenario {
+            source_name: name.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_toml_with(&text, &name, &|p| read_file(&dir.join(p)))
+    }
+
+    /// Parse and check a scenario, reading element files with `read` (path as written →
+    /// (text, name for errors), or a message).
+    pub fn from_toml_with(
+        text: &str,
+        source_name: &str,
+        read: &ElementReader<'_>,
+    ) -> Result<Self, SignalError> {
+        let f: ScenarioFile = toml::from_str(text).map_err(|e| SignalError::Scenario {
             source_name: source_name.to_string(),
             message: e.to_string(),
         })?;
+        let (pass, orbit) = match (f.pass, f.orbit) {
+            (Some(p), None) => (p, None),
+            (None, Some(o)) => {
+                let (o, track) = OrbitScenario::resolve(o, source_name, read)?;
+                let (point, vel, d, vd) = tangent_track(&track)?;
+                let sec = &o.section;
+                let p = PassSection {
+                    slant_range_m: d,
+                    radial_velocity_mps: vd,
+                    l_mps: vel[0],
+                    m_mps: vel[1],
+                    x0_m: point[0],
+                    y0_m: point[1],
+                    t_start_s: sec.t_start_s,
+                    t_end_s: sec.t_end_s,
+                    sigma_range_m: sec.sigma_range_m,
+                    sigma_radial_velocity_mps: sec.sigma_radial_velocity_mps,
+                };
+                (p, Some(o))
+            }
+            (Some(_), Some(_)) => {
+                return Err(SignalError::Scenario {
+                    source_name: source_name.to_string(),
+                    message: "give either [pass] (a straight track) or [orbit], not both".into(),
+                })
+            }
+            (None, None) => {
+                return Err(SignalError::Scenario {
+                    source_name: source_name.to_string(),
+                    message: "missing [pass] (a straight track) or [orbit] (a real orbit)".into(),
+                })
+            }
+        };
+        let s = Scenario {
+            name: f.name,
+            beams: f.beams,
+            pass,
+            orbit,
+            signal: f.signal,
+            processing: f.processing,
+        };
         s.validate()?;
         Ok(s)
     }
 
     /// A built-in preset by name.
     pub fn preset(name: &str) -> Result<Self, SignalError> {
+        let embedded = |p: &str| {
+            EMBEDDED_ELEMENTS
+                .iter()
+                .find(|(k, _)| *k == p)
+                .map(|(k, v)| (v.to_string(), format!("scenarios/{k}")))
+                .ok_or_else(|| format!("no embedded element file {p:?}"))
+        };
         match name {
             "paper" => Self::from_toml(PAPER_TOML, "preset paper"),
+            "iss" => Self::from_toml_with(ISS_TOML, "preset iss", &embedded),
+            "debris" => Self::from_toml_with(DEBRIS_TOML, "preset debris", &embedded),
             _ => Err(invalid(
                 "preset",
                 format!("unknown preset {name:?}; known: {}", PRESETS.join(", ")),
