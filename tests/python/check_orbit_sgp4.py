@@ -190,7 +190,7 @@ def check_truth(truth_path, elements):
     for k in range(3):
         cmp(f"enu_position_m[{k}]", o["enu_position_m"][k], s["enu_position_m"][k], 1.0)
         cmp(f"enu_velocity_mps[{k}]", o["enu_velocity_mps"][k], s["enu_velocity_mps"][k], 1e-3)
-    cmp("axis_elevation_deg (offset 0)", o["object_elevation_deg"], s["elevation_deg"], 1e-4)
+    cmp("object_elevation_deg", o["object_elevation_deg"], s["elevation_deg"], 1e-4)
     cmp("object_azimuth_deg", o["object_azimuth_deg"], s["azimuth_deg"], 1e-4)
     cmp("range_m", o["range_m"], s["range_m"], 1.0)
     # The picture-plane speed at the pointing time: |v| perpendicular to the line of sight.

@@ -874,3 +874,87 @@ mod tests {
         assert_eq!(a.truth.times_s, c.truth.times_s);
     }
 }
+
+#[cfg(test)]
+mod orbit_tests {
+    use super::*;
+
+    fn iss(theta_deg: f64) -> Scenario {
+        let mut s = Scenario::preset("iss").unwrap();
+        let k = theta_deg / s.beams.theta_3db_deg;
+        s.beams.theta_3db_deg = theta_deg;
+        s.beams.a_m *= k;
+        s.beams.b_m *= k;
+        s.pass.t_start_s *= k;
+        s.pass.t_end_s *= k;
+        s
+    }
+
+    #[test]
+    fn orbit_pass_truth_is_the_tangent_at_the_pointing_time() {
+        let s = Scenario::preset("iss").unwrap();
+        let p = OrbitPass::from_scenario(&s).unwrap();
+        // The scenario's derived straight track is the pass's tangent.
+        assert_eq!(p.tangent.velocity_mps, [s.pass.l_mps, s.pass.m_mps]);
+        assert_eq!(p.tangent.slant_range_m, s.pass.slant_range_m);
+        // At t = 0 orbit and tangent coincide; 1 s later they differ by the curvature
+        // (~½·a·t², a few m) but not by more than ~10 m.
+        let (a, b) = (p.position_m(0.0), p.tangent.position_m(0.0));
+        assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-6));
+        let (a, b) = (p.position_m(1.0), p.tangent.position_m(1.0));
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        assert!(d > 0.5 && d < 10.0, "{d}");
+        // The requested offset (0, 300 m) is where the object is at t = 0.
+        assert!(p.tangent.point_m[0].abs() < 1e-6 && (p.tangent.point_m[1] - 300.0).abs() < 1e-6);
+        let sim = simulate_scenario(&s, 1, 0).unwrap();
+        let o = sim.truth.orbit.as_ref().unwrap();
+        assert!(o.object_elevation_deg > 50.0 && o.pass.is_some());
+        assert_eq!(
+            sim.truth.times_s,
+            p.noise_free_times(s.processing.threshold * p.peak())
+                .unwrap()
+        );
+        // Deterministic per seed, and the same pass through ScenarioPass.
+        assert_eq!(
+            sim,
+            ScenarioPass::from_scenario(&s)
+                .unwrap()
+                .simulate(1, 0, 0.5, 15.0, 0.5)
+                .unwrap()
+        );
+    }
+
+    #[test]
+    fn straight_line_error_is_real_and_of_the_order_of_e_t() {
+        let mut rows = Vec::new();
+        for q in [1.0, 2.0] {
+            let s = iss(q);
+            let p = OrbitPass::from_scenario(&s).unwrap();
+            let th = s.processing.threshold;
+            let times = p.noise_free_times(th * p.peak()).unwrap();
+            let e = p.straight_line_error(th, times).unwrap();
+            eprintln!("Q = {q} deg: {e:?}");
+            rows.push(e);
+        }
+        for e in &rows {
+            let et = e.e_t_spec_b4.abs();
+            // Measured, not assumed: the curved pass's crossing times differ from the
+            // tangent track's by ~1e-4 of a duration, within a factor 10 of B.4's E_t.
+            assert!(
+                e.max_time_err_rel > et / 10.0 && e.max_time_err_rel < 10.0 * et,
+                "{e:?}"
+            );
+            assert!(
+                e.sagitta_rel > et / 10.0 && e.sagitta_rel < 10.0 * et,
+                "{e:?}"
+            );
+            // V_f from the noise-free curved times is off by more than the circle model's
+            // own floor on the straight times.
+            assert!(e.v_f_rel_err.abs() > e.straight_v_f_rel_err.abs(), "{e:?}");
+            assert!(e.v_f_rel_err.abs() < 2e-3, "{e:?}");
+        }
+        // A wider beam: a longer crossing bends more.
+        assert!(rows[1].sagitta_rel > 1.5 * rows[0].sagitta_rel);
+        assert!(rows[1].e_t_spec_b4 < 3.9 * rows[0].e_t_spec_b4);
+    }
+}

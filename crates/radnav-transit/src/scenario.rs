@@ -612,4 +612,83 @@ mod tests {
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("signal.snr"), "{e}");
     }
+
+    #[test]
+    fn orbit_presets_resolve_and_derive_the_tangent_track() {
+        for name in ["iss", "debris"] {
+            let s = Scenario::preset(name).unwrap();
+            let o = s.orbit.as_ref().unwrap();
+            assert!(o.pass.is_some(), "{name}");
+            assert!(s.pass.l_mps.hypot(s.pass.m_mps) > 4000.0, "{name}");
+            assert!(
+                s.pass.slant_range_m > 3.0e5 && s.pass.slant_range_m < 1.0e6,
+                "{name}"
+            );
+        }
+        // From the file: the element file is relative to the scenario file.
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/transit-iss.toml");
+        let f = Scenario::from_file(&path).unwrap();
+        assert_eq!(f, Scenario::preset("iss").unwrap().with_source_of(&f));
+    }
+
+    impl Scenario {
+        /// The preset with the element source names of `other` (paths differ).
+        fn with_source_of(mut self, other: &Scenario) -> Scenario {
+            if let (Some(a), Some(b)) = (self.orbit.as_mut(), other.orbit.as_ref()) {
+                a.elements.source = b.elements.source.clone();
+            }
+            self
+        }
+    }
+
+    #[test]
+    fn orbit_scenario_errors_name_file_line_and_key() {
+        let tle = EMBEDDED_ELEMENTS[0].1;
+        let corrupt = tle.replace("15.72125391563537", "15.72125391563538");
+        let read = |_: &str| Ok((corrupt.clone(), "iss-bad.tle".to_string()));
+        let e = Scenario::from_toml_with(ISS_TOML, "x.toml", &read)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.toml") && e.contains("iss-bad.tle: line 3") && e.contains("checksum"),
+            "{e}"
+        );
+        let missing = |p: &str| Err(format!("cannot read {p}"));
+        let e = Scenario::from_toml_with(ISS_TOML, "x.toml", &missing)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("orbit.elements_file") && e.contains("iss-2008.tle"),
+            "{e}"
+        );
+        let ok = |_: &str| Ok((tle.to_string(), "iss.tle".to_string()));
+        let bad = ISS_TOML.replace("pointing = \"closest\"", "pointing = \"time\"");
+        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("orbit.pointing"), "{e}");
+        let bad = ISS_TOML.replace("latitude_deg = 50.0", "latitude_deg = 95.0");
+        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("orbit.latitude_deg"), "{e}");
+        let bad = ISS_TOML.replace(
+            "min_peak_elevation_deg = 20.0",
+            "min_peak_elevation_deg = 89.5",
+        );
+        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no pass"), "{e}");
+        let both = format!(
+            "{PAPER_TOML}\n{}",
+            &ISS_TOML[ISS_TOML.find("[orbit]").unwrap()..ISS_TOML.find("[signal]").unwrap()]
+        );
+        let e = Scenario::from_toml_with(&both, "x.toml", &ok)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not both"), "{e}");
+        let neither = PAPER_TOML.replace("[pass]", "[passs]");
+        assert!(Scenario::from_toml(&neither, "x.toml").is_err());
+    }
 }
