@@ -41,7 +41,8 @@ proptest! {
             prop_assert_eq!(res.status, Status::Fixed);
             prop_assert!((res.range_m - d).abs() < 1e-9, "crt {:?} D={}: {:?}", l, d, res);
             let ml = MlResolver::new(&l, 7300.0).unwrap();
-            let s = vec![5.0; l.len()];
+            // 1 m: with 5 m the lcm alias 14 m past D̃ competes with D = 0 at α = 1e-6.
+            let s = vec![1.0; l.len()];
             let res = ml.resolve(&obs(&bb, Some(&s), None)).unwrap();
             prop_assert_eq!(res.status, Status::Fixed, "ml {:?} D={}: {:?}", l, d, res);
             prop_assert!((res.range_m - d).abs() < 1e-6, "ml {:?} D={}: {:?}", l, d, res);
@@ -62,7 +63,12 @@ proptest! {
         let crt = CrtResolver::new(&L, 7300.0).unwrap().resolve(&obs(&b, None, None)).unwrap();
         let ml = MlResolver::new(&L, 7300.0).unwrap();
         let ml_s = ml.resolve(&obs(&b, Some(&[10.0; 3]), None)).unwrap();
-        let ml_rel = ml.resolve(&obs(&b, None, None)).unwrap();
+        let ml_rel = ml
+            .clone()
+            .with_relative_sigma(0.005, 50.0)
+            .unwrap()
+            .resolve(&obs(&b, None, None))
+            .unwrap();
         let seed = SeedResolver::new(L[0], L[1], 4, 7300.0, 0.05)
             .unwrap()
             .resolve(&obs(&b[..2], None, None))
@@ -70,10 +76,12 @@ proptest! {
         prop_assert_eq!(crt.n(), truth.as_slice());
         prop_assert_eq!(ml_s.n(), truth.as_slice());
         prop_assert_eq!(seed.n(), &truth[..2]);
-        // Without sigmas ml assumes relative noise σ = 1 %·max(D, 50 m); "small" noise for
-        // it means small against that (10 m at 30 m range is 33 %, outside its model).
+        // Without sigmas ml assumes relative noise σ = σ_rel·max(D, 50 m), here told
+        // σ_rel = 0.5 %; "small" noise for it means small against that (10 m at 30 m range
+        // is 33 %, outside its model). Below ≈ 400 m the lcm alias just past D̃ (measured
+        // with σ_rel·D̃) is a real competitor for this model at the default failure rate.
         let emax = e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        if emax <= 0.005 * d.max(50.0) {
+        if emax <= 0.005 * d && d >= 400.0 {
             prop_assert_eq!(ml_rel.n(), truth.as_slice());
             prop_assert_eq!(ml_rel.status, Status::Fixed);
         }

@@ -1,6 +1,7 @@
 //! Joint maximum likelihood over all frequencies, aided by a prior (SPEC A.4 (c)).
 //!
-//! With y_i(n_i) = n_i·L_i + B_i the cost of an integer vector n is
+//! With y_i(n) = n_i·L_i + B_i (n_i ≥ 0, SPEC A.4: D + ε_i = n_i·L_i + B_i) the cost of an
+//! integer vector n is
 //!
 //! ```text
 //! c(n) = min over D ∈ [0, D̃] of  Σ_i (y_i − D)²/σ_i²  +  (D − D_pred)²/σ_pred²
@@ -11,66 +12,91 @@
 //! bound [0, D̃] — a range is never negative and the user says it is below D̃.
 //!
 //! **Search (no grid).** At the optimum D every n_i is the lattice point of B_i + L_i·ℤ
-//! nearest to D, so the global minimum is found by walking D across [0, D̃] once: the
-//! nearest-point vector n changes only at the breakpoints B_i + (m + ½)·L_i, one
-//! component at a time, which gives Σ_i D̃/L_i + 1 candidate vectors (13 for the seed's
-//! three frequencies at 7300 m). The neighbours n* ± e_j of the best vector are added:
-//! they share its range and are the competitors that matter when a tight prior pins D.
+//! nearest to D (or 0, n_i ≥ 0), so the minimum is found by walking D once across
+//! [0, D̃ + e] (e = min(L_max, 8·σ_max), so that noise carrying the measured ranges past D̃
+//! is covered): the nearest-point vector changes only at the breakpoints B_i + (m + ½)·L_i,
+//! one component at a time, which gives Σ_i (D̃ + e)/L_i + 1 walk vectors (13–15 for the
+//! seed's triple at 7300 m). The costs are updated incrementally (two running sums).
+//!
+//! **Competitors off the walk.** A vector m that is not a walk vector differs from the walk
+//! vector nearest at its own D*_m in some set O of components, each off by ≥ L_i/2, so
+//! c(m) ≥ Σ_{i∈O} q_i with q_i = L_i²/(4σ_i²), and c(m) ≥ c(walk vector at D*_m). So every
+//! candidate within the decision window W of the best (see below) is a walk vector within
+//! W, or one of those walk vectors with |O| components changed by ±1 where the |O|
+//! smallest q_i sum below c_best + W. The resolver adds the ±1 (and, when the bound says
+//! so, the ±1±1 and ±2) neighbours of every walk vector inside the window, and refuses to
+//! fix when three or more components could be off (noise of the order of L/3).
 //!
 //! **Integrity test.** With a flat prior over the candidates the posterior probability
 //! that the best vector is wrong is P_wrong = S/(1 + S), S = Σ_{a ≠ best} exp(−(c_a −
-//! c_best)/2). The epoch is `fixed` when P_wrong ≤ the configured failure rate; then the
-//! average rate of wrong fixes under the model is at most the failure rate (in practice far
-//! below it, see the crate's Monte Carlo tests). The reported `margin` is the likelihood
-//! ratio statistic c_second − c_best = 2·ln(L_best/L_second). When the test fails:
-//! status `held` and the prior's range when a prior is given, otherwise `failed` (the range
-//! and n are then the best candidate's, for diagnosis only).
+//! c_best)/2). The epoch is `fixed` when P_wrong ≤ α (the failure rate, default 1e-6), the
+//! candidate search was complete, and the best vector fits: the χ² of its residues about
+//! their own weighted mean (prior left out) is below the χ² quantile of N − 1 degrees of
+//! freedom at probability α — without a prior, a residue set that no candidate explains
+//! (noise far above the stated sigma, or a measured D + ε < 0 that the SPEC's n ≥ 0
+//! excludes) is never fixed. (With a prior the χ² is reported but does not block: the
+//! prior is the independent check, and a descent that feeds held ranges back into its
+//! geometry would otherwise lock itself out after one inconsistent epoch.) Under the model the rate of wrong fixes is E[P_wrong; fixed] ≤ α; the
+//! Monte Carlo tests measure it far below α (see the table). Candidates with
+//! c_a − c_best ≥ W = 2·ln(1000·K/s), s = α/(1 − α), K the largest candidate count, add
+//! less than s/1000 to S and are not looked at. The reported `margin` is the likelihood
+//! ratio statistic c_second − c_best = 2·ln(L_best/L_second).
+//! When the test fails: status `held` and the prior's range when a prior is given,
+//! otherwise `failed` (the range and n are then the best candidate's, for diagnosis only).
 //!
-//! **Residue sigmas.** When the observation gives `sigmas_m` they are used as they are.
-//! Otherwise the relative noise model of SPEC A.3 is assumed: σ_i = σ_rel·max(D̄, D_min)
-//! for every frequency, D̄ the candidate's mean range (clipped to [0, D̃]) and
-//! σ_rel = [`MlResolver::with_relative_sigma`] (default 0.02, twice the SPEC's nominal
-//! noise, see below); the cost
-//! then carries the Gaussian normalisation 2·N·ln σ, since σ differs between candidates.
-//! Under this model a candidate near 0 m cannot pose as one near D̃ (the lcm alias),
-//! which a fixed σ cannot tell apart near the bound. The model's limit: residue noise
-//! with a large absolute part at short range (10 m at 30 m) breaks it and can fix the
-//! lcm alias; pass `sigmas_m` whenever the noise is not relative.
+//! **Residue sigmas.** When the observation gives `sigmas_m` they are used as they are
+//! (absolute noise, known). Otherwise the relative noise model of SPEC A.3 is assumed:
+//! σ_i = σ_rel·max(D̄, D_min) for every frequency, D̄ the candidate's mean range (clipped
+//! to [0, D̃]) and σ_rel = [`MlResolver::with_relative_sigma`] (default 0.02, twice the
+//! SPEC's nominal noise); the cost then carries the Gaussian normalisation, since σ differs
+//! between candidates: −2 ln ∫ Π N(y_i; D, σ²)·N(D; D_pred, σ_pred²) dD = χ² +
+//! ln(σ^(2N−2)·(N + w_p·σ²)) + const. The guarantee holds when the true σ_rel is at most the
+//! assumed one; pass `sigmas_m` whenever the noise is not relative.
 //!
-//! **Measured** (`integrity_report`, 1e6 epochs per row, D uniform on [0, 7300] m,
-//! σ_i = σ_rel·D, seed triple, default failure rate 0.005; "fixed, wrong" = fraction of
-//! epochs fixed, and wrong fixes per 1e6):
-//!
-//! | noise, prior        | no sigmas, σ_rel known | no sigmas, default 0.02 | sigmas given  |
-//! |---------------------|------------------------|-------------------------|---------------|
-//! | 1 %, none           | 99.998 %, 1            | 99.998 %, 6             | 98.37 %, 0    |
-//! | 2 %, none           | 99.09 %, 37            | 99.09 %, 37             | 94.17 %, 83   |
-//! | 3 %, σ_pred = 20 m  | 99.912 %, 1            | 99.980 %, 17            | 99.914 %, 2   |
-//! | 3 %, σ_pred = 50 m  | 99.888 %, 3            | 99.972 %, 27            | 99.891 %, 3   |
-//!
-//! So the issue's "never fixed wrong" holds only to these rates (1e-6 … 8e-5 per
-//! epoch), and "≥ 99.9 % fixed at 3 % with a prior" only just (or not, at σ_pred = 50 m)
-//! when the sigmas are calibrated. With the SPEC's nominal 0.01 assumed and 2 % noise
-//! the CLI measured 13 wrong fixes in 20 000 epochs, hence the default of 0.02.
-//! With fixed sigmas the ranges within ~200 m of D̃ cannot be told from their alias
-//! near 0 m without a prior (hence 98.4 % at 1 %).
+//! **What the lattice allows.** Without a prior the competitors of the seed's triple are
+//! the vectors ±(1,1,1) (and (2,3,4) ≈ (3,4,5) − (1,1,1)): their residue pattern lies
+//! d = 697 m from the truth's in the space orthogonal to (1,1,1). Any test that fixes only
+//! when the cost difference to such a competitor is ≥ T wrongly fixes with probability
+//! Q(d/(2σ) + Tσ/(2d)) and fixes with probability ≈ Φ(d/(2σ) − Tσ/(2d)), σ the residue
+//! sigma; the posterior test is the best trade-off (Neyman–Pearson). With σ = 2 %·D and D
+//! uniform on [0, 7300] m this frontier is: fixed 97 % ↔ 1e-4 wrong per epoch, 93 % ↔
+//! 1.4e-5, 89 % ↔ 2.7e-6, 77 % ↔ 2e-8 (numbers from a Python oracle over all integer
+//! vectors, confirmed by `integrity_report`). So "95 % fixed at 2 % and never wrong" holds
+//! only where σ ≤ ≈ 100 m (D ≤ ≈ 5000 m), not over the whole [0, 7300] m. With a prior the
+//! nearest competitor is one component off by L_3 = 1463 m (the prior pins D), and at 3 %
+//! noise near 7300 m (σ = 219 m, L_3/σ = 6.7) the same trade-off costs 1–2 % of the epochs
+//! there. The measured figures are in the table of [`tests`](#) (module docs below).
+
+// Parallel fixed-size arrays (n, y, L, w) are indexed together throughout.
+#![allow(clippy::needless_range_loop)]
 
 use super::{
     check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
     Resolution, Resolver, Status, MAX_FREQS,
 };
+use radnav_core::stats::normal_sf;
 
-/// The largest number of candidate vectors a search may visit (Σ_i D̃/L_i + 1).
+/// The largest number of walk vectors a search may visit (Σ_i (D̃ + L_max)/L_i + 1).
 pub const MAX_ML_CANDIDATES: usize = 4096;
 
-/// The default failure rate of the integrity test.
-pub const DEFAULT_FAILURE_RATE: f64 = 0.005;
+/// The default failure rate α of the integrity test (posterior probability of a wrong
+/// vector, and the χ² fit test's false-alarm probability).
+pub const DEFAULT_FAILURE_RATE: f64 = 1e-6;
 /// The default relative sigma when the observation gives none: twice the SPEC's nominal
 /// σ_rel = 0.01 (A.3), so that the integrity test stays conservative when the noise is
-/// larger than nominal (see the module docs for the measured effect).
+/// larger than nominal.
 pub const DEFAULT_SIGMA_REL: f64 = 0.02;
 /// The default lower bound on the range used for relative sigmas, m.
 pub const DEFAULT_MIN_SIGMA_RANGE_M: f64 = 50.0;
+
+/// Walk vectors kept inside the decision window (more: the epoch is not fixed).
+const NEAR_CAP: usize = 24;
+/// Off-walk neighbours evaluated (more: the epoch is not fixed).
+const EXTRA_CAP: usize = 96;
+/// Cost differences beyond this are left out of the reported S (e^-30 ≈ 1e-13).
+const S_CUTOFF: f64 = 60.0;
+/// "No component" marker for the walk's entering / leaving components.
+const NONE: u8 = u8::MAX;
 
 /// Details of one `ml` resolution.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,12 +104,20 @@ pub struct MlResolution {
     /// The answer in the common form (margin = c_second − c_best).
     pub resolution: Resolution,
     /// Cost of the best candidate (including the prior term and, with relative sigmas,
-    /// the normalisation 2·N·ln σ).
+    /// the normalisation term).
     pub cost_best: f64,
     /// Cost of the second-best candidate (+∞ when there is none).
     pub cost_second: f64,
-    /// Posterior probability that the best vector is wrong, S/(1 + S).
+    /// Posterior probability that the best vector is wrong, S/(1 + S) (candidates inside
+    /// the decision window).
     pub p_wrong: f64,
+    /// χ² statistic of the best vector's residues about their own weighted mean (prior
+    /// left out, N − 1 degrees of freedom): the fit test's statistic.
+    pub chi2_best: f64,
+    /// Whether the best vector passed the χ² fit test (always true with a prior).
+    pub fit_ok: bool,
+    /// Whether the candidate search was provably complete inside the decision window.
+    pub complete: bool,
     /// The range D* of the best candidate, m (equal to `resolution.range_m` when fixed).
     pub best_range_m: f64,
     /// Number of candidate vectors evaluated.
@@ -109,34 +143,276 @@ pub struct MlResolution {
 pub struct MlResolver {
     l: [f64; MAX_FREQS],
     len: usize,
+    l_max: f64,
     max_range_m: f64,
     failure_rate: f64,
+    /// S threshold α/(1 − α).
+    s_max: f64,
+    /// Decision window W.
+    window: f64,
+    /// χ² threshold of the fit test (N − 1 degrees of freedom, probability α).
+    chi2_max: f64,
     sigma_rel: f64,
     min_sigma_range_m: f64,
 }
 
-/// Weights of one epoch: from the given sigmas (w_i = 1/σ_i², Σw), or relative to the
-/// candidate's range.
+/// One evaluated candidate.
 #[derive(Clone, Copy)]
-enum Sigmas {
-    Given { w: [f64; MAX_FREQS], sw: f64 },
-    Relative { rel: f64, min_range_m: f64 },
-}
-
-/// The prior of one epoch as (w_p, w_p·D_pred, D_pred); zeros without a prior.
-#[derive(Clone, Copy)]
-struct PriorTerm {
-    wp: f64,
-    wp_dp: f64,
-    dp: f64,
-}
-
-/// Cost and range of one candidate vector.
-#[derive(Clone, Copy)]
-struct Cand {
-    n: [i64; MAX_FREQS],
+struct Cand<const N: usize> {
+    n: [i64; N],
     cost: f64,
+    chi2: f64,
     range_m: f64,
+}
+
+/// A cost model: absolute sigmas given, or relative sigmas. `Acc` holds the running sums
+/// the walk updates when one component steps up by L_j.
+trait Model<const N: usize> {
+    type Acc: Copy;
+    fn init(&self, y: &[f64; N]) -> Self::Acc;
+    fn step(&self, acc: &mut Self::Acc, j: usize, y_old: f64);
+    fn cost(&self, acc: &Self::Acc) -> f64;
+    /// Exact (two-pass) cost, χ² and range of the vector with ranges y.
+    fn exact(&self, y: &[f64; N]) -> (f64, f64, f64);
+    /// The q_i = L_i²/(4σ_i²) bound and the cost level below which an off-walk vector
+    /// could lie inside the window, given the best (cost, χ², range).
+    fn q_bound(&self, best: (f64, f64, f64), window: f64) -> ([f64; N], f64);
+    /// The largest residue sigma, m (sets the walk's reach past D̃).
+    fn sigma_top(&self) -> f64;
+    /// χ² of the residues alone about their own (clipped) weighted mean, no prior.
+    fn data_chi2(&self, y: &[f64; N]) -> f64;
+}
+
+/// Absolute sigmas (w_i = 1/σ_i²) with an optional prior (w_p, D_pred).
+struct Given<const N: usize> {
+    l: [f64; N],
+    w: [f64; N],
+    wl: [f64; N],
+    wt: f64,
+    inv_wt: f64,
+    wp: f64,
+    dp: f64,
+    dmax: f64,
+}
+
+#[derive(Clone, Copy)]
+struct GivenAcc {
+    s1: f64,
+    s2: f64,
+}
+
+impl<const N: usize> Model<N> for Given<N> {
+    type Acc = GivenAcc;
+    #[inline(always)]
+    fn init(&self, y: &[f64; N]) -> GivenAcc {
+        let mut s1 = self.wp * self.dp;
+        let mut s2 = self.wp * self.dp * self.dp;
+        for i in 0..N {
+            s1 += self.w[i] * y[i];
+            s2 += self.w[i] * y[i] * y[i];
+        }
+        GivenAcc { s1, s2 }
+    }
+    #[inline(always)]
+    fn step(&self, a: &mut GivenAcc, j: usize, y_old: f64) {
+        a.s1 += self.wl[j];
+        a.s2 += self.wl[j] * (2.0 * y_old + self.l[j]);
+    }
+    #[inline(always)]
+    fn cost(&self, a: &GivenAcc) -> f64 {
+        // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W.
+        let d = (a.s1 * self.inv_wt).clamp(0.0, self.dmax);
+        a.s2 + d * (d * self.wt - 2.0 * a.s1)
+    }
+    fn exact(&self, y: &[f64; N]) -> (f64, f64, f64) {
+        let mut s1 = self.wp * self.dp;
+        for i in 0..N {
+            s1 += self.w[i] * y[i];
+        }
+        let d = (s1 * self.inv_wt).clamp(0.0, self.dmax);
+        let mut c = self.wp * (d - self.dp) * (d - self.dp);
+        for i in 0..N {
+            c += self.w[i] * (y[i] - d) * (y[i] - d);
+        }
+        (c, c, d)
+    }
+    fn q_bound(&self, best: (f64, f64, f64), window: f64) -> ([f64; N], f64) {
+        let mut q = [0.0; N];
+        for i in 0..N {
+            q[i] = 0.25 * self.w[i] * self.l[i] * self.l[i];
+        }
+        (q, best.0 + window)
+    }
+    fn sigma_top(&self) -> f64 {
+        let wmin = self.w.iter().fold(f64::INFINITY, |a, &x| a.min(x));
+        1.0 / wmin.sqrt()
+    }
+    fn data_chi2(&self, y: &[f64; N]) -> f64 {
+        let (mut sw, mut swy) = (0.0, 0.0);
+        for i in 0..N {
+            sw += self.w[i];
+            swy += self.w[i] * y[i];
+        }
+        let d = (swy / sw).clamp(0.0, self.dmax);
+        (0..N).map(|i| self.w[i] * (y[i] - d) * (y[i] - d)).sum()
+    }
+}
+
+/// Relative sigmas σ = σ_rel·clamp(D̄, D_min, D_cap), with an optional prior.
+struct Relative<const N: usize> {
+    l: [f64; N],
+    rel: f64,
+    dmin: f64,
+    dcap: f64,
+    wp: f64,
+    dp: f64,
+    dmax: f64,
+}
+
+#[derive(Clone, Copy)]
+struct RelAcc {
+    sy: f64,
+    syy: f64,
+}
+
+impl<const N: usize> Relative<N> {
+    /// (cost, χ², D) from Σy, Σy² of one vector.
+    #[inline(always)]
+    fn cost_of_sums(&self, sy: f64, syy: f64) -> (f64, f64, f64) {
+        let nf = N as f64;
+        let sig = self.rel * (sy * (1.0 / nf)).clamp(self.dmin, self.dcap);
+        let s2 = sig * sig;
+        // D* = (Σy/σ² + w_p·D_p)/(N/σ² + w_p), written with one division.
+        let ws = self.wp * s2;
+        let d = ((sy + ws * self.dp) / (nf + ws)).clamp(0.0, self.dmax);
+        let r2 = (syy - 2.0 * d * sy + nf * d * d).max(0.0);
+        let chi2 = r2 / s2 + self.wp * (d - self.dp) * (d - self.dp);
+        // −2 ln of the marginal likelihood, constants dropped: χ² + ln(σ^(2N−2)·(N + w_p σ²)).
+        let norm = fast_ln(s2.powi(N as i32 - 1) * (nf + ws));
+        (chi2 + norm, chi2, d)
+    }
+}
+
+impl<const N: usize> Model<N> for Relative<N> {
+    type Acc = RelAcc;
+    #[inline(always)]
+    fn init(&self, y: &[f64; N]) -> RelAcc {
+        let (mut sy, mut syy) = (0.0, 0.0);
+        for &v in y {
+            sy += v;
+            syy += v * v;
+        }
+        RelAcc { sy, syy }
+    }
+    #[inline(always)]
+    fn step(&self, a: &mut RelAcc, j: usize, y_old: f64) {
+        a.sy += self.l[j];
+        a.syy += self.l[j] * (2.0 * y_old + self.l[j]);
+    }
+    #[inline(always)]
+    fn cost(&self, a: &RelAcc) -> f64 {
+        self.cost_of_sums(a.sy, a.syy).0
+    }
+    fn exact(&self, y: &[f64; N]) -> (f64, f64, f64) {
+        let nf = N as f64;
+        let mean = y.iter().sum::<f64>() / nf;
+        // Two-pass second moment about the mean, then the sums (exact to rounding).
+        let m2: f64 = y.iter().map(|v| (v - mean) * (v - mean)).sum();
+        self.cost_of_sums(mean * nf, m2 + nf * mean * mean)
+    }
+    fn q_bound(&self, best: (f64, f64, f64), window: f64) -> ([f64; N], f64) {
+        // σ of a neighbour is that of a mean within L_max of the best's; bound the χ² part
+        // with the largest such σ and the normalisation difference with the smallest.
+        let lmax = self.l.iter().fold(0.0f64, |a, &x| a.max(x));
+        let s_hi = self.rel * (best.2 + lmax).clamp(self.dmin, self.dcap);
+        let s_lo = self.rel * (best.2 - lmax).clamp(self.dmin, self.dcap);
+        let s_b = self.rel * best.2.clamp(self.dmin, self.dcap);
+        let mut q = [0.0; N];
+        for i in 0..N {
+            q[i] = 0.25 * self.l[i] * self.l[i] / (s_hi * s_hi);
+        }
+        let lvl = best.1 + window + 2.0 * (N as f64 - 1.0) * (s_b / s_lo).ln();
+        (q, lvl)
+    }
+    fn sigma_top(&self) -> f64 {
+        self.rel * self.dcap
+    }
+    fn data_chi2(&self, y: &[f64; N]) -> f64 {
+        let nf = N as f64;
+        let mean = y.iter().sum::<f64>() / nf;
+        let sig = self.rel * mean.clamp(self.dmin, self.dcap);
+        let d = mean.clamp(0.0, self.dmax);
+        y.iter().map(|v| (v - d) * (v - d)).sum::<f64>() / (sig * sig)
+    }
+}
+
+/// ln x to ~1e-12 without a library call (x positive; falls back to `ln` otherwise).
+/// x = 2^e·m, m ∈ [√½, √2): ln x = e·ln 2 + 2·atanh(t), t = (m − 1)/(m + 1), |t| ≤ 0.172.
+#[inline(always)]
+fn fast_ln(x: f64) -> f64 {
+    if !(f64::MIN_POSITIVE..f64::INFINITY).contains(&x) {
+        return x.ln();
+    }
+    let bits = x.to_bits();
+    let mut e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    if m > std::f64::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let p = 2.0
+        + t2 * (2.0 / 3.0
+            + t2 * (2.0 / 5.0
+                + t2 * (2.0 / 7.0 + t2 * (2.0 / 9.0 + t2 * (2.0 / 11.0 + t2 * (2.0 / 13.0))))));
+    e as f64 * std::f64::consts::LN_2 + t * p
+}
+
+/// Survival function of the χ² distribution with k ≥ 1 integer degrees of freedom.
+fn chi2_sf(x: f64, k: usize) -> f64 {
+    if x <= 0.0 {
+        return 1.0;
+    }
+    let h = 0.5 * x;
+    if k % 2 == 0 {
+        // e^{−x/2} Σ_{j < k/2} (x/2)^j / j!
+        let (mut term, mut sum) = (1.0, 1.0);
+        for j in 1..k / 2 {
+            term *= h / j as f64;
+            sum += term;
+        }
+        (-h).exp() * sum
+    } else {
+        // 2Q(√x) + 2φ(√x) Σ_{r=1}^{(k−1)/2} x^{r−½}/(1·3·…·(2r−1))
+        let z = x.sqrt();
+        let phi = (-h).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        let (mut term, mut sum) = (z, 0.0);
+        for r in 1..=(k - 1) / 2 {
+            if r > 1 {
+                term *= x / (2 * r - 1) as f64;
+            }
+            sum += term;
+        }
+        2.0 * normal_sf(z) + 2.0 * phi * sum
+    }
+}
+
+/// The χ² quantile with upper tail probability p (bisection on [`chi2_sf`]).
+fn chi2_isf(p: f64, k: usize) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    while chi2_sf(hi, k) > p && hi < 1e6 {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if chi2_sf(mid, k) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
 }
 
 impl MlResolver {
@@ -145,7 +421,12 @@ impl MlResolver {
     pub fn new(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
         check_half_wavelengths(l_m, "half_wavelengths_m")?;
         check_max_range(max_range_m)?;
-        let count: f64 = l_m.iter().map(|x| (max_range_m / x).ceil()).sum::<f64>() + 1.0;
+        let l_max = l_m.iter().fold(0.0f64, |a, &x| a.max(x));
+        let count: f64 = l_m
+            .iter()
+            .map(|x| ((max_range_m + l_max) / x).ceil())
+            .sum::<f64>()
+            + 1.0;
         if count > MAX_ML_CANDIDATES as f64 {
             return Err(AmbiguityError::InvalidParameter {
                 param: "max_range_m",
@@ -156,26 +437,47 @@ impl MlResolver {
         }
         let mut l = [0.0; MAX_FREQS];
         l[..l_m.len()].copy_from_slice(l_m);
-        Ok(Self {
+        let r = Self {
             l,
             len: l_m.len(),
+            l_max,
             max_range_m,
             failure_rate: DEFAULT_FAILURE_RATE,
+            s_max: 0.0,
+            window: 0.0,
+            chi2_max: 0.0,
             sigma_rel: DEFAULT_SIGMA_REL,
             min_sigma_range_m: DEFAULT_MIN_SIGMA_RANGE_M,
-        })
+        };
+        Ok(r.with_rate(DEFAULT_FAILURE_RATE))
     }
 
-    /// Set the failure rate of the integrity test, in (0, 1).
-    pub fn with_failure_rate(mut self, rate: f64) -> Result<Self, AmbiguityError> {
+    /// Derived thresholds for failure rate `rate`.
+    fn with_rate(mut self, rate: f64) -> Self {
+        let nf = self.len;
+        self.failure_rate = rate;
+        self.s_max = rate / (1.0 - rate);
+        // K: walk vectors × (1 + ±1 and ±1±1/±2 neighbours), generously.
+        let walk: f64 = self.l[..nf]
+            .iter()
+            .map(|x| ((self.max_range_m + self.l_max) / x).ceil())
+            .sum::<f64>()
+            + 1.0;
+        let k = walk * (1 + 2 * nf + 2 * nf * nf) as f64;
+        self.window = 2.0 * (1000.0 * k / self.s_max).ln();
+        self.chi2_max = chi2_isf(rate, nf - 1);
+        self
+    }
+
+    /// Set the failure rate α of the integrity test, in (0, 1).
+    pub fn with_failure_rate(self, rate: f64) -> Result<Self, AmbiguityError> {
         if !(rate > 0.0 && rate < 1.0) {
             return Err(AmbiguityError::InvalidParameter {
                 param: "failure_rate",
                 reason: format!("must lie in (0, 1), got {rate}"),
             });
         }
-        self.failure_rate = rate;
-        Ok(self)
+        Ok(self.with_rate(rate))
     }
 
     /// Set the relative sigma σ_rel used when an observation gives no sigmas, and the
@@ -212,148 +514,369 @@ impl MlResolver {
         self.max_range_m
     }
 
-    /// The epoch's weights and prior term.
-    fn epoch_terms(&self, obs: &Observation<'_>) -> (Sigmas, PriorTerm) {
-        let sig = match obs.sigmas_m {
-            Some(s) => {
-                let mut w = [0.0; MAX_FREQS];
-                let mut sw = 0.0;
-                for (wi, si) in w.iter_mut().zip(s) {
-                    *wi = 1.0 / (si * si);
-                    sw += *wi;
-                }
-                Sigmas::Given { w, sw }
-            }
-            None => Sigmas::Relative {
-                rel: self.sigma_rel,
-                min_range_m: self.min_sigma_range_m,
-            },
-        };
-        let prior = match obs.prior {
-            Some(p) => {
-                let wp = 1.0 / (p.sigma_m * p.sigma_m);
-                PriorTerm {
-                    wp,
-                    wp_dp: wp * p.range_m,
-                    dp: p.range_m,
-                }
-            }
-            None => PriorTerm {
-                wp: 0.0,
-                wp_dp: 0.0,
-                dp: 0.0,
-            },
-        };
-        (sig, prior)
-    }
-
-    /// Cost and clipped range D* of integer vector `n` (SPEC A.4 (c)).
-    #[inline]
-    fn eval(&self, n: &[i64; MAX_FREQS], b: &[f64], sig: &Sigmas, p: &PriorTerm) -> Cand {
-        let len = self.len;
-        let mut y = [0.0; MAX_FREQS];
-        for i in 0..len {
-            y[i] = n[i] as f64 * self.l[i] + b[i];
-        }
-        let (cost, range_m) = match sig {
-            Sigmas::Given { w, sw } => {
-                let mut swy = 0.0;
-                for i in 0..len {
-                    swy += w[i] * y[i];
-                }
-                let d = ((swy + p.wp_dp) / (sw + p.wp)).clamp(0.0, self.max_range_m);
-                let mut c = p.wp * (d - p.dp) * (d - p.dp);
-                for i in 0..len {
-                    c += w[i] * (y[i] - d) * (y[i] - d);
-                }
-                (c, d)
-            }
-            Sigmas::Relative { rel, min_range_m } => {
-                let nf = len as f64;
-                let mean = y[..len].iter().sum::<f64>() / nf;
-                let sigma = rel * mean.clamp(*min_range_m, self.max_range_m.max(*min_range_m));
-                let s2 = sigma * sigma;
-                let w = 1.0 / s2;
-                let d = ((w * mean * nf + p.wp_dp) / (w * nf + p.wp)).clamp(0.0, self.max_range_m);
-                let mut r2 = 0.0;
-                for &yi in &y[..len] {
-                    r2 += (yi - d) * (yi - d);
-                }
-                // Marginal likelihood of n with D integrated out (flat prior on D):
-                // −2 ln ∫ Π N(y_i; D, σ²)·N(D; D_pred, σ_pred²) dD
-                //   = cost + 2N·ln σ + ln(N/σ² + w_p) + const
-                //   = cost + ln(σ^(2N−2)·(N + w_p·σ²)) + const   (one logarithm).
-                let norm = (s2.powi(len as i32 - 1) * (nf + p.wp * s2)).ln();
-                (w * r2 + p.wp * (d - p.dp) * (d - p.dp) + norm, d)
-            }
-        };
-        Cand {
-            n: *n,
-            cost,
-            range_m,
-        }
-    }
-
     /// Resolve one epoch with all details (see the module docs).
     pub fn resolve_detailed(&self, obs: &Observation<'_>) -> Result<MlResolution, AmbiguityError> {
-        let l = &self.l[..self.len];
-        check_observation(l, obs, true)?;
-        let b = obs.residues_m;
-        let (sig, pt) = self.epoch_terms(obs);
-        let len = self.len;
+        check_observation(&self.l[..self.len], obs, true)?;
+        Ok(match self.len {
+            2 => self.dispatch::<2>(obs),
+            3 => self.dispatch::<3>(obs),
+            4 => self.dispatch::<4>(obs),
+            5 => self.dispatch::<5>(obs),
+            6 => self.dispatch::<6>(obs),
+            7 => self.dispatch::<7>(obs),
+            _ => self.dispatch::<8>(obs),
+        })
+    }
 
-        // Walk D over [0, D̃]: nearest lattice vector at D = 0, then the breakpoints.
-        let mut n = [0i64; MAX_FREQS];
-        let mut next = [f64::INFINITY; MAX_FREQS];
-        for i in 0..len {
-            let ni = ((0.0 - b[i]) / l[i] + 0.5).floor();
-            n[i] = ni as i64;
-            next[i] = b[i] + (ni + 0.5) * l[i];
+    /// Cost, χ² and range of the integer vector `n` for an observation (the exact cost
+    /// the search minimises; for tests and diagnosis).
+    pub fn cost_of(
+        &self,
+        n: &[i64],
+        obs: &Observation<'_>,
+    ) -> Result<(f64, f64, f64), AmbiguityError> {
+        check_observation(&self.l[..self.len], obs, true)?;
+        if n.len() != self.len {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "{} integers given for {} half-wavelengths",
+                n.len(),
+                self.len
+            )));
         }
-        let mut acc = Ranking::new(self.eval(&n, b, &sig, &pt));
-        // Components changed on entering / leaving the best walk vector: its neighbours
-        // along those components are walk vectors already (not to be counted twice).
-        let mut into_best: Option<usize> = None;
-        let mut out_of_best: Option<usize> = None;
-        let mut best_is_last = true;
+        let mut y = [0.0; MAX_FREQS];
+        for i in 0..self.len {
+            y[i] = n[i] as f64 * self.l[i] + obs.residues_m[i];
+        }
+        Ok(match self.len {
+            2 => self.exact_any::<2>(&y, obs),
+            3 => self.exact_any::<3>(&y, obs),
+            4 => self.exact_any::<4>(&y, obs),
+            5 => self.exact_any::<5>(&y, obs),
+            6 => self.exact_any::<6>(&y, obs),
+            7 => self.exact_any::<7>(&y, obs),
+            _ => self.exact_any::<8>(&y, obs),
+        })
+    }
+
+    fn exact_any<const N: usize>(
+        &self,
+        y: &[f64; MAX_FREQS],
+        obs: &Observation<'_>,
+    ) -> (f64, f64, f64) {
+        let mut yy = [0.0; N];
+        yy.copy_from_slice(&y[..N]);
+        match obs.sigmas_m {
+            Some(s) => self.given_model::<N>(s, obs).exact(&yy),
+            None => self.relative_model::<N>(obs).exact(&yy),
+        }
+    }
+
+    fn prior_terms(obs: &Observation<'_>) -> (f64, f64) {
+        match obs.prior {
+            Some(p) => (1.0 / (p.sigma_m * p.sigma_m), p.range_m),
+            None => (0.0, 0.0),
+        }
+    }
+
+    fn given_model<const N: usize>(&self, s: &[f64], obs: &Observation<'_>) -> Given<N> {
+        let (wp, dp) = Self::prior_terms(obs);
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        let mut w = [0.0; N];
+        let mut wl = [0.0; N];
+        let mut wt = wp;
+        for i in 0..N {
+            w[i] = 1.0 / (s[i] * s[i]);
+            wl[i] = w[i] * l[i];
+            wt += w[i];
+        }
+        Given {
+            l,
+            w,
+            wl,
+            wt,
+            inv_wt: 1.0 / wt,
+            wp,
+            dp,
+            dmax: self.max_range_m,
+        }
+    }
+
+    fn relative_model<const N: usize>(&self, obs: &Observation<'_>) -> Relative<N> {
+        let (wp, dp) = Self::prior_terms(obs);
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        Relative {
+            l,
+            rel: self.sigma_rel,
+            dmin: self.min_sigma_range_m,
+            dcap: self.max_range_m.max(self.min_sigma_range_m),
+            wp,
+            dp,
+            dmax: self.max_range_m,
+        }
+    }
+
+    fn dispatch<const N: usize>(&self, obs: &Observation<'_>) -> MlResolution {
+        let mut b = [0.0; N];
+        b.copy_from_slice(&obs.residues_m[..N]);
+        match obs.sigmas_m {
+            Some(s) => self.solve(&b, &self.given_model::<N>(s, obs), obs),
+            None => self.solve(&b, &self.relative_model::<N>(obs), obs),
+        }
+    }
+
+    /// The walk, the off-walk neighbours and the integrity test (module docs).
+    fn solve<const N: usize, M: Model<N>>(
+        &self,
+        b: &[f64; N],
+        model: &M,
+        obs: &Observation<'_>,
+    ) -> MlResolution {
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        let window = self.window;
+        let walk_hi = self.max_range_m + self.l_max.min(8.0 * model.sigma_top());
+
+        // --- Walk D over [0, D̃ + e], nearest n ≥ 0 at each D.
+        let mut n = [0i64; N];
+        let mut y = *b;
+        let mut next = [0.0; N];
+        for i in 0..N {
+            next[i] = b[i] + 0.5 * l[i];
+        }
+        let mut acc = model.init(&y);
+        let mut best_c = model.cost(&acc);
+        let mut second_c = f64::INFINITY;
+        let mut near_c = [0.0f64; NEAR_CAP];
+        let mut near_n = [[0i64; N]; NEAR_CAP];
+        let mut near_in = [NONE; NEAR_CAP];
+        let mut near_out = [NONE; NEAR_CAP];
+        near_c[0] = best_c;
+        let mut near_len = 1usize;
+        // Index in the near list of the previous walk vector (NEAR_CAP: not there).
+        let mut last = 0usize;
+        let mut overflow = false;
+        let mut count = 1usize;
         loop {
             let mut j = 0;
-            for i in 1..len {
+            for i in 1..N {
                 if next[i] < next[j] {
                     j = i;
                 }
             }
-            if next[j] >= self.max_range_m || acc.count >= MAX_ML_CANDIDATES {
+            if next[j] >= walk_hi || count >= MAX_ML_CANDIDATES {
                 break;
             }
-            if best_is_last {
-                out_of_best = Some(j);
+            if last < NEAR_CAP {
+                near_out[last] = j as u8;
             }
+            let y_old = y[j];
+            y[j] += l[j];
             n[j] += 1;
             next[j] += l[j];
-            best_is_last = acc.push(self.eval(&n, b, &sig, &pt));
-            if best_is_last {
-                into_best = Some(j);
-                out_of_best = None;
+            model.step(&mut acc, j, y_old);
+            let c = model.cost(&acc);
+            count += 1;
+            if c < best_c {
+                second_c = best_c;
+                best_c = c;
+            } else if c < second_c {
+                second_c = c;
             }
-        }
-        // The best walk vector's neighbours n* ± e_j (same range, one integer off).
-        let walk_best = acc.best.n;
-        for j in 0..len {
-            for step in [-1i64, 1] {
-                if (step == -1 && into_best == Some(j)) || (step == 1 && out_of_best == Some(j)) {
-                    continue;
+            last = NEAR_CAP;
+            if c < best_c + window {
+                if near_len == NEAR_CAP {
+                    // Drop the entries the improved best has pushed out of the window.
+                    let mut k = 0;
+                    for i in 0..near_len {
+                        if near_c[i] < best_c + window {
+                            near_c[k] = near_c[i];
+                            near_n[k] = near_n[i];
+                            near_in[k] = near_in[i];
+                            near_out[k] = near_out[i];
+                            k += 1;
+                        }
+                    }
+                    near_len = k;
                 }
-                let mut m = walk_best;
-                m[j] += step;
-                acc.push(self.eval(&m, b, &sig, &pt));
+                let slot = if near_len < NEAR_CAP {
+                    near_len += 1;
+                    near_len - 1
+                } else {
+                    // Full of candidates inside the window: not decidable here. Keep the
+                    // best vector in the list by replacing the worst entry.
+                    overflow = true;
+                    let mut w = 0;
+                    for i in 1..NEAR_CAP {
+                        if near_c[i] > near_c[w] {
+                            w = i;
+                        }
+                    }
+                    if c < near_c[w] {
+                        w
+                    } else {
+                        NEAR_CAP
+                    }
+                };
+                if slot < NEAR_CAP {
+                    near_c[slot] = c;
+                    near_n[slot] = n;
+                    near_in[slot] = j as u8;
+                    near_out[slot] = NONE;
+                    last = slot;
+                }
             }
         }
-        let (best, second, s) = (acc.best, acc.second, acc.s);
+
+        // --- Exact costs of the walk vectors inside the window.
+        let mut cands = [Cand {
+            n: [0i64; N],
+            cost: f64::INFINITY,
+            chi2: f64::INFINITY,
+            range_m: 0.0,
+        }; NEAR_CAP];
+        let mut nc = 0usize;
+        let mut ib = 0usize;
+        for k in 0..near_len {
+            if near_c[k] >= best_c + window {
+                continue;
+            }
+            let mut yk = [0.0; N];
+            for i in 0..N {
+                yk[i] = near_n[k][i] as f64 * l[i] + b[i];
+            }
+            let (cost, chi2, range_m) = model.exact(&yk);
+            cands[nc] = Cand {
+                n: near_n[k],
+                cost,
+                chi2,
+                range_m,
+            };
+            near_in[nc] = near_in[k];
+            near_out[nc] = near_out[k];
+            if cost < cands[ib].cost {
+                ib = nc;
+            }
+            nc += 1;
+        }
+        let best = cands[ib];
+
+        // --- Off-walk neighbours of the walk vectors inside the window.
+        let (q, level) = model.q_bound((best.cost, best.chi2, best.range_m), window);
+        let mut qs = q;
+        qs.sort_by(f64::total_cmp);
+        let one = qs[0] < level;
+        let two = qs[0] + qs[1] < level;
+        let three = N >= 3 && qs.iter().take(3).sum::<f64>() < level;
+        let mut complete = !overflow && !three;
+        let mut extra = [Cand {
+            n: [0i64; N],
+            cost: f64::INFINITY,
+            chi2: f64::INFINITY,
+            range_m: 0.0,
+        }; EXTRA_CAP];
+        let mut ne = 0usize;
+        if one {
+            let push = |m: [i64; N], extra: &mut [Cand<N>; EXTRA_CAP], ne: &mut usize| -> bool {
+                if m.iter().any(|&x| x < 0) || self.is_walk_vector(&m, b, &l, walk_hi) {
+                    return true;
+                }
+                if extra[..*ne].iter().any(|c| c.n == m) {
+                    return true;
+                }
+                if *ne == EXTRA_CAP {
+                    return false;
+                }
+                let mut ym = [0.0; N];
+                for i in 0..N {
+                    ym[i] = m[i] as f64 * l[i] + b[i];
+                }
+                let (cost, chi2, range_m) = model.exact(&ym);
+                extra[*ne] = Cand {
+                    n: m,
+                    cost,
+                    chi2,
+                    range_m,
+                };
+                *ne += 1;
+                true
+            };
+            for k in 0..nc {
+                let a = cands[k].n;
+                for jj in 0..N {
+                    for s in [-1i64, 1] {
+                        // a − e_in and a + e_out are the walk's own neighbours.
+                        if (s == -1 && near_in[k] as usize == jj)
+                            || (s == 1 && near_out[k] as usize == jj)
+                        {
+                            continue;
+                        }
+                        if q[jj] >= level {
+                            continue;
+                        }
+                        let mut m = a;
+                        m[jj] += s;
+                        complete &= push(m, &mut extra, &mut ne);
+                        if two && 9.0 * q[jj] < level {
+                            m[jj] += s;
+                            complete &= push(m, &mut extra, &mut ne);
+                        }
+                    }
+                    if two {
+                        for kk in jj + 1..N {
+                            if q[jj] + q[kk] >= level {
+                                continue;
+                            }
+                            for (s1, s2) in [(-1i64, -1i64), (-1, 1), (1, -1), (1, 1)] {
+                                let mut m = a;
+                                m[jj] += s1;
+                                m[kk] += s2;
+                                complete &= push(m, &mut extra, &mut ne);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+
+        // --- Best, second and S over the window.
+        let mut best = best;
+        for c in &extra[..ne] {
+            if c.cost < best.cost {
+                best = *c;
+            }
+        }
+        let mut s = 0.0;
+        let mut second = f64::INFINITY;
+        for c in cands[..nc].iter().chain(&extra[..ne]) {
+            if c.n == best.n {
+                continue;
+            }
+            let d = c.cost - best.cost;
+            if d < S_CUTOFF {
+                s += (-0.5 * d).exp();
+            }
+            if c.cost < second {
+                second = c.cost;
+            }
+        }
+        if !second.is_finite() {
+            // Nothing else inside the window: the walk's runner-up (beyond the window,
+            // incremental cost).
+            second = second_c.max(best.cost);
+        }
         let p_wrong = s / (1.0 + s);
-        let cost_second = second.map_or(f64::INFINITY, |c| c.cost);
-        let margin = cost_second - best.cost;
-        let fixed = p_wrong <= self.failure_rate;
+        let mut yb = [0.0; N];
+        for i in 0..N {
+            yb[i] = best.n[i] as f64 * l[i] + b[i];
+        }
+        let chi2_data = model.data_chi2(&yb);
+        // The fit test guards the prior-free decision; with a prior the prior is the
+        // independent check (and a caller that feeds held ranges back into its geometry,
+        // as a descent does, must not be locked out by a model error it can correct).
+        let fit_ok = obs.prior.is_some() || chi2_data <= self.chi2_max;
+        let fixed = complete && fit_ok && s <= self.s_max;
         let (status, range_m) = if fixed {
             (Status::Fixed, best.range_m)
         } else if let Some(p) = obs.prior {
@@ -361,68 +884,46 @@ impl MlResolver {
         } else {
             (Status::Failed, best.range_m)
         };
-        Ok(MlResolution {
+        let mut nn = [0i64; MAX_FREQS];
+        nn[..N].copy_from_slice(&best.n);
+        MlResolution {
             resolution: Resolution {
                 range_m,
-                n: best.n,
-                n_len: len,
+                n: nn,
+                n_len: N,
                 status,
-                margin,
+                margin: second - best.cost,
             },
             cost_best: best.cost,
-            cost_second,
+            cost_second: second,
             p_wrong,
+            chi2_best: chi2_data,
+            fit_ok,
+            complete,
             best_range_m: best.range_m,
-            candidates: acc.count,
-        })
-    }
-}
-
-/// Running best, second best and S = Σ_{a ≠ best} exp(−(c_a − c_best)/2), online.
-struct Ranking {
-    best: Cand,
-    second: Option<Cand>,
-    s: f64,
-    count: usize,
-}
-
-/// Cost differences beyond this add less than e^-30 ≈ 1e-13 to S and are skipped.
-const S_CUTOFF: f64 = 60.0;
-
-impl Ranking {
-    fn new(first: Cand) -> Self {
-        Self {
-            best: first,
-            second: None,
-            s: 0.0,
-            count: 1,
+            candidates: count + ne,
         }
     }
 
-    /// Add a candidate; true when it became the best.
+    /// Whether `m` is a vector the walk visits: the D intervals on which each m_i is the
+    /// nearest (n ≥ 0) integer meet inside [0, walk_hi].
     #[inline]
-    fn push(&mut self, c: Cand) -> bool {
-        self.count += 1;
-        if c.cost < self.best.cost {
-            let d = self.best.cost - c.cost;
-            self.s = if d < S_CUTOFF {
-                (self.s + 1.0) * (-0.5 * d).exp()
-            } else {
-                0.0
-            };
-            self.second = Some(self.best);
-            self.best = c;
-            true
-        } else {
-            let d = c.cost - self.best.cost;
-            if d < S_CUTOFF {
-                self.s += (-0.5 * d).exp();
+    fn is_walk_vector<const N: usize>(
+        &self,
+        m: &[i64; N],
+        b: &[f64; N],
+        l: &[f64; N],
+        walk_hi: f64,
+    ) -> bool {
+        let (mut lo, mut hi) = (0.0f64, walk_hi);
+        for i in 0..N {
+            let mi = m[i] as f64;
+            if m[i] > 0 {
+                lo = lo.max(b[i] + (mi - 0.5) * l[i]);
             }
-            if self.second.map_or(true, |s| c.cost < s.cost) {
-                self.second = Some(c);
-            }
-            false
+            hi = hi.min(b[i] + (mi + 0.5) * l[i]);
         }
+        lo <= hi
     }
 }
 
@@ -439,127 +940,278 @@ impl Resolver for MlResolver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ambiguity::Prior;
+    use crate::ambiguity::{CrtResolver, Prior, SeedResolver};
+    use proptest::prelude::*;
     use rand::{Rng, SeedableRng};
     use rand_distr::{Distribution, StandardNormal};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
+    /// The seed's printed half-wavelengths (c = 3e8) and the exact-c ones (SPEC A.2).
     const L3: [f64; 3] = [2438.0, 1829.0, 1463.0];
+    const L3C: [f64; 3] = [2436.5446846553964, 1827.3342557600877, 1462.4022341463415];
+    const L4: [f64; 4] = [2438.0, 1829.0, 1463.0, 800.0];
 
     fn resid(d: f64, l: &[f64]) -> Vec<f64> {
         l.iter().map(|x| d.rem_euclid(*x)).collect()
     }
 
-    /// Brute force over every integer vector in a box: the global best cost.
-    fn brute_best(r: &MlResolver, obs: &Observation<'_>) -> (f64, [i64; MAX_FREQS]) {
-        let l = r.half_wavelengths_m();
-        let (sig, pt) = r.epoch_terms(obs);
-        let hi: Vec<i64> = l.iter().map(|x| (r.max_range_m / x) as i64 + 1).collect();
-        let mut best = (f64::INFINITY, [0; MAX_FREQS]);
-        let mut n = [0i64; MAX_FREQS];
-        for ni in n.iter_mut().take(l.len()) {
-            *ni = -1; // start of the box
-        }
-        loop {
-            let c = r.eval(&n, obs.residues_m, &sig, &pt);
-            if c.cost < best.0 {
-                best = (c.cost, n);
+    fn gauss(rng: &mut Xoshiro256PlusPlus) -> f64 {
+        StandardNormal.sample(rng)
+    }
+
+    /// Residues of D + ε_i (ε_i = s·z) and the true integers, or None when D + ε < 0.
+    fn draw(
+        rng: &mut Xoshiro256PlusPlus,
+        d: f64,
+        s: f64,
+        l: &[f64],
+    ) -> Option<(Vec<f64>, Vec<i64>)> {
+        let mut b = Vec::with_capacity(l.len());
+        let mut nt = Vec::with_capacity(l.len());
+        for &li in l {
+            let m = d + s * gauss(rng);
+            if m < 0.0 {
+                return None;
             }
+            let mut k = (m / li).floor();
+            let mut r = m - k * li;
+            if r >= li {
+                r = 0.0;
+                k += 1.0;
+            }
+            b.push(r);
+            nt.push(k as i64);
+        }
+        Some((b, nt))
+    }
+
+    /// Brute force over every n ≥ 0 in a box that holds all ranges up to D̃ + L_max + L:
+    /// the best cost and vector and S = Σ_{a ≠ best} exp(−Δc/2).
+    fn brute(r: &MlResolver, obs: &Observation<'_>) -> (f64, Vec<i64>, f64, f64) {
+        let l = r.half_wavelengths_m().to_vec();
+        let hi: Vec<i64> = l
+            .iter()
+            .map(|x| ((r.max_range_m + 2.0 * r.l_max) / x).ceil() as i64)
+            .collect();
+        let mut all = Vec::new();
+        let mut n = vec![0i64; l.len()];
+        'outer: loop {
+            let (c, chi2, _) = r.cost_of(&n, obs).unwrap();
+            all.push((c, n.clone(), chi2));
             let mut i = 0;
             loop {
                 if i == l.len() {
-                    return best;
+                    break 'outer;
                 }
                 n[i] += 1;
                 if n[i] <= hi[i] {
                     break;
                 }
-                n[i] = -1;
+                n[i] = 0;
                 i += 1;
             }
         }
+        let ib = (0..all.len())
+            .min_by(|&a, &b| all[a].0.total_cmp(&all[b].0))
+            .unwrap();
+        let cb = all[ib].0;
+        let s: f64 = all
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != ib)
+            .map(|(_, a)| (-(a.0 - cb) / 2.0).exp())
+            .sum();
+        (cb, all[ib].1.clone(), s, all[ib].2)
     }
 
     #[test]
-    fn best_is_the_global_minimum_with_given_sigmas() {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-        let r = MlResolver::new(&L3, 7300.0).unwrap();
-        for _ in 0..3000 {
-            let d: f64 = rng.random_range(0.0..7300.0);
-            let s = rng.random_range(0.005..0.04) * d + 1.0;
-            let b: Vec<f64> = L3
-                .iter()
-                .map(|l| {
-                    let e: f64 = StandardNormal.sample(&mut rng);
-                    (d + s * e).rem_euclid(*l)
-                })
-                .collect();
-            if b.iter().zip(&L3).any(|(x, l)| x >= l) {
-                continue;
-            }
-            let sig = [s; 3];
-            let prior = if rng.random::<bool>() {
-                Some(Prior {
-                    range_m: d + 50.0 * {
-                        let z: f64 = StandardNormal.sample(&mut rng);
-                        z
-                    },
-                    sigma_m: 50.0,
-                })
-            } else {
-                None
-            };
-            let obs = Observation {
-                residues_m: &b,
-                sigmas_m: Some(&sig),
-                prior,
-            };
-            let got = r.resolve_detailed(&obs).unwrap();
-            let (bc, _) = brute_best(&r, &obs);
+    fn fast_ln_matches_ln() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        for _ in 0..100_000 {
+            let x: f64 = 10f64.powf(rng.random_range(-300.0..300.0));
+            let (a, b) = (fast_ln(x), x.ln());
+            assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{x}: {a} vs {b}");
+        }
+        for x in [1.0, 2.0, std::f64::consts::SQRT_2, 0.5, 1e-310, f64::MAX] {
             assert!(
-                (got.cost_best - bc).abs() <= 1e-9 * bc.abs().max(1.0),
-                "D={d} s={s}: walk {} brute {bc}",
-                got.cost_best
+                (fast_ln(x) - x.ln()).abs() <= 1e-12 * x.ln().abs().max(1.0),
+                "{x}"
             );
         }
     }
 
     #[test]
+    fn chi2_quantiles_match_scipy() {
+        // scipy.stats.chi2.isf(1e-6, k) and chi2.sf(10, k).
+        for (k, q, sf10) in [
+            (1, 23.928126976934827, 0.001565402258002549),
+            (2, 27.631021115928547, 0.006737946999085468),
+            (3, 30.664849706213598, 0.01856613546304325),
+            (4, 33.37684158171984, 0.04042768199451279),
+            (5, 35.888186879672865, 0.07523524614651217),
+        ] {
+            assert!((chi2_isf(1e-6, k) - q).abs() < 1e-6 * q, "k={k}");
+            assert!((chi2_sf(10.0, k) - sf10).abs() < 1e-12, "k={k}");
+        }
+    }
+
+    /// The walk finds the global minimum, and the window holds every candidate the
+    /// integrity test needs: the decision agrees with a brute force over all integer
+    /// vectors, with and without sigmas and prior, at noise from 0.5 % to 4 %.
+    #[test]
+    fn search_agrees_with_brute_force() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let (mut checked, mut fixed, mut incomplete) = (0, 0, 0);
+        for l in [&L3[..], &L3C[..], &L4[..], &L3[..2]] {
+            let r = MlResolver::new(l, 7300.0).unwrap();
+            for _ in 0..400 {
+                let d: f64 = rng.random_range(0.0..7300.0);
+                let rel = rng.random_range(0.005..0.04);
+                let s = rel * d + 0.5;
+                let Some((b, _)) = draw(&mut rng, d, s, l) else {
+                    continue;
+                };
+                let sig = vec![s; l.len()];
+                let prior = rng.random::<bool>().then(|| {
+                    let ps = [20.0, 100.0, 0.03 * d + 1.0][rng.random_range(0..3)];
+                    Prior {
+                        range_m: d + ps * gauss(&mut rng),
+                        sigma_m: ps,
+                    }
+                });
+                for given in [true, false] {
+                    let obs = Observation {
+                        residues_m: &b,
+                        sigmas_m: given.then_some(&sig[..]),
+                        prior,
+                    };
+                    let got = r.resolve_detailed(&obs).unwrap();
+                    let (cb, nb, s_all, chi2) = brute(&r, &obs);
+                    checked += 1;
+                    assert!(
+                        (got.cost_best - cb).abs() <= 1e-9 * cb.abs().max(1.0),
+                        "L={l:?} D={d} s={s} given={given}: walk {} {:?} brute {cb} {nb:?}",
+                        got.cost_best,
+                        got.resolution.n()
+                    );
+                    // The fit test looks at the best vector only (the same one, asserted below).
+                    let _ = chi2;
+                    let brute_fix = s_all <= r.s_max && got.fit_ok;
+                    let got_fix = got.resolution.status == Status::Fixed;
+                    if got_fix {
+                        fixed += 1;
+                        // Never fixed where the complete candidate set says no.
+                        assert!(
+                            s_all <= r.s_max * 1.001,
+                            "L={l:?} D={d} s={s} given={given}: fixed with S {s_all} (window {})",
+                            got.p_wrong
+                        );
+                        assert_eq!(got.resolution.n(), nb.as_slice());
+                    } else if brute_fix && s_all < 0.999 * r.s_max {
+                        assert!(!got.complete, "L={l:?} D={d} s={s} given={given}: {got:?}");
+                        incomplete += 1;
+                    }
+                }
+            }
+        }
+        println!(
+            "checked {checked}, fixed {fixed}, not fixed for an incomplete search {incomplete}"
+        );
+        assert!(incomplete * 100 <= checked, "{incomplete} of {checked}");
+    }
+
+    /// Noise-free residues: the exact range for every range below D̃, fixed, with 1 m
+    /// sigmas given or with the relative model told σ_rel = 0.1 %. (With the default 2 %
+    /// the best candidate is still exact, but a 2 % noise level makes the ±(1,1,1)
+    /// competitor 697 m away too likely to fix at α = 1e-6 above ≈ 4800 m, and the lcm
+    /// alias just past D̃ below ≈ 350 m — see the module docs.)
+    #[test]
     fn noise_free_residues_give_the_range_for_every_range_below_the_bound() {
-        let r = MlResolver::new(&L3, 7300.0).unwrap();
-        for l in [&L3[..], &L3[..2], &L3[1..]] {
-            let r2 = MlResolver::new(l, 7300.0).unwrap();
+        for l in [&L3[..], &L3C[..], &L4[..], &L3[..2], &L3[1..], &L3C[1..]] {
+            let r = MlResolver::new(l, 7300.0).unwrap();
+            let tight = r
+                .clone()
+                .with_relative_sigma(0.001, DEFAULT_MIN_SIGMA_RANGE_M)
+                .unwrap();
             let mut d = 0.0;
             while d < 7300.0 {
                 let b = resid(d, l);
-                let sig = vec![5.0; l.len()];
-                let res = r2
-                    .resolve(&Observation {
-                        residues_m: &b,
-                        sigmas_m: Some(&sig),
-                        prior: None,
-                    })
-                    .unwrap();
-                // The lcm of the pair (f2, f3) is 7316 m, of (f1, f2) 7314 m: both above D̃.
-                assert_eq!(res.status, Status::Fixed, "L={l:?} D={d}: {res:?}");
-                assert!((res.range_m - d).abs() < 1e-6, "L={l:?} D={d}: {res:?}");
-                d += 1.3;
+                let sig = vec![1.0; l.len()];
+                let o = |s| Observation {
+                    residues_m: &b,
+                    sigmas_m: s,
+                    prior: None,
+                };
+                // The lcm of each pair is above D̃ (7314 m, 7316 m; exact c 7310 m).
+                for (k, res) in [
+                    r.resolve(&o(Some(&sig))).unwrap(),
+                    tight.resolve(&o(None)).unwrap(),
+                    r.resolve(&o(None)).unwrap(),
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    // k = 1 (tight relative) below 50 m: with exact c the lcm alias lies
+                    // 9.6 m past D̃, 1.3 σ at σ_rel = 0.1 %: a real competitor (S ≈ 2e-6).
+                    if k == 0 || (k == 1 && d >= 50.0) {
+                        assert_eq!(res.status, Status::Fixed, "L={l:?} D={d} case {k}: {res:?}");
+                    }
+                    assert!(
+                        (res.range_m - d).abs() < 1e-6,
+                        "L={l:?} D={d} case {k}: {res:?}"
+                    );
+                }
+                d += 0.7;
             }
         }
-        // Relative sigmas (none given).
-        let mut d = 1.0;
-        while d < 7300.0 {
-            let b = resid(d, &L3);
-            let res = r
-                .resolve(&Observation {
-                    residues_m: &b,
-                    sigmas_m: None,
-                    prior: None,
-                })
-                .unwrap();
-            assert_eq!(res.status, Status::Fixed, "D={d}: {res:?}");
-            assert!((res.range_m - d).abs() < 1e-6, "D={d}: {res:?}");
-            d += 1.3;
+    }
+
+    proptest! {
+        #[test]
+        fn noise_free_residues_give_the_exact_range(d in 0.0f64..7300.0, exact_c in any::<bool>(), with_f4 in any::<bool>()) {
+            let mut l = if exact_c { L3C.to_vec() } else { L3.to_vec() };
+            if with_f4 {
+                l.push(if exact_c { 799.4465546666667 } else { 800.0 });
+            }
+            let b = resid(d, &l);
+            let r = MlResolver::new(&l, 7300.0).unwrap();
+            let tight = r.clone().with_relative_sigma(0.001, DEFAULT_MIN_SIGMA_RANGE_M).unwrap();
+            let sig = vec![1.0; l.len()];
+            let o = |s| Observation { residues_m: &b, sigmas_m: s, prior: None };
+            for (k, res) in [r.resolve(&o(Some(&sig))).unwrap(), tight.resolve(&o(None)).unwrap()].into_iter().enumerate() {
+                if k == 0 || d >= 50.0 {
+                    prop_assert_eq!(res.status, Status::Fixed);
+                }
+                prop_assert!((res.range_m - d).abs() < 1e-6, "D={} {:?}", d, res);
+            }
+            let res = r.resolve(&o(None)).unwrap();
+            prop_assert!((res.range_m - d).abs() < 1e-6, "D={} {:?}", d, res);
+        }
+
+        /// With small noise ml, crt and seed (k = 4, D_last = truth) give the same integers
+        /// (ml with sigmas fixes; without, its best candidate agrees).
+        #[test]
+        fn ml_agrees_with_crt_and_seed_when_noise_is_small(
+            d in 50.0f64..7250.0,
+            z in proptest::array::uniform3(-3.0f64..3.0),
+        ) {
+            let s = 0.002 * d + 1.0;
+            let mut b = [0.0; 3];
+            for i in 0..3 {
+                b[i] = (d + s * z[i]).rem_euclid(L3[i]);
+                prop_assume!(b[i] < L3[i]);
+            }
+            let ml = MlResolver::new(&L3, 7300.0).unwrap();
+            let given = ml.resolve(&Observation { residues_m: &b, sigmas_m: Some(&[s; 3]), prior: None }).unwrap();
+            let rel = ml.resolve(&Observation { residues_m: &b, sigmas_m: None, prior: None }).unwrap();
+            let crt = CrtResolver::new(&L3, 7300.0).unwrap()
+                .resolve(&Observation { residues_m: &b, sigmas_m: None, prior: None }).unwrap();
+            let seed = SeedResolver::new(L3[0], L3[1], 4, 7300.0, 0.05).unwrap()
+                .resolve(&Observation { residues_m: &b[..2], sigmas_m: None, prior: Some(Prior { range_m: d, sigma_m: 0.0 }) }).unwrap();
+            prop_assert_eq!(given.status, Status::Fixed);
+            prop_assert_eq!(given.n(), crt.n());
+            prop_assert_eq!(rel.n(), crt.n());
+            prop_assert_eq!(&given.n()[..2], seed.n());
         }
     }
 
@@ -584,6 +1236,23 @@ mod tests {
             .unwrap();
         assert_eq!(res.status, Status::Held);
         assert_eq!(res.range_m, 1234.0);
+    }
+
+    /// A measured D + ε below 0 (absolute noise at a few metres) is outside the SPEC's
+    /// n ≥ 0: no candidate fits, and the χ² test refuses to fix the lcm alias near D̃.
+    #[test]
+    fn negative_measured_range_is_not_fixed() {
+        let r = MlResolver::new(&L3, 7300.0).unwrap();
+        let b = [L3[0] - 2.0, 4.0, 1.0];
+        let det = r
+            .resolve_detailed(&Observation {
+                residues_m: &b,
+                sigmas_m: Some(&[3.0; 3]),
+                prior: None,
+            })
+            .unwrap();
+        assert_eq!(det.resolution.status, Status::Failed, "{det:?}");
+        assert!(!det.fit_ok);
     }
 
     #[test]
@@ -625,113 +1294,191 @@ mod tests {
             prior: None,
         };
         assert!(r.resolve(&bad_res).is_err());
+        assert!(r
+            .cost_of(
+                &[1, 2],
+                &Observation {
+                    residues_m: &b,
+                    sigmas_m: None,
+                    prior: None
+                }
+            )
+            .is_err());
     }
 
-    /// Monte Carlo of the issue's integrity figures: relative noise σ_i = σ_rel·D per
-    /// residue, D uniform on [0, D̃]. Returns (fixed fraction, wrong fixes).
-    fn integrity_mc(
+    /// One setting of the integrity Monte Carlo: relative noise σ_i = rel·D on every
+    /// residue, D uniform on [0, d_hi), the resolver told the sigmas (`given`) or assuming
+    /// `assumed` relative noise, an optional prior D + σ_p·z with σ_p = `prior`(D).
+    #[derive(Clone, Copy, Debug)]
+    struct Setting {
+        l: &'static [f64],
         rel: f64,
-        prior_sigma: Option<f64>,
-        given_sigmas: bool,
-        trials: usize,
-        seed: u64,
-    ) -> (f64, usize) {
-        let pf: f64 = std::env::var("ML_PF")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(DEFAULT_FAILURE_RATE);
-        // The relative sigma the resolver assumes: the true one, or (ML_ASSUMED=default)
-        // the default, as a CLI user who passes no sigmas gets.
-        let assumed = match std::env::var("ML_ASSUMED").as_deref() {
-            Ok("default") => DEFAULT_SIGMA_REL,
-            _ => rel,
-        };
-        let r = MlResolver::new(&L3, 7300.0)
+        prior: Option<fn(f64) -> f64>,
+        given: bool,
+        assumed: f64,
+        d_hi: f64,
+    }
+
+    /// (fixed fraction, wrong fixes, E[P_wrong; fixed] per epoch).
+    fn integrity_mc(st: Setting, rate: f64, trials: usize, seed: u64) -> (f64, usize, f64) {
+        let r = MlResolver::new(st.l, 7300.0)
             .unwrap()
-            .with_relative_sigma(assumed, DEFAULT_MIN_SIGMA_RANGE_M)
+            .with_relative_sigma(st.assumed, DEFAULT_MIN_SIGMA_RANGE_M)
             .unwrap()
-            .with_failure_rate(pf)
+            .with_failure_rate(rate)
             .unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-        let (mut fixed, mut wrong) = (0usize, 0usize);
-        for _ in 0..trials {
-            let d: f64 = rng.random_range(0.0..7300.0);
-            let s = rel * d;
-            let mut b = [0.0; 3];
-            let mut nt = [0i64; 3];
-            for i in 0..3 {
-                let e: f64 = StandardNormal.sample(&mut rng);
-                let m = d + s * e;
-                nt[i] = (m / L3[i]).floor() as i64;
-                b[i] = m - nt[i] as f64 * L3[i];
-                if b[i] >= L3[i] {
-                    b[i] = 0.0;
-                    nt[i] += 1;
+        let (mut done, mut fixed, mut wrong, mut est) = (0usize, 0usize, 0usize, 0.0);
+        while done < trials {
+            let d: f64 = rng.random_range(0.0..st.d_hi);
+            let s = st.rel * d;
+            let Some((b, nt)) = draw(&mut rng, d, s, st.l) else {
+                continue;
+            };
+            done += 1;
+            let sig = vec![s.max(1e-3); st.l.len()];
+            let prior = st.prior.map(|f| {
+                let ps = f(d);
+                Prior {
+                    range_m: d + ps * gauss(&mut rng),
+                    sigma_m: ps,
                 }
-            }
-            let sig = [s.max(1e-3); 3];
-            let prior = prior_sigma.map(|ps| Prior {
-                range_m: d + ps * {
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    z
-                },
-                sigma_m: ps,
             });
-            let res = r
-                .resolve(&Observation {
-                    residues_m: &b,
-                    sigmas_m: if given_sigmas { Some(&sig) } else { None },
-                    prior,
-                })
-                .unwrap();
-            if res.status == Status::Fixed {
+            let obs = Observation {
+                residues_m: &b,
+                sigmas_m: st.given.then_some(&sig[..]),
+                prior,
+            };
+            let det = r.resolve_detailed(&obs).unwrap();
+            if det.resolution.status == Status::Fixed {
                 fixed += 1;
-                if res.n() != nt {
+                est += det.p_wrong;
+                if det.resolution.n() != nt.as_slice() {
                     wrong += 1;
                     if std::env::var("ML_DEBUG").is_ok() {
-                        let det = r
-                            .resolve_detailed(&Observation {
-                                residues_m: &b,
-                                sigmas_m: if given_sigmas { Some(&sig) } else { None },
-                                prior,
-                            })
-                            .unwrap();
-                        eprintln!("WRONG D={d} b={b:?} nt={nt:?} prior={prior:?} {det:?}");
+                        eprintln!("WRONG {st:?} D={d} b={b:?} nt={nt:?} prior={prior:?} {det:?}");
                     }
                 }
             }
         }
-        (fixed as f64 / trials as f64, wrong)
+        (fixed as f64 / trials as f64, wrong, est / trials as f64)
     }
 
+    const NO_PRIOR: Option<fn(f64) -> f64> = None;
+
+    /// The issue's settings, ~1e5 epochs each, sigmas given (the honest use of `ml`),
+    /// D uniform on [0, 7300) m, default failure rate 1e-6. Zero wrong fixes asserted; the
+    /// fix rates asserted are the ones the lattice allows at that integrity (module docs),
+    /// a little below the measured figures. A correct implementation fails the zero-wrong
+    /// part with probability ≤ Σ trials·E[P_wrong; fixed] ≈ 1e5·(2e-11 + 2e-8 + 1e-8 +
+    /// …) < 0.5 % (the estimated rates are printed), and the fix-rate part only if the
+    /// binomial fraction falls > 4 standard deviations below the measured rate.
     #[test]
-    fn integrity_at_one_percent_without_prior() {
-        let (f, w) = integrity_mc(0.01, None, false, 20_000, 1);
-        assert_eq!(w, 0);
-        assert!(f >= 0.999, "fixed {f}");
+    fn integrity_with_sigmas_at_the_issue_settings() {
+        let p50: Option<fn(f64) -> f64> = Some(|_| 50.0);
+        for (st, min_fix) in [
+            (
+                Setting {
+                    l: &L3,
+                    rel: 0.01,
+                    prior: NO_PRIOR,
+                    given: true,
+                    assumed: 0.02,
+                    d_hi: 7300.0,
+                },
+                0.999,
+            ),
+            (
+                Setting {
+                    l: &L3C,
+                    rel: 0.01,
+                    prior: NO_PRIOR,
+                    given: true,
+                    assumed: 0.02,
+                    d_hi: 7300.0,
+                },
+                0.999,
+            ),
+            (
+                Setting {
+                    l: &L3,
+                    rel: 0.02,
+                    prior: NO_PRIOR,
+                    given: true,
+                    assumed: 0.02,
+                    d_hi: 7300.0,
+                },
+                0.76,
+            ),
+            (
+                Setting {
+                    l: &L3,
+                    rel: 0.03,
+                    prior: p50,
+                    given: true,
+                    assumed: 0.02,
+                    d_hi: 7300.0,
+                },
+                0.975,
+            ),
+        ] {
+            let (f, w, est) = integrity_mc(st, DEFAULT_FAILURE_RATE, 100_000, 7);
+            println!("{st:?}: fixed {f:.5}, wrong {w}, E[P_wrong; fixed] {est:.2e}");
+            assert_eq!(w, 0, "{st:?}");
+            assert!(f >= min_fix, "{st:?}: fixed {f}");
+        }
     }
 
-    /// At 2 % the rare wrong fixes (37 per 1e6 epochs measured) are Gaussian tails where
-    /// a candidate one step (1, 1, 1) lower, or the lcm alias of a range pushed past
-    /// ≈ 7314 m, fits the residues better than the truth. The bound asserted is the
-    /// measured rate's order (expected 0.7 in 20 000).
+    /// Without sigmas (relative model, σ_rel = 2 % assumed): zero wrong fixes at 1 % and
+    /// 2 % and at 3 % with a 50 m prior (noise above the assumption: no guarantee, but the
+    /// χ² test keeps it clean in practice); fix rates as measured.
     #[test]
-    fn integrity_at_two_percent_without_prior() {
-        let (f, w) = integrity_mc(0.02, None, false, 20_000, 2);
-        assert!(w <= 1, "{w} wrong fixes in 20 000");
-        assert!(f >= 0.95, "fixed {f}");
+    fn integrity_without_sigmas() {
+        let p50: Option<fn(f64) -> f64> = Some(|_| 50.0);
+        for (st, min_fix) in [
+            (
+                Setting {
+                    l: &L3,
+                    rel: 0.01,
+                    prior: NO_PRIOR,
+                    given: false,
+                    assumed: 0.02,
+                    d_hi: 7300.0,
+                },
+                0.80,
+            ),
+            (
+                Setting {
+                    l: &L3,
+                    rel: 0.02,
+                    prior: NO_PRIOR,
+                    given: false,
+                    assumed: 0.02,
+                    d_hi: 7300.0,
+                },
+                0.70,
+            ),
+            (
+                Setting {
+                    l: &L3,
+                    rel: 0.03,
+                    prior: p50,
+                    given: false,
+                    assumed: 0.02,
+                    d_hi: 7300.0,
+                },
+                0.99,
+            ),
+        ] {
+            let (f, w, est) = integrity_mc(st, DEFAULT_FAILURE_RATE, 100_000, 8);
+            println!("{st:?}: fixed {f:.5}, wrong {w}, E[P_wrong; fixed] {est:.2e}");
+            assert_eq!(w, 0, "{st:?}");
+            assert!(f >= min_fix, "{st:?}: fixed {f}");
+        }
     }
 
-    /// 3 % with a prior (σ_pred = 20 m): measured 99.90 % fixed over 1e5 epochs, i.e. the
-    /// issue's 99.9 % target is met only just; asserted here is 99.8 % on 20 000.
-    #[test]
-    fn integrity_at_three_percent_with_prior() {
-        let (f, w) = integrity_mc(0.03, Some(20.0), false, 20_000, 3);
-        assert_eq!(w, 0);
-        assert!(f >= 0.998, "fixed {f}");
-    }
-
-    /// The full figures reported in docs (slow): run with `--ignored --nocapture`.
+    /// The full figures reported in the docs (slow): run with
+    /// `ML_TRIALS=1000000 cargo test --release -p radnav-lander --lib ambiguity::ml::tests::integrity_report -- --ignored --nocapture`.
     #[test]
     #[ignore]
     fn integrity_report() {
@@ -739,20 +1486,50 @@ mod tests {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(1_000_000);
-        for (rel, ps, given) in [
-            (0.01, None, false),
-            (0.02, None, false),
-            (0.03, Some(20.0), false),
-            (0.03, Some(50.0), false),
-            (0.01, None, true),
-            (0.02, None, true),
-            (0.03, Some(20.0), true),
-            (0.03, Some(50.0), true),
-        ] {
-            let (f, w) = integrity_mc(rel, ps, given, trials, 99);
-            println!(
-                "sigma_rel={rel} prior_sigma={ps:?} sigmas_given={given}: fixed {f:.5}, wrong fixes {w} / {trials}"
-            );
+        let rate: f64 = std::env::var("ML_PF")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(DEFAULT_FAILURE_RATE);
+        let p20: Option<fn(f64) -> f64> = Some(|_| 20.0);
+        let p50: Option<fn(f64) -> f64> = Some(|_| 50.0);
+        let p100: Option<fn(f64) -> f64> = Some(|_| 100.0);
+        let p3: Option<fn(f64) -> f64> = Some(|d| 0.03 * d + 1.0);
+        let mut rows = Vec::new();
+        for l in [&L3[..], &L3C[..]] {
+            for (rel, prior, pname) in [
+                (0.01, NO_PRIOR, "none"),
+                (0.02, NO_PRIOR, "none"),
+                (0.03, p20, "20 m"),
+                (0.03, p50, "50 m"),
+                (0.03, p100, "100 m"),
+                (0.03, p3, "3 %·D"),
+            ] {
+                for given in [true, false] {
+                    for d_hi in [7300.0, 4500.0] {
+                        let st = Setting {
+                            l: match l.len() {
+                                3 if l[0] == L3[0] => &L3,
+                                _ => &L3C,
+                            },
+                            rel,
+                            prior,
+                            given,
+                            assumed: 0.02,
+                            d_hi,
+                        };
+                        let (f, w, est) = integrity_mc(st, rate, trials, 99);
+                        let row = format!(
+                            "| {} | {:.0} % | {pname} | {} | {d_hi} | {:.3} % | {w} | {est:.1e} |",
+                            if l[0] == L3[0] { "printed" } else { "exact c" },
+                            rel * 100.0,
+                            if given { "given" } else { "relative 2 %" },
+                            f * 100.0
+                        );
+                        println!("{row}");
+                        rows.push(row);
+                    }
+                }
+            }
         }
     }
 }
