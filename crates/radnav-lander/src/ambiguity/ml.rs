@@ -90,7 +90,7 @@ pub const DEFAULT_SIGMA_REL: f64 = 0.02;
 pub const DEFAULT_MIN_SIGMA_RANGE_M: f64 = 50.0;
 
 /// Walk vectors kept inside the decision window (more: the epoch is not fixed).
-const NEAR_CAP: usize = 24;
+const NEAR_CAP: usize = 16;
 /// Off-walk neighbours evaluated (more: the epoch is not fixed).
 const EXTRA_CAP: usize = 96;
 /// Cost differences beyond this are left out of the reported S (e^-30 ≈ 1e-13).
@@ -770,97 +770,21 @@ impl MlResolver {
         let two = qs[0] + qs[1] < level;
         let three = N >= 3 && qs.iter().take(3).sum::<f64>() < level;
         let mut complete = !overflow && !three;
-        let mut extra = [Cand {
-            n: [0i64; N],
-            cost: f64::INFINITY,
-            chi2: f64::INFINITY,
-            range_m: 0.0,
-        }; EXTRA_CAP];
-        let mut ne = 0usize;
-        if one {
-            let push = |m: [i64; N], extra: &mut [Cand<N>; EXTRA_CAP], ne: &mut usize| -> bool {
-                if m.iter().any(|&x| x < 0) || self.is_walk_vector(&m, b, &l, walk_hi) {
-                    return true;
-                }
-                if extra[..*ne].iter().any(|c| c.n == m) {
-                    return true;
-                }
-                if *ne == EXTRA_CAP {
-                    return false;
-                }
-                let mut ym = [0.0; N];
-                for i in 0..N {
-                    ym[i] = m[i] as f64 * l[i] + b[i];
-                }
-                let (cost, chi2, range_m) = model.exact(&ym);
-                extra[*ne] = Cand {
-                    n: m,
-                    cost,
-                    chi2,
-                    range_m,
-                };
-                *ne += 1;
-                true
-            };
-            for k in 0..nc {
-                let a = cands[k].n;
-                for jj in 0..N {
-                    for s in [-1i64, 1] {
-                        // a − e_in and a + e_out are the walk's own neighbours.
-                        if (s == -1 && near_in[k] as usize == jj)
-                            || (s == 1 && near_out[k] as usize == jj)
-                        {
-                            continue;
-                        }
-                        if q[jj] >= level {
-                            continue;
-                        }
-                        let mut m = a;
-                        m[jj] += s;
-                        complete &= push(m, &mut extra, &mut ne);
-                        if two && 9.0 * q[jj] < level {
-                            m[jj] += s;
-                            complete &= push(m, &mut extra, &mut ne);
-                        }
-                    }
-                    if two {
-                        for kk in jj + 1..N {
-                            if q[jj] + q[kk] >= level {
-                                continue;
-                            }
-                            for (s1, s2) in [(-1i64, -1i64), (-1, 1), (1, -1), (1, 1)] {
-                                let mut m = a;
-                                m[jj] += s1;
-                                m[kk] += s2;
-                                complete &= push(m, &mut extra, &mut ne);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-
-        // --- Best, second and S over the window.
-        let mut best = best;
-        for c in &extra[..ne] {
-            if c.cost < best.cost {
-                best = *c;
-            }
-        }
-        let mut s = 0.0;
-        let mut second = f64::INFINITY;
-        for c in cands[..nc].iter().chain(&extra[..ne]) {
-            if c.n == best.n {
-                continue;
-            }
-            let d = c.cost - best.cost;
-            if d < S_CUTOFF {
-                s += (-0.5 * d).exp();
-            }
-            if c.cost < second {
-                second = c.cost;
-            }
-        }
+        let (best, mut second, s, ne) = if one {
+            self.neighbours(
+                &cands[..nc],
+                &near_in[..nc],
+                &near_out[..nc],
+                best,
+                (&q, level, two),
+                (b, &l, walk_hi),
+                model,
+                &mut complete,
+            )
+        } else {
+            let (best, second, s) = rank(&cands[..nc], &[], best);
+            (best, second, s, 0)
+        };
         if !second.is_finite() {
             // Nothing else inside the window: the walk's runner-up (beyond the window,
             // incremental cost).
@@ -905,6 +829,95 @@ impl MlResolver {
         }
     }
 
+    /// The off-walk ±1 (±1±1, ±2) neighbours of the window's walk vectors, then the
+    /// ranking over all of them: (best, second cost, S, neighbours evaluated).
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn neighbours<const N: usize, M: Model<N>>(
+        &self,
+        cands: &[Cand<N>],
+        near_in: &[u8],
+        near_out: &[u8],
+        best: Cand<N>,
+        (q, level, two): (&[f64; N], f64, bool),
+        (b, l, walk_hi): (&[f64; N], &[f64; N], f64),
+        model: &M,
+        complete: &mut bool,
+    ) -> (Cand<N>, f64, f64, usize) {
+        let nc = cands.len();
+        let mut complete_here = *complete;
+        let mut extra = [Cand {
+            n: [0i64; N],
+            cost: f64::INFINITY,
+            chi2: f64::INFINITY,
+            range_m: 0.0,
+        }; EXTRA_CAP];
+        let mut ne = 0usize;
+        let push = |m: [i64; N], extra: &mut [Cand<N>; EXTRA_CAP], ne: &mut usize| -> bool {
+            if m.iter().any(|&x| x < 0) || self.is_walk_vector(&m, b, l, walk_hi) {
+                return true;
+            }
+            if extra[..*ne].iter().any(|c| c.n == m) {
+                return true;
+            }
+            if *ne == EXTRA_CAP {
+                return false;
+            }
+            let mut ym = [0.0; N];
+            for i in 0..N {
+                ym[i] = m[i] as f64 * l[i] + b[i];
+            }
+            let (cost, chi2, range_m) = model.exact(&ym);
+            extra[*ne] = Cand {
+                n: m,
+                cost,
+                chi2,
+                range_m,
+            };
+            *ne += 1;
+            true
+        };
+        for k in 0..nc {
+            let a = cands[k].n;
+            for jj in 0..N {
+                for s in [-1i64, 1] {
+                    // a − e_in and a + e_out are the walk's own neighbours.
+                    if (s == -1 && near_in[k] as usize == jj)
+                        || (s == 1 && near_out[k] as usize == jj)
+                    {
+                        continue;
+                    }
+                    if q[jj] >= level {
+                        continue;
+                    }
+                    let mut m = a;
+                    m[jj] += s;
+                    complete_here &= push(m, &mut extra, &mut ne);
+                    if two && 9.0 * q[jj] < level {
+                        m[jj] += s;
+                        complete_here &= push(m, &mut extra, &mut ne);
+                    }
+                }
+                if two {
+                    for kk in jj + 1..N {
+                        if q[jj] + q[kk] >= level {
+                            continue;
+                        }
+                        for (s1, s2) in [(-1i64, -1i64), (-1, 1), (1, -1), (1, 1)] {
+                            let mut m = a;
+                            m[jj] += s1;
+                            m[kk] += s2;
+                            complete_here &= push(m, &mut extra, &mut ne);
+                        }
+                    }
+                }
+            }
+        }
+        *complete = complete_here;
+        let (best, second, s) = rank(cands, &extra[..ne], best);
+        (best, second, s, ne)
+    }
+
     /// Whether `m` is a vector the walk visits: the D intervals on which each m_i is the
     /// nearest (n ≥ 0) integer meet inside [0, walk_hi].
     #[inline]
@@ -925,6 +938,36 @@ impl MlResolver {
         }
         lo <= hi
     }
+}
+
+/// Best, second-best cost and S = Σ_{a ≠ best} exp(−Δc/2) over the candidates inside
+/// the window (`best` is the walk's best; a neighbour can only tie it within rounding).
+fn rank<const N: usize>(
+    cands: &[Cand<N>],
+    extra: &[Cand<N>],
+    best: Cand<N>,
+) -> (Cand<N>, f64, f64) {
+    let mut best = best;
+    for c in extra {
+        if c.cost < best.cost {
+            best = *c;
+        }
+    }
+    let mut s = 0.0;
+    let mut second = f64::INFINITY;
+    for c in cands.iter().chain(extra) {
+        if c.n == best.n {
+            continue;
+        }
+        let d = c.cost - best.cost;
+        if d < S_CUTOFF {
+            s += (-0.5 * d).exp();
+        }
+        if c.cost < second {
+            second = c.cost;
+        }
+    }
+    (best, second, s)
 }
 
 impl Resolver for MlResolver {
