@@ -1472,9 +1472,12 @@ mod tests {
         }
     }
 
-    /// Without sigmas (relative model, σ_rel = 2 % assumed): zero wrong fixes at 1 % and
-    /// 2 % and at 3 % with a 50 m prior (noise above the assumption: no guarantee, but the
-    /// χ² test keeps it clean in practice); fix rates as measured.
+    /// Without sigmas (relative model): zero wrong fixes at 1 % and 2 % with the default
+    /// σ_rel = 2 % assumed, and at 3 % with a 50 m prior when the model is told 3 %. (Told
+    /// only 2 % at 3 % noise the guarantee does not hold: `integrity_report` measures
+    /// 1–2 wrong fixes per 2e5 epochs there.) Fix rates as measured (module docs);
+    /// probability of a spurious failure as for the test above (E[P_wrong; fixed] ≈ 1e-7
+    /// per epoch → < 3 % over the 3e5 epochs).
     #[test]
     fn integrity_without_sigmas() {
         let p50: Option<fn(f64) -> f64> = Some(|_| 50.0);
@@ -1507,10 +1510,10 @@ mod tests {
                     rel: 0.03,
                     prior: p50,
                     given: false,
-                    assumed: 0.02,
+                    assumed: 0.03,
                     d_hi: 7300.0,
                 },
-                0.99,
+                0.88,
             ),
         ] {
             let (f, w, est) = integrity_mc(st, DEFAULT_FAILURE_RATE, 100_000, 8);
