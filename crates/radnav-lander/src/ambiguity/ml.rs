@@ -55,17 +55,45 @@
 //!
 //! **What the lattice allows.** Without a prior the competitors of the seed's triple are
 //! the vectors ±(1,1,1) (and (2,3,4) ≈ (3,4,5) − (1,1,1)): their residue pattern lies
-//! d = 697 m from the truth's in the space orthogonal to (1,1,1). Any test that fixes only
+//! d = 697 m from the truth's in the space orthogonal to (1,1,1). A test that fixes only
 //! when the cost difference to such a competitor is ≥ T wrongly fixes with probability
-//! Q(d/(2σ) + Tσ/(2d)) and fixes with probability ≈ Φ(d/(2σ) − Tσ/(2d)), σ the residue
-//! sigma; the posterior test is the best trade-off (Neyman–Pearson). With σ = 2 %·D and D
-//! uniform on [0, 7300] m this frontier is: fixed 97 % ↔ 1e-4 wrong per epoch, 93 % ↔
-//! 1.4e-5, 89 % ↔ 2.7e-6, 77 % ↔ 2e-8 (numbers from a Python oracle over all integer
-//! vectors, confirmed by `integrity_report`). So "95 % fixed at 2 % and never wrong" holds
-//! only where σ ≤ ≈ 100 m (D ≤ ≈ 5000 m), not over the whole [0, 7300] m. With a prior the
-//! nearest competitor is one component off by L_3 = 1463 m (the prior pins D), and at 3 %
-//! noise near 7300 m (σ = 219 m, L_3/σ = 6.7) the same trade-off costs 1–2 % of the epochs
-//! there. The measured figures are in the table of [`tests`](#) (module docs below).
+//! Q(d/(2σ) + Tσ/(2d)) (≤ Q(√T) for every σ) and fixes with probability
+//! ≈ Φ(d/(2σ) − Tσ/(2d)), σ the residue sigma; thresholding the posterior P_wrong is the
+//! best trade-off between the two (Neyman–Pearson). With σ = 2 %·D and D uniform on
+//! [0, 7300] m the frontier (Python oracle over all integer vectors, 2e5 epochs, sigmas
+//! given) is: fixed 97 % ↔ 1e-4 wrong per epoch, 93 % ↔ 1.4e-5, 89 % ↔ 2.7e-6,
+//! 77 % ↔ 2e-8. So the "95 % fixed at 2 % and never wrong" cannot both hold over
+//! the whole [0, 7300] m for any resolver; over [0, 4500] m (σ ≤ 90 m) it does. With a
+//! prior the nearest competitor is one component off by L_3 = 1463 m (the prior pins D);
+//! near 7300 m at 3 % (σ = 219 m, L_3/σ = 6.7) even a perfect prior leaves
+//! ≈ 2Q(3.34) ≈ 1e-3 of those epochs wrong at full fix, so "99.9 % at 3 %" needs ≈ 3e-6
+//! wrong per epoch over [0, 7300] m. Without sigmas the resolver must assume a noise
+//! level: the guarantee holds for noise up to the assumption (2 % by default), and a
+//! pure relative model cannot fix D ≲ 350 m without a prior (the lcm alias just past D̃,
+//! seen with σ_rel·D̃, has posterior ≈ (σ(D)/σ(D̃))² ≈ 5e-5).
+//!
+//! **Measured** (`integrity_report`, 2e5 epochs per row, seed's printed half-wavelengths;
+//! the exact-c ones agree to 0.03 %; relative noise σ_i = σ_rel·D on every residue, D
+//! uniform on [0, D_hi); α = 1e-6; "est" = E[P_wrong; fixed], the model's own wrong-fix
+//! rate per epoch):
+//!
+//! | noise | prior σ | sigmas | D_hi | fixed | wrong | est |
+//! |---|---|---|---|---|---|---|
+//! | 1 % | none | given | 7300 | 99.975 % | 0 | 3e-11 |
+//! | 1 % | none | relative 2 % | 7300 | 82.9 % | 0 | 9e-8 |
+//! | 2 % | none | given | 7300 | 77.4 % | 0 | 2e-8 |
+//! | 2 % | none | given | 4500 | 99.77 % | 0 | 1e-9 |
+//! | 2 % | none | relative 2 % | 7300 | 72.3 % | 0 | 9e-8 |
+//! | 3 % | 20 m | given | 7300 | 98.18 % | 0 | 6e-9 |
+//! | 3 % | 50 m | given | 7300 | 97.69 % | 0 | 8e-9 |
+//! | 3 % | 100 m | given | 7300 | 96.2 % | 0 | 1e-8 |
+//! | 3 % | 3 %·D | given | 7300 | 93.6 % | 0 | 2e-8 |
+//! | 3 % | 50 m | given | 4500 | 99.999 % | 0 | 2e-12 |
+//! | 3 % | 50 m | relative 2 % (under-assumed) | 7300 | 99.80 % | 1 | — |
+//! | 3 % | 3 %·D | relative 2 % (under-assumed) | 7300 | 99.32 % | 2 | — |
+//!
+//! The old resolver (α = 0.005, n ≥ −1, one neighbour set) fixed 98.4 % / 94.2 % (sigmas
+//! given, 1 % / 2 %) with 0 / 83 wrong per 1e6.
 
 // Parallel fixed-size arrays (n, y, L, w) are indexed together throughout.
 #![allow(clippy::needless_range_loop)]
