@@ -554,6 +554,7 @@ fn summarize(
         "final_frequency": {"measurements": fin.measurements, "errors": fin.errors},
         "first": s.first,
         "failed": s.failed,
+        "held": s.held,
         "premature_f4_switches": counts.premature_f4_switches,
         "switches": counts.switches,
         "by_band": bands,
