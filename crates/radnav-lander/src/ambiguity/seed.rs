@@ -78,6 +78,28 @@ pub struct SeedCandidate {
     pub delta: f64,
 }
 
+/// Keep the two candidates of smallest |δ| (SPEC A.4 (a) step 3). Candidates arrive in
+/// increasing x, so "strictly smaller" keeps the smaller x on exact ties.
+#[inline(always)]
+fn keep_best_two(
+    best: &mut Option<SeedCandidate>,
+    second: &mut Option<SeedCandidate>,
+    c: SeedCandidate,
+) {
+    let a = c.delta.abs();
+    match *best {
+        Some(b) if a >= b.delta.abs() => {
+            if second.map_or(true, |s| a < s.delta.abs()) {
+                *second = Some(c);
+            }
+        }
+        _ => {
+            *second = *best;
+            *best = Some(c);
+        }
+    }
+}
+
 /// The outcome of the scan (steps 1–3): the best and second-best admissible candidates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SeedScan {
@@ -317,19 +339,7 @@ impl SeedResolver {
                     n2,
                     delta,
                 };
-                let a = delta.abs();
-                // x increases, so "strictly smaller" keeps the smaller x on exact ties.
-                match best {
-                    Some(b) if a >= b.delta.abs() => {
-                        if second.map_or(true, |s| a < s.delta.abs()) {
-                            second = Some(c);
-                        }
-                    }
-                    _ => {
-                        second = best;
-                        best = Some(c);
-                    }
-                }
+                keep_best_two(&mut best, &mut second, c);
             }
             x0 += m as i64;
         }
@@ -529,18 +539,7 @@ impl SeedResolver {
                 n2,
                 delta,
             };
-            let ad = delta.abs();
-            match best {
-                Some(bb) if ad >= bb.delta.abs() => {
-                    if second.map_or(true, |sc| ad < sc.delta.abs()) {
-                        second = Some(cand);
-                    }
-                }
-                _ => {
-                    second = best;
-                    best = Some(cand);
-                }
-            }
+            keep_best_two(&mut best, &mut second, cand);
         }
         SeedScan {
             best,
