@@ -11,7 +11,6 @@ mod lander_analyze;
 mod lander_sim;
 mod lander_trial;
 mod report;
-#[allow(dead_code)] // used by the analyze commands and the report (issue 8)
 mod study;
 mod transit;
 mod transit_analyze;
