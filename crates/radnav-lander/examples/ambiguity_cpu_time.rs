@@ -82,6 +82,19 @@ fn main() {
         let x = &b[k % n];
         black_box(seed.resolve_pair(black_box(x[0]), black_box(x[1]), Some(pri[k % n].range_m)));
     });
+    // With the bucket table (`with_bucket_table`, as the statistical trial uses it).
+    let seed_t = seed.clone().with_bucket_table(4096);
+    time("seed (f1,f2) table, resolve", reps, |k| {
+        black_box(seed_t.resolve(black_box(&obs(k, 2, false, true))).ok());
+    });
+    time("seed (f1,f2) table, res._pair", reps, |k| {
+        let x = &b[k % n];
+        black_box(seed_t.resolve_pair(black_box(x[0]), black_box(x[1]), Some(pri[k % n].range_m)));
+    });
+    time("seed (f1,f2) table, n2 only", reps, |k| {
+        let x = &b[k % n];
+        black_box(seed_t.resolve_pair_n2(black_box(x[0]), black_box(x[1]), pri[k % n].range_m));
+    });
     time("crt (f1,f2) resolve_residues", reps, |k| {
         black_box(crt2.resolve_residues(black_box(&b[k % n][..2]), None));
     });

@@ -350,13 +350,9 @@ pub fn standard_resolver(p: &ResolverParams, l_m: &[f64]) -> Result<BoxedResolve
                     format!("seed pairs two frequencies, got {}", l_m.len()),
                 ));
             };
-            Ok(Box::new(SeedResolver::new(
-                *l1,
-                *l2,
-                k,
-                max_range_m,
-                delta,
-            )?))
+            Ok(Box::new(
+                SeedResolver::new(*l1, *l2, k, max_range_m, delta)?.with_bucket_table(4096),
+            ))
         }
         ResolverParams::Ml {
             max_range_m,
@@ -1043,16 +1039,10 @@ impl Descent {
     }
 }
 
-/// ⌊v⌋ by truncation (one instruction on baseline x86-64, unlike `f64::floor`), for
-/// |v| < 2⁵³.
+/// ⌊v⌋ exactly for every v (branch-free for |v| < 2⁵¹: [`crate::fastmath::floor_exact`]).
 #[inline]
 pub(crate) fn floor_fast(v: f64) -> f64 {
-    let t = v as i64 as f64;
-    if t > v {
-        t - 1.0
-    } else {
-        t
-    }
+    crate::fastmath::floor_exact(v)
 }
 
 /// The nearest integer (halves away from zero, as `f64::round`), for |v| < 2⁵³.

@@ -36,6 +36,7 @@ pub mod analysis;
 pub mod beams;
 pub mod descent;
 pub mod error;
+pub(crate) mod fastmath;
 pub mod linalg;
 pub mod noise;
 pub mod pattern;

@@ -288,17 +288,15 @@ impl TrialCounts {
 pub fn erfc(x: f64) -> f64 {
     let z = x.abs();
     let t = 1.0 / (1.0 + 0.5 * z);
-    let ans = t
-        * (-z * z - 1.265_512_23
-            + t * (1.000_023_68
-                + t * (0.374_091_96
-                    + t * (0.096_784_18
-                        + t * (-0.186_288_06
-                            + t * (0.278_868_07
-                                + t * (-1.135_203_98
-                                    + t * (1.488_515_87
-                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
-            .exp();
+    let ans = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let ans = t * ans.exp();
     if x >= 0.0 {
         ans
     } else {
@@ -427,6 +425,10 @@ impl Resolver for PairCrt {
 pub const SEED_K: i64 = 4;
 /// Δ of the seed method.
 pub const SEED_DELTA: f64 = 0.05;
+/// Buckets of the seed resolver's lookup table on the fast path (about 80 kB per pair;
+/// 99.5 % of the seed's residue pairs settle in it).
+const SEED_BUCKETS: usize = 4096;
+
 /// D̃ of the seed method, m.
 pub const SEED_MAX_RANGE_M: f64 = 7300.0;
 
@@ -588,7 +590,8 @@ impl Trial {
                     TrialMethod::Seed => FastPair {
                         seed: Some(
                             SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
-                                .map_err(SimError::from)?,
+                                .map_err(SimError::from)?
+                                .with_bucket_table(SEED_BUCKETS),
                         ),
                         crt: None,
                     },
@@ -906,10 +909,12 @@ impl Trial {
 }
 
 /// A non-negative value rounded to the nearest integer (half up), for the fixed-point
-/// sums; saturates at 2⁶⁴ − 1 (far above any term: P ≤ 1 is 2⁶², a 2 km error 2⁵⁴).
+/// sums; saturates at 2⁶³ − 1 (far above any term: P ≤ 1 is 2⁶², a 2 km error 2⁵⁴).
+/// Through i64: one conversion instruction on baseline x86-64 (u64 needs a compare and
+/// a fix-up).
 #[inline(always)]
 fn fixed(v: f64) -> u128 {
-    (v + 0.5) as u64 as u128
+    (v + 0.5) as i64 as u64 as u128
 }
 
 /// Altitude band of `alt_m`.
@@ -931,8 +936,7 @@ fn on_prediction(pred: f64, b: f64, l: f64) -> (f64, i64) {
 /// path and the engine share one implementation.
 #[inline(always)]
 fn seed_n2(r: &SeedResolver, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
-    let res = r.resolve_pair(b1, b2, Some(d_last));
-    (res.status != Status::Failed).then_some(res.n[1])
+    r.resolve_pair_n2(b1, b2, d_last)
 }
 
 /// The counting sink of the general engine.

@@ -36,6 +36,8 @@
 //! A positive margin is necessary, not sufficient: errors that wrap by whole steps can
 //! look consistent, as with any residue-only check.
 
+use crate::fastmath::floor_small;
+
 use super::{
     check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
     Resolution, Resolver, Status, MAX_FREQS,
@@ -633,16 +635,6 @@ impl CrtResolver {
             inside,
         ))
     }
-}
-
-/// ⌊v⌋ exactly for |v| < 2⁵¹ without a libm call (baseline x86-64 has no `roundsd`):
-/// rint by the 2⁵²+2⁵¹ trick (exact there: the sum lies in [2⁵², 2⁵³), spacing 1), minus
-/// one when it rounded up.
-#[inline(always)]
-fn floor_small(v: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
-    let r = (v + MAGIC) - MAGIC;
-    r - f64::from(u8::from(r > v))
 }
 
 impl Resolver for CrtResolver {

@@ -30,6 +30,25 @@
 //! 1e-9, with no third candidate that close) they are evaluated exactly (two divisions),
 //! otherwise all that close are, in increasing x (ties to the smaller x). Else:
 //!
+//! *Bucket table* (opt-in, [`SeedResolver::with_bucket_table`]; the statistical trial,
+//! the descent engine and `radnav lander resolve` use it). With β = (B2 − B1)/(L1 + k·L2)
+//! each |δ(x)| is a triangle wave in β of slope ±1: its zero where n̄1(x) is an integer,
+//! its peak (where n1 changes) half a period away, and |δ(x)| = |δ(x')| only at the two
+//! midpoints of their zeros. Between consecutive *events* — a crossing or a peak that
+//! involves one of the four best-ranked candidates there — the order of the top four,
+//! their n1 and n2, and the Δ test (|δ_best − δ_second| does not depend on β while the n1
+//! are fixed) are all constant. The table cuts c = B2 − B1 ∈ [−L1, L2] into equal buckets
+//! and stores, for each bucket that no event comes within 1e-6 m of, the first two
+//! candidates with n1, n2 ≥ 0 in that order and whether Δ decides (their margin more than
+//! 1e-9 from Δ). A query finds the bucket (one multiplication), checks the range bound
+//! n1·L1 + B1 ≤ D̃ of both — in the SPEC's expression, the only test that depends on B1
+//! itself — and compares D_best and D_second with D_last exactly as step 4 does; the
+//! margin it reports is computed exactly from the two candidates. Away from events by
+//! 1e-6 m the order is decided by at least 2e-10 in |δ| (or by the distance between two
+//! zeros, ≥ 1e-6 — else there is no table), far above the 1e-12 rounding of n̄1, so the
+//! answer is the full scan's bit for bit. With 4096 buckets 99.5 % of the seed's pairs
+//! settle; the rest (and a failed bound test) take the grid stage.
+//!
 //! *Two-pass scan.* (1) With n̄1' = (x·L2 + (B2 − B1))·(1/(L1 + k·L2)) — within 1e-12 of the
 //! exact n̄1 — it finds the approximate |δ'| of every admissible x and the second
 //! smallest, s'. (2) It evaluates exactly, in the SPEC's operation order and in increasing
@@ -49,6 +68,8 @@
 //! - the Δ test fails and there is no prior: status `failed`; the range and `n` are those
 //!   of the best candidate (shown for diagnosis, not a claim), margin as usual;
 //! - D_last exactly halfway between D_best and D_second: the best candidate is kept.
+
+use crate::fastmath::{floor_exact, floor_small, rint_small};
 
 use super::{
     check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
@@ -140,8 +161,9 @@ pub struct SeedResolver {
     /// Fast scan (0: off): the number of candidates, x·L2 and x as f64 for each x of the
     /// scan range (padded with NaN: a padded lane is never admissible), 1/(L1 + k·L2).
     fast_n: usize,
-    x_l2: [f64; FAST_SCAN_MAX + 1],
-    x_f: [f64; FAST_SCAN_MAX + 1],
+    /// (256 entries: any u8 index is in bounds, so the hot loop has no bounds checks.)
+    x_l2: [f64; 256],
+    x_f: [f64; 256],
     inv_den: f64,
     /// Grid stage (module docs; `grid_g` = 0: off): α = L2/(L1 + k·L2) ≈ P/G, the
     /// candidate index on each residue class j = x·P mod G (three periods; none: the NaN
@@ -152,10 +174,77 @@ pub struct SeedResolver {
     grid_inv_g: f64,
     grid_slot: [u8; 3 * GRID_MAX],
     grid_bound: f64,
+    /// Bucket table (module docs; None: off, see [`SeedResolver::with_bucket_table`]).
+    buckets: Option<Box<BucketTable>>,
 }
 
 /// The largest grid period G of the grid stage.
 const GRID_MAX: usize = 64;
+
+/// The grid stage's approximate evaluation of one residue pair ([`SeedResolver::grid_eval`]).
+#[derive(Debug, Clone, Copy)]
+struct GridEval {
+    /// |δ'| of the four visited candidates (∞: not admissible; NaN: empty class).
+    a: [f64; 4],
+    /// Their scan indices.
+    idx: [usize; 4],
+    /// The smallest and second smallest |δ'|, and their scan indices.
+    m1: f64,
+    m2: f64,
+    i1: usize,
+    i2: usize,
+}
+
+/// One bucket of the bucket table: over its c = B2 − B1 interval the order of the
+/// candidates by |δ| (top four), their n1 and the Δ test are constant. `mode`: 0 — not
+/// settled (near an event: the caller takes the grid route), [`BUCKET_FIXED`] — the best
+/// and second differ by ≥ Δ, [`BUCKET_PRIOR`] — by < Δ (D_last decides).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Bucket {
+    /// n1 and n2 of the first two admissible candidates (before the bound test), exact
+    /// small integers.
+    n1_b: f32,
+    n2_b: f32,
+    n1_s: f32,
+    n2_s: f32,
+    /// Their scan indices.
+    i_b: u8,
+    i_s: u8,
+    mode: u8,
+}
+
+const BUCKET_FIXED: u8 = 1;
+const BUCKET_PRIOR: u8 = 2;
+
+/// The bucket table: c = B2 − B1 ∈ [−L1, L2] cut into equal buckets.
+#[derive(Clone, PartialEq)]
+struct BucketTable {
+    /// −L1, and 1/(bucket width).
+    c0: f64,
+    inv_w: f64,
+    buckets: Vec<Bucket>,
+}
+
+impl std::fmt::Debug for BucketTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let settled = self.buckets.iter().filter(|b| b.mode != 0).count();
+        write!(
+            f,
+            "BucketTable({} buckets, {settled} settled)",
+            self.buckets.len()
+        )
+    }
+}
+
+/// The decision of the settled grid route ([`SeedResolver::pick_settled`]): n1, n2 (as
+/// exact f64 integers), the status and the margin |δ_best − δ_second|.
+#[derive(Debug, Clone, Copy)]
+struct PairPick {
+    n1: f64,
+    n2: f64,
+    status: Status,
+    margin: f64,
+}
 
 impl SeedResolver {
     /// A resolver for the older half-wavelength `l1_m` and the newer `l2_m`, with the
@@ -228,8 +317,8 @@ impl SeedResolver {
         } else {
             0
         };
-        let mut x_l2 = [f64::NAN; FAST_SCAN_MAX + 1];
-        let mut x_f = [f64::NAN; FAST_SCAN_MAX + 1];
+        let mut x_l2 = [f64::NAN; 256];
+        let mut x_f = [f64::NAN; 256];
         for i in 0..fast_n {
             let x = (x_lo + i as i64) as f64;
             x_l2[i] = x * l2_m;
@@ -281,6 +370,7 @@ impl SeedResolver {
             grid_inv_g: if grid_g > 0 { 1.0 / grid_g as f64 } else { 0.0 },
             grid_slot,
             grid_bound,
+            buckets: None,
         })
     }
 
@@ -413,11 +503,11 @@ impl SeedResolver {
         self.exact_top2(&keep[..nk], b1, b2)
     }
 
-    /// The grid stage (module docs): visit the four residue classes nearest to the one
-    /// where δ = 0, and certify that every other candidate has |δ| above the second best.
-    /// None: not certified (the caller scans).
-    #[inline]
-    fn grid_top2(&self, b1: f64, b2: f64) -> Option<SeedScan> {
+    /// The grid stage's approximate part (module docs): the four residue classes nearest
+    /// to the one where δ = 0, their candidates' |δ'| (∞: not admissible; NaN: an empty
+    /// class) and the two smallest. Branch-free.
+    #[inline(always)]
+    fn grid_eval(&self, b1: f64, b2: f64) -> GridEval {
         let [l1, _] = self.l;
         let c = b2 - b1;
         let g = self.grid_gf;
@@ -427,10 +517,18 @@ impl SeedResolver {
         let j0 = floor_small(t);
         // Classes j0 − 1 … j0 + 2 (j0 ∈ [−1, G] after rounding; the table has 3 periods;
         // an empty class points at a NaN lane, never admissible).
-        let base =
-            (j0 as i64 + self.grid_g as i64 - 1).clamp(0, 2 * self.grid_g as i64 - 1) as usize;
-        let mut a = [f64::INFINITY; 4];
-        let mut idx = [0usize; 4];
+        // (the `min` is a no-op, 2G − 1 ≤ 127, that lets the compiler drop bounds checks)
+        let base = ((j0 as i64 + self.grid_g as i64 - 1).clamp(0, 2 * self.grid_g as i64 - 1)
+            as usize)
+            .min(3 * GRID_MAX - 4);
+        let mut e = GridEval {
+            a: [f64::INFINITY; 4],
+            idx: [0; 4],
+            m1: f64::INFINITY,
+            m2: f64::INFINITY,
+            i1: 0,
+            i2: 0,
+        };
         for o in 0..4 {
             let i = self.grid_slot[base + o] as usize;
             let nb = (self.x_l2[i] + c) * self.inv_den;
@@ -438,74 +536,326 @@ impl SeedResolver {
             let d = (nb - n1).abs();
             let n2 = self.x_f[i] - self.k_f * n1;
             let ok = (n1 >= 0.0) & (n2 >= 0.0) & (n1 * l1 + b1 <= self.max_range_m);
-            a[o] = if ok { d } else { f64::INFINITY };
-            idx[o] = i;
+            e.a[o] = if ok { d } else { f64::INFINITY };
+            e.idx[o] = i;
         }
         // The two smallest, with their candidates (selects, no branches).
-        let (mut m1, mut m2) = (f64::INFINITY, f64::INFINITY);
-        let (mut i1, mut i2) = (0usize, 0usize);
         for o in 0..4 {
-            let v = a[o];
-            let lt1 = v < m1;
-            let lt2 = v < m2;
+            let v = e.a[o];
+            let lt1 = v < e.m1;
+            let lt2 = v < e.m2;
             // new second: old best when v < m1, v when m1 ≤ v < m2, else unchanged
-            m2 = if lt1 {
-                m1
+            e.m2 = if lt1 {
+                e.m1
             } else if lt2 {
                 v
             } else {
-                m2
+                e.m2
             };
-            i2 = if lt1 {
-                i1
+            e.i2 = if lt1 {
+                e.i1
             } else if lt2 {
-                idx[o]
+                e.idx[o]
             } else {
-                i2
+                e.i2
             };
-            m1 = if lt1 { v } else { m1 };
-            i1 = if lt1 { idx[o] } else { i1 };
+            e.m1 = if lt1 { v } else { e.m1 };
+            e.i1 = if lt1 { e.idx[o] } else { e.i1 };
         }
-        if m2.is_nan() || m2 >= self.grid_bound {
+        e
+    }
+
+    /// Whether the grid evaluation is certified (the second best of the four lies below
+    /// the bound on every candidate not visited) — else the caller scans.
+    #[inline(always)]
+    fn grid_certified(&self, e: &GridEval) -> bool {
+        !(e.m2.is_nan() || e.m2 >= self.grid_bound)
+    }
+
+    /// Whether a certified evaluation is also clearly ordered: the best and second differ
+    /// by more than 1e-9 and no third candidate is that close to the second. Then they are
+    /// the exact best and second, whatever the rounding of the exact evaluation
+    /// (|δ − δ'| ≤ 1e-12), and equally admissible there (same n1 away from |δ| = ½, same
+    /// n2, the same bound test).
+    #[inline(always)]
+    fn grid_clear(&self, e: &GridEval) -> bool {
+        let thr = e.m2 + 1e-9;
+        let near = e.a.iter().filter(|&&v| v <= thr).count();
+        self.grid_certified(e) && e.m2 - e.m1 > 1e-9 && near == 2
+    }
+
+    /// The exact candidate of scan index `i` given its n̄1 computed in the SPEC's order,
+    /// `((x·L2) + B2 − B1) / (L1 + k·L2)` (see [`Self::exact_nbar`]).
+    #[inline(always)]
+    fn exact_candidate(&self, i: usize, n1_bar: f64) -> SeedCandidate {
+        let x = self.x_lo + i as i64;
+        let n1_f = floor_small(n1_bar + 0.5);
+        let n1 = n1_f as i64;
+        SeedCandidate {
+            x,
+            n1_bar,
+            n1,
+            n2: x - self.k * n1,
+            delta: n1_bar - n1_f,
+        }
+    }
+
+    /// n̄1 of scan index `i`, exactly in the SPEC's operation order.
+    #[inline(always)]
+    fn exact_nbar(&self, i: usize, b1: f64, b2: f64) -> f64 {
+        (self.x_l2[i] + b2 - b1) / self.den
+    }
+
+    /// The same resolver with a bucket table of `n_buckets` buckets (module docs: a
+    /// lookup that settles most residue pairs without evaluating a candidate; building
+    /// it costs about a millisecond, so it is opt-in — the statistical trial uses it).
+    /// Unchanged when the grid stage is off (k = −1, too many candidates).
+    pub fn with_bucket_table(mut self, n_buckets: usize) -> Self {
+        self.buckets = self
+            .build_buckets(n_buckets.clamp(16, 1 << 20))
+            .map(Box::new);
+        self
+    }
+
+    /// The fraction of buckets that settle (0 without a table).
+    pub fn bucket_table_settled_fraction(&self) -> f64 {
+        self.buckets.as_ref().map_or(0.0, |t| {
+            t.buckets.iter().filter(|b| b.mode != 0).count() as f64 / t.buckets.len() as f64
+        })
+    }
+
+    fn build_buckets(&self, nb: usize) -> Option<BucketTable> {
+        if self.grid_g == 0 || self.fast_n == 0 || self.den.is_nan() || self.den <= 0.0 {
             return None;
         }
-        let thr = m2 + 1e-9;
-        let near = a.iter().filter(|&&v| v <= thr).count();
-        if m2 - m1 > 1e-9 && near == 2 {
-            // Clearly ordered (no third candidate near the second either): the best and
-            // second are these two, whatever the rounding
-            // of the exact evaluation (|δ − δ'| ≤ 1e-12), and equally admissible there
-            // (same n1 away from |δ| = ½, same n2, the same bound test).
-            let cand = |i: usize| {
-                let x = self.x_lo + i as i64;
-                let n1_bar = (self.x_l2[i] + b2 - b1) / self.den;
-                let n1_f = floor_small(n1_bar + 0.5);
-                let n1 = n1_f as i64;
-                SeedCandidate {
-                    x,
-                    n1_bar,
-                    n1,
-                    n2: x - self.k * n1,
-                    delta: n1_bar - n1_f,
+        const TOP: usize = 4;
+        let [l1, l2] = self.l;
+        let n = self.fast_n;
+        let alpha = l2 / self.den;
+        let ax: Vec<f64> = (0..n).map(|i| alpha * self.x_f[i]).collect();
+        // |δ_i| at β = c/den (real arithmetic to ~1e-15; events are padded by 1e-10).
+        let phi = |i: usize, beta: f64| {
+            let v = ax[i] + beta;
+            (v - floor_exact(v + 0.5)).abs()
+        };
+        // Events, mod 1 in β: the peaks of |δ_i| (n1 changes) and the points where
+        // |δ_i| = |δ_j| (midpoints of the zeros, mod ½).
+        let zero = |i: usize| (-ax[i]).rem_euclid(1.0);
+        // Two candidates with (nearly) the same zero keep a (nearly) constant |δ|
+        // difference: no bucket could certify their order.
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = (zero(i) - zero(j)).rem_euclid(1.0);
+                if d.min(1.0 - d) < 1e-6 {
+                    return None;
                 }
+            }
+        }
+        let mut base: Vec<(f64, usize, usize)> = Vec::new();
+        for i in 0..n {
+            base.push(((zero(i) + 0.5).rem_euclid(1.0), i, i));
+            for j in i + 1..n {
+                let m = 0.5 * (zero(i) + zero(j));
+                base.push((m.rem_euclid(1.0), i, j));
+                base.push(((m + 0.5).rem_euclid(1.0), i, j));
+            }
+        }
+        let (b_lo, b_hi) = (-l1 / self.den, l2 / self.den);
+        let mut relevant: Vec<f64> = Vec::new();
+        for &(e0, i, j) in &base {
+            let mut m = (b_lo - 1.0).floor();
+            while m <= b_hi + 1.0 {
+                let e = e0 + m;
+                m += 1.0;
+                if e < b_lo - 1e-3 || e > b_hi + 1e-3 {
+                    continue;
+                }
+                // the rank of the event's candidates there (ties count as better: safe)
+                let pe = if i == j { 0.5 } else { phi(i, e) };
+                let rank = (0..n)
+                    .filter(|&q| q != i && q != j && phi(q, e) <= pe + 1e-9)
+                    .count();
+                if rank < TOP {
+                    relevant.push(e);
+                }
+            }
+        }
+        relevant.sort_by(f64::total_cmp);
+        let w = (l1 + l2) / nb as f64;
+        let pad = 1e-6 / self.den + 1e-10;
+        let mut buckets = vec![Bucket::default(); nb];
+        for (q, bk) in buckets.iter_mut().enumerate() {
+            let c_lo = -l1 + q as f64 * w;
+            let (lo, hi) = (c_lo / self.den - pad, (c_lo + w) / self.den + pad);
+            let first = relevant.partition_point(|&e| e < lo);
+            if first < relevant.len() && relevant[first] <= hi {
+                continue;
+            }
+            let mid = (c_lo + 0.5 * w) / self.den;
+            // the first TOP candidates by (|δ|, x), by selection
+            let ph: Vec<f64> = (0..n).map(|i| phi(i, mid)).collect();
+            let mut taken = [false; FAST_SCAN_MAX];
+            let mut order = [0usize; TOP];
+            for slot in order.iter_mut().take(TOP.min(n)) {
+                let mut best = usize::MAX;
+                for i in 0..n {
+                    if !taken[i] && (best == usize::MAX || ph[i] < ph[best]) {
+                        best = i;
+                    }
+                }
+                taken[best] = true;
+                *slot = best;
+            }
+            let cand = |i: usize| {
+                let v = ax[i] + mid;
+                let n1 = floor_exact(v + 0.5);
+                (n1, self.x_f[i] - self.k_f * n1, v - n1)
             };
+            let mut adm = [0usize; 2];
+            let mut n_adm = 0usize;
+            for &i in &order[..TOP.min(n)] {
+                let (n1, n2, _) = cand(i);
+                if n1 >= 0.0 && n2 >= 0.0 && n_adm < 2 {
+                    adm[n_adm] = i;
+                    n_adm += 1;
+                }
+            }
+            if n_adm < 2 {
+                continue;
+            }
+            let ((n1b, n2b, db), (n1s, n2s, ds)) = (cand(adm[0]), cand(adm[1]));
+            let margin = (db - ds).abs();
+            let mode = if margin >= self.delta + 1e-9 {
+                BUCKET_FIXED
+            } else if margin <= self.delta - 1e-9 {
+                BUCKET_PRIOR
+            } else {
+                continue;
+            };
+            if [n1b, n2b, n1s, n2s].iter().any(|v| v.abs() > 1e6) {
+                continue;
+            }
+            *bk = Bucket {
+                n1_b: n1b as f32,
+                n2_b: n2b as f32,
+                n1_s: n1s as f32,
+                n2_s: n2s as f32,
+                i_b: adm[0] as u8,
+                i_s: adm[1] as u8,
+                mode,
+            };
+        }
+        Some(BucketTable {
+            c0: -l1,
+            inv_w: 1.0 / w,
+            buckets,
+        })
+    }
+
+    /// The bucket of (B1, B2) when it settles the scan and both its candidates pass the
+    /// bound test n1·L1 + B1 ≤ D̃: (bucket, D_best, D_second) with D = n1·L1 + B1.
+    #[inline(always)]
+    fn bucket(&self, b1: f64, b2: f64) -> Option<(&Bucket, f64, f64)> {
+        let t = self.buckets.as_deref()?;
+        let q = floor_small((b2 - b1 - t.c0) * t.inv_w);
+        // (saturating: negative and NaN go to 0; the table's length is ≥ 16)
+        let bk = &t.buckets[(q as usize).min(t.buckets.len() - 1)];
+        let l1 = self.l[0];
+        let d_best = f64::from(bk.n1_b) * l1 + b1;
+        let d_second = f64::from(bk.n1_s) * l1 + b1;
+        (bk.mode != 0 && d_best <= self.max_range_m && d_second <= self.max_range_m)
+            .then_some((bk, d_best, d_second))
+    }
+
+    /// Steps 2–5 when the grid stage settles the scan outright (the common case), in f64
+    /// throughout (no integer conversions, no candidate structs): the decision of
+    /// [`Self::decide`] on the grid stage's best and second, bit for bit. None: the grid
+    /// stage does not settle it (the caller takes the full route).
+    #[inline(always)]
+    fn pick_settled(&self, b1: f64, b2: f64, d_last: Option<f64>) -> Option<PairPick> {
+        let e = self.grid_eval(b1, b2);
+        if !self.grid_clear(&e) {
+            return None;
+        }
+        let l1 = self.l[0];
+        let nb_b = self.exact_nbar(e.i1, b1, b2);
+        let nb_s = self.exact_nbar(e.i2, b1, b2);
+        let n1_b = floor_small(nb_b + 0.5);
+        let n1_s = floor_small(nb_s + 0.5);
+        let margin = ((nb_b - n1_b) - (nb_s - n1_s)).abs();
+        let (take_best, status) = if margin >= self.delta {
+            (true, Status::Fixed)
+        } else if let Some(dl) = d_last {
+            let d_best = n1_b * l1 + b1;
+            let d_second = n1_s * l1 + b1;
+            ((d_best - dl).abs() <= (d_second - dl).abs(), Status::Prior)
+        } else {
+            (true, Status::Failed)
+        };
+        let (n1, x) = if take_best {
+            (n1_b, self.x_f[e.i1])
+        } else {
+            (n1_s, self.x_f[e.i2])
+        };
+        Some(PairPick {
+            n1,
+            n2: x - self.k_f * n1,
+            status,
+            margin,
+        })
+    }
+
+    /// The newer measurement's integer n2 of [`Self::resolve_pair`] (None: status
+    /// `failed`), without building the [`Resolution`]: the statistical trial's call.
+    #[inline(always)]
+    pub fn resolve_pair_n2(&self, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
+        if let Some((bk, d_best, d_second)) = self.bucket(b1, b2) {
+            let best =
+                bk.mode == BUCKET_FIXED || (d_best - d_last).abs() <= (d_second - d_last).abs();
+            return Some(if best { bk.n2_b } else { bk.n2_s } as i64);
+        }
+        let settled = if self.grid_g > 0 {
+            self.pick_settled(b1, b2, Some(d_last))
+        } else {
+            None
+        };
+        match settled {
+            Some(p) => (p.status != Status::Failed).then_some(p.n2 as i64),
+            None => {
+                let r = self.decide(&self.scan_top2(b1, b2), b1, Some(d_last));
+                (r.status != Status::Failed).then_some(r.n[1])
+            }
+        }
+    }
+
+    /// The grid stage (module docs): visit the four residue classes nearest to the one
+    /// where δ = 0, and certify that every other candidate has |δ| above the second best.
+    /// None: not certified (the caller scans).
+    #[inline]
+    fn grid_top2(&self, b1: f64, b2: f64) -> Option<SeedScan> {
+        let e = self.grid_eval(b1, b2);
+        if !self.grid_certified(&e) {
+            return None;
+        }
+        if self.grid_clear(&e) {
             return Some(SeedScan {
-                best: Some(cand(i1)),
-                second: Some(cand(i2)),
+                best: Some(self.exact_candidate(e.i1, self.exact_nbar(e.i1, b1, b2))),
+                second: Some(self.exact_candidate(e.i2, self.exact_nbar(e.i2, b1, b2))),
                 admissible: 2,
             });
         }
         // Near tie: every candidate within reach of the second, exactly, in increasing x.
+        let thr = e.m2 + 1e-9;
         let mut keep = [0u8; 4];
         let mut nk = 0usize;
         for o in 0..4 {
-            if a[o] <= thr {
+            if e.a[o] <= thr {
                 let mut p = nk;
-                while p > 0 && keep[p - 1] as usize > idx[o] {
+                while p > 0 && keep[p - 1] as usize > e.idx[o] {
                     keep[p] = keep[p - 1];
                     p -= 1;
                 }
-                keep[p] = idx[o] as u8;
+                keep[p] = e.idx[o] as u8;
                 nk += 1;
             }
         }
@@ -522,23 +872,10 @@ impl SeedResolver {
         let mut second: Option<SeedCandidate> = None;
         for &i in keep {
             let i = i as usize;
-            let x = self.x_lo + i as i64;
-            // The SPEC's operation order, literally: ((x·L2) + B2) − B1, then ÷ (L1 + k·L2).
-            let n1_bar = (self.x_l2[i] + b2 - b1) / self.den;
-            let n1_f = floor_small(n1_bar + 0.5);
-            let delta = n1_bar - n1_f;
-            let n1 = n1_f as i64;
-            let n2 = x - self.k * n1;
-            if n1 < 0 || n2 < 0 || n1_f * l1 + b1 > dt {
+            let cand = self.exact_candidate(i, self.exact_nbar(i, b1, b2));
+            if cand.n1 < 0 || cand.n2 < 0 || cand.n1 as f64 * l1 + b1 > dt {
                 continue;
             }
-            let cand = SeedCandidate {
-                x,
-                n1_bar,
-                n1,
-                n2,
-                delta,
-            };
             keep_best_two(&mut best, &mut second, cand);
         }
         SeedScan {
@@ -555,6 +892,48 @@ impl SeedResolver {
     /// is no panic).
     #[inline]
     pub fn resolve_pair(&self, b1: f64, b2: f64, d_last: Option<f64>) -> Resolution {
+        if let Some((bk, d_best, d_second)) = self.bucket(b1, b2) {
+            // the exact margin |δ_best − δ_second| (n1 is the bucket's, by construction)
+            let nb_b = self.exact_nbar(bk.i_b as usize, b1, b2);
+            let nb_s = self.exact_nbar(bk.i_s as usize, b1, b2);
+            let margin = ((nb_b - f64::from(bk.n1_b)) - (nb_s - f64::from(bk.n1_s))).abs();
+            let (best, status) = if bk.mode == BUCKET_FIXED {
+                (true, Status::Fixed)
+            } else if let Some(dl) = d_last {
+                ((d_best - dl).abs() <= (d_second - dl).abs(), Status::Prior)
+            } else {
+                (true, Status::Failed)
+            };
+            let (n1, n2, range_m) = if best {
+                (bk.n1_b, bk.n2_b, d_best)
+            } else {
+                (bk.n1_s, bk.n2_s, d_second)
+            };
+            let mut n = [0i64; MAX_FREQS];
+            n[0] = n1 as i64;
+            n[1] = n2 as i64;
+            return Resolution {
+                range_m,
+                n,
+                n_len: 2,
+                status,
+                margin,
+            };
+        }
+        if self.grid_g > 0 {
+            if let Some(p) = self.pick_settled(b1, b2, d_last) {
+                let mut n = [0i64; MAX_FREQS];
+                n[0] = p.n1 as i64;
+                n[1] = p.n2 as i64;
+                return Resolution {
+                    range_m: p.n1 * self.l[0] + b1,
+                    n,
+                    n_len: 2,
+                    status: p.status,
+                    margin: p.margin,
+                };
+            }
+        }
         let scan = self.scan_top2(b1, b2);
         self.decide(&scan, b1, d_last)
     }
@@ -627,33 +1006,6 @@ impl Resolver for SeedResolver {
         check_observation(&self.l, obs, false)?;
         let (b1, b2) = (obs.residues_m[0], obs.residues_m[1]);
         Ok(self.resolve_pair(b1, b2, obs.prior.map(|p| p.range_m)))
-    }
-}
-
-/// rint(v) (nearest, ties to even) exactly for |v| < 2⁵¹ (NaN stays NaN), by the
-/// 2⁵²+2⁵¹ trick: the sum lies in [2⁵², 2⁵³), where the spacing of f64 is 1.
-#[inline(always)]
-fn rint_small(v: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
-    (v + MAGIC) - MAGIC
-}
-
-/// ⌊v⌋ exactly for |v| < 2⁵¹ (NaN stays NaN), without a libm call: [`rint_small`]
-/// corrected by one when it rounded up — a 0/1 subtraction, not a branch (the rounding
-/// direction is random data, a branch would be mispredicted half the time).
-#[inline(always)]
-fn floor_small(v: f64) -> f64 {
-    let r = rint_small(v);
-    r - f64::from(u8::from(r > v))
-}
-
-/// ⌊v⌋ exactly for every v: [`floor_small`] for |v| < 2⁵¹, `floor` beyond (and for NaN).
-#[inline(always)]
-fn floor_exact(v: f64) -> f64 {
-    if v.abs() < 2_251_799_813_685_248.0 {
-        floor_small(v)
-    } else {
-        v.floor()
     }
 }
 
@@ -835,8 +1187,12 @@ mod tests {
         let mut fast_used = 0usize;
         let mut checked = 0usize;
         for (set, pairs) in [&PAIRS[..3], &PAIRS[3..]].iter().enumerate() {
-            for &(l1, l2) in pairs.iter() {
-                let r = SeedResolver::new(l1, l2, 4, 7300.0, 0.05).unwrap();
+            for (&(l1, l2), table) in pairs.iter().flat_map(|p| [(p, false), (p, true)]) {
+                let mut r = SeedResolver::new(l1, l2, 4, 7300.0, 0.05).unwrap();
+                if table {
+                    r = r.with_bucket_table(8192);
+                    assert!(r.bucket_table_settled_fraction() > 0.9);
+                }
                 assert!(r.has_fast_scan());
                 for i in 0..200_000 {
                     let (b1, b2, dl) = if i % 2 == 0 {
@@ -860,6 +1216,10 @@ mod tests {
                     let dl = (i % 5 != 1).then_some(dl);
                     let fast = r.resolve_pair(b1, b2, dl);
                     let full = r.resolve_pair_full_scan(b1, b2, dl);
+                    if let Some(d) = dl {
+                        let n2 = (full.status != Status::Failed).then_some(full.n[1]);
+                        assert_eq!(r.resolve_pair_n2(b1, b2, d), n2, "B=({b1},{b2}) {d}");
+                    }
                     assert_eq!(
                         fast.status, full.status,
                         "set {set} L=({l1},{l2}) B=({b1},{b2}) {dl:?}"
@@ -883,7 +1243,7 @@ mod tests {
                 }
             }
         }
-        assert!(checked > 1_190_000, "{checked}");
+        assert!(checked > 2_380_000, "{checked}");
         // The fast pass decides nearly everywhere (the fallback is for degenerate cases).
         assert!(fast_used > checked * 99 / 100, "{fast_used} of {checked}");
     }
@@ -896,8 +1256,11 @@ mod tests {
         for &(l1, l2) in small.iter().chain(PAIRS.iter().take(3)) {
             let dt = if l1 < 10.0 { 12.0 } else { 7300.0 };
             for k in [0, 1, 2, 4] {
-                for big_delta in [0.05, 0.5] {
-                    let r = SeedResolver::new(l1, l2, k, dt, big_delta).unwrap();
+                for (big_delta, table) in [(0.05, false), (0.5, false), (0.05, true), (0.5, true)] {
+                    let mut r = SeedResolver::new(l1, l2, k, dt, big_delta).unwrap();
+                    if table {
+                        r = r.with_bucket_table(1024);
+                    }
                     let step = if l1 < 10.0 { 0.125 } else { 0.5 };
                     for _ in 0..3_000 {
                         let b1 = step * rng.random_range(0..(l1 / step) as i64) as f64;
@@ -909,6 +1272,10 @@ mod tests {
                         };
                         let fast = r.resolve_pair(b1, b2, dl);
                         let full = r.resolve_pair_full_scan(b1, b2, dl);
+                        if let Some(d) = dl {
+                            let n2 = (full.status != Status::Failed).then_some(full.n[1]);
+                            assert_eq!(r.resolve_pair_n2(b1, b2, d), n2, "B=({b1},{b2}) {d}");
+                        }
                         assert_eq!(
                             (fast.status, fast.n()),
                             (full.status, full.n()),

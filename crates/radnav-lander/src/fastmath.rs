@@ -1,0 +1,74 @@
+//! Branch-free rounding for the hot loops (the ambiguity resolvers,
+//! the descent engine's residues, the statistical trial).
+//!
+//! Baseline x86-64 (the default target) has no `roundsd`: `f64::floor` is a libm call, and
+//! `v as i64 as f64` costs two int↔float conversions and a data-dependent compare. Here ⌊v⌋
+//! is two additions and a 0/1 subtraction. Every function is exact where stated: the
+//! callers' decisions (the seed scan's near ties, the trial's bit-identity with the
+//! general engine) depend on it.
+
+/// rint(v) (nearest, ties to even) exactly for |v| < 2⁵¹ (NaN stays NaN), by the
+/// 2⁵²+2⁵¹ trick: the sum lies in [2⁵², 2⁵³), where the spacing of f64 is 1.
+#[inline(always)]
+pub(crate) fn rint_small(v: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    (v + MAGIC) - MAGIC
+}
+
+/// ⌊v⌋ exactly for |v| < 2⁵¹ (NaN stays NaN), without a libm call: [`rint_small`]
+/// corrected by one when it rounded up — a 0/1 subtraction, not a branch (the rounding
+/// direction is random data, a branch would be mispredicted half the time). Never −0.
+#[inline(always)]
+pub(crate) fn floor_small(v: f64) -> f64 {
+    let r = rint_small(v);
+    r - f64::from(u8::from(r > v))
+}
+
+/// ⌊v⌋ exactly for every v: [`floor_small`] for |v| < 2⁵¹, `floor` beyond (and for NaN).
+#[inline(always)]
+pub(crate) fn floor_exact(v: f64) -> f64 {
+    if v.abs() < 2_251_799_813_685_248.0 {
+        floor_small(v)
+    } else {
+        v.floor()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    #[test]
+    fn floor_and_rint_are_exact() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let specials = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.999_999_999_999_999_9,
+            -1e-300,
+            4503599627370495.5,
+            -4503599627370495.5,
+            2.0f64.powi(51) - 0.5,
+            1e300,
+            -1e300,
+        ];
+        for v in specials.into_iter().chain((0..100_000).map(|i| {
+            let e = (i % 60) - 10;
+            (rng.random::<f64>() - 0.5) * 2.0f64.powi(e)
+        })) {
+            assert_eq!(floor_exact(v), v.floor(), "{v}");
+            if v.abs() < 2.0f64.powi(51) {
+                assert_eq!(floor_small(v), v.floor(), "{v}");
+                assert_eq!(rint_small(v), v.round_ties_even(), "{v}");
+            }
+        }
+        assert!(floor_exact(f64::NAN).is_nan());
+    }
+}
