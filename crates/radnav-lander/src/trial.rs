@@ -280,27 +280,60 @@ impl TrialCounts {
     }
 }
 
-/// The complementary error function erfc(x), x ≥ 0 (Numerical Recipes' Chebyshev fit
-/// `erfcc`, fractional error below 1.2e-7 everywhere). Used for the predicted counts in
-/// the per-slot hot loop, where one `exp` is all it costs; the accurate Φ and the
-/// Clopper–Pearson interval of the summaries are radnav-core's `stats`.
+/// Intervals per unit of z of the erfc table.
+const ERFC_PER_UNIT: f64 = 256.0;
+/// The table covers z ∈ [0, ERFC_Z_MAX); beyond, the accurate function is called.
+const ERFC_Z_MAX: f64 = 6.5;
+
+/// The cubic Hermite pieces of erfc on [0, 6.5): per interval [z_i, z_i + h],
+/// h = 1/256, the coefficients of p(t) = c0 + c1·t + c2·t² + c3·t³, t ∈ [0, 1), matching
+/// erfc and its derivative −(2/√π)·e^(−z²) at both ends (values from radnav-core's
+/// accurate Q(x): erfc(z) = 2·Q(√2·z)).
+fn erfc_table() -> &'static [[f64; 4]] {
+    static TABLE: std::sync::OnceLock<Vec<[f64; 4]>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let n = (ERFC_Z_MAX * ERFC_PER_UNIT) as usize;
+        let h = 1.0 / ERFC_PER_UNIT;
+        let f = |z: f64| 2.0 * radnav_core::stats::normal_sf(z * std::f64::consts::SQRT_2);
+        let df = |z: f64| -std::f64::consts::FRAC_2_SQRT_PI * (-z * z).exp();
+        (0..n)
+            .map(|i| {
+                let (z0, z1) = (i as f64 * h, (i + 1) as f64 * h);
+                let (f0, f1, d0, d1) = (f(z0), f(z1), h * df(z0), h * df(z1));
+                [
+                    f0,
+                    d0,
+                    3.0 * (f1 - f0) - 2.0 * d0 - d1,
+                    2.0 * (f0 - f1) + d0 + d1,
+                ]
+            })
+            .collect()
+    })
+}
+
+/// The complementary error function erfc(x), for the predicted counts of the per-slot
+/// hot loop: a cubic Hermite table on |x| < 6.5 (interval 1/256; relative error below
+/// 3e-8 there, see `erfc_table_is_accurate`), radnav-core's accurate Q beyond;
+/// erfc(−z) = 2 − erfc(z). About a quarter of the cost of an `exp`; the accurate Φ and
+/// the Clopper–Pearson interval of the summaries are radnav-core's `stats`.
 #[inline]
 pub fn erfc(x: f64) -> f64 {
     let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let ans = -z * z - 1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07
-                            + t * (-1.135_203_98
-                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let ans = t * ans.exp();
-    if x >= 0.0 {
-        ans
+    let v = if z < ERFC_Z_MAX {
+        let s = z * ERFC_PER_UNIT;
+        let i = s as usize;
+        let t = s - i as f64;
+        let c = erfc_table()[i];
+        ((c[3] * t + c[2]) * t + c[1]) * t + c[0]
+    } else if z.is_nan() {
+        return f64::NAN;
     } else {
-        2.0 - ans
+        2.0 * radnav_core::stats::normal_sf(z * std::f64::consts::SQRT_2)
+    };
+    if x >= 0.0 {
+        v
+    } else {
+        2.0 - v
     }
 }
 
@@ -1360,6 +1393,25 @@ mod tests {
     }
 
     /// The hot loop's erfc fit agrees with radnav-core's normal tail.
+    #[test]
+    fn erfc_table_is_accurate() {
+        use radnav_core::stats;
+        let mut worst = 0.0f64;
+        for i in 0..2_000_000 {
+            let x = 7.0 * i as f64 / 2e6;
+            let want = 2.0 * stats::normal_sf(x * std::f64::consts::SQRT_2);
+            worst = worst.max((erfc(x) / want - 1.0).abs());
+            let neg = 2.0 - want;
+            assert!(
+                (erfc(-x) / neg - 1.0).abs() < 1e-15 + 3e-8 * want / neg,
+                "erfc(-{x})"
+            );
+        }
+        assert!(worst < 3e-8, "worst relative error {worst}");
+        assert!(erfc(f64::NAN).is_nan());
+        assert_eq!(erfc(0.0), 1.0);
+    }
+
     #[test]
     fn erfc_fit_agrees_with_radnav_core_stats() {
         use radnav_core::stats;
