@@ -1,11 +1,9 @@
 //! CLI tests of `radnav filter kalman` (SPEC section 6).
 
-use assert_cmd::Command;
 use serde_json::Value;
 
-fn radnav() -> Command {
-    Command::cargo_bin("radnav").unwrap()
-}
+mod common;
+use common::radnav;
 
 fn run_lines(args: &[&str], input: &str) -> (Vec<Value>, i32, String) {
     let out = radnav()

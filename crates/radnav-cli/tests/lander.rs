@@ -1,18 +1,7 @@
 //! CLI tests of `radnav lander velocity` and `radnav lander normal` (SPEC section 6).
 
-use assert_cmd::Command;
-use serde_json::Value;
-
-fn radnav() -> Command {
-    Command::cargo_bin("radnav").unwrap()
-}
-
-fn lines(stdout: &[u8]) -> Vec<Value> {
-    String::from_utf8_lossy(stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
+mod common;
+use common::{json_lines, radnav};
 
 fn beam_rates(v: [f64; 3], psi_deg: f64) -> Vec<f64> {
     let psi = psi_deg.to_radians();
@@ -59,7 +48,7 @@ fn velocity_four_and_three_beams() {
         .get_output()
         .stdout
         .clone();
-    let out = lines(&out);
+    let out = json_lines(&out);
     assert_eq!(out.len(), 2);
     for o in &out {
         let got: Vec<f64> = o["velocity_mps"]
@@ -88,7 +77,7 @@ fn bad_lines_get_error_objects_and_exit_code() {
         .write_stdin(input)
         .assert()
         .code(1);
-    let out = lines(&assert.get_output().stdout);
+    let out = json_lines(&assert.get_output().stdout);
     assert_eq!(out.len(), 5);
     assert!(out[0].get("velocity_mps").is_some());
     for (i, o) in out[1..4].iter().enumerate() {
@@ -126,7 +115,7 @@ fn normal_both_methods_on_a_tilted_plane() {
             .get_output()
             .stdout
             .clone();
-        let o = &lines(&out)[0];
+        let o = &json_lines(&out)[0];
         for (c, e) in o["normal"].as_array().unwrap().iter().zip(n) {
             assert!((c.as_f64().unwrap() - e).abs() < 1e-12, "{method}: {o}");
         }
@@ -143,7 +132,7 @@ fn normal_rejects_non_positive_range() {
         .write_stdin("{\"ranges_m\": [1000, -5, 1000, 1000]}\n")
         .assert()
         .code(1);
-    let o = &lines(&assert.get_output().stdout)[0];
+    let o = &json_lines(&assert.get_output().stdout)[0];
     assert!(o["error"].as_str().unwrap().contains("beam 2"), "{o}");
 }
 
@@ -163,7 +152,7 @@ fn custom_beam_set_and_usage_errors() {
         .get_output()
         .stdout
         .clone();
-    let o = &lines(&out)[0];
+    let o = &json_lines(&out)[0];
     assert_eq!(o["beams_used"], 5);
     // Mismatched counts are a usage error naming the flag.
     radnav()

@@ -1,12 +1,10 @@
 //! CLI tests of `radnav lander analyze <study>` (issue 8, SPEC A.2, A.4, A.7).
 
-use assert_cmd::Command;
 use serde_json::Value;
 use std::path::PathBuf;
 
-fn radnav() -> Command {
-    Command::cargo_bin("radnav").unwrap()
-}
+mod common;
+use common::radnav;
 
 /// Run `radnav lander analyze ARGS --json` and parse the last stdout line.
 fn analyze_json(args: &[&str]) -> Value {

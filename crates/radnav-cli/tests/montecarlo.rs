@@ -1,13 +1,11 @@
 //! CLI tests of `radnav lander montecarlo` and `radnav lander merge`: determinism over
 //! threads, sharding + merge, checkpoint/resume (stopped and SIGKILLed), refusals.
 
-use assert_cmd::Command;
 use serde_json::Value;
 use std::path::Path;
 
-fn radnav() -> Command {
-    Command::cargo_bin("radnav").unwrap()
-}
+mod common;
+use common::radnav;
 
 /// Run and parse the last stdout line as the JSON summary.
 fn summary(args: &[&str]) -> Value {

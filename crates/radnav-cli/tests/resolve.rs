@@ -3,20 +3,13 @@
 use assert_cmd::Command;
 use serde_json::Value;
 
+mod common;
+use common::run_stdin;
+
 fn run(args: &[&str], input: &str) -> (bool, Vec<Value>) {
-    let out = Command::cargo_bin("radnav")
-        .unwrap()
-        .args(["lander", "resolve"])
-        .args(args)
-        .write_stdin(input)
-        .output()
-        .unwrap();
-    let lines = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    (out.status.success(), lines)
+    let mut a = vec!["lander", "resolve"];
+    a.extend_from_slice(args);
+    run_stdin(&a, input)
 }
 
 fn residues(d: f64, l: &[f64]) -> String {

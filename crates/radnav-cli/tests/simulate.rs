@@ -1,24 +1,10 @@
 //! `radnav lander simulate | presets | preset` (issue 4; SPEC A.2, A.3, A.7; section 6).
 
-use assert_cmd::Command;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-fn radnav() -> Command {
-    Command::cargo_bin("radnav").unwrap()
-}
-
-/// A fresh, empty directory for one test.
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("radnav-sim-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{radnav, repo, tmpdir};
 
 /// Run a simulation with --json; return the parsed last stdout line.
 fn simulate(args: &[&str], out: &Path) -> Value {
@@ -70,7 +56,7 @@ fn presets_are_listed_and_printed_as_their_files() {
 
 #[test]
 fn paper_2mps_matches_the_schedule_and_the_noise_scale() {
-    let out = tmp("2mps");
+    let out = tmpdir("2mps");
     let s = simulate(&["--preset", "paper-2mps", "--seed", "4242"], &out);
     // 4500 m at 2 m/s: 2250 s of 40.992 ms slots (SPEC A.7: ≈ 54 889 four-beam slots).
     assert_eq!(s["slots"], 54_889);
@@ -146,7 +132,7 @@ fn paper_2mps_matches_the_schedule_and_the_noise_scale() {
 
 #[test]
 fn same_seed_same_files_other_seed_other_numbers() {
-    let (a, b, c) = (tmp("seed-a"), tmp("seed-b"), tmp("seed-c"));
+    let (a, b, c) = (tmpdir("seed-a"), tmpdir("seed-b"), tmpdir("seed-c"));
     let sa = simulate(&["--preset", "paper-50mps", "--seed", "9"], &a);
     simulate(&["--preset", "paper-50mps", "--seed", "9"], &b);
     simulate(&["--preset", "paper-50mps", "--seed", "10"], &c);
@@ -163,7 +149,7 @@ fn same_seed_same_files_other_seed_other_numbers() {
 #[test]
 fn scenario_files_run_and_bad_ones_fail_with_file_line_key() {
     let good = repo().join("crates/radnav-io/tests/scenarios/good_heightmap.toml");
-    let out = tmp("heightmap");
+    let out = tmpdir("heightmap");
     let s = simulate(&["--scenario", good.to_str().unwrap()], &out);
     assert_eq!(s["scenario"]["terrain"]["model"], "heightmap");
     // 800 m → 20 m at 20 m/s: 39 s = 952 slots.
@@ -179,7 +165,7 @@ fn scenario_files_run_and_bad_ones_fail_with_file_line_key() {
             bad.to_str().unwrap(),
             "--out",
         ])
-        .arg(tmp("bad"))
+        .arg(tmpdir("bad"))
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(1));

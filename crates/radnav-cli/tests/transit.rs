@@ -3,6 +3,9 @@
 use assert_cmd::Command;
 use serde_json::Value;
 
+mod common;
+use common::run_stdin;
+
 /// Exact crossing times of a straight track through three circles of radius `r`
 /// (centres (b, a), (b, −a), (−b, −a)), computed here independently of the library.
 fn crossings(a: f64, b: f64, r: f64, p0: (f64, f64), v: (f64, f64)) -> Vec<f64> {
@@ -18,21 +21,6 @@ fn crossings(a: f64, b: f64, r: f64, p0: (f64, f64), v: (f64, f64)) -> Vec<f64> 
         out.push((-bq + disc) / s);
     }
     out
-}
-
-fn run(args: &[&str], stdin: &str) -> (bool, Vec<Value>) {
-    let out = Command::cargo_bin("radnav")
-        .unwrap()
-        .args(args)
-        .write_stdin(stdin.to_string())
-        .output()
-        .unwrap();
-    let lines = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    (out.status.success(), lines)
 }
 
 fn num(v: &Value, k: &str) -> f64 {
@@ -54,7 +42,7 @@ fn solve_recovers_tracks_in_every_direction() {
         input.push('\n');
         truth.push((mu, v, p0));
     }
-    let (ok, lines) = run(
+    let (ok, lines) = run_stdin(
         &[
             "transit",
             "solve",
@@ -92,7 +80,7 @@ fn solve_recovers_tracks_in_every_direction() {
 fn solve_gamma_from_radial_velocity() {
     let t = crossings(300.0, 400.0, 800.0, (0.0, 0.0), (1000.0, 0.0));
     let line = serde_json::json!({"times_s": t, "radial_velocity_mps": -1000.0}).to_string();
-    let (ok, lines) = run(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
+    let (ok, lines) = run_stdin(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
     assert!(ok);
     assert!((num(&lines[0], "gamma_deg") - 45.0).abs() < 1e-9);
 }
@@ -114,7 +102,7 @@ fn solve_bad_lines_are_errors_not_panics() {
         good,
     ]
     .join("\n");
-    let (ok, lines) = run(
+    let (ok, lines) = run_stdin(
         &["transit", "solve", "--a-m", "300", "--b-m", "400"],
         &input,
     );
@@ -154,7 +142,7 @@ fn solve_with_sigma_adds_lsq_covariance_and_chi2() {
         serde_json::json!({"times_s": exact}),
         serde_json::json!({"times_s": bad})
     );
-    let (ok, lines) = run(
+    let (ok, lines) = run_stdin(
         &[
             "transit",
             "solve",
@@ -192,7 +180,7 @@ fn solve_rejects_bad_sigma() {
     let t = crossings(300.0, 400.0, 800.0, (0.0, 0.0), (1000.0, 0.0));
     let line = serde_json::json!({"times_s": t, "sigmas_t_s": [1e-6, 1e-6, 0.0, 1e-6, 1e-6, 1e-6]})
         .to_string();
-    let (ok, lines) = run(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
+    let (ok, lines) = run_stdin(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
     assert!(!ok);
     assert!(
         lines[0]["error"].as_str().unwrap().contains("sigma"),
@@ -225,7 +213,7 @@ fn solve_with_station_gives_topocentric_state() {
         serde_json::json!({"times_s": t, "slant_range_m": 4.0e5, "radial_velocity_mps": 120.0,
                                   "epoch_s": 0.0, "sigma_range_m": 3.0})
         .to_string();
-    let (ok, lines) = run(
+    let (ok, lines) = run_stdin(
         &[
             "transit",
             "solve",
@@ -285,7 +273,7 @@ fn slant_range_without_station_is_an_error() {
     let line =
         serde_json::json!({"times_s": t, "slant_range_m": 4.0e5, "radial_velocity_mps": 1.0})
             .to_string();
-    let (ok, lines) = run(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
+    let (ok, lines) = run_stdin(&["transit", "solve", "--a-m", "300", "--b-m", "400"], &line);
     assert!(!ok);
     assert!(
         lines[0]["error"].as_str().unwrap().contains("station"),

@@ -2,22 +2,16 @@
 //! budgets (--passes, --trials) keep them fast; the assertions are the ones that hold at
 //! any budget.
 
-use assert_cmd::Command;
 use serde_json::Value;
 
-fn radnav(args: &[&str]) -> std::process::Output {
-    Command::cargo_bin("radnav")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::output;
 
 fn study(args: &[&str]) -> Value {
     let mut a = vec!["transit", "analyze"];
     a.extend_from_slice(args);
     a.push("--json");
-    let out = radnav(&a);
+    let out = output(&a);
     assert!(
         out.status.success(),
         "{args:?}: {}",
@@ -215,7 +209,7 @@ fn interpolation_linear_beats_step_without_noise() {
 fn out_writes_the_figure_and_the_csv() {
     let dir = std::env::temp_dir().join(format!("radnav-tanalyze-{}", std::process::id()));
     let d = dir.to_str().unwrap();
-    let out = radnav(&["transit", "analyze", "beamwidth", "--out", d]);
+    let out = output(&["transit", "analyze", "beamwidth", "--out", d]);
     assert!(
         out.status.success(),
         "{}",
@@ -236,7 +230,7 @@ fn out_writes_the_figure_and_the_csv() {
 
 #[test]
 fn unknown_study_and_bad_budget_are_errors() {
-    let out = radnav(&["transit", "analyze", "nope", "--json"]);
+    let out = output(&["transit", "analyze", "nope", "--json"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     for s in [
@@ -249,10 +243,10 @@ fn unknown_study_and_bad_budget_are_errors() {
     ] {
         assert!(err.contains(s), "{s}: {err}");
     }
-    let out = radnav(&["transit", "analyze", "threshold", "--passes", "0"]);
+    let out = output(&["transit", "analyze", "threshold", "--passes", "0"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("passes"));
-    let out = radnav(&["transit", "analyze", "beamwidth", "--preset", "nope"]);
+    let out = output(&["transit", "analyze", "beamwidth", "--preset", "nope"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("preset"));
 }

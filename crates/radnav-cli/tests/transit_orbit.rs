@@ -3,22 +3,9 @@
 
 use assert_cmd::Command;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("radnav-orbit-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn last_json(out: &[u8]) -> Value {
-    let s = String::from_utf8(out.to_vec()).unwrap();
-    serde_json::from_str(s.lines().last().unwrap()).unwrap()
-}
+mod common;
+use common::{last_json, repo, tmpdir};
 
 #[test]
 fn iss_scenario_simulates_and_processes_to_the_truth() {

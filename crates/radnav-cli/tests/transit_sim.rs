@@ -1,25 +1,13 @@
 //! CLI tests of `radnav transit simulate | process | montecarlo` (SPEC B.5–B.7, issue 7).
 
-use assert_cmd::Command;
 use serde_json::Value;
 use std::path::Path;
 
-fn radnav(args: &[&str]) -> std::process::Output {
-    Command::cargo_bin("radnav")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn last_json(out: &std::process::Output) -> Value {
-    let s = String::from_utf8_lossy(&out.stdout);
-    let line = s.lines().last().unwrap_or("");
-    serde_json::from_str(line).unwrap_or_else(|e| panic!("not JSON ({e}): {s}"))
-}
+mod common;
+use common::{last_json, output};
 
 fn simulate(dir: &Path, seed: &str) -> Value {
-    let out = radnav(&[
+    let out = output(&[
         "transit",
         "simulate",
         "--preset",
@@ -85,7 +73,7 @@ fn process_dual_recovers_the_track() {
     let truth = simulate(&d, "7");
     let csv = d.join("echoes.csv");
     let svg = d.join("plot.svg");
-    let out = radnav(&[
+    let out = output(&[
         "transit",
         "process",
         csv.to_str().unwrap(),
@@ -106,7 +94,7 @@ fn process_dual_recovers_the_track() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v = last_json(&out);
+    let v = last_json(&out.stdout);
     let vf_true = truth["l_mps"]
         .as_f64()
         .unwrap()
@@ -141,7 +129,7 @@ fn process_every_filter_and_text_output() {
     simulate(&d, "9");
     let csv = d.join("echoes.csv");
     for f in ["raw", "narrow", "wide", "dual", "imm", "narrow-rts"] {
-        let out = radnav(&[
+        let out = output(&[
             "transit",
             "process",
             csv.to_str().unwrap(),
@@ -166,7 +154,7 @@ fn bad_input_is_a_clear_error() {
     let d = tmp("bad");
     let f = d.join("bad.csv");
     std::fs::write(&f, "t,x\n0,1\n").unwrap();
-    let out = radnav(&[
+    let out = output(&[
         "transit",
         "process",
         f.to_str().unwrap(),
@@ -178,7 +166,7 @@ fn bad_input_is_a_clear_error() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("line 1"));
     std::fs::write(&f, "t_s,ch1,ch2,ch3\n0,1,1,1\n0.1,x,1,1\n0.2,1,1,1\n").unwrap();
-    let out = radnav(&[
+    let out = output(&[
         "transit",
         "process",
         f.to_str().unwrap(),
@@ -189,7 +177,7 @@ fn bad_input_is_a_clear_error() {
     ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("line 3"));
-    let out = radnav(&[
+    let out = output(&[
         "transit",
         "simulate",
         "--preset",
@@ -201,14 +189,14 @@ fn bad_input_is_a_clear_error() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown preset"));
     let sc = d.join("s.toml");
     std::fs::write(&sc, "name = 1\n").unwrap();
-    let out = radnav(&["transit", "simulate", "--scenario", sc.to_str().unwrap()]);
+    let out = output(&["transit", "simulate", "--scenario", sc.to_str().unwrap()]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("line 1"));
 }
 
 #[test]
 fn montecarlo_json_summary() {
-    let out = radnav(&[
+    let out = output(&[
         "transit",
         "montecarlo",
         "--preset",
@@ -224,7 +212,7 @@ fn montecarlo_json_summary() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v = last_json(&out);
+    let v = last_json(&out.stdout);
     assert_eq!(v["passes"], 3);
     assert!(v["samples"].as_u64().unwrap() > 0 && v["wall_s"].as_f64().unwrap() > 0.0);
     for f in ["raw", "narrow", "wide", "dual", "imm"] {
