@@ -81,6 +81,38 @@ fn bench(c: &mut Criterion) {
             ))
         })
     });
+    // With the bucket table (as the trial, the descent engine and `lander resolve` use it).
+    let seed_t = seed.clone().with_bucket_table(4096);
+    g.bench_function("seed_f1f2_k4_table", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let e = &ep[i];
+            let o = Observation {
+                residues_m: &e.b[..2],
+                sigmas_m: None,
+                prior: Some(e.prior),
+            };
+            black_box(seed_t.resolve(black_box(&o)))
+        })
+    });
+    g.bench_function("seed_f1f2_k4_table_resolve_pair", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let e = &ep[i];
+            black_box(seed_t.resolve_pair(
+                black_box(e.b[0]),
+                black_box(e.b[1]),
+                Some(e.prior.range_m),
+            ))
+        })
+    });
+    g.bench_function("seed_f1f2_k4_table_n2", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let e = &ep[i];
+            black_box(seed_t.resolve_pair_n2(black_box(e.b[0]), black_box(e.b[1]), e.prior.range_m))
+        })
+    });
     g.bench_function("crt_f1f2_resolve_residues", |bch| {
         bch.iter(|| {
             i = (i + 1) % N;

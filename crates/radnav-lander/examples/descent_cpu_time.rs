@@ -77,18 +77,23 @@ fn main() {
     .filter(|(i, _)| only.map_or(true, |o| o == *i))
     .map(|(_, x)| x)
     {
+        // Best of 7 samples of 10 descents each: one descent can take less than the
+        // scheduler clock's 4 ms tick, which would quantise a single-descent sample to 0.
+        const PER_SAMPLE: u64 = 10;
         let mut best = f64::INFINITY;
-        for run in 0..7u64 {
+        for sample in 0..7u64 {
             let Some(t0) = cpu_ns() else {
                 eprintln!("no /proc/thread-self/schedstat");
                 return;
             };
-            black_box(d.run(1, run, &mut ()).expect("runs"));
+            for r in 0..PER_SAMPLE {
+                black_box(d.run(1, sample * PER_SAMPLE + r, &mut ()).expect("runs"));
+            }
             let t1 = cpu_ns().unwrap_or(t0);
-            best = best.min((t1 - t0) as f64 / d.slot_count() as f64);
+            best = best.min((t1 - t0) as f64 / (PER_SAMPLE as f64 * d.slot_count() as f64));
         }
         println!(
-            "{name}: {best:.1} ns CPU per slot (best of 7 descents of {} slots)",
+            "{name}: {best:.1} ns CPU per slot (best of 7 samples of {PER_SAMPLE} descents of {} slots)",
             d.slot_count()
         );
     }
