@@ -670,10 +670,11 @@ impl SeedResolver {
                 if e < b_lo - 1e-3 || e > b_hi + 1e-3 {
                     continue;
                 }
-                // the rank of the event's candidates there (ties count as better: safe)
+                // the rank of the event's candidates there: only candidates clearly better
+                // count, so the rank is a lower bound (ties make more events relevant: safe)
                 let pe = if i == j { 0.5 } else { phi(i, e) };
                 let rank = (0..n)
-                    .filter(|&q| q != i && q != j && phi(q, e) <= pe + 1e-9)
+                    .filter(|&q| q != i && q != j && phi(q, e) < pe - 1e-9)
                     .count();
                 if rank < TOP {
                     relevant.push(e);
@@ -1289,6 +1290,68 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The bucket table where it is most exposed: residue differences at the edges of
+    /// settled buckets that border an unsettled one (an event lies within that unsettled
+    /// bucket, at least 1e-6 m away), for many B1 — the table's answer is the full
+    /// scan's, bit for bit, and so is `resolve_pair_n2`.
+    #[test]
+    fn bucket_table_is_exact_next_to_events() {
+        let mut checked = 0usize;
+        for &(l1, l2) in &PAIRS {
+            for nb in [256usize, 4096] {
+                let r = SeedResolver::new(l1, l2, 4, 7300.0, 0.05)
+                    .unwrap()
+                    .with_bucket_table(nb);
+                let t = r.buckets.as_deref().unwrap();
+                let w = 1.0 / t.inv_w;
+                let settled = |q: usize| t.buckets[q].mode != 0;
+                for q in 1..nb - 1 {
+                    if !settled(q) || (settled(q - 1) && settled(q + 1)) {
+                        continue;
+                    }
+                    let lo = t.c0 + q as f64 * w;
+                    let mut cs = Vec::new();
+                    for eps in [0.0, 1e-12, 1e-9, 1e-7, 1e-4] {
+                        if !settled(q - 1) {
+                            cs.push(lo + eps);
+                        }
+                        if !settled(q + 1) {
+                            cs.push(lo + w - eps - 1e-12);
+                        }
+                    }
+                    for c in cs {
+                        for m in 0..40 {
+                            let b1 = (m as f64 + 0.37) / 40.0 * l1;
+                            let b2 = b1 + c;
+                            if !(0.0..l2).contains(&b2) {
+                                continue;
+                            }
+                            for dl in [None, Some(b1 + 1.5 * l1), Some(b1 + 0.5 * l1)] {
+                                let got = r.resolve_pair(b1, b2, dl);
+                                let want = r.resolve_pair_full_scan(b1, b2, dl);
+                                assert_eq!(
+                                    (got.status, got.n()),
+                                    (want.status, want.n()),
+                                    "L=({l1},{l2}) nb={nb} q={q} B=({b1},{b2}) {dl:?}"
+                                );
+                                assert!(
+                                    got.margin.to_bits() == want.margin.to_bits()
+                                        || (got.margin.is_nan() && want.margin.is_nan())
+                                );
+                                if let Some(d) = dl {
+                                    let n2 = (want.status != Status::Failed).then_some(want.n[1]);
+                                    assert_eq!(r.resolve_pair_n2(b1, b2, d), n2);
+                                }
+                                checked += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000, "{checked}");
     }
 
     #[test]
