@@ -103,6 +103,7 @@ use super::{
     Resolution, Resolver, Status, MAX_FREQS,
 };
 use radnav_core::stats::normal_sf;
+use std::sync::Arc;
 
 /// The largest number of walk vectors a search may visit (Σ_i (D̃ + L_max)/L_i + 1).
 pub const MAX_ML_CANDIDATES: usize = 4096;
@@ -182,6 +183,8 @@ pub struct MlResolver {
     chi2_max: f64,
     sigma_rel: f64,
     min_sigma_range_m: f64,
+    /// The fast path's tables (sigmas given, 2 to [`FAST_MAX_FREQS`] frequencies).
+    fast: Option<Arc<FastTable>>,
 }
 
 /// One evaluated candidate.
@@ -443,6 +446,168 @@ fn chi2_isf(p: f64, k: usize) -> f64 {
     hi
 }
 
+/// Frequencies up to which the fast path's difference table is built.
+const FAST_MAX_FREQS: usize = 4;
+/// The largest difference table the fast path builds (entries).
+const FAST_MAX_ENTRIES: usize = 1 << 18;
+/// Walk vectors the fast path evaluates before it hands the epoch to the walk.
+const FAST_CAP: usize = 16;
+
+/// One integer difference Δ (anchor → candidate) of the fast path's table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DiffEntry {
+    /// ‖P(Δ∘L)‖, m: the spread of Δ_i·L_i about their mean (P projects out (1, …, 1)).
+    norm: f64,
+    /// mean_i Δ_i·L_i, m.
+    mean: f64,
+    d: [i8; FAST_MAX_FREQS],
+}
+
+/// Tables of the fast path, built once per resolver (they depend on L and D̃ only).
+///
+/// **Anchor.** The pair (n_1, n_2) whose n_1·L_1 − n_2·L_2 is nearest to B_2 − B_1 (a
+/// sorted table, binary search), the other n_i rounded at the pair's mean range. It
+/// only has to be a lattice vector of small unconstrained cost; it need not be a walk
+/// vector nor the best.
+///
+/// **Differences.** Every Δ that can separate the anchor from a walk vector, sorted by
+/// ‖P(Δ∘L)‖. For the unconstrained cost c_u(n) = min over D ∈ ℝ of Σ w_i (y_i − D)²
+/// (a squared seminorm of y, prior left out) the triangle inequality gives
+/// √c(a + Δ) ≥ √c_u(a + Δ) ≥ √w_min·‖P(Δ∘L)‖ − √c_u(a), so once
+/// ‖P(Δ∘L)‖ > (√T + √c_u(a))·σ_max no later entry can cost less than T (clipping D to
+/// [0, D̃] and the prior term only add to c).
+#[derive(Clone, PartialEq)]
+struct FastTable {
+    /// n_1·L_1 − n_2·L_2, ascending, padded with +∞ to a power of two (≥ one pad).
+    pair_v: Vec<f64>,
+    pair_n: Vec<[i64; 2]>,
+    /// Box the anchor always lies in (component bounds, inclusive).
+    a_lo: [i64; FAST_MAX_FREQS],
+    a_hi: [i64; FAST_MAX_FREQS],
+    entries: Vec<DiffEntry>,
+}
+
+impl std::fmt::Debug for FastTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "FastTable {{ pairs: {}, differences: {} }}",
+            self.pair_n.len(),
+            self.entries.len()
+        )
+    }
+}
+
+/// ⌊x⌋ for |x| < 2^52 without a library call (baseline x86-64 has no `roundsd`).
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - ((t as f64) > x) as i64
+}
+
+impl FastTable {
+    /// The tables for half-wavelengths `l` and bound D̃, or None when the fast path does
+    /// not apply (more than [`FAST_MAX_FREQS`] frequencies, or a table too large).
+    fn build(l: &[f64], max_range_m: f64, l_max: f64) -> Option<FastTable> {
+        let nf = l.len();
+        if !(2..=FAST_MAX_FREQS).contains(&nf) {
+            return None;
+        }
+        // The walk reaches at most D̃ + L_max; its vectors have n_i ≤ mw_i.
+        let hi = max_range_m + l_max;
+        let mut mw = [0i64; FAST_MAX_FREQS];
+        for i in 0..nf {
+            mw[i] = (hi / l[i]).ceil() as i64 + 1;
+        }
+        let mut pairs: Vec<(f64, [i64; 2])> = Vec::new();
+        let mut d_hi = 0.0f64;
+        for a in 0..=mw[0] {
+            for c in 0..=mw[1] {
+                let (ya, yc) = (a as f64 * l[0], c as f64 * l[1]);
+                pairs.push((ya - yc, [a, c]));
+                // The anchor's range estimate, with residues below L: ≤ this.
+                d_hi = d_hi.max(0.5 * (ya + yc + l[0] + l[1]));
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let size = (pairs.len() + 1).next_power_of_two();
+        let mut pair_v: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+        let pair_n: Vec<[i64; 2]> = pairs.iter().map(|p| p.1).collect();
+        pair_v.resize(size, f64::INFINITY);
+        // Anchor box: the pair from the table, the others rounded from a range estimate
+        // in [0, d_hi] (residues in [0, L) make the rounded value ≥ −1).
+        let mut a_lo = [0i64; FAST_MAX_FREQS];
+        let mut a_hi = [0i64; FAST_MAX_FREQS];
+        a_hi[0] = mw[0];
+        a_hi[1] = mw[1];
+        for i in 2..nf {
+            a_lo[i] = -1;
+            a_hi[i] = (d_hi / l[i]).ceil() as i64 + 1;
+        }
+        // Differences walk vector − anchor.
+        let mut lo = [0i64; FAST_MAX_FREQS];
+        let mut span = [0i64; FAST_MAX_FREQS];
+        let mut total = 1usize;
+        for i in 0..nf {
+            lo[i] = -a_hi[i];
+            let top = mw[i] - a_lo[i];
+            if lo[i] < i8::MIN as i64 || top > i8::MAX as i64 {
+                return None;
+            }
+            span[i] = top - lo[i] + 1;
+            total = total.checked_mul(span[i] as usize)?;
+        }
+        if total > FAST_MAX_ENTRIES {
+            return None;
+        }
+        let mut entries = Vec::with_capacity(total);
+        for k in 0..total {
+            let mut r = k;
+            let mut d = [0i8; FAST_MAX_FREQS];
+            let mut v = [0.0; FAST_MAX_FREQS];
+            for i in 0..nf {
+                let di = lo[i] + (r % span[i] as usize) as i64;
+                r /= span[i] as usize;
+                d[i] = di as i8;
+                v[i] = di as f64 * l[i];
+            }
+            let mean = v[..nf].iter().sum::<f64>() / nf as f64;
+            let norm = v[..nf]
+                .iter()
+                .map(|x| (x - mean) * (x - mean))
+                .sum::<f64>()
+                .sqrt();
+            entries.push(DiffEntry { norm, mean, d });
+        }
+        entries.sort_by(|x, y| x.norm.total_cmp(&y.norm));
+        Some(FastTable {
+            pair_v,
+            pair_n,
+            a_lo,
+            a_hi,
+            entries,
+        })
+    }
+
+    /// Index of the pair whose n_1·L_1 − n_2·L_2 is nearest to x.
+    #[inline(always)]
+    fn nearest_pair(&self, x: f64) -> usize {
+        let v = &self.pair_v;
+        // k = number of entries < x (at most len − 1: the last entry is a pad).
+        let mut k = 0usize;
+        let mut step = v.len() / 2;
+        while step > 0 {
+            k += if v[k + step - 1] < x { step } else { 0 };
+            step /= 2;
+        }
+        if k > 0 && x - v[k - 1] < v[k] - x {
+            k - 1
+        } else {
+            k
+        }
+    }
+}
+
 impl MlResolver {
     /// A resolver for half-wavelengths `l_m` (2 to [`MAX_FREQS`]) and range bound D̃
     /// `max_range_m`, with the default failure rate and relative sigma.
@@ -476,6 +641,7 @@ impl MlResolver {
             chi2_max: 0.0,
             sigma_rel: DEFAULT_SIGMA_REL,
             min_sigma_range_m: DEFAULT_MIN_SIGMA_RANGE_M,
+            fast: FastTable::build(l_m, max_range_m, l_max).map(Arc::new),
         };
         Ok(r.with_rate(DEFAULT_FAILURE_RATE))
     }
@@ -649,9 +815,239 @@ impl MlResolver {
         let mut b = [0.0; N];
         b.copy_from_slice(&obs.residues_m[..N]);
         match obs.sigmas_m {
+            Some(s) => {
+                let model = self.given_model::<N>(s, obs);
+                if let Some(t) = &self.fast {
+                    if let Some(r) = self.fast_given(t, &b, &model, obs) {
+                        return r;
+                    }
+                }
+                self.solve(&b, &model, obs)
+            }
+            None => self.solve(&b, &self.relative_model::<N>(obs), obs),
+        }
+    }
+
+    /// The reference path: the walk of the module docs for every observation, without
+    /// the fast path (kept to check the fast path against; same answers, see
+    /// `fast_path_equals_the_reference`).
+    #[doc(hidden)]
+    pub fn resolve_reference(&self, obs: &Observation<'_>) -> Result<MlResolution, AmbiguityError> {
+        check_observation(&self.l[..self.len], obs, true)?;
+        Ok(match self.len {
+            2 => self.dispatch_reference::<2>(obs),
+            3 => self.dispatch_reference::<3>(obs),
+            4 => self.dispatch_reference::<4>(obs),
+            5 => self.dispatch_reference::<5>(obs),
+            6 => self.dispatch_reference::<6>(obs),
+            7 => self.dispatch_reference::<7>(obs),
+            _ => self.dispatch_reference::<8>(obs),
+        })
+    }
+
+    fn dispatch_reference<const N: usize>(&self, obs: &Observation<'_>) -> MlResolution {
+        let mut b = [0.0; N];
+        b.copy_from_slice(&obs.residues_m[..N]);
+        match obs.sigmas_m {
             Some(s) => self.solve(&b, &self.given_model::<N>(s, obs), obs),
             None => self.solve(&b, &self.relative_model::<N>(obs), obs),
         }
+    }
+
+    /// The fast path (sigmas given): the walk vectors that can matter, found from an
+    /// anchor through the sorted difference table ([`FastTable`]), then the same ranking
+    /// and integrity test as the walk. None when the epoch needs the walk: the window
+    /// calls for off-walk neighbours, the walk is longer than the near list, the table
+    /// runs out, or a decision lies within rounding of a threshold (window edge, walk
+    /// membership, the walk's end) where the walk's incremental sums could decide
+    /// otherwise.
+    ///
+    /// Identical to the walk (`resolve_reference`) in status, n, range, χ², S and
+    /// candidate count; the margin too, except when no other candidate lies inside the
+    /// window: then the walk reports its runner-up's incremental cost and the fast path
+    /// its exact cost (they differ by rounding, ≈ 1e-14 of Σ w·y²).
+    #[inline(always)]
+    fn fast_given<const N: usize>(
+        &self,
+        t: &FastTable,
+        b: &[f64; N],
+        model: &Given<N>,
+        obs: &Observation<'_>,
+    ) -> Option<MlResolution> {
+        if N > FAST_MAX_FREQS {
+            return None;
+        }
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        let window = self.window;
+        let sigma_max = model.sigma_top();
+        let walk_hi = self.max_range_m + self.l_max.min(8.0 * sigma_max);
+        // Rounding allowances: incremental costs carry ≲ 1e-14·Σ w·y², incremental
+        // breakpoints ≲ 1e-11 m.
+        let span = walk_hi + self.l_max;
+        let slack = 1e-10 * (model.wt * span * span + model.wp * model.dp * model.dp);
+        let eps_m = 1e-9 * span;
+
+        // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi}.
+        let mut count = 1i64;
+        for i in 0..N {
+            let x = (walk_hi - b[i]) / l[i] - 0.5;
+            let c = -floor_i64(-x);
+            if (x - c as f64).abs() < 1e-9 || (x - (c - 1) as f64).abs() < 1e-9 {
+                return None;
+            }
+            count += c.max(0);
+        }
+        if count > NEAR_CAP as i64 {
+            return None;
+        }
+
+        // --- Anchor and its unconstrained cost (two-pass, prior left out).
+        let k = t.nearest_pair(b[1] - b[0]);
+        let p = t.pair_n[k];
+        let mut a = [0i64; N];
+        a[0] = p[0];
+        a[1] = p[1];
+        let d_est = 0.5 * (p[0] as f64 * l[0] + b[0] + p[1] as f64 * l[1] + b[1]);
+        for i in 2..N {
+            a[i] = floor_i64((d_est - b[i]) / l[i] + 0.5);
+        }
+        let mut ya = [0.0; N];
+        let (mut sw, mut swy, mut sy) = (0.0, 0.0, 0.0);
+        for i in 0..N {
+            if a[i] < t.a_lo[i] || a[i] > t.a_hi[i] {
+                return None;
+            }
+            ya[i] = a[i] as f64 * l[i] + b[i];
+            sw += model.w[i];
+            swy += model.w[i] * ya[i];
+            sy += ya[i];
+        }
+        let ma = swy / sw;
+        let mut cu = 0.0;
+        for i in 0..N {
+            cu += model.w[i] * (ya[i] - ma) * (ya[i] - ma);
+        }
+        let r0 = cu.sqrt();
+        // A walk vector's mean y lies in [−L_max/2, walk_hi + L_max].
+        let mean_a = sy / N as f64;
+        let (mean_lo, mean_hi) = (-self.l_max, walk_hi + self.l_max);
+
+        // --- Walk vectors in order of the bound, until it passes T = max(best + W,
+        // second) + slack.
+        let mut found = [Cand {
+            n: [0i64; N],
+            cost: f64::INFINITY,
+            chi2: f64::INFINITY,
+            range_m: 0.0,
+        }; FAST_CAP];
+        let mut key = [0i64; FAST_CAP];
+        let mut nf = 0usize;
+        let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
+        let mut lim = f64::INFINITY;
+        let mut exhausted = true;
+        for e in &t.entries {
+            if e.norm > lim {
+                exhausted = false;
+                break;
+            }
+            let my = mean_a + e.mean;
+            if my < mean_lo || my > mean_hi {
+                continue;
+            }
+            let mut m = [0i64; N];
+            let mut neg = false;
+            for i in 0..N {
+                m[i] = a[i] + e.d[i] as i64;
+                neg |= m[i] < 0;
+            }
+            if neg {
+                continue;
+            }
+            // Walk membership: the D intervals where each m_i is the nearest n ≥ 0 meet
+            // inside [0, walk_hi].
+            let mut y = [0.0; N];
+            let (mut lo, mut hi) = (0.0f64, walk_hi);
+            for i in 0..N {
+                y[i] = m[i] as f64 * l[i] + b[i];
+                if m[i] > 0 {
+                    lo = lo.max(y[i] - 0.5 * l[i]);
+                }
+                hi = hi.min(y[i] + 0.5 * l[i]);
+            }
+            if lo > hi + eps_m {
+                continue;
+            }
+            if lo > hi - eps_m || nf == FAST_CAP {
+                return None;
+            }
+            let (cost, chi2, range_m) = model.exact(&y);
+            found[nf] = Cand {
+                n: m,
+                cost,
+                chi2,
+                range_m,
+            };
+            key[nf] = m.iter().sum();
+            nf += 1;
+            if cost < c1 {
+                c2 = c1;
+                c1 = cost;
+            } else if cost < c2 {
+                c2 = cost;
+            } else {
+                continue;
+            }
+            let tt = (c1 + window).max(c2) + slack;
+            lim = (tt.sqrt() + r0) * sigma_max * (1.0 + 1e-12);
+        }
+        if nf == 0 || (exhausted && nf < count as usize) {
+            // The table did not reach every walk vector (cannot happen by its
+            // construction; the walk decides).
+            return None;
+        }
+
+        // --- The window's walk vectors, in walk order (Σ n rises by one per step).
+        let edge = c1 + window;
+        let mut cands = [found[0]; FAST_CAP];
+        let mut ck = [0i64; FAST_CAP];
+        let mut nc = 0usize;
+        for k in 0..nf {
+            let c = found[k].cost;
+            if (c - edge).abs() <= slack {
+                return None;
+            }
+            if c < edge {
+                // Insertion by Σ n.
+                let mut j = nc;
+                while j > 0 && ck[j - 1] > key[k] {
+                    cands[j] = cands[j - 1];
+                    ck[j] = ck[j - 1];
+                    j -= 1;
+                }
+                cands[j] = found[k];
+                ck[j] = key[k];
+                nc += 1;
+            }
+        }
+        let mut ib = 0usize;
+        for k in 1..nc {
+            if cands[k].cost < cands[ib].cost {
+                ib = k;
+            }
+        }
+        let best = cands[ib];
+        let (q, level) = model.q_bound((best.cost, best.chi2, best.range_m), window);
+        if q.iter().any(|&x| x < level) {
+            // Off-walk neighbours could matter: the walk's neighbour search decides.
+            return None;
+        }
+        let (best, mut second, s) = rank(&cands[..nc], &[], best);
+        if !second.is_finite() {
+            second = c2.max(best.cost);
+        }
+        // No overflow (the walk fits in the near list), no neighbours needed: complete.
+        Some(self.conclude(b, &l, model, obs, (best, second, s), true, count as usize))
     }
 
     /// The walk, the off-walk neighbours and the integrity test (module docs).
@@ -818,6 +1214,23 @@ impl MlResolver {
             // incremental cost).
             second = second_c.max(best.cost);
         }
+        self.conclude(b, &l, model, obs, (best, second, s), complete, count + ne)
+    }
+
+    /// The integrity test on the ranked candidates and the answer (shared by the walk and
+    /// the fast path, so that both decide with the same operations).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn conclude<const N: usize, M: Model<N>>(
+        &self,
+        b: &[f64; N],
+        l: &[f64; N],
+        model: &M,
+        obs: &Observation<'_>,
+        (best, second, s): (Cand<N>, f64, f64),
+        complete: bool,
+        candidates: usize,
+    ) -> MlResolution {
         let p_wrong = s / (1.0 + s);
         let mut yb = [0.0; N];
         for i in 0..N {
@@ -853,7 +1266,7 @@ impl MlResolver {
             fit_ok,
             complete,
             best_range_m: best.range_m,
-            candidates: count + ne,
+            candidates,
         }
     }
 
@@ -1093,6 +1506,150 @@ mod tests {
             .map(|(_, a)| (-(a.0 - cb) / 2.0).exp())
             .sum();
         (cb, all[ib].1.clone(), s, all[ib].2)
+    }
+
+    /// The fast path alone (None: it hands the epoch to the walk).
+    fn fast_only(r: &MlResolver, obs: &Observation<'_>) -> Option<MlResolution> {
+        let t = r.fast.as_ref()?;
+        let s = obs.sigmas_m?;
+        fn go<const N: usize>(
+            r: &MlResolver,
+            t: &FastTable,
+            s: &[f64],
+            obs: &Observation<'_>,
+        ) -> Option<MlResolution> {
+            let mut b = [0.0; N];
+            b.copy_from_slice(obs.residues_m);
+            r.fast_given(t, &b, &r.given_model::<N>(s, obs), obs)
+        }
+        match r.len {
+            2 => go::<2>(r, t, s, obs),
+            3 => go::<3>(r, t, s, obs),
+            4 => go::<4>(r, t, s, obs),
+            _ => None,
+        }
+    }
+
+    /// The fast path makes the walk's decisions: on random epochs (1 %, 2 %, 3 % noise;
+    /// no prior, a 20 m prior, a 3 %·D prior; equal, unequal and no sigmas; D uniform on
+    /// [0, 7300] m and near 0 and near D̃; printed and exact-c triples, four and two
+    /// frequencies) the public path and the walk agree bit for bit in status, n, range,
+    /// best cost, χ², P_wrong, completeness and candidate count, and in the margin except
+    /// where the walk reports its runner-up's incremental cost (then within 1e-9
+    /// relative). `ML_FAST_TRIALS` sets the epoch count (default 240 000).
+    #[test]
+    fn fast_path_equals_the_reference() {
+        let trials: usize = std::env::var("ML_FAST_TRIALS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(240_000);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2026);
+        let sets: [&[f64]; 4] = [&L3, &L3C, &L4, &L3[..2]];
+        let rs: Vec<MlResolver> = sets
+            .iter()
+            .map(|l| MlResolver::new(l, 7300.0).unwrap())
+            .collect();
+        let (mut done, mut fast, mut margin_exact, mut fixed) = (0usize, 0usize, 0usize, 0usize);
+        // Epochs of the benchmarked kind (seed's triple, 1 %, sigmas given) and how many
+        // of them the fast path took.
+        let (mut common, mut common_fast) = (0usize, 0usize);
+        while done < trials {
+            // Mostly the seed's triple (the benchmarked case).
+            let which = [0, 0, 0, 0, 1, 2, 3][rng.random_range(0..7)];
+            let (l, r) = (sets[which], &rs[which]);
+            let d: f64 = match rng.random_range(0..10) {
+                0 => rng.random_range(0.0..30.0),
+                1 => rng.random_range(7250.0..7300.0),
+                _ => rng.random_range(0.0..7300.0),
+            };
+            let rel = [0.01, 0.02, 0.03][rng.random_range(0..3)];
+            let s = rel * d + 1.0;
+            let Some((b, _)) = draw(&mut rng, d, s, l) else {
+                continue;
+            };
+            done += 1;
+            let sig: Vec<f64> = match rng.random_range(0..3) {
+                0 => l.iter().map(|_| s * rng.random_range(0.5..2.0)).collect(),
+                _ => vec![s; l.len()],
+            };
+            let prior = match rng.random_range(0..3) {
+                0 => None,
+                1 => Some(20.0),
+                _ => Some(0.03 * d + 1.0),
+            }
+            .map(|ps| Prior {
+                range_m: d + ps * gauss(&mut rng),
+                sigma_m: ps,
+            });
+            let given = rng.random_range(0..5) > 0;
+            let obs = Observation {
+                residues_m: &b,
+                sigmas_m: given.then_some(&sig[..]),
+                prior,
+            };
+            let want = r.resolve_reference(&obs).unwrap();
+            let got = r.resolve_detailed(&obs).unwrap();
+            let took = fast_only(r, &obs).is_some();
+            fast += took as usize;
+            if which == 0 && rel == 0.01 && given {
+                common += 1;
+                common_fast += took as usize;
+            }
+            let (w, g) = (&want.resolution, &got.resolution);
+            let ctx = || {
+                format!("L={l:?} D={d} b={b:?} sig={sig:?} given={given} prior={prior:?}\nwant {want:?}\ngot  {got:?}")
+            };
+            assert_eq!(g.status, w.status, "{}", ctx());
+            assert_eq!(g.n(), w.n(), "{}", ctx());
+            assert_eq!(g.range_m.to_bits(), w.range_m.to_bits(), "{}", ctx());
+            assert_eq!(
+                got.cost_best.to_bits(),
+                want.cost_best.to_bits(),
+                "{}",
+                ctx()
+            );
+            assert_eq!(
+                got.chi2_best.to_bits(),
+                want.chi2_best.to_bits(),
+                "{}",
+                ctx()
+            );
+            assert_eq!(got.p_wrong.to_bits(), want.p_wrong.to_bits(), "{}", ctx());
+            assert_eq!(
+                got.best_range_m.to_bits(),
+                want.best_range_m.to_bits(),
+                "{}",
+                ctx()
+            );
+            assert_eq!(
+                (got.fit_ok, got.complete),
+                (want.fit_ok, want.complete),
+                "{}",
+                ctx()
+            );
+            assert_eq!(got.candidates, want.candidates, "{}", ctx());
+            if g.margin.to_bits() == w.margin.to_bits() {
+                margin_exact += 1;
+            } else {
+                assert!(
+                    (g.margin - w.margin).abs() <= 1e-9 * w.margin.abs().max(1.0),
+                    "margin {} vs {}: {}",
+                    g.margin,
+                    w.margin,
+                    ctx()
+                );
+            }
+            fixed += (g.status == Status::Fixed) as usize;
+        }
+        println!(
+            "{done} epochs: fast path {fast}, margin bit-identical {margin_exact}, fixed {fixed}; \
+             seed's triple at 1 % with sigmas: fast path {common_fast} of {common}"
+        );
+        // The fast path must carry the common case (it is the point of it).
+        assert!(
+            common_fast * 100 >= common * 95,
+            "{common_fast} of {common}"
+        );
     }
 
     #[test]
