@@ -137,6 +137,30 @@ fn bench(c: &mut Criterion) {
             black_box(ml.resolve(black_box(&o)))
         })
     });
+    // The same epochs through the walk alone (the reference the fast path is checked
+    // against), for a before/after in one run.
+    g.bench_function("ml_f1f2f3_sigmas_reference", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b,
+                sigmas_m: Some(&ep[i].sigma),
+                prior: None,
+            };
+            black_box(ml.resolve_reference(black_box(&o)).map(|r| r.resolution))
+        })
+    });
+    g.bench_function("ml_f1f2f3_sigmas_prior_reference", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b,
+                sigmas_m: Some(&ep[i].sigma),
+                prior: Some(ep[i].prior),
+            };
+            black_box(ml.resolve_reference(black_box(&o)).map(|r| r.resolution))
+        })
+    });
     g.bench_function("ml_f1f2f3_relative", |bch| {
         bch.iter(|| {
             i = (i + 1) % N;

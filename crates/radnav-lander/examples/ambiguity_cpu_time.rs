@@ -100,6 +100,15 @@ fn main() {
     time("ml 3 freq, sigmas + prior", reps_ml, |k| {
         black_box(ml.resolve(black_box(&obs(k, 3, true, true))).ok());
     });
+    time("ml 3 freq, sigmas, walk", reps_ml, |k| {
+        black_box(
+            ml.resolve_reference(black_box(&obs(k, 3, true, false)))
+                .ok(),
+        );
+    });
+    time("ml 3 freq, sigmas+prior, walk", reps_ml, |k| {
+        black_box(ml.resolve_reference(black_box(&obs(k, 3, true, true))).ok());
+    });
     time("ml 3 freq, relative", reps_ml, |k| {
         black_box(ml.resolve(black_box(&obs(k, 3, false, false))).ok());
     });

@@ -27,6 +27,24 @@
 //! so, the ±1±1 and ±2) neighbours of every walk vector inside the window, and refuses to
 //! fix when three or more components could be off (noise of the order of L/3).
 //!
+//! **Fast path (sigmas given, 2–4 frequencies).** The walk's answer is usually decided by
+//! a handful of its vectors. The fast path finds them without walking: an anchor vector
+//! (the (n_1, n_2) pair whose n_1·L_1 − n_2·L_2 is nearest to B_2 − B_1, the other n_i
+//! rounded at that range), then integer differences Δ from a table built once per (L, D̃),
+//! sorted by ‖P(Δ∘L)‖ (P removes the mean) and bucketed by the anchor's mean range. Since
+//! √c(a + Δ) ≥ √w_min·‖P(Δ∘L)‖ − √c_u(a) (c_u the cost with D free and no prior, a
+//! seminorm), the scan stops once that bound passes max(c_best + W, c_second); every
+//! vector met is tested for walk membership and costed with the walk's own exact
+//! formula, then ranked and tested by the same code as the walk. It hands the epoch to
+//! the walk whenever the walk could decide otherwise: off-walk neighbours needed, a walk
+//! longer than its near list, a candidate cost within rounding of the window edge, a walk
+//! membership or walk length within rounding of a breakpoint. Status, n, range, χ², S and
+//! the candidate count are then bit-identical to the walk ([`MlResolver::resolve_reference`]),
+//! and so is the margin when a second candidate lies inside the window; otherwise the
+//! walk's margin uses its runner-up's incremental cost and the fast path the exact one,
+//! equal to ≈ 1e-14 of Σ w·y² (checked to 1e-9 relative on 2.4e5 random epochs by
+//! `fast_path_equals_the_reference`, on 2e6 with `ML_FAST_TRIALS=2000000`).
+//!
 //! **Integrity test.** With a flat prior over the candidates the posterior probability
 //! that the best vector is wrong is P_wrong = S/(1 + S), S = Σ_{a ≠ best} exp(−(c_a −
 //! c_best)/2). The epoch is `fixed` when P_wrong ≤ α (the failure rate, default 1e-6), the
