@@ -1016,8 +1016,12 @@ impl MlResolver {
         let window = self.window;
         let (mut s_hi, mut s_lo) = (0.0f64, f64::INFINITY);
         for &x in sig {
-            s_hi = s_hi.max(x);
-            s_lo = s_lo.min(x);
+            if x > s_hi {
+                s_hi = x;
+            }
+            if x < s_lo {
+                s_lo = x;
+            }
         }
         // The walk's reach, with max σ_i for its 1/√(min w_i) (equal up to rounding; the
         // reach is only compared with allowances below).
@@ -1130,10 +1134,16 @@ impl MlResolver {
             let (mut lo, mut hi) = (0.0f64, walk_hi);
             for i in 0..N {
                 y[i] = m[i] as f64 * l[i] + b[i];
-                if m[i] > 0 {
-                    lo = lo.max(y[i] - 0.5 * l[i]);
+                // (Plain comparisons: `f64::max` spends seven instructions on NaN, and
+                // nothing here is NaN.)
+                let enter = y[i] - 0.5 * l[i];
+                if m[i] > 0 && enter > lo {
+                    lo = enter;
                 }
-                hi = hi.min(y[i] + 0.5 * l[i]);
+                let leave = y[i] + 0.5 * l[i];
+                if leave < hi {
+                    hi = leave;
+                }
             }
             if lo > hi + eps_m {
                 continue;
