@@ -471,6 +471,8 @@ const FAST_MAX_FREQS: usize = 4;
 const FAST_MAX_ENTRIES: usize = 1 << 18;
 /// Distinct (L, D̃) whose fast-path tables are kept for the process.
 const FAST_CACHE: usize = 64;
+/// Cells of the anchor's pair table.
+const PAIR_CELLS: usize = 1024;
 /// Width of the fast path's anchor-mean buckets, m.
 const BUCKET_M: f64 = 128.0;
 /// Entries kept per bucket (a search that needs more goes to the walk).
@@ -506,6 +508,12 @@ struct FastTable {
     /// n_1·L_1 − n_2·L_2, ascending, padded with +∞ to a power of two (≥ one pad).
     pair_v: Vec<f64>,
     pair_n: Vec<[i64; 2]>,
+    /// The pair nearest to the centre of each of PAIR_CELLS cells of x = B_2 − B_1 over
+    /// [−L_2, L_1] (within a cell width of the nearest one for every x in the cell).
+    pair_lut: Vec<u16>,
+    /// −L_2 and PAIR_CELLS/(L_1 + L_2).
+    pair_x0: f64,
+    pair_scale: f64,
     /// Box the anchor always lies in (component bounds, inclusive).
     a_lo: [i64; FAST_MAX_FREQS],
     a_hi: [i64; FAST_MAX_FREQS],
@@ -660,6 +668,9 @@ impl FastTable {
                 g = g.max(0.5 * (w[1] - w[0]));
             }
         }
+        // The anchor's pair comes from a cell table: within a cell width of the nearest.
+        let cell = (x_hi - x_lo) / PAIR_CELLS as f64;
+        g += cell;
         let mut r = [0.0; FAST_MAX_FREQS];
         for i in 0..nf {
             let e = if i < 2 { 0.5 * g } else { 0.5 * l[i] };
@@ -700,16 +711,34 @@ impl FastTable {
             }
             bucket.push((start as u32, (flat.len() - start) as u32, all));
         }
-        Some(FastTable {
+        let mut t = FastTable {
             pair_v,
             pair_n,
+            pair_lut: Vec::new(),
+            pair_x0: x_lo,
+            pair_scale: PAIR_CELLS as f64 / (x_hi - x_lo),
             a_lo,
             a_hi,
             inv_l,
             y0,
             bucket,
             entries: flat,
-        })
+        };
+        if t.pair_n.len() > u16::MAX as usize {
+            return None;
+        }
+        t.pair_lut = (0..PAIR_CELLS)
+            .map(|c| t.nearest_pair(x_lo + (c as f64 + 0.5) * cell) as u16)
+            .collect();
+        Some(t)
+    }
+
+    /// The anchor pair for x = B_2 − B_1 (see `pair_lut`).
+    #[inline(always)]
+    fn anchor_pair(&self, x: f64) -> [i64; 2] {
+        // `as usize` saturates (x is inside [−L_2, L_1) for valid residues anyway).
+        let c = (((x - self.pair_x0) * self.pair_scale) as usize).min(PAIR_CELLS - 1);
+        self.pair_n[self.pair_lut[c] as usize]
     }
 
     /// The entries for an anchor of mean range `mean_a` (and whether they are all of
@@ -1046,8 +1075,7 @@ impl MlResolver {
         }
 
         // --- Anchor, its unconstrained cost (two-pass, prior left out) and mean.
-        let k = t.nearest_pair(b[1] - b[0]);
-        let p = t.pair_n[k];
+        let p = t.anchor_pair(b[1] - b[0]);
         let mut a = [0i64; N];
         a[0] = p[0];
         a[1] = p[1];
