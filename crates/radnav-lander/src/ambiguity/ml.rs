@@ -27,7 +27,7 @@
 //! so, the ±1±1 and ±2) neighbours of every walk vector inside the window, and refuses to
 //! fix when three or more components could be off (noise of the order of L/3).
 //!
-//! **Fast path (sigmas given, 2–4 frequencies).** The walk's answer is usually decided by
+//! **Fast path (sigmas given, no prior, 2–4 frequencies).** The walk's answer is usually decided by
 //! a handful of its vectors. The fast path finds them without walking: an anchor vector
 //! (the (n_1, n_2) pair whose n_1·L_1 − n_2·L_2 is nearest to B_2 − B_1, the other n_i
 //! rounded at that range), then integer differences Δ from a table built once per (L, D̃),
@@ -42,7 +42,7 @@
 //! the candidate count are then bit-identical to the walk ([`MlResolver::resolve_reference`]),
 //! and so is the margin when a second candidate lies inside the window; otherwise the
 //! walk's margin uses its runner-up's incremental cost and the fast path the exact one,
-//! equal to ≈ 1e-14 of Σ w·y² (checked to 1e-9 relative on 2.4e5 random epochs by
+//! equal to ≈ 1e-14 of Σ w·y² (checked to 1e-9 relative on 4e5 random epochs by
 //! `fast_path_equals_the_reference`, on 2e6 with `ML_FAST_TRIALS=2000000`).
 //!
 //! **Integrity test.** With a flat prior over the candidates the posterior probability
@@ -1037,7 +1037,10 @@ impl MlResolver {
         model: &Given<N>,
         obs: &Observation<'_>,
     ) -> Option<MlResolution> {
-        if N > FAST_MAX_FREQS || sig.len() != N {
+        // With a prior the runner-up is usually pinned by the prior term, which the
+        // norm bound ignores: the scan grows past the walk's cost (measured), so the
+        // walk decides.
+        if N > FAST_MAX_FREQS || sig.len() != N || obs.prior.is_some() {
             return None;
         }
         let mut l = [0.0; N];
@@ -1083,23 +1086,20 @@ impl MlResolver {
         for i in 2..N {
             a[i] = floor_i64((d_est - b[i]) * t.inv_l[i] + 0.5);
         }
-        let has_prior = model.wp > 0.0;
         let mut ya = [0.0; N];
-        let (mut sw, mut swy, mut sy) = (0.0, 0.0, 0.0);
+        let (mut swy, mut sy) = (0.0, 0.0);
         let mut outside = false;
         for i in 0..N {
             outside |= a[i] < t.a_lo[i] || a[i] > t.a_hi[i];
             ya[i] = a[i] as f64 * l[i] + b[i];
-            sw += model.w[i];
             swy += model.w[i] * ya[i];
             sy += ya[i];
         }
         if outside {
             return None;
         }
-        // Without a prior Σw is the model's total weight, summed in the same order.
-        let inv_sw = if has_prior { 1.0 / sw } else { model.inv_wt };
-        let ma = swy * inv_sw;
+        // (Without a prior 1/Σw is the model's 1/W.)
+        let ma = swy * model.inv_wt;
         let mut cu = 0.0;
         for i in 0..N {
             cu += model.w[i] * (ya[i] - ma) * (ya[i] - ma);
@@ -1108,12 +1108,6 @@ impl MlResolver {
         // A walk vector's mean y lies in [−L_max/2, walk_hi + L_max].
         let mean_a = sy * (1.0 / N as f64);
         let (mean_lo, mean_hi) = (-self.l_max, walk_hi + self.l_max);
-        // With a prior: c ≥ h·(ȳ_w − D_p)², ȳ_w the weighted mean of y, h = Σw·w_p/(Σw + w_p).
-        let h = sw * model.wp / (sw + model.wp);
-        let mut u = [0.0; N];
-        for i in 0..N {
-            u[i] = model.w[i] * l[i] * inv_sw;
-        }
 
         // --- Walk vectors in order of the bound, until it passes T = max(best + W,
         // second) + slack.
@@ -1124,10 +1118,9 @@ impl MlResolver {
         let mut key = [0i64; FAST_CAP];
         let mut nf = 0usize;
         let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
-        let (mut tt, mut lim) = (f64::INFINITY, f64::INFINITY);
+        let mut lim = f64::INFINITY;
         let (entries, all) = t.bucket(mean_a)?;
         let mut exhausted = true;
-        let mut pruned = false;
         for e in entries {
             if e.norm > lim {
                 exhausted = false;
@@ -1136,16 +1129,6 @@ impl MlResolver {
             let my = mean_a + e.mean;
             if my < mean_lo || my > mean_hi {
                 continue;
-            }
-            if has_prior {
-                let mut yw = ma;
-                for i in 0..N {
-                    yw += e.d[i] as f64 * u[i];
-                }
-                if h * (yw - model.dp) * (yw - model.dp) >= tt {
-                    pruned = true;
-                    continue;
-                }
             }
             let mut m = [0i64; N];
             let mut neg = false;
@@ -1194,14 +1177,14 @@ impl MlResolver {
             } else {
                 continue;
             }
-            tt = (c1 + window).max(c2) + slack;
+            let tt = (c1 + window).max(c2) + slack;
             lim = (tt.sqrt() + r0) * s_hi * (1.0 + 1e-12);
         }
         if exhausted && !all {
             // The bucket's list ended before the bound: the walk decides.
             return None;
         }
-        if nf == 0 || (exhausted && !pruned && nf < count as usize) {
+        if nf == 0 || (exhausted && nf < count as usize) {
             // The table did not reach every walk vector (cannot happen by its
             // construction; the walk decides).
             return None;
@@ -1746,13 +1729,13 @@ mod tests {
     /// frequencies) the public path and the walk agree bit for bit in status, n, range,
     /// best cost, χ², P_wrong, completeness and candidate count, and in the margin except
     /// where the walk reports its runner-up's incremental cost (then within 1e-9
-    /// relative). `ML_FAST_TRIALS` sets the epoch count (default 240 000).
+    /// relative). `ML_FAST_TRIALS` sets the epoch count (default 400 000).
     #[test]
     fn fast_path_equals_the_reference() {
         let trials: usize = std::env::var("ML_FAST_TRIALS")
             .ok()
             .and_then(|v| v.parse().ok())
-            .unwrap_or(240_000);
+            .unwrap_or(400_000);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2026);
         let sets: [&[f64]; 4] = [&L3, &L3C, &L4, &L3[..2]];
         let rs: Vec<MlResolver> = sets
@@ -1760,8 +1743,8 @@ mod tests {
             .map(|l| MlResolver::new(l, 7300.0).unwrap())
             .collect();
         let (mut done, mut fast, mut margin_exact, mut fixed) = (0usize, 0usize, 0usize, 0usize);
-        // Epochs of the benchmarked kind (seed's triple, 1 %, sigmas given) and how many
-        // of them the fast path took.
+        // Epochs of the benchmarked kind (seed's triple, 1 %, sigmas given, no prior) and
+        // how many of them the fast path took.
         let (mut common, mut common_fast) = (0usize, 0usize);
         while done < trials {
             // Mostly the seed's triple (the benchmarked case).
@@ -1782,9 +1765,10 @@ mod tests {
                 0 => l.iter().map(|_| s * rng.random_range(0.5..2.0)).collect(),
                 _ => vec![s; l.len()],
             };
-            let prior = match rng.random_range(0..3) {
-                0 => None,
-                1 => Some(20.0),
+            // Half without a prior (the fast path's case; with one the walk decides).
+            let prior = match rng.random_range(0..4) {
+                0 | 1 => None,
+                2 => Some(20.0),
                 _ => Some(0.03 * d + 1.0),
             }
             .map(|ps| Prior {
@@ -1801,7 +1785,7 @@ mod tests {
             let got = r.resolve_detailed(&obs).unwrap();
             let took = fast_only(r, &obs).is_some();
             fast += took as usize;
-            if which == 0 && rel == 0.01 && given {
+            if which == 0 && rel == 0.01 && given && prior.is_none() {
                 common += 1;
                 common_fast += took as usize;
             }
@@ -1853,7 +1837,7 @@ mod tests {
         }
         println!(
             "{done} epochs: fast path {fast}, margin bit-identical {margin_exact}, fixed {fixed}; \
-             seed's triple at 1 % with sigmas: fast path {common_fast} of {common}"
+             seed's triple at 1 % with sigmas, no prior: fast path {common_fast} of {common}"
         );
         // The fast path must carry the common case (it is the point of it).
         assert!(
