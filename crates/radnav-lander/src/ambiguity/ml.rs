@@ -1746,6 +1746,7 @@ mod tests {
         // Epochs of the benchmarked kind (seed's triple, 1 %, sigmas given, no prior) and
         // how many of them the fast path took.
         let (mut common, mut common_fast) = (0usize, 0usize);
+        let mut margin_rel = 0.0f64;
         while done < trials {
             // Mostly the seed's triple (the benchmarked case).
             let which = [0, 0, 0, 0, 1, 2, 3][rng.random_range(0..7)];
@@ -1825,6 +1826,7 @@ mod tests {
             if g.margin.to_bits() == w.margin.to_bits() {
                 margin_exact += 1;
             } else {
+                margin_rel = margin_rel.max((g.margin - w.margin).abs() / w.margin.abs().max(1.0));
                 assert!(
                     (g.margin - w.margin).abs() <= 1e-9 * w.margin.abs().max(1.0),
                     "margin {} vs {}: {}",
@@ -1836,7 +1838,8 @@ mod tests {
             fixed += (g.status == Status::Fixed) as usize;
         }
         println!(
-            "{done} epochs: fast path {fast}, margin bit-identical {margin_exact}, fixed {fixed}; \
+            "{done} epochs: fast path {fast}, margin bit-identical {margin_exact} (largest \
+             relative difference otherwise {margin_rel:.1e}), fixed {fixed}; \
              seed's triple at 1 % with sigmas, no prior: fast path {common_fast} of {common}"
         );
         // The fast path must carry the common case (it is the point of it).
