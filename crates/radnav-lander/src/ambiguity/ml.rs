@@ -42,7 +42,7 @@
 //! the candidate count are then bit-identical to the walk ([`MlResolver::resolve_reference`]),
 //! and so is the margin when a second candidate lies inside the window; otherwise the
 //! walk's margin uses its runner-up's incremental cost and the fast path the exact one,
-//! equal to ≈ 1e-14 of Σ w·y² (checked to 1e-9 relative on 4e5 random epochs by
+//! ≈ 1e-14 of Σ w·y² apart (checked to 1e-9 relative on 4e5 random epochs by
 //! `fast_path_equals_the_reference`, on 2e6 with `ML_FAST_TRIALS=2000000`).
 //!
 //! **Integrity test.** With a flat prior over the candidates the posterior probability
@@ -1016,10 +1016,10 @@ impl MlResolver {
         }
     }
 
-    /// The fast path (sigmas given): the walk vectors that can matter, found from an
-    /// anchor through the sorted difference table ([`FastTable`]), then the same ranking
-    /// and integrity test as the walk. None when the epoch needs the walk: the window
-    /// calls for off-walk neighbours, the walk is longer than the near list, more than
+    /// The fast path (sigmas given, no prior): the walk vectors that can matter, found
+    /// from an anchor through the sorted difference table ([`FastTable`]), then the same
+    /// ranking and integrity test as the walk. None when the epoch needs the walk: a
+    /// prior is given, the window calls for off-walk neighbours, the walk is longer than the near list, more than
     /// [`FAST_CAP`] walk vectors come into question, or a decision lies within rounding
     /// of a threshold (window edge, walk membership, the walk's end) where the walk's
     /// incremental sums could decide otherwise.
