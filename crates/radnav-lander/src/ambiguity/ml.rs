@@ -27,6 +27,24 @@
 //! so, the ±1±1 and ±2) neighbours of every walk vector inside the window, and refuses to
 //! fix when three or more components could be off (noise of the order of L/3).
 //!
+//! **Fast path (sigmas given, no prior, 2–4 frequencies).** The walk's answer is usually decided by
+//! a handful of its vectors. The fast path finds them without walking: an anchor vector
+//! (the (n_1, n_2) pair whose n_1·L_1 − n_2·L_2 is nearest to B_2 − B_1, the other n_i
+//! rounded at that range), then integer differences Δ from a table built once per (L, D̃),
+//! sorted by ‖P(Δ∘L)‖ (P removes the mean) and bucketed by the anchor's mean range. Since
+//! √c(a + Δ) ≥ √w_min·‖P(Δ∘L)‖ − √c_u(a) (c_u the cost with D free and no prior, a
+//! seminorm), the scan stops once that bound passes max(c_best + W, c_second); every
+//! vector met is tested for walk membership and costed with the walk's own exact
+//! formula, then ranked and tested by the same code as the walk. It hands the epoch to
+//! the walk whenever the walk could decide otherwise: off-walk neighbours needed, a walk
+//! longer than its near list, a candidate cost within rounding of the window edge, a walk
+//! membership or walk length within rounding of a breakpoint. Status, n, range, χ², S and
+//! the candidate count are then bit-identical to the walk ([`MlResolver::resolve_reference`]),
+//! and so is the margin when a second candidate lies inside the window; otherwise the
+//! walk's margin uses its runner-up's incremental cost and the fast path the exact one,
+//! ≈ 1e-14 of Σ w·y² apart (checked to 1e-9 relative on 4e5 random epochs by
+//! `fast_path_equals_the_reference`, on 2e6 with `ML_FAST_TRIALS=2000000`).
+//!
 //! **Integrity test.** With a flat prior over the candidates the posterior probability
 //! that the best vector is wrong is P_wrong = S/(1 + S), S = Σ_{a ≠ best} exp(−(c_a −
 //! c_best)/2). The epoch is `fixed` when P_wrong ≤ α (the failure rate, default 1e-6), the
@@ -103,6 +121,7 @@ use super::{
     Resolution, Resolver, Status, MAX_FREQS,
 };
 use radnav_core::stats::normal_sf;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// The largest number of walk vectors a search may visit (Σ_i (D̃ + L_max)/L_i + 1).
 pub const MAX_ML_CANDIDATES: usize = 4096;
@@ -182,6 +201,8 @@ pub struct MlResolver {
     chi2_max: f64,
     sigma_rel: f64,
     min_sigma_range_m: f64,
+    /// The fast path's tables (sigmas given, 2 to [`FAST_MAX_FREQS`] frequencies).
+    fast: Option<Arc<FastTable>>,
 }
 
 /// One evaluated candidate.
@@ -275,6 +296,7 @@ impl<const N: usize> Model<N> for Given<N> {
         let wmin = self.w.iter().fold(f64::INFINITY, |a, &x| a.min(x));
         1.0 / wmin.sqrt()
     }
+    #[inline(always)]
     fn data_chi2(&self, y: &[f64; N]) -> f64 {
         let (mut sw, mut swy) = (0.0, 0.0);
         for i in 0..N {
@@ -443,6 +465,311 @@ fn chi2_isf(p: f64, k: usize) -> f64 {
     hi
 }
 
+/// Frequencies up to which the fast path's difference table is built.
+const FAST_MAX_FREQS: usize = 4;
+/// The largest difference table the fast path builds (entries).
+const FAST_MAX_ENTRIES: usize = 1 << 18;
+/// Distinct (L, D̃) whose fast-path tables are kept for the process.
+const FAST_CACHE: usize = 64;
+/// Cells of the anchor's pair table.
+const PAIR_CELLS: usize = 1024;
+/// Width of the fast path's anchor-mean buckets, m.
+const BUCKET_M: f64 = 128.0;
+/// Entries kept per bucket (a search that needs more goes to the walk).
+const BUCKET_CAP: usize = 192;
+/// Walk vectors the fast path evaluates before it hands the epoch to the walk.
+const FAST_CAP: usize = 8;
+
+/// One integer difference Δ (anchor → candidate) of the fast path's table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DiffEntry {
+    /// ‖P(Δ∘L)‖, m: the spread of Δ_i·L_i about their mean (P projects out (1, …, 1)).
+    norm: f64,
+    /// mean_i Δ_i·L_i, m.
+    mean: f64,
+    d: [i8; FAST_MAX_FREQS],
+}
+
+/// Tables of the fast path, built once per resolver (they depend on L and D̃ only).
+///
+/// **Anchor.** The pair (n_1, n_2) whose n_1·L_1 − n_2·L_2 is nearest to B_2 − B_1 (a
+/// sorted table, binary search), the other n_i rounded at the pair's mean range. It
+/// only has to be a lattice vector of small unconstrained cost; it need not be a walk
+/// vector nor the best.
+///
+/// **Differences.** Every Δ that can separate the anchor from a walk vector, sorted by
+/// ‖P(Δ∘L)‖. For the unconstrained cost c_u(n) = min over D ∈ ℝ of Σ w_i (y_i − D)²
+/// (a squared seminorm of y, prior left out) the triangle inequality gives
+/// √c(a + Δ) ≥ √c_u(a + Δ) ≥ √w_min·‖P(Δ∘L)‖ − √c_u(a), so once
+/// ‖P(Δ∘L)‖ > (√T + √c_u(a))·σ_max no later entry can cost less than T (clipping D to
+/// [0, D̃] and the prior term only add to c).
+#[derive(Clone, PartialEq)]
+struct FastTable {
+    /// n_1·L_1 − n_2·L_2, ascending, padded with +∞ to a power of two (≥ one pad).
+    pair_v: Vec<f64>,
+    pair_n: Vec<[i64; 2]>,
+    /// The pair nearest to the centre of each of PAIR_CELLS cells of x = B_2 − B_1 over
+    /// [−L_2, L_1] (within a cell width of the nearest one for every x in the cell).
+    pair_lut: Vec<u16>,
+    /// −L_2 and PAIR_CELLS/(L_1 + L_2).
+    pair_x0: f64,
+    pair_scale: f64,
+    /// Box the anchor always lies in (component bounds, inclusive).
+    a_lo: [i64; FAST_MAX_FREQS],
+    a_hi: [i64; FAST_MAX_FREQS],
+    /// 1/L_i.
+    inv_l: [f64; FAST_MAX_FREQS],
+    /// Start of the anchor-mean buckets, m.
+    y0: f64,
+    /// Per bucket: (first entry, entry count, whether all qualifying entries fit).
+    bucket: Vec<(u32, u32, bool)>,
+    /// The buckets' entries, each bucket's in order of norm.
+    entries: Vec<DiffEntry>,
+}
+
+impl std::fmt::Debug for FastTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "FastTable {{ pairs: {}, buckets: {}, entries: {} }}",
+            self.pair_n.len(),
+            self.bucket.len(),
+            self.entries.len()
+        )
+    }
+}
+
+/// ⌊x⌋ for |x| < 2^52 without a library call (baseline x86-64 has no `roundsd`).
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - ((t as f64) > x) as i64
+}
+
+/// Every Δ with a common t (inside `t_range`) such that |Δ_i·L_i − t| ≤ r_i for all i,
+/// depth-first over the components (`d[..i]` fixed). None when the table would be too
+/// large or a Δ_i would not fit an i8.
+fn collect_differences(
+    l: &[f64],
+    r: &[f64; FAST_MAX_FREQS],
+    (t_lo, t_hi): (f64, f64),
+    i: usize,
+    d: &mut [i8; FAST_MAX_FREQS],
+    out: &mut Vec<DiffEntry>,
+) -> Option<()> {
+    let nf = l.len();
+    if i == nf {
+        if out.len() >= FAST_MAX_ENTRIES {
+            return None;
+        }
+        let mut v = [0.0; FAST_MAX_FREQS];
+        for k in 0..nf {
+            v[k] = d[k] as f64 * l[k];
+        }
+        let mean = v[..nf].iter().sum::<f64>() / nf as f64;
+        let norm = v[..nf]
+            .iter()
+            .map(|x| (x - mean) * (x - mean))
+            .sum::<f64>()
+            .sqrt();
+        out.push(DiffEntry { norm, mean, d: *d });
+        return Some(());
+    }
+    let lo = ((t_lo - r[i]) / l[i]).ceil() as i64;
+    let hi = ((t_hi + r[i]) / l[i]).floor() as i64;
+    for di in lo..=hi {
+        let c = di as f64 * l[i];
+        let (a, b) = (t_lo.max(c - r[i]), t_hi.min(c + r[i]));
+        if a > b {
+            continue;
+        }
+        d[i] = i8::try_from(di).ok()?;
+        collect_differences(l, r, (a, b), i + 1, d, out)?;
+    }
+    Some(())
+}
+
+impl FastTable {
+    /// The tables for (L, D̃), built once per process and shared: a descent or a Monte
+    /// Carlo builds a resolver per run, the tables (≈ 0.1 ms to build) depend on L and D̃
+    /// only.
+    fn shared(l: &[f64], max_range_m: f64, l_max: f64) -> Option<Arc<FastTable>> {
+        type Cache = Mutex<Vec<(Vec<u64>, Option<Arc<FastTable>>)>>;
+        static CACHE: OnceLock<Cache> = OnceLock::new();
+        let mut key: Vec<u64> = l.iter().map(|x| x.to_bits()).collect();
+        key.push(max_range_m.to_bits());
+        let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
+        // A poisoned lock still holds valid tables (they are written whole).
+        let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, t)) = c.iter().find(|(k, _)| *k == key) {
+            return t.clone();
+        }
+        let t = FastTable::build(l, max_range_m, l_max).map(Arc::new);
+        if c.len() < FAST_CACHE {
+            c.push((key, t.clone()));
+        }
+        t
+    }
+
+    /// The tables for half-wavelengths `l` and bound D̃, or None when the fast path does
+    /// not apply (more than [`FAST_MAX_FREQS`] frequencies, or a table too large).
+    fn build(l: &[f64], max_range_m: f64, l_max: f64) -> Option<FastTable> {
+        let nf = l.len();
+        if !(2..=FAST_MAX_FREQS).contains(&nf) {
+            return None;
+        }
+        // The walk reaches at most D̃ + L_max; its vectors have n_i ≤ mw_i.
+        let hi = max_range_m + l_max;
+        let mut mw = [0i64; FAST_MAX_FREQS];
+        for i in 0..nf {
+            mw[i] = (hi / l[i]).ceil() as i64 + 1;
+        }
+        let mut pairs: Vec<(f64, [i64; 2])> = Vec::new();
+        let mut d_hi = 0.0f64;
+        for a in 0..=mw[0] {
+            for c in 0..=mw[1] {
+                let (ya, yc) = (a as f64 * l[0], c as f64 * l[1]);
+                pairs.push((ya - yc, [a, c]));
+                // The anchor's range estimate, with residues below L: ≤ this.
+                d_hi = d_hi.max(0.5 * (ya + yc + l[0] + l[1]));
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let size = (pairs.len() + 1).next_power_of_two();
+        let mut pair_v: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+        let pair_n: Vec<[i64; 2]> = pairs.iter().map(|p| p.1).collect();
+        pair_v.resize(size, f64::INFINITY);
+        // Anchor box: the pair from the table, the others rounded from a range estimate
+        // in [0, d_hi] (residues in [0, L) make the rounded value ≥ −1).
+        let mut a_lo = [0i64; FAST_MAX_FREQS];
+        let mut a_hi = [0i64; FAST_MAX_FREQS];
+        a_hi[0] = mw[0];
+        a_hi[1] = mw[1];
+        for i in 2..nf {
+            a_lo[i] = -1;
+            a_hi[i] = (d_hi / l[i]).ceil() as i64 + 1;
+        }
+        // Differences Δ = walk vector − anchor. A walk vector m at a range D' in its own
+        // interval has |y_i(m) − D'| ≤ L_i (≤ L_i/2 when m_i > 0; y_i = B_i < L_i and
+        // D' ≤ B_i + L_i/2 when m_i = 0), and the anchor has |y_i(a) − D_est| ≤ E_i
+        // (L_i/2 for the rounded components, half the pair mismatch |v − x| ≤ G for the
+        // pair), so Δ_i·L_i lies within R_i = L_i + E_i of t = D' − D_est for every i.
+        let mut g = 0.0f64;
+        let (x_lo, x_hi) = (-l[1], l[0]);
+        let near = |x: f64| {
+            pair_v[..pair_n.len()]
+                .iter()
+                .fold(f64::INFINITY, |m, v| m.min((x - v).abs()))
+        };
+        g = g.max(near(x_lo)).max(near(x_hi));
+        for w in pair_v[..pair_n.len()].windows(2) {
+            let mid = 0.5 * (w[0] + w[1]);
+            if (x_lo..=x_hi).contains(&mid) {
+                g = g.max(0.5 * (w[1] - w[0]));
+            }
+        }
+        // The anchor's pair comes from a cell table: within a cell width of the nearest.
+        let cell = (x_hi - x_lo) / PAIR_CELLS as f64;
+        g += cell;
+        let mut r = [0.0; FAST_MAX_FREQS];
+        for i in 0..nf {
+            let e = if i < 2 { 0.5 * g } else { 0.5 * l[i] };
+            r[i] = l[i] + e + 1e-6 * (1.0 + hi);
+        }
+        let mut entries = Vec::new();
+        let mut d = [0i8; FAST_MAX_FREQS];
+        collect_differences(l, &r, (-d_hi - 1.0, hi + 1.0), 0, &mut d, &mut entries)?;
+        entries.sort_by(|x, y| x.norm.total_cmp(&y.norm));
+        let mut inv_l = [0.0; FAST_MAX_FREQS];
+        for i in 0..nf {
+            inv_l[i] = 1.0 / l[i];
+        }
+        // Per anchor-mean bucket, the entries whose range test can pass there (walk
+        // vector means lie in [−L_max/2, D̃ + 2·L_max]), in norm order, at most
+        // BUCKET_CAP of them.
+        let (mut y0, mut y1) = (0.0, 0.0);
+        for i in 0..nf {
+            y0 += a_lo[i] as f64 * l[i];
+            y1 += (a_hi[i] + 1) as f64 * l[i];
+        }
+        let (y0, y1) = (y0 / nf as f64, y1 / nf as f64);
+        let nb = ((y1 - y0) / BUCKET_M).ceil() as usize + 1;
+        let mut bucket = Vec::with_capacity(nb);
+        let mut flat = Vec::new();
+        for k in 0..nb {
+            let u = y0 + k as f64 * BUCKET_M;
+            let lo = -l_max - u - BUCKET_M - 1.0;
+            let hi = max_range_m + 2.0 * l_max - u + 1.0;
+            let start = flat.len();
+            let mut all = true;
+            for e in entries.iter().filter(|e| (lo..=hi).contains(&e.mean)) {
+                if flat.len() - start == BUCKET_CAP {
+                    all = false;
+                    break;
+                }
+                flat.push(*e);
+            }
+            bucket.push((start as u32, (flat.len() - start) as u32, all));
+        }
+        let mut t = FastTable {
+            pair_v,
+            pair_n,
+            pair_lut: Vec::new(),
+            pair_x0: x_lo,
+            pair_scale: PAIR_CELLS as f64 / (x_hi - x_lo),
+            a_lo,
+            a_hi,
+            inv_l,
+            y0,
+            bucket,
+            entries: flat,
+        };
+        if t.pair_n.len() > u16::MAX as usize {
+            return None;
+        }
+        t.pair_lut = (0..PAIR_CELLS)
+            .map(|c| t.nearest_pair(x_lo + (c as f64 + 0.5) * cell) as u16)
+            .collect();
+        Some(t)
+    }
+
+    /// The anchor pair for x = B_2 − B_1 (see `pair_lut`).
+    #[inline(always)]
+    fn anchor_pair(&self, x: f64) -> [i64; 2] {
+        // `as usize` saturates (x is inside [−L_2, L_1) for valid residues anyway).
+        let c = (((x - self.pair_x0) * self.pair_scale) as usize).min(PAIR_CELLS - 1);
+        self.pair_n[self.pair_lut[c] as usize]
+    }
+
+    /// The entries for an anchor of mean range `mean_a` (and whether they are all of
+    /// them), or None outside the tabulated span.
+    #[inline(always)]
+    fn bucket(&self, mean_a: f64) -> Option<(&[DiffEntry], bool)> {
+        let k = floor_i64((mean_a - self.y0) * (1.0 / BUCKET_M));
+        let &(start, len, all) = self.bucket.get(usize::try_from(k).ok()?)?;
+        let (start, len) = (start as usize, len as usize);
+        Some((self.entries.get(start..start + len)?, all))
+    }
+
+    /// Index of the pair whose n_1·L_1 − n_2·L_2 is nearest to x.
+    #[inline(always)]
+    fn nearest_pair(&self, x: f64) -> usize {
+        let v = &self.pair_v;
+        // k = number of entries < x (at most len − 1: the last entry is a pad).
+        let mut k = 0usize;
+        let mut step = v.len() / 2;
+        while step > 0 {
+            k += if v[k + step - 1] < x { step } else { 0 };
+            step /= 2;
+        }
+        if k > 0 && x - v[k - 1] < v[k] - x {
+            k - 1
+        } else {
+            k
+        }
+    }
+}
+
 impl MlResolver {
     /// A resolver for half-wavelengths `l_m` (2 to [`MAX_FREQS`]) and range bound D̃
     /// `max_range_m`, with the default failure rate and relative sigma.
@@ -476,6 +803,7 @@ impl MlResolver {
             chi2_max: 0.0,
             sigma_rel: DEFAULT_SIGMA_REL,
             min_sigma_range_m: DEFAULT_MIN_SIGMA_RANGE_M,
+            fast: FastTable::shared(l_m, max_range_m, l_max),
         };
         Ok(r.with_rate(DEFAULT_FAILURE_RATE))
     }
@@ -649,9 +977,270 @@ impl MlResolver {
         let mut b = [0.0; N];
         b.copy_from_slice(&obs.residues_m[..N]);
         match obs.sigmas_m {
+            Some(s) => {
+                let model = self.given_model::<N>(s, obs);
+                if let Some(t) = &self.fast {
+                    if let Some(r) = self.fast_given(t, &b, s, &model, obs) {
+                        return r;
+                    }
+                }
+                self.solve(&b, &model, obs)
+            }
+            None => self.solve(&b, &self.relative_model::<N>(obs), obs),
+        }
+    }
+
+    /// The reference path: the walk of the module docs for every observation, without
+    /// the fast path (kept to check the fast path against; same answers, see
+    /// `fast_path_equals_the_reference`).
+    #[doc(hidden)]
+    pub fn resolve_reference(&self, obs: &Observation<'_>) -> Result<MlResolution, AmbiguityError> {
+        check_observation(&self.l[..self.len], obs, true)?;
+        Ok(match self.len {
+            2 => self.dispatch_reference::<2>(obs),
+            3 => self.dispatch_reference::<3>(obs),
+            4 => self.dispatch_reference::<4>(obs),
+            5 => self.dispatch_reference::<5>(obs),
+            6 => self.dispatch_reference::<6>(obs),
+            7 => self.dispatch_reference::<7>(obs),
+            _ => self.dispatch_reference::<8>(obs),
+        })
+    }
+
+    fn dispatch_reference<const N: usize>(&self, obs: &Observation<'_>) -> MlResolution {
+        let mut b = [0.0; N];
+        b.copy_from_slice(&obs.residues_m[..N]);
+        match obs.sigmas_m {
             Some(s) => self.solve(&b, &self.given_model::<N>(s, obs), obs),
             None => self.solve(&b, &self.relative_model::<N>(obs), obs),
         }
+    }
+
+    /// The fast path (sigmas given, no prior): the walk vectors that can matter, found
+    /// from an anchor through the sorted difference table ([`FastTable`]), then the same
+    /// ranking and integrity test as the walk. None when the epoch needs the walk: a
+    /// prior is given, the window calls for off-walk neighbours, the walk is longer than the near list, more than
+    /// [`FAST_CAP`] walk vectors come into question, or a decision lies within rounding
+    /// of a threshold (window edge, walk membership, the walk's end) where the walk's
+    /// incremental sums could decide otherwise.
+    ///
+    /// Identical to the walk (`resolve_reference`) in status, n, range, χ², S and
+    /// candidate count; the margin too, except when no other candidate lies inside the
+    /// window: then the walk reports its runner-up's incremental cost and the fast path
+    /// its exact cost (they differ by rounding, ≈ 1e-14 of Σ w·y²).
+    #[inline(always)]
+    fn fast_given<const N: usize>(
+        &self,
+        t: &FastTable,
+        b: &[f64; N],
+        sig: &[f64],
+        model: &Given<N>,
+        obs: &Observation<'_>,
+    ) -> Option<MlResolution> {
+        // With a prior the runner-up is usually pinned by the prior term, which the
+        // norm bound ignores: the scan grows past the walk's cost (measured), so the
+        // walk decides.
+        if N > FAST_MAX_FREQS || sig.len() != N || obs.prior.is_some() {
+            return None;
+        }
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        let window = self.window;
+        let (mut s_hi, mut s_lo) = (0.0f64, f64::INFINITY);
+        for &x in sig {
+            if x > s_hi {
+                s_hi = x;
+            }
+            if x < s_lo {
+                s_lo = x;
+            }
+        }
+        // The walk's reach, with max σ_i for its 1/√(min w_i) (equal up to rounding; the
+        // reach is only compared with allowances below).
+        let walk_hi = self.max_range_m + self.l_max.min(8.0 * s_hi);
+        // Rounding allowances: incremental costs carry ≲ 1e-14·Σ w·y², incremental
+        // breakpoints ≲ 1e-11 m.
+        let span = walk_hi + self.l_max;
+        let slack = 1e-10 * (model.wt * span * span + model.wp * model.dp * model.dp);
+        let eps_m = 1e-9 * span;
+
+        // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi}.
+        let mut count = 1i64;
+        let mut edge = false;
+        for i in 0..N {
+            let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
+            let c = -floor_i64(-x);
+            edge |= (c as f64 - x) < 1e-9 || (x - (c - 1) as f64) < 1e-9;
+            count += c.max(0);
+        }
+        if edge || count > NEAR_CAP as i64 {
+            return None;
+        }
+
+        // --- Anchor, its unconstrained cost (two-pass, prior left out) and mean.
+        let p = t.anchor_pair(b[1] - b[0]);
+        let mut a = [0i64; N];
+        a[0] = p[0];
+        a[1] = p[1];
+        let d_est = 0.5 * (p[0] as f64 * l[0] + b[0] + p[1] as f64 * l[1] + b[1]);
+        for i in 2..N {
+            a[i] = floor_i64((d_est - b[i]) * t.inv_l[i] + 0.5);
+        }
+        let mut ya = [0.0; N];
+        let (mut swy, mut sy) = (0.0, 0.0);
+        let mut outside = false;
+        for i in 0..N {
+            outside |= a[i] < t.a_lo[i] || a[i] > t.a_hi[i];
+            ya[i] = a[i] as f64 * l[i] + b[i];
+            swy += model.w[i] * ya[i];
+            sy += ya[i];
+        }
+        if outside {
+            return None;
+        }
+        // (Without a prior 1/Σw is the model's 1/W.)
+        let ma = swy * model.inv_wt;
+        let mut cu = 0.0;
+        for i in 0..N {
+            cu += model.w[i] * (ya[i] - ma) * (ya[i] - ma);
+        }
+        let r0 = cu.sqrt();
+        // A walk vector's mean y lies in [−L_max/2, walk_hi + L_max].
+        let mean_a = sy * (1.0 / N as f64);
+        let (mean_lo, mean_hi) = (-self.l_max, walk_hi + self.l_max);
+
+        // --- Walk vectors in order of the bound, until it passes T = max(best + W,
+        // second) + slack.
+        let mut fnn = [[0i64; N]; FAST_CAP];
+        let mut fc = [0.0f64; FAST_CAP];
+        let mut fchi = [0.0f64; FAST_CAP];
+        let mut fr = [0.0f64; FAST_CAP];
+        let mut key = [0i64; FAST_CAP];
+        let mut nf = 0usize;
+        let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
+        let mut lim = f64::INFINITY;
+        let (entries, all) = t.bucket(mean_a)?;
+        let mut exhausted = true;
+        for e in entries {
+            if e.norm > lim {
+                exhausted = false;
+                break;
+            }
+            let my = mean_a + e.mean;
+            if my < mean_lo || my > mean_hi {
+                continue;
+            }
+            let mut m = [0i64; N];
+            let mut neg = false;
+            for i in 0..N {
+                m[i] = a[i] + e.d[i] as i64;
+                neg |= m[i] < 0;
+            }
+            if neg {
+                continue;
+            }
+            // Walk membership: the D intervals where each m_i is the nearest n ≥ 0 meet
+            // inside [0, walk_hi].
+            let mut y = [0.0; N];
+            let (mut lo, mut hi) = (0.0f64, walk_hi);
+            for i in 0..N {
+                y[i] = m[i] as f64 * l[i] + b[i];
+                // (Plain comparisons: `f64::max` spends seven instructions on NaN, and
+                // nothing here is NaN.)
+                let enter = y[i] - 0.5 * l[i];
+                if m[i] > 0 && enter > lo {
+                    lo = enter;
+                }
+                let leave = y[i] + 0.5 * l[i];
+                if leave < hi {
+                    hi = leave;
+                }
+            }
+            if lo > hi + eps_m {
+                continue;
+            }
+            if lo > hi - eps_m || nf == FAST_CAP {
+                return None;
+            }
+            let (cost, chi2, range_m) = model.exact(&y);
+            fnn[nf] = m;
+            fc[nf] = cost;
+            fchi[nf] = chi2;
+            fr[nf] = range_m;
+            key[nf] = m.iter().sum();
+            nf += 1;
+            if cost < c1 {
+                c2 = c1;
+                c1 = cost;
+            } else if cost < c2 {
+                c2 = cost;
+            } else {
+                continue;
+            }
+            let tt = (c1 + window).max(c2) + slack;
+            lim = (tt.sqrt() + r0) * s_hi * (1.0 + 1e-12);
+        }
+        if exhausted && !all {
+            // The bucket's list ended before the bound: the walk decides.
+            return None;
+        }
+        if nf == 0 || (exhausted && nf < count as usize) {
+            // The table did not reach every walk vector (cannot happen by its
+            // construction; the walk decides).
+            return None;
+        }
+
+        // --- The window's walk vectors, in walk order (Σ n rises by one per step).
+        let edge = c1 + window;
+        let mut ci = [0usize; FAST_CAP];
+        let mut nc = 0usize;
+        for k in 0..nf {
+            if (fc[k] - edge).abs() <= slack {
+                return None;
+            }
+            if fc[k] < edge {
+                let mut j = nc;
+                while j > 0 && key[ci[j - 1]] > key[k] {
+                    ci[j] = ci[j - 1];
+                    j -= 1;
+                }
+                ci[j] = k;
+                nc += 1;
+            }
+        }
+        let cand = |k: usize| Cand {
+            n: fnn[k],
+            cost: fc[k],
+            chi2: fchi[k],
+            range_m: fr[k],
+        };
+        let mut ib = 0usize;
+        for j in 1..nc {
+            if fc[ci[j]] < fc[ci[ib]] {
+                ib = j;
+            }
+        }
+        let best = cand(ci[ib]);
+        let (q, level) = model.q_bound((best.cost, best.chi2, best.range_m), window);
+        if q.iter().any(|&x| x < level) {
+            // Off-walk neighbours could matter: the walk's neighbour search decides.
+            return None;
+        }
+        let (best, mut second, s) = if nc == 1 {
+            // `rank` over the best alone.
+            (best, f64::INFINITY, 0.0)
+        } else {
+            let mut cands = [best; FAST_CAP];
+            for j in 0..nc {
+                cands[j] = cand(ci[j]);
+            }
+            rank(&cands[..nc], &[], best)
+        };
+        if !second.is_finite() {
+            second = c2.max(best.cost);
+        }
+        // No overflow (the walk fits in the near list), no neighbours needed: complete.
+        Some(self.conclude(b, &l, model, obs, (best, second, s), true, count as usize))
     }
 
     /// The walk, the off-walk neighbours and the integrity test (module docs).
@@ -818,6 +1407,23 @@ impl MlResolver {
             // incremental cost).
             second = second_c.max(best.cost);
         }
+        self.conclude(b, &l, model, obs, (best, second, s), complete, count + ne)
+    }
+
+    /// The integrity test on the ranked candidates and the answer (shared by the walk and
+    /// the fast path, so that both decide with the same operations).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn conclude<const N: usize, M: Model<N>>(
+        &self,
+        b: &[f64; N],
+        l: &[f64; N],
+        model: &M,
+        obs: &Observation<'_>,
+        (best, second, s): (Cand<N>, f64, f64),
+        complete: bool,
+        candidates: usize,
+    ) -> MlResolution {
         let p_wrong = s / (1.0 + s);
         let mut yb = [0.0; N];
         for i in 0..N {
@@ -853,7 +1459,7 @@ impl MlResolver {
             fit_ok,
             complete,
             best_range_m: best.range_m,
-            candidates: count + ne,
+            candidates,
         }
     }
 
@@ -1093,6 +1699,154 @@ mod tests {
             .map(|(_, a)| (-(a.0 - cb) / 2.0).exp())
             .sum();
         (cb, all[ib].1.clone(), s, all[ib].2)
+    }
+
+    /// The fast path alone (None: it hands the epoch to the walk).
+    fn fast_only(r: &MlResolver, obs: &Observation<'_>) -> Option<MlResolution> {
+        let t = r.fast.as_ref()?;
+        let s = obs.sigmas_m?;
+        fn go<const N: usize>(
+            r: &MlResolver,
+            t: &FastTable,
+            s: &[f64],
+            obs: &Observation<'_>,
+        ) -> Option<MlResolution> {
+            let mut b = [0.0; N];
+            b.copy_from_slice(obs.residues_m);
+            r.fast_given(t, &b, s, &r.given_model::<N>(s, obs), obs)
+        }
+        match r.len {
+            2 => go::<2>(r, t, s, obs),
+            3 => go::<3>(r, t, s, obs),
+            4 => go::<4>(r, t, s, obs),
+            _ => None,
+        }
+    }
+
+    /// The fast path makes the walk's decisions: on random epochs (1 %, 2 %, 3 % noise;
+    /// no prior, a 20 m prior, a 3 %·D prior; equal, unequal and no sigmas; D uniform on
+    /// [0, 7300] m and near 0 and near D̃; printed and exact-c triples, four and two
+    /// frequencies) the public path and the walk agree bit for bit in status, n, range,
+    /// best cost, χ², P_wrong, completeness and candidate count, and in the margin except
+    /// where the walk reports its runner-up's incremental cost (then within 1e-9
+    /// relative). `ML_FAST_TRIALS` sets the epoch count (default 400 000).
+    #[test]
+    fn fast_path_equals_the_reference() {
+        let trials: usize = std::env::var("ML_FAST_TRIALS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(400_000);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2026);
+        let sets: [&[f64]; 4] = [&L3, &L3C, &L4, &L3[..2]];
+        let rs: Vec<MlResolver> = sets
+            .iter()
+            .map(|l| MlResolver::new(l, 7300.0).unwrap())
+            .collect();
+        let (mut done, mut fast, mut margin_exact, mut fixed) = (0usize, 0usize, 0usize, 0usize);
+        // Epochs of the benchmarked kind (seed's triple, 1 %, sigmas given, no prior) and
+        // how many of them the fast path took.
+        let (mut common, mut common_fast) = (0usize, 0usize);
+        let mut margin_rel = 0.0f64;
+        while done < trials {
+            // Mostly the seed's triple (the benchmarked case).
+            let which = [0, 0, 0, 0, 1, 2, 3][rng.random_range(0..7)];
+            let (l, r) = (sets[which], &rs[which]);
+            let d: f64 = match rng.random_range(0..10) {
+                0 => rng.random_range(0.0..30.0),
+                1 => rng.random_range(7250.0..7300.0),
+                _ => rng.random_range(0.0..7300.0),
+            };
+            let rel = [0.01, 0.02, 0.03][rng.random_range(0..3)];
+            let s = rel * d + 1.0;
+            let Some((b, _)) = draw(&mut rng, d, s, l) else {
+                continue;
+            };
+            done += 1;
+            let sig: Vec<f64> = match rng.random_range(0..3) {
+                0 => l.iter().map(|_| s * rng.random_range(0.5..2.0)).collect(),
+                _ => vec![s; l.len()],
+            };
+            // Half without a prior (the fast path's case; with one the walk decides).
+            let prior = match rng.random_range(0..4) {
+                0 | 1 => None,
+                2 => Some(20.0),
+                _ => Some(0.03 * d + 1.0),
+            }
+            .map(|ps| Prior {
+                range_m: d + ps * gauss(&mut rng),
+                sigma_m: ps,
+            });
+            let given = rng.random_range(0..5) > 0;
+            let obs = Observation {
+                residues_m: &b,
+                sigmas_m: given.then_some(&sig[..]),
+                prior,
+            };
+            let want = r.resolve_reference(&obs).unwrap();
+            let got = r.resolve_detailed(&obs).unwrap();
+            let took = fast_only(r, &obs).is_some();
+            fast += took as usize;
+            if which == 0 && rel == 0.01 && given && prior.is_none() {
+                common += 1;
+                common_fast += took as usize;
+            }
+            let (w, g) = (&want.resolution, &got.resolution);
+            let ctx = || {
+                format!("L={l:?} D={d} b={b:?} sig={sig:?} given={given} prior={prior:?}\nwant {want:?}\ngot  {got:?}")
+            };
+            assert_eq!(g.status, w.status, "{}", ctx());
+            assert_eq!(g.n(), w.n(), "{}", ctx());
+            assert_eq!(g.range_m.to_bits(), w.range_m.to_bits(), "{}", ctx());
+            assert_eq!(
+                got.cost_best.to_bits(),
+                want.cost_best.to_bits(),
+                "{}",
+                ctx()
+            );
+            assert_eq!(
+                got.chi2_best.to_bits(),
+                want.chi2_best.to_bits(),
+                "{}",
+                ctx()
+            );
+            assert_eq!(got.p_wrong.to_bits(), want.p_wrong.to_bits(), "{}", ctx());
+            assert_eq!(
+                got.best_range_m.to_bits(),
+                want.best_range_m.to_bits(),
+                "{}",
+                ctx()
+            );
+            assert_eq!(
+                (got.fit_ok, got.complete),
+                (want.fit_ok, want.complete),
+                "{}",
+                ctx()
+            );
+            assert_eq!(got.candidates, want.candidates, "{}", ctx());
+            if g.margin.to_bits() == w.margin.to_bits() {
+                margin_exact += 1;
+            } else {
+                margin_rel = margin_rel.max((g.margin - w.margin).abs() / w.margin.abs().max(1.0));
+                assert!(
+                    (g.margin - w.margin).abs() <= 1e-9 * w.margin.abs().max(1.0),
+                    "margin {} vs {}: {}",
+                    g.margin,
+                    w.margin,
+                    ctx()
+                );
+            }
+            fixed += (g.status == Status::Fixed) as usize;
+        }
+        println!(
+            "{done} epochs: fast path {fast}, margin bit-identical {margin_exact} (largest \
+             relative difference otherwise {margin_rel:.1e}), fixed {fixed}; \
+             seed's triple at 1 % with sigmas, no prior: fast path {common_fast} of {common}"
+        );
+        // The fast path must carry the common case (it is the point of it).
+        assert!(
+            common_fast * 100 >= common * 90,
+            "{common_fast} of {common}"
+        );
     }
 
     #[test]
