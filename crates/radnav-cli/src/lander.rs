@@ -324,7 +324,7 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
             }
             let r = SeedResolver::new(l[0], l[1], args.k, args.max_range_m, args.delta)
                 .context("--method seed")?
-                .with_bucket_table(4096);
+                .with_bucket_table(radnav_lander::ambiguity::seed::DEFAULT_BUCKETS);
             jsonl::run(|inp: ResolveIn| {
                 let res = r.resolve(&resolve_obs(&inp)?)?;
                 Ok(resolve_out(&res, "seed"))

@@ -351,7 +351,8 @@ pub fn standard_resolver(p: &ResolverParams, l_m: &[f64]) -> Result<BoxedResolve
                 ));
             };
             Ok(Box::new(
-                SeedResolver::new(*l1, *l2, k, max_range_m, delta)?.with_bucket_table(4096),
+                SeedResolver::new(*l1, *l2, k, max_range_m, delta)?
+                    .with_bucket_table(crate::ambiguity::seed::DEFAULT_BUCKETS),
             ))
         }
         ResolverParams::Ml {

@@ -458,10 +458,6 @@ impl Resolver for PairCrt {
 pub const SEED_K: i64 = 4;
 /// Δ of the seed method.
 pub const SEED_DELTA: f64 = 0.05;
-/// Buckets of the seed resolver's lookup table on the fast path (about 80 kB per pair;
-/// 99.5 % of the seed's residue pairs settle in it).
-const SEED_BUCKETS: usize = 4096;
-
 /// D̃ of the seed method, m.
 pub const SEED_MAX_RANGE_M: f64 = 7300.0;
 
@@ -624,7 +620,7 @@ impl Trial {
                         seed: Some(
                             SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
                                 .map_err(SimError::from)?
-                                .with_bucket_table(SEED_BUCKETS),
+                                .with_bucket_table(crate::ambiguity::seed::DEFAULT_BUCKETS),
                         ),
                         crt: None,
                     },
@@ -947,7 +943,7 @@ impl Trial {
 /// a fix-up).
 #[inline(always)]
 fn fixed(v: f64) -> u128 {
-    (v + 0.5) as i64 as u64 as u128
+    (v + 0.5).max(0.0) as i64 as u64 as u128
 }
 
 /// Altitude band of `alt_m`.

@@ -872,15 +872,24 @@ impl MlResolver {
 
     /// Resolve one epoch with all details (see the module docs).
     pub fn resolve_detailed(&self, obs: &Observation<'_>) -> Result<MlResolution, AmbiguityError> {
+        self.resolve_with(obs, true)
+    }
+
+    /// Check, then dispatch on the frequency count (`fast`: try the fast path first).
+    fn resolve_with(
+        &self,
+        obs: &Observation<'_>,
+        fast: bool,
+    ) -> Result<MlResolution, AmbiguityError> {
         check_observation(&self.l[..self.len], obs, true)?;
         Ok(match self.len {
-            2 => self.dispatch::<2>(obs),
-            3 => self.dispatch::<3>(obs),
-            4 => self.dispatch::<4>(obs),
-            5 => self.dispatch::<5>(obs),
-            6 => self.dispatch::<6>(obs),
-            7 => self.dispatch::<7>(obs),
-            _ => self.dispatch::<8>(obs),
+            2 => self.dispatch::<2>(obs, fast),
+            3 => self.dispatch::<3>(obs, fast),
+            4 => self.dispatch::<4>(obs, fast),
+            5 => self.dispatch::<5>(obs, fast),
+            6 => self.dispatch::<6>(obs, fast),
+            7 => self.dispatch::<7>(obs, fast),
+            _ => self.dispatch::<8>(obs, fast),
         })
     }
 
@@ -973,13 +982,13 @@ impl MlResolver {
         }
     }
 
-    fn dispatch<const N: usize>(&self, obs: &Observation<'_>) -> MlResolution {
+    fn dispatch<const N: usize>(&self, obs: &Observation<'_>, fast: bool) -> MlResolution {
         let mut b = [0.0; N];
         b.copy_from_slice(&obs.residues_m[..N]);
         match obs.sigmas_m {
             Some(s) => {
                 let model = self.given_model::<N>(s, obs);
-                if let Some(t) = &self.fast {
+                if let (true, Some(t)) = (fast, &self.fast) {
                     if let Some(r) = self.fast_given(t, &b, s, &model, obs) {
                         return r;
                     }
@@ -995,25 +1004,7 @@ impl MlResolver {
     /// `fast_path_equals_the_reference`).
     #[doc(hidden)]
     pub fn resolve_reference(&self, obs: &Observation<'_>) -> Result<MlResolution, AmbiguityError> {
-        check_observation(&self.l[..self.len], obs, true)?;
-        Ok(match self.len {
-            2 => self.dispatch_reference::<2>(obs),
-            3 => self.dispatch_reference::<3>(obs),
-            4 => self.dispatch_reference::<4>(obs),
-            5 => self.dispatch_reference::<5>(obs),
-            6 => self.dispatch_reference::<6>(obs),
-            7 => self.dispatch_reference::<7>(obs),
-            _ => self.dispatch_reference::<8>(obs),
-        })
-    }
-
-    fn dispatch_reference<const N: usize>(&self, obs: &Observation<'_>) -> MlResolution {
-        let mut b = [0.0; N];
-        b.copy_from_slice(&obs.residues_m[..N]);
-        match obs.sigmas_m {
-            Some(s) => self.solve(&b, &self.given_model::<N>(s, obs), obs),
-            None => self.solve(&b, &self.relative_model::<N>(obs), obs),
-        }
+        self.resolve_with(obs, false)
     }
 
     /// The fast path (sigmas given, no prior): the walk vectors that can matter, found

@@ -80,6 +80,11 @@ use super::{
 /// parameters such as D̃ = 1e12 m).
 pub const MAX_SEED_CANDIDATES: i64 = 1_000_000;
 
+/// The bucket count the library's users take ([`SeedResolver::with_bucket_table`]): the
+/// statistical trial, the descent engine's standard resolver, `radnav lander resolve`.
+/// About 80 kB per resolver; 99.5 % of the seed's residue pairs settle in it.
+pub const DEFAULT_BUCKETS: usize = 4096;
+
 /// The largest number of scan candidates the two-pass fast scan handles (fixed-size
 /// tables; above it the full scan runs).
 pub const FAST_SCAN_MAX: usize = 32;
