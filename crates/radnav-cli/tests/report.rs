@@ -6,7 +6,8 @@
 //! fails and says how to get one: a browser check that silently passes when no browser
 //! is present would check nothing.
 
-use assert_cmd::Command;
+mod common;
+use common::radnav;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -27,8 +28,7 @@ fn browser() -> Option<PathBuf> {
 }
 
 fn write_report(dir: &Path) -> Value {
-    let out = Command::cargo_bin("radnav")
-        .unwrap()
+    let out = radnav()
         .args(["report", "--quick", "--json", "--seed", "3", "--out"])
         .arg(dir)
         .output()
@@ -148,8 +148,7 @@ const REQUIRED_FIGURES: &[&str] = &[
 
 #[test]
 fn report_rejects_zero_descents() {
-    let out = Command::cargo_bin("radnav")
-        .unwrap()
+    let out = radnav()
         .args(["report", "--descents", "0", "--out"])
         .arg(std::env::temp_dir().join("radnav-report-never"))
         .output()

@@ -1,18 +1,16 @@
 //! CLI tests of orbit passes: `radnav transit simulate --scenario scenarios/transit-iss.toml`
 //! then `radnav transit process` (SPEC B.5 orbit pass).
 
-use assert_cmd::Command;
 use serde_json::Value;
 
 mod common;
-use common::{last_json, repo, tmpdir};
+use common::{last_json, radnav, repo, tmpdir};
 
 #[test]
 fn iss_scenario_simulates_and_processes_to_the_truth() {
     let dir = tmpdir("iss");
     let scen = repo().join("scenarios/transit-iss.toml");
-    let out = Command::cargo_bin("radnav")
-        .unwrap()
+    let out = radnav()
         .args(["transit", "simulate", "--scenario"])
         .arg(&scen)
         .args(["--seed", "11", "--json", "--out"])
@@ -38,8 +36,7 @@ fn iss_scenario_simulates_and_processes_to_the_truth() {
     ] {
         assert!(sl[k].as_f64().unwrap().is_finite(), "{k}");
     }
-    let out = Command::cargo_bin("radnav")
-        .unwrap()
+    let out = radnav()
         .args(["transit", "process"])
         .arg(dir.join("echoes.csv"))
         .args([
@@ -85,8 +82,7 @@ fn bad_element_file_is_named_with_its_line() {
     .unwrap();
     let scen = std::fs::read_to_string(repo().join("scenarios/transit-iss.toml")).unwrap();
     std::fs::write(dir.join("s.toml"), scen).unwrap();
-    let out = Command::cargo_bin("radnav")
-        .unwrap()
+    let out = radnav()
         .args(["transit", "simulate", "--scenario"])
         .arg(dir.join("s.toml"))
         .arg("--out")
@@ -104,8 +100,7 @@ fn bad_element_file_is_named_with_its_line() {
 fn orbit_presets_run() {
     let dir = tmpdir("preset");
     for p in ["iss", "debris"] {
-        let out = Command::cargo_bin("radnav")
-            .unwrap()
+        let out = radnav()
             .args(["transit", "simulate", "--preset", p, "--json", "--out"])
             .arg(&dir)
             .output()

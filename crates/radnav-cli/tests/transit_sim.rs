@@ -4,7 +4,7 @@ use serde_json::Value;
 use std::path::Path;
 
 mod common;
-use common::{last_json, output};
+use common::{last_json, output, tmpdir};
 
 fn simulate(dir: &Path, seed: &str) -> Value {
     let out = output(&[
@@ -27,15 +27,9 @@ fn simulate(dir: &Path, seed: &str) -> Value {
     truth
 }
 
-fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("radnav-transit-sim-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 #[test]
 fn simulate_writes_echoes_and_truth_deterministically() {
-    let (d1, d2) = (tmp("a"), tmp("b"));
+    let (d1, d2) = (tmpdir("a"), tmpdir("b"));
     let t1 = simulate(&d1, "3");
     let t2 = simulate(&d2, "3");
     let csv1 = std::fs::read_to_string(d1.join("echoes.csv")).unwrap();
@@ -59,7 +53,7 @@ fn simulate_writes_echoes_and_truth_deterministically() {
         assert!(t1[key].is_number(), "{key} missing");
     }
     assert_eq!(t1["times_s"].as_array().unwrap().len(), 6);
-    let d3 = tmp("c");
+    let d3 = tmpdir("c");
     simulate(&d3, "4");
     assert_ne!(
         csv1,
@@ -69,7 +63,7 @@ fn simulate_writes_echoes_and_truth_deterministically() {
 
 #[test]
 fn process_dual_recovers_the_track() {
-    let d = tmp("p");
+    let d = tmpdir("p");
     let truth = simulate(&d, "7");
     let csv = d.join("echoes.csv");
     let svg = d.join("plot.svg");
@@ -125,7 +119,7 @@ fn process_dual_recovers_the_track() {
 
 #[test]
 fn process_every_filter_and_text_output() {
-    let d = tmp("f");
+    let d = tmpdir("f");
     simulate(&d, "9");
     let csv = d.join("echoes.csv");
     for f in ["raw", "narrow", "wide", "dual", "imm", "narrow-rts"] {
@@ -151,7 +145,7 @@ fn process_every_filter_and_text_output() {
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let d = tmp("bad");
+    let d = tmpdir("bad");
     let f = d.join("bad.csv");
     std::fs::write(&f, "t,x\n0,1\n").unwrap();
     let out = output(&[
