@@ -125,6 +125,20 @@ fn bench(c: &mut Criterion) {
             black_box(crt3.resolve_residues(black_box(&ep[i].b), None))
         })
     });
+    // The fixed-size route alone (range, n, margin; no Resolution to fill).
+    g.bench_function("crt_f1f2_fixed", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let b = &ep[i].b;
+            black_box(crt2.resolve_fixed(black_box(&[b[0], b[1]])))
+        })
+    });
+    g.bench_function("crt_f1f2f3_fixed", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            black_box(crt3.resolve_fixed(black_box(&ep[i].b)))
+        })
+    });
     g.bench_function("crt_f1f2", |bch| {
         bch.iter(|| {
             i = (i + 1) % N;

@@ -101,6 +101,13 @@ fn main() {
     time("crt (f1,f2,f3) resolve_resid.", reps, |k| {
         black_box(crt3.resolve_residues(black_box(&b[k % n]), None));
     });
+    time("crt (f1,f2) resolve_fixed", reps, |k| {
+        let x = &b[k % n];
+        black_box(crt2.resolve_fixed(black_box(&[x[0], x[1]])));
+    });
+    time("crt (f1,f2,f3) resolve_fixed", reps, |k| {
+        black_box(crt3.resolve_fixed(black_box(&b[k % n])));
+    });
     time("crt (f1,f2)", reps, |k| {
         black_box(crt2.resolve(black_box(&obs(k, 2, false, false))).ok());
     });

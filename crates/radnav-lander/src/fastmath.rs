@@ -7,12 +7,24 @@
 //! callers' decisions (the seed scan's near ties, the trial's bit-identity with the
 //! general engine) depend on it.
 
+/// 2⁵² + 2⁵¹: adding it rounds any |v| < 2⁵¹ to an integer (the spacing of f64 in
+/// [2⁵², 2⁵³) is 1).
+const MAGIC: f64 = 6_755_399_441_055_744.0;
+
 /// rint(v) (nearest, ties to even) exactly for |v| < 2⁵¹ (NaN stays NaN), by the
 /// 2⁵²+2⁵¹ trick: the sum lies in [2⁵², 2⁵³), where the spacing of f64 is 1.
 #[inline(always)]
 pub(crate) fn rint_small(v: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
     (v + MAGIC) - MAGIC
+}
+
+/// rint(v) (nearest, ties to even) as an integer, exactly for |v| < 2⁵¹, without a
+/// float→int conversion: v + (2⁵² + 2⁵¹) lies in [2⁵², 2⁵³), where the f64 spacing is 1,
+/// so its bit pattern minus the constant's is the rounded value. (Outside that range or
+/// for NaN the answer is unspecified — some integer, no panic.)
+#[inline(always)]
+pub(crate) fn rint_to_int(v: f64) -> i64 {
+    ((v + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64)
 }
 
 /// ⌊v⌋ exactly for |v| < 2⁵¹ (NaN stays NaN), without a libm call: [`rint_small`]
@@ -67,6 +79,7 @@ mod tests {
             if v.abs() < 2.0f64.powi(51) {
                 assert_eq!(floor_small(v), v.floor(), "{v}");
                 assert_eq!(rint_small(v), v.round_ties_even(), "{v}");
+                assert_eq!(rint_to_int(v), v.round_ties_even() as i64, "{v}");
             }
         }
         assert!(floor_exact(f64::NAN).is_nan());

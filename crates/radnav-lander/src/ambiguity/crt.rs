@@ -3,7 +3,7 @@
 //! Moduli L_i = M·Γ_i with integers Γ_i (gcd of all = 1). Pick the reference r with the
 //! largest min_{j≠r} g_j, g_j = gcd(Γ_r, Γ_j). With D + ε_i = n_i·L_i + B_i:
 //!
-//! 1. q_j = round((B_j − B_r)/(M·g_j)) estimates the integer
+//! 1. q_j = round((B_j − B_r)/(M·g_j)) (ties to even) estimates the integer
 //!    (n_r·Γ_r − n_j·Γ_j)/g_j, exactly when |ε_j − ε_r| < M·g_j/2;
 //! 2. hence n_r ≡ q_j·(Γ_r/g_j)⁻¹ (mod Γ_j/g_j) for every j ≠ r;
 //! 3. the (generalised) CRT of these congruences gives n_r modulo lcm(Γ)/Γ_r, i.e.
@@ -36,7 +36,7 @@
 //! A positive margin is necessary, not sufficient: errors that wrap by whole steps can
 //! look consistent, as with any residue-only check.
 
-use crate::fastmath::floor_small;
+use crate::fastmath::{rint_small, rint_to_int};
 
 use super::{
     check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
@@ -193,6 +193,29 @@ impl Ratios {
     }
 }
 
+/// min(a, b) by one comparison (one `minsd`; `f64::min`'s NaN rule costs a blend): the
+/// spread of the reconstructions is taken the same way on every route, so the routes
+/// agree bit for bit. A NaN `b` is ignored, a NaN `a` kept (NaN only reaches here from an
+/// inconsistent cell, which is rejected by its NaN sum).
+#[inline(always)]
+fn lesser(a: f64, b: f64) -> f64 {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// max(a, b) by one comparison (see [`lesser`]).
+#[inline(always)]
+fn greater(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
 /// The reference index r maximising min_{j≠r} gcd(Γ_r, Γ_j), and that minimum.
 fn best_reference(gamma: &[i64]) -> (usize, i64) {
     let mut best = (0, 0);
@@ -254,6 +277,43 @@ pub struct CrtResolver {
     nj: Vec<i64>,
     /// 1/len, for the unweighted mean.
     inv_len: f64,
+    /// The indices j ≠ r, in order (the first len − 1 are meaningful).
+    others: [usize; MAX_FREQS],
+    /// The cell table of the two- and three-frequency route ([`Self::resolve_fixed`]):
+    /// one cell per combination of q_j (j ≠ r, in order; index Σ offset_j·cell_stride_j),
+    /// holding n_i·L_i and n_i for every i (NaN products: inconsistent congruences).
+    /// Empty when that route does not apply.
+    cells: Vec<Cell>,
+    cell_stride: [usize; MAX_FREQS],
+}
+
+/// One cell of [`CrtResolver`]'s two- and three-frequency table: the decision for one
+/// combination of the rounded differences q_j, with the products n_i·L_i precomputed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cell {
+    nl: [f64; 3],
+    n: [i64; 3],
+}
+
+/// The answer of [`CrtResolver::resolve_fixed`] for N frequencies: the range (the
+/// unweighted mean of the per-frequency reconstructions), the integers and the margin
+/// (m; the decision lay inside the guaranteed region, status `fixed`, when it is > 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrtFix<const N: usize> {
+    /// D̂ = mean of n_i·L_i + B_i, m.
+    pub range_m: f64,
+    /// The integers n_i.
+    pub n: [i64; N],
+    /// τ_eff − (max D̂_i − min D̂_i)/2, m.
+    pub margin: f64,
+}
+
+impl<const N: usize> CrtFix<N> {
+    /// Whether the decision lay inside the guaranteed region (status `fixed`).
+    #[inline]
+    pub fn inside(&self) -> bool {
+        self.margin > 0.0
+    }
 }
 
 impl CrtResolver {
@@ -327,7 +387,13 @@ impl CrtResolver {
             qa: Vec::new(),
             nj: Vec::new(),
             inv_len: 1.0 / len as f64,
+            others: [0; MAX_FREQS],
+            cells: Vec::new(),
+            cell_stride: [0; MAX_FREQS],
         };
+        for (p, j) in (0..len).filter(|&j| j != reference).enumerate() {
+            r.others[p] = j;
+        }
         // Lookup tables of q_j (bounded: residues lie in [0, L)).
         let mut total = 0usize;
         for j in 0..len {
@@ -376,7 +442,56 @@ impl CrtResolver {
             }
             r.table = table;
         }
+        r.build_cells();
         Ok(r)
+    }
+
+    /// Fill [`Self::cells`] from the congruence tables (two or three frequencies, tables
+    /// present, at most [`MAX_TABLE`] cells): each cell is what the table route decides
+    /// for its q_j, with n_i·L_i computed as that route computes it.
+    fn build_cells(&mut self) {
+        let k = self.len - 1;
+        if !(1..=2).contains(&k) || self.table.is_empty() || self.qa.is_empty() {
+            return;
+        }
+        let oth = self.others;
+        let mut count = 1usize;
+        for &j in oth[..k].iter().rev() {
+            self.cell_stride[j] = count;
+            count = count.saturating_mul(self.q_count[j] as usize);
+        }
+        if count > MAX_TABLE {
+            return;
+        }
+        let p = self.period as usize;
+        let mut cells = Vec::with_capacity(count);
+        for c in 0..count {
+            let mut slot = [0usize; MAX_FREQS];
+            let mut idx = 0i64;
+            for &j in &oth[..k] {
+                let off = (c / self.cell_stride[j]) % self.q_count[j] as usize;
+                slot[j] = self.qtab_start[j] + off;
+                idx += self.qa[slot[j]];
+            }
+            let n_r = self.table[idx as usize];
+            let mut cell = Cell {
+                nl: [f64::NAN; 3],
+                n: [0; 3],
+            };
+            if n_r >= 0 {
+                for (i, &si) in slot.iter().enumerate().take(self.len) {
+                    let n = if i == self.reference {
+                        n_r
+                    } else {
+                        self.nj[si * p + n_r as usize]
+                    };
+                    cell.n[i] = n;
+                    cell.nl[i] = n as f64 * self.l[i];
+                }
+            }
+            cells.push(cell);
+        }
+        self.cells = cells;
     }
 
     /// The ratios in use.
@@ -444,91 +559,32 @@ impl CrtResolver {
         if b.len() != self.len || sigmas.is_some_and(|s| s.len() != self.len) {
             return failed;
         }
-        let table = !self.table.is_empty() && !self.qa.is_empty();
-        match (self.len, table, sigmas) {
-            (2, true, None) => {
-                if let (Ok(bb), Some(oth)) = (<[f64; 2]>::try_from(b), self.others::<1>()) {
-                    return self.fixed::<2, 1>(&bb, &oth).unwrap_or(failed);
-                }
+        if sigmas.is_none() && !self.cells.is_empty() {
+            let fix = match self.len {
+                2 => <[f64; 2]>::try_from(b)
+                    .ok()
+                    .map(|bb| self.resolve_fixed(&bb).map(|f| Self::widen(&f))),
+                3 => <[f64; 3]>::try_from(b)
+                    .ok()
+                    .map(|bb| self.resolve_fixed(&bb).map(|f| Self::widen(&f))),
+                _ => None,
+            };
+            if let Some(fix) = fix {
+                return fix.unwrap_or(failed);
             }
-            (3, true, None) => {
-                if let (Ok(bb), Some(oth)) = (<[f64; 3]>::try_from(b), self.others::<2>()) {
-                    return self.fixed::<3, 2>(&bb, &oth).unwrap_or(failed);
-                }
-            }
-            _ => {}
         }
         self.general(b, sigmas).unwrap_or(failed)
     }
 
-    /// The indices j ≠ r (K = len − 1 of them), when K matches.
+    /// A fixed-size answer as a [`Resolution`] and the inside flag.
     #[inline(always)]
-    fn others<const K: usize>(&self) -> Option<[usize; K]> {
-        if self.len != K + 1 {
-            return None;
-        }
-        let mut o = [0usize; K];
-        let mut p = 0;
-        for j in 0..self.len {
-            if j != self.reference && p < K {
-                o[p] = j;
-                p += 1;
-            }
-        }
-        Some(o)
-    }
-
-    /// The table path for N = K + 1 frequencies, unweighted mean: fixed-size arrays,
-    /// no integer division, no libm call (⌊·⌋ by [`floor_small`]). None: failed.
-    #[inline(always)]
-    fn fixed<const N: usize, const K: usize>(
-        &self,
-        b: &[f64; N],
-        oth: &[usize; K],
-    ) -> Option<(Resolution, bool)> {
-        let r = self.reference;
-        let br = *b.get(r)?;
-        let mut slot = [0usize; K];
-        let mut idx = 0i64;
-        for (s, &j) in slot.iter_mut().zip(oth) {
-            let v = (b[j] - br) * self.inv_step[j] + 0.5;
-            // |v| ≤ L/(M·g) + 1 is small (the table exists), far below 2⁵¹.
-            let qj = floor_small(v) as i64;
-            let off = qj - self.q_min[j];
-            if off < 0 || off >= self.q_count[j] {
-                return None; // cannot happen for residues in [0, L)
-            }
-            *s = self.qtab_start[j] + off as usize;
-            idx += *self.qa.get(*s)?;
-        }
-        let n_r = *self.table.get(usize::try_from(idx).ok()?)?;
-        if n_r < 0 {
-            return None;
-        }
-        let p = self.period as usize;
+    fn widen<const N: usize>(f: &CrtFix<N>) -> (Resolution, bool) {
         let mut n = [0i64; MAX_FREQS];
-        n[r] = n_r;
-        for (&s, &j) in slot.iter().zip(oth) {
-            n[j] = *self.nj.get(s * p + n_r as usize)?;
-        }
-        let mut d = [0.0; N];
-        for (j, dj) in d.iter_mut().enumerate() {
-            *dj = n[j] as f64 * self.l[j] + b[j];
-        }
-        // the same operation order as the general path
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let mut d_hat = 0.0;
-        for &dj in &d {
-            lo = lo.min(dj);
-            hi = hi.max(dj);
-            d_hat += dj;
-        }
-        d_hat *= self.inv_len;
-        let margin = self.tau_eff_m - 0.5 * (hi - lo);
-        let inside = margin > 0.0;
-        Some((
+        n[..N].copy_from_slice(&f.n);
+        let inside = f.inside();
+        (
             Resolution {
-                range_m: d_hat,
+                range_m: f.range_m,
                 n,
                 n_len: N,
                 status: if inside {
@@ -536,10 +592,64 @@ impl CrtResolver {
                 } else {
                     Status::Failed
                 },
-                margin,
+                margin: f.margin,
             },
             inside,
-        ))
+        )
+    }
+
+    /// The two- and three-frequency route, unweighted mean, without input checks: one
+    /// multiply-add and ⌊·⌋ per q_j (j ≠ r), one load of the precomputed cell (n_i and
+    /// n_i·L_i), the N reconstructions D̂_i = n_i·L_i + B_i, their mean and spread —
+    /// bit for bit the general route's answer. No integer division, no libm call.
+    ///
+    /// The caller guarantees residues in [0, L_i). `None`: inconsistent congruences
+    /// (status `failed`, no n), or this route does not apply (N is not the resolver's
+    /// number of frequencies, N > 3, or the tables were too large to build).
+    #[inline]
+    pub fn resolve_fixed<const N: usize>(&self, b: &[f64; N]) -> Option<CrtFix<N>> {
+        if N != self.len || N > 3 || self.cells.is_empty() {
+            return None;
+        }
+        let br = b[self.reference];
+        let mut cell = 0usize;
+        for (k, &j) in self.others[..N - 1].iter().enumerate() {
+            // q_j − q_min,j: |q_j| ≤ L/(M·g) + 1 is small (the table exists), far below 2⁵¹
+            let off = rint_to_int((b[j] - br) * self.inv_step[j]).wrapping_sub(self.q_min[j]);
+            let count = self.q_count[j] as u64;
+            if off as u64 >= count {
+                return None; // cannot happen for residues in [0, L)
+            }
+            // Horner over the others: Σ offset_j·cell_stride_j
+            cell = if k == 0 {
+                off as usize
+            } else {
+                cell * count as usize + off as usize
+            };
+        }
+        let c = self.cells.get(cell)?;
+        let mut d = [0.0; N];
+        let mut n = [0i64; N];
+        for i in 0..N {
+            d[i] = c.nl[i] + b[i];
+            n[i] = c.n[i];
+        }
+        // the general route's sums and extremes (which start from 0 and ±∞: the same
+        // values: d[0] = n·L + B is never −0)
+        let (mut lo, mut hi, mut d_hat) = (d[0], d[0], d[0]);
+        for &di in &d[1..] {
+            lo = lesser(lo, di);
+            hi = greater(hi, di);
+            d_hat += di;
+        }
+        if d_hat.is_nan() {
+            return None; // an inconsistent cell
+        }
+        Some(CrtFix {
+            range_m: d_hat * self.inv_len,
+            n,
+            margin: self.tau_eff_m - 0.5 * (hi - lo),
+        })
     }
 
     /// Any number of frequencies, weighted or not (table or arithmetic merging).
@@ -558,7 +668,7 @@ impl CrtResolver {
                 if j == r {
                     continue;
                 }
-                let qj = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
+                let qj = rint_small((b[j] - b[r]) * self.inv_step[j]) as i64;
                 let off = qj - self.q_min[j];
                 if off < 0 || off >= self.q_count[j] {
                     return None; // cannot happen for residues in [0, L)
@@ -581,7 +691,7 @@ impl CrtResolver {
                 if j == r {
                     continue;
                 }
-                q[j] = ((b[j] - b[r]) * self.inv_step[j] + 0.5).floor() as i64;
+                q[j] = rint_small((b[j] - b[r]) * self.inv_step[j]) as i64;
                 a[j] = (q[j].rem_euclid(self.modulus[j]) * self.inverse[j]) % self.modulus[j];
             }
             let n_r = self.combine(&a)?;
@@ -599,8 +709,8 @@ impl CrtResolver {
             None => {
                 for j in 0..self.len {
                     let d = n[j] as f64 * l[j] + b[j];
-                    lo = lo.min(d);
-                    hi = hi.max(d);
+                    lo = lesser(lo, d);
+                    hi = greater(hi, d);
                     d_hat += d;
                 }
                 d_hat *= self.inv_len;
@@ -609,8 +719,8 @@ impl CrtResolver {
                 let (mut sw, mut swd) = (0.0, 0.0);
                 for j in 0..self.len {
                     let d = n[j] as f64 * l[j] + b[j];
-                    lo = lo.min(d);
-                    hi = hi.max(d);
+                    lo = lesser(lo, d);
+                    hi = greater(hi, d);
                     let w = 1.0 / (s[j] * s[j]);
                     sw += w;
                     swd += w * d;
@@ -699,12 +809,36 @@ mod tests {
                 // and the checked API agrees
                 let api = r.resolve(&obs(&b)).unwrap();
                 assert_eq!(api.n(), got.0.n());
+                // and so does the fixed-size answer itself (None = no n)
+                let fix = match b.len() {
+                    2 => r
+                        .resolve_fixed(&[b[0], b[1]])
+                        .map(|f| CrtResolver::widen(&f)),
+                    3 => r
+                        .resolve_fixed(&[b[0], b[1], b[2]])
+                        .map(|f| CrtResolver::widen(&f)),
+                    _ => None,
+                };
+                if b.len() <= 3 {
+                    match fix {
+                        Some(f) => {
+                            assert_eq!(f.0.n(), got.0.n(), "{l:?} {b:?}");
+                            assert_eq!(f.0.range_m.to_bits(), got.0.range_m.to_bits());
+                            assert_eq!(f.0.margin.to_bits(), got.0.margin.to_bits());
+                            assert_eq!(f.1, got.1);
+                        }
+                        None => assert_eq!(got.0.n_len, 0, "{l:?} {b:?}"),
+                    }
+                }
                 fixed_used += usize::from(!r.table.is_empty() && l.len() <= 3);
             }
         }
         assert!(fixed_used > 100_000);
         // wrong lengths: failed, no panic
         let r = CrtResolver::new(&[2438.0, 1829.0], 7300.0).unwrap();
+        assert_eq!(r.resolve_fixed(&[1.0, 2.0, 3.0]), None);
+        assert_eq!(r.resolve_fixed(&[1.0]), None);
+        assert!(r.resolve_fixed(&[1.0, 2.0]).is_some());
         assert_eq!(r.resolve_residues(&[1.0], None).0.status, Status::Failed);
         assert_eq!(
             r.resolve_residues(&[1.0, 2.0], Some(&[1.0])).0.status,

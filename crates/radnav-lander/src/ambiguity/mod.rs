@@ -30,7 +30,7 @@ pub mod ml;
 pub mod probability;
 pub mod seed;
 
-pub use crt::CrtResolver;
+pub use crt::{CrtFix, CrtResolver};
 pub use ml::MlResolver;
 pub use seed::SeedResolver;
 

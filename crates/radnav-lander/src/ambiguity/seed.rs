@@ -69,7 +69,7 @@
 //!   of the best candidate (shown for diagnosis, not a claim), margin as usual;
 //! - D_last exactly halfway between D_best and D_second: the best candidate is kept.
 
-use crate::fastmath::{floor_exact, floor_small, rint_small};
+use crate::fastmath::{floor_exact, floor_small, rint_small, rint_to_int};
 
 use super::{
     check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
@@ -206,12 +206,15 @@ struct GridEval {
 /// and second differ by ≥ Δ, [`BUCKET_PRIOR`] — by < Δ (D_last decides).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Bucket {
-    /// n1 and n2 of the first two admissible candidates (before the bound test), exact
-    /// small integers.
-    n1_b: f32,
-    n2_b: f32,
-    n1_s: f32,
-    n2_s: f32,
+    /// n1·L1 of the first two admissible candidates (before the bound test), the product
+    /// as the scan computes it (so D = n1·L1 + B1 is bit for bit the scan's).
+    nl_b: f64,
+    nl_s: f64,
+    /// Their n1 and n2 (small integers: no float→int conversion at query time).
+    n1_b: i32,
+    n2_b: i32,
+    n1_s: i32,
+    n2_s: i32,
     /// Their scan indices.
     i_b: u8,
     i_s: u8,
@@ -224,8 +227,9 @@ const BUCKET_PRIOR: u8 = 2;
 /// The bucket table: c = B2 − B1 ∈ [−L1, L2] cut into equal buckets.
 #[derive(Clone, PartialEq)]
 struct BucketTable {
-    /// −L1, and 1/(bucket width).
-    c0: f64,
+    /// −L1 + w/2 (the centre of the first bucket, whose lower edge is −L1), and 1/w (w
+    /// the bucket width).
+    c_mid0: f64,
     inv_w: f64,
     buckets: Vec<Bucket>,
 }
@@ -742,17 +746,19 @@ impl SeedResolver {
                 continue;
             }
             *bk = Bucket {
-                n1_b: n1b as f32,
-                n2_b: n2b as f32,
-                n1_s: n1s as f32,
-                n2_s: n2s as f32,
+                nl_b: n1b * l1,
+                nl_s: n1s * l1,
+                n1_b: n1b as i32,
+                n2_b: n2b as i32,
+                n1_s: n1s as i32,
+                n2_s: n2s as i32,
                 i_b: adm[0] as u8,
                 i_s: adm[1] as u8,
                 mode,
             };
         }
         Some(BucketTable {
-            c0: -l1,
+            c_mid0: -l1 + 0.5 * w,
             inv_w: 1.0 / w,
             buckets,
         })
@@ -763,14 +769,18 @@ impl SeedResolver {
     #[inline(always)]
     fn bucket(&self, b1: f64, b2: f64) -> Option<(&Bucket, f64, f64)> {
         let t = self.buckets.as_deref()?;
-        let q = floor_small((b2 - b1 - t.c0) * t.inv_w);
-        // (saturating: negative and NaN go to 0; the table's length is ≥ 16)
-        let bk = &t.buckets[(q as usize).min(t.buckets.len() - 1)];
-        let l1 = self.l[0];
-        let d_best = f64::from(bk.n1_b) * l1 + b1;
-        let d_second = f64::from(bk.n1_s) * l1 + b1;
-        (bk.mode != 0 && d_best <= self.max_range_m && d_second <= self.max_range_m)
-            .then_some((bk, d_best, d_second))
+        // The bucket index ⌊(c − c0)/w⌋ as rint((c − c0)/w − ½), by the bit pattern (no
+        // float→int conversion). The two differ only when (c − c0)/w lies within rounding
+        // of an integer, i.e. c on a bucket edge: a settled bucket has no event within its
+        // 1e-6 m pad, so either neighbour that is settled decides that c as the scan does.
+        let q = rint_to_int((b2 - b1 - t.c_mid0) * t.inv_w);
+        // (clamped: residues outside [0, L) are the caller's error; no panic)
+        let bk = &t.buckets[(q.max(0) as usize).min(t.buckets.len() - 1)];
+        let d_best = bk.nl_b + b1;
+        let d_second = bk.nl_s + b1;
+        // fl(x + B1) is monotone in x: both pass the bound test iff the larger one does
+        let d_max = if d_second > d_best { d_second } else { d_best };
+        (bk.mode != 0 && d_max <= self.max_range_m).then_some((bk, d_best, d_second))
     }
 
     /// Steps 2–5 when the grid stage settles the scan outright (the common case), in f64
@@ -818,8 +828,15 @@ impl SeedResolver {
         if let Some((bk, d_best, d_second)) = self.bucket(b1, b2) {
             let best =
                 bk.mode == BUCKET_FIXED || (d_best - d_last).abs() <= (d_second - d_last).abs();
-            return Some(if best { bk.n2_b } else { bk.n2_s } as i64);
+            return Some(i64::from(if best { bk.n2_b } else { bk.n2_s }));
         }
+        self.resolve_pair_n2_untabled(b1, b2, d_last)
+    }
+
+    /// [`Self::resolve_pair_n2`] after the table (out of line, as
+    /// [`Self::resolve_pair_untabled`]).
+    #[inline(never)]
+    fn resolve_pair_n2_untabled(&self, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
         let settled = if self.grid_g > 0 {
             self.pick_settled(b1, b2, Some(d_last))
         } else {
@@ -898,7 +915,18 @@ impl SeedResolver {
     /// is no panic).
     #[inline]
     pub fn resolve_pair(&self, b1: f64, b2: f64, d_last: Option<f64>) -> Resolution {
-        if let Some((bk, d_best, d_second)) = self.bucket(b1, b2) {
+        match self.resolve_pair_table(b1, b2, d_last) {
+            Some(r) => r,
+            None => self.resolve_pair_untabled(b1, b2, d_last),
+        }
+    }
+
+    /// The bucket-table route of [`Self::resolve_pair`] (None: not settled by the table,
+    /// or no table), small enough to inline into every caller.
+    #[inline(always)]
+    fn resolve_pair_table(&self, b1: f64, b2: f64, d_last: Option<f64>) -> Option<Resolution> {
+        let (bk, d_best, d_second) = self.bucket(b1, b2)?;
+        {
             // the exact margin |δ_best − δ_second| (n1 is the bucket's, by construction)
             let nb_b = self.exact_nbar(bk.i_b as usize, b1, b2);
             let nb_s = self.exact_nbar(bk.i_s as usize, b1, b2);
@@ -916,16 +944,22 @@ impl SeedResolver {
                 (bk.n1_s, bk.n2_s, d_second)
             };
             let mut n = [0i64; MAX_FREQS];
-            n[0] = n1 as i64;
-            n[1] = n2 as i64;
-            return Resolution {
+            n[0] = i64::from(n1);
+            n[1] = i64::from(n2);
+            Some(Resolution {
                 range_m,
                 n,
                 n_len: 2,
                 status,
                 margin,
-            };
+            })
         }
+    }
+
+    /// The routes of [`Self::resolve_pair`] after the table: the grid stage, then the
+    /// two-pass scan (out of line: rare with a table, and kept out of the callers' code).
+    #[inline(never)]
+    fn resolve_pair_untabled(&self, b1: f64, b2: f64, d_last: Option<f64>) -> Resolution {
         if self.grid_g > 0 {
             if let Some(p) = self.pick_settled(b1, b2, d_last) {
                 let mut n = [0i64; MAX_FREQS];
@@ -1008,9 +1042,32 @@ impl Resolver for SeedResolver {
 
     /// SPEC A.4 (a). `obs.prior` is D_last (its sigma is ignored); `obs.sigmas_m` is
     /// ignored. The range is n1·L1 + B1.
+    #[inline]
     fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
-        check_observation(&self.l, obs, false)?;
-        let (b1, b2) = (obs.residues_m[0], obs.residues_m[1]);
+        // The common case is checked inline (the same conditions as `check_observation`);
+        // anything else gets the full check and its error message.
+        let [l1, l2] = self.l;
+        let plain = match (obs.residues_m, obs.sigmas_m, obs.prior) {
+            (&[b1, b2], None, prior) => {
+                b1 >= 0.0
+                    && b1 < l1
+                    && b2 >= 0.0
+                    && b2 < l2
+                    && prior.map_or(true, |p| p.range_m.is_finite() && !p.sigma_m.is_nan())
+            }
+            _ => false,
+        };
+        if !plain {
+            check_observation(&self.l, obs, false)?;
+        }
+        let (b1, b2) = match *obs.residues_m {
+            [b1, b2] => (b1, b2),
+            _ => {
+                return Err(AmbiguityError::InvalidObservation(
+                    "two residues needed".into(),
+                ))
+            }
+        };
         Ok(self.resolve_pair(b1, b2, obs.prior.map(|p| p.range_m)))
     }
 }
@@ -1316,7 +1373,7 @@ mod tests {
                     if !settled(q) || (settled(q - 1) && settled(q + 1)) {
                         continue;
                     }
-                    let lo = t.c0 + q as f64 * w;
+                    let lo = -l1 + q as f64 * w;
                     let mut cs = Vec::new();
                     for eps in [0.0, 1e-12, 1e-9, 1e-7, 1e-4] {
                         if !settled(q - 1) {
