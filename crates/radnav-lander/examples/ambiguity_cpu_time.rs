@@ -66,9 +66,9 @@ fn main() {
     let crt2 = CrtResolver::new(&L[..2], 7300.0).unwrap();
     let crt3 = CrtResolver::new(&L, 7300.0).unwrap();
     let ml = MlResolver::new(&L, 7300.0).unwrap();
-    // The scheduler's CPU clock may tick coarsely (4 ms on this VM): 2e6 calls per run
-    // keep that below 2 ns per call for the fast resolvers.
-    let reps = 2_000_000;
+    // The scheduler's CPU clock may tick coarsely (4 ms on this VM): 1e7 calls per run
+    // keep that below 0.4 ns per call for the fast resolvers.
+    let reps = 10_000_000;
     let reps_ml = 200_000;
     let obs = |k: usize, m: usize, s: bool, p: bool| Observation {
         residues_m: &b[k % n][..m],
