@@ -422,7 +422,7 @@ const ML_BOUND_FLOOR: f64 = 2.0 * f64::EPSILON;
 struct Method {
     name: &'static str,
     resolver: Box<dyn Resolver>,
-    /// "exact" or "upper bound".
+    /// "exact", "upper bound" or "approximate".
     formula_kind: &'static str,
     freqs: &'static str,
     color: &'static str,
@@ -443,7 +443,10 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         Method {
             name: "seed",
             resolver: Box::new(SeedResolver::new(pair[0], pair[1], k, dmax, delta)?),
-            formula_kind: "upper bound",
+            // δ decides, but the printed L move its boundaries off ±M/2 and 4 of the 16
+            // lattice points are empty: a little above the formula at moderate noise,
+            // below it at high noise (docs/analysis-lander.md)
+            formula_kind: "approximate",
             freqs: "f1,f2",
             color: "#1f5fbf",
         },
@@ -579,7 +582,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 .collect()
         };
         p.series.push(Series::new(
-            "pair formula 2Q(M/(2√(σ1²+σ2²))), f1,f2: exact for crt, bound for seed",
+            "pair formula 2Q(M/(2√(σ1²+σ2²))), f1,f2: exact for crt, ≈ for seed",
             curve(&methods[1]),
             Style::Line,
             "#111",
