@@ -112,6 +112,27 @@
 //!
 //! The old resolver (α = 0.005, n ≥ −1, one neighbour set) fixed 98.4 % / 94.2 % (sigmas
 //! given, 1 % / 2 %) with 0 / 83 wrong per 1e6.
+//!
+//! **Choosing the assumed σ_rel** (no sigmas, no prior; the printed triple, 2e5 epochs per
+//! row, α = 1e-6; `integrity_vs_assumed_sigma`): assuming less noise than there is fixes
+//! more and, at half the true level, fixes wrong; assuming more costs fixes near D̃
+//! (the (1,1,1) aliases) and below ≈ 350 m (the lcm alias past D̃, module docs above).
+//!
+//! | assumed | true | D_hi | fixed | wrong | est |
+//! |---|---|---|---|---|---|
+//! | 1 % | 1 % | 7300 | 98.02 % | 0 | 2e-9 |
+//! | 1 % | 2 % | 7300 | 94.49 % | **20** | 2e-9 |
+//! | 1 % | 2 % | 4500 | 93.22 % | **8** | 2e-9 |
+//! | 1.5 % | 1 % | 7300 | 96.77 % | 0 | 4e-9 |
+//! | 1.5 % | 2 % | 7300 | 93.57 % | 0 | 1e-8 |
+//! | 2 % (default) | 1 % | 7300 | 82.94 % | 0 | 9e-8 |
+//! | 2 % (default) | 2 % | 7300 | 72.33 % | 0 | 9e-8 |
+//!
+//! No assumed level reaches the 99.9 % (1 %) or 95 % (2 %) without sigmas: pass
+//! `sigmas_m` (99.975 % at 1 %, table above). The default stays at twice the nominal
+//! noise, so that noise up to twice nominal is inside the assumption; 1.5 % fixed no epoch
+//! wrong at 2 % true noise in 2e5 too, but there the guarantee rests on the χ² fit test
+//! catching the under-assumed noise, not on the posterior.
 
 // Parallel fixed-size arrays (n, y, L, w) are indexed together throughout.
 #![allow(clippy::needless_range_loop)]
@@ -2347,6 +2368,39 @@ mod tests {
                         println!("{row}");
                         rows.push(row);
                     }
+                }
+            }
+        }
+    }
+
+    /// Without sigmas, no prior: fix rate and wrong fixes against the assumed σ_rel
+    /// (module docs, "Choosing the assumed σ_rel"). Run:
+    /// `cargo test --release -p radnav-lander --lib ambiguity::ml::tests::integrity_vs_assumed_sigma -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn integrity_vs_assumed_sigma() {
+        let trials: usize = std::env::var("ML_TRIALS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(200_000);
+        for assumed in [0.01, 0.015, 0.02] {
+            for rel in [0.01, 0.02] {
+                for d_hi in [7300.0, 4500.0] {
+                    let st = Setting {
+                        l: &L3,
+                        rel,
+                        prior: NO_PRIOR,
+                        given: false,
+                        assumed,
+                        d_hi,
+                    };
+                    let (f, w, est) = integrity_mc(st, DEFAULT_FAILURE_RATE, trials, 99);
+                    println!(
+                        "| {:.1} % | {:.0} % | {d_hi} | {:.3} % | {w} | {est:.1e} |",
+                        assumed * 100.0,
+                        rel * 100.0,
+                        f * 100.0
+                    );
                 }
             }
         }
