@@ -5,47 +5,11 @@
 //! Run: `cargo bench -p radnav-lander --bench ambiguity`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use radnav_lander::ambiguity::{
-    CrtResolver, MlResolver, Observation, Prior, Resolver, SeedResolver,
-};
-use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use radnav_lander::ambiguity::{CrtResolver, MlResolver, Observation, Resolver, SeedResolver};
 
-const L: [f64; 3] = [2438.0, 1829.0, 1463.0];
-const N: usize = 4096;
-
-struct Epoch {
-    b: [f64; 3],
-    sigma: [f64; 3],
-    prior: Prior,
-}
-
-fn epochs() -> Vec<Epoch> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
-    (0..N)
-        .map(|_| {
-            let d: f64 = rng.random_range(0.0..7300.0);
-            let s = 0.01 * d + 1.0;
-            let mut b = [0.0; 3];
-            for i in 0..3 {
-                let e: f64 = StandardNormal.sample(&mut rng);
-                b[i] = (d + s * e)
-                    .rem_euclid(L[i])
-                    .min(L[i] * (1.0 - f64::EPSILON));
-            }
-            let e: f64 = StandardNormal.sample(&mut rng);
-            Epoch {
-                b,
-                sigma: [s; 3],
-                prior: Prior {
-                    range_m: d + 20.0 * e,
-                    sigma_m: 20.0,
-                },
-            }
-        })
-        .collect()
-}
+#[path = "../examples/common/epochs.rs"]
+mod epochs;
+use epochs::{epochs, L, N};
 
 fn bench(c: &mut Criterion) {
     let ep = epochs();

@@ -5,20 +5,17 @@
 //!
 //! Run: `cargo run --release -p radnav-lander --example ambiguity_cpu_time`
 
-use radnav_lander::ambiguity::{
-    CrtResolver, MlResolver, Observation, Prior, Resolver, SeedResolver,
-};
-use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use radnav_lander::ambiguity::{CrtResolver, MlResolver, Observation, Resolver, SeedResolver};
 use std::hint::black_box;
 
-const L: [f64; 3] = [2438.0, 1829.0, 1463.0];
-
-fn cpu_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
+mod common {
+    #[path = "cpu.rs"]
+    pub mod cpu;
+    #[path = "epochs.rs"]
+    pub mod epochs;
 }
+use common::cpu::cpu_ns;
+use common::epochs::{epochs, L};
 
 fn time<F: FnMut(usize)>(name: &str, reps: usize, mut f: F) {
     // best of 7 runs of `reps` calls (CPU time of this thread)
@@ -39,29 +36,11 @@ fn time<F: FnMut(usize)>(name: &str, reps: usize, mut f: F) {
 }
 
 fn main() {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
-    let n = 4096;
-    let mut b = Vec::with_capacity(n);
-    let mut sig = Vec::with_capacity(n);
-    let mut pri = Vec::with_capacity(n);
-    for _ in 0..n {
-        let d: f64 = rng.random_range(0.0..7300.0);
-        let s = 0.01 * d + 1.0;
-        let mut x = [0.0; 3];
-        for i in 0..3 {
-            let e: f64 = StandardNormal.sample(&mut rng);
-            x[i] = (d + s * e)
-                .rem_euclid(L[i])
-                .min(L[i] * (1.0 - f64::EPSILON));
-        }
-        b.push(x);
-        sig.push([s; 3]);
-        let e: f64 = StandardNormal.sample(&mut rng);
-        pri.push(Prior {
-            range_m: d + 20.0 * e,
-            sigma_m: 20.0,
-        });
-    }
+    let ep = epochs();
+    let n = ep.len();
+    let b: Vec<[f64; 3]> = ep.iter().map(|e| e.b).collect();
+    let sig: Vec<[f64; 3]> = ep.iter().map(|e| e.sigma).collect();
+    let pri: Vec<_> = ep.iter().map(|e| e.prior).collect();
     let seed = SeedResolver::new(L[0], L[1], 4, 7300.0, 0.05).unwrap();
     let crt2 = CrtResolver::new(&L[..2], 7300.0).unwrap();
     let crt3 = CrtResolver::new(&L, 7300.0).unwrap();

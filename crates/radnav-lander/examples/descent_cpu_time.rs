@@ -16,10 +16,11 @@ use radnav_lander::terrain::{Plane, Terrain};
 use radnav_lander::trajectory::TrajectoryParams;
 use std::hint::black_box;
 
-fn cpu_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
+mod common {
+    #[path = "cpu.rs"]
+    pub mod cpu;
 }
+use common::cpu::cpu_ns;
 
 fn descent(estimate: bool, pattern: PatternParams, resolver: ResolverParams) -> Descent {
     let params = DescentParams {

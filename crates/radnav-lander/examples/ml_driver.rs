@@ -12,24 +12,23 @@
 //! `resolve_reference`, `prior` for the fast entry point with a 20 m prior). Without
 //! valgrind it prints the CPU time per resolution (best of `RUNS`, default 9).
 
-use radnav_lander::ambiguity::{MlResolver, Observation, Prior, Resolver};
-use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use radnav_lander::ambiguity::{MlResolver, Observation, Resolver};
 use std::hint::black_box;
 
-const L: [f64; 3] = [2438.0, 1829.0, 1463.0];
+mod common {
+    #[path = "cpu.rs"]
+    pub mod cpu;
+    #[path = "epochs.rs"]
+    pub mod epochs;
+}
+use common::cpu::cpu_ns;
+use common::epochs::{epochs, L};
 
 fn env(name: &str, default: usize) -> usize {
     std::env::var(name)
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
-}
-
-fn cpu_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
 }
 
 fn main() {
@@ -43,39 +42,21 @@ fn main() {
             return;
         }
     };
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
     let Ok(ml) = MlResolver::new(&L, 7300.0) else {
         return;
     };
-    let n = 4096;
-    let mut ep = Vec::with_capacity(n);
-    for _ in 0..n {
-        let d: f64 = rng.random_range(0.0..7300.0);
-        let s = 0.01 * d + 1.0;
-        let mut x = [0.0; 3];
-        for i in 0..3 {
-            let e: f64 = StandardNormal.sample(&mut rng);
-            x[i] = (d + s * e)
-                .rem_euclid(L[i])
-                .min(L[i] * (1.0 - f64::EPSILON));
-        }
-        let e: f64 = StandardNormal.sample(&mut rng);
-        let p = Prior {
-            range_m: d + 20.0 * e,
-            sigma_m: 20.0,
-        };
-        ep.push((x, [s; 3], p));
-    }
+    let ep = epochs();
+    let n = ep.len();
     let reps = env("REPS", 2_000_000);
     let mut best = f64::INFINITY;
     for _ in 0..env("RUNS", 9) {
         let t0 = cpu_ns();
         for k in 0..reps {
-            let (x, s, p) = &ep[k % n];
+            let e = &ep[k % n];
             let o = Observation {
-                residues_m: x,
-                sigmas_m: Some(s),
-                prior: with_prior.then_some(*p),
+                residues_m: &e.b,
+                sigmas_m: Some(&e.sigma),
+                prior: with_prior.then_some(e.prior),
             };
             if walk {
                 black_box(ml.resolve_reference(black_box(&o)).ok());
