@@ -66,6 +66,9 @@ use serde::{Deserialize, Serialize};
 use std::ops::{ControlFlow, Range};
 use thiserror::Error;
 
+mod lanes;
+pub use lanes::LANES;
+
 /// Width of an altitude band, m.
 pub const BAND_M: f64 = 500.0;
 /// Number of altitude bands: [0, 500), [500, 1000), …, [4500, ∞).
@@ -1085,9 +1088,11 @@ impl<'a> TrialRunner<'a> {
                     .par_iter()
                     .map(|&s| {
                         let mut c = self.trial.empty_counts();
-                        for r in s..(s + BATCH_DESCENTS).min(round_end) {
-                            self.trial.fly(self.seed, r, &mut c)?;
-                        }
+                        self.trial.fly_batch(
+                            self.seed,
+                            s..(s + BATCH_DESCENTS).min(round_end),
+                            &mut c,
+                        )?;
                         Ok(c)
                     })
                     .collect()
@@ -1127,7 +1132,7 @@ mod tests {
     use crate::terrain::Plane;
     use crate::trajectory::TrajectoryParams;
 
-    fn paper(sigma_rel: f64, rate: f64) -> DescentParams {
+    pub(super) fn paper(sigma_rel: f64, rate: f64) -> DescentParams {
         DescentParams {
             beams: BeamSet::default(),
             schedule: ScheduleParams::seed_printed(),

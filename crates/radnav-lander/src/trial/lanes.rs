@@ -1,0 +1,450 @@
+//! The trial's fast path across descents: W descents flown in lock step (SPEC A.4, A.7).
+//!
+//! Each descent is a serial chain (a beam's D_last feeds its next decision), but
+//! different descents are independent, and on the fast path (plane terrain, no dropout)
+//! they share everything but the beam-pattern factors (ω per beam and run) and the noise
+//! stream: the trajectory, the schedule and hence the slot count, the slots' times, heights
+//! and altitude bands are the same for every run. [`Trial::fly_lanes`] keeps the state of
+//! W descents side by side (structure of arrays, `[f64; W]` per quantity) and walks the
+//! slots once for all of them: the common work (time, position, height, band, loop
+//! control) is done once per slot, the per-descent arithmetic as short loops over the
+//! lanes, and the independent chains give the core W times the work to overlap.
+//!
+//! Every lane does exactly the scalar fast path's operations on its own descent, in the
+//! same order ([`Trial::fly_fast`]): the same f64 expressions (no FMA: the default target
+//! has none, and no `target_feature` is enabled here), its own range-noise stream
+//! `Stream::new(seed, run, RANGE_NOISE)` drawn once per slot, its own frequency (the
+//! switch to f4 comes at a different cycle in different descents: frequencies, pairings
+//! and decisions are per lane). Counters are integers (the fixed-point sums included), so
+//! summing the lanes' counts in any order gives the scalar path's counts exactly
+//! (tests `lanes_match_the_scalar_fast_path`, `batch_equals_single_descents`).
+
+use super::{
+    band_index, fixed, on_prediction, pair_failure_probability, seed_n2, BandCounts, FastGeom,
+    PairCounts, Trial, TrialCounts, TrialError, TrialMethod, N_BANDS, P_SCALE, SQ_SCALE,
+};
+use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
+use crate::schedule::MAX_FREQS;
+use crate::sim_error::SimError;
+use crate::trajectory::GroundVector;
+use radnav_core::rng::{Stream, StreamId};
+use std::ops::Range;
+
+/// Descents per lane group of [`Trial::fly_batch`].
+pub const LANES: usize = 4;
+
+/// A beam's counters of a lane group, in fixed-size arrays (no `Vec` indexing in the
+/// slot loop); added into [`TrialCounts`] at the end.
+#[derive(Debug, Clone, Copy, Default)]
+struct LocalBeam {
+    measurements: u64,
+    resolution_errors: u64,
+    first: u64,
+    failed: u64,
+    pairs: [PairCounts; MAX_FREQS + 2],
+    bands: [BandCounts; N_BANDS],
+}
+
+const NONE: usize = usize::MAX;
+
+impl Trial {
+    /// Fly descents `runs`, adding to `acc`: the fast-path descents in lock-step groups
+    /// of [`LANES`] ([`Self::fly_lanes`]), the remainder of fewer than [`LANES`] by the
+    /// scalar fast path, the others by the general engine. The counts are those of
+    /// `fly` on each run (integer sums: the grouping does not change them).
+    pub fn fly_batch(
+        &self,
+        seed: u64,
+        runs: Range<u64>,
+        acc: &mut TrialCounts,
+    ) -> Result<(), TrialError> {
+        let mut group: Vec<(u64, FastGeom)> = Vec::with_capacity(LANES);
+        for run in runs {
+            match self.fast_setup(seed, run)? {
+                Some(g) => {
+                    group.push((run, g));
+                    if group.len() == LANES {
+                        let r: [u64; LANES] = std::array::from_fn(|w| group[w].0);
+                        let g: [FastGeom; LANES] = std::array::from_fn(|w| group[w].1);
+                        self.fly_lanes(seed, &r, &g, acc)?;
+                        group.clear();
+                    }
+                }
+                None => self.fly_general(seed, run, acc)?,
+            }
+        }
+        for (run, g) in &group {
+            self.fly_fast(seed, *run, g, acc, &mut |_, _| {})?;
+        }
+        Ok(())
+    }
+
+    /// W fast-path descents `runs` (geometry `g` from `fast_setup`) in lock step, adding
+    /// to `acc`. See the module docs.
+    pub(super) fn fly_lanes<const W: usize>(
+        &self,
+        seed: u64,
+        runs: &[u64; W],
+        g: &[FastGeom; W],
+        acc: &mut TrialCounts,
+    ) -> Result<(), TrialError> {
+        let noise = self.descent.params().noise.range;
+        match noise {
+            crate::noise::RangeNoise::Relative { sigma_rel } => {
+                self.lanes_inner(seed, runs, g, acc, move |d, _| sigma_rel * d)
+            }
+            _ => self.lanes_inner(seed, runs, g, acc, move |d, l| noise.sigma_m(d, l)),
+        }
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn lanes_inner<const W: usize>(
+        &self,
+        seed: u64,
+        runs: &[u64; W],
+        g: &[FastGeom; W],
+        acc: &mut TrialCounts,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) -> Result<(), TrialError> {
+        let d = &self.descent;
+        let p = d.params();
+        let sch = d.schedule();
+        let traj = d.trajectory();
+        let normal = self
+            .plane_normal
+            .unwrap_or(GroundVector::new(1.0, 0.0, 0.0));
+        let nb = self.n_beams;
+        let n_slots = d.slot_count();
+        let slot_s = sch.slot_s();
+        let final_f = self.final_f;
+        let ff = final_f.unwrap_or(NONE);
+        let switch_range = sch.switch_range_m();
+        let mut rng: [Stream; W] =
+            std::array::from_fn(|w| Stream::new(seed, runs[w], StreamId::RANGE_NOISE));
+        let mut len = [0.0; MAX_FREQS];
+        let mut inv_l = [0.0; MAX_FREQS];
+        for fi in 0..sch.n_freqs() {
+            len[fi] = sch.half_wavelength_m(fi);
+            inv_l[fi] = 1.0 / len[fi];
+        }
+        // the pattern factors, lanes innermost
+        let mut f_mean = [[0.0f64; W]; MAX_BEAMS];
+        for b in 0..nb {
+            for w in 0..W {
+                f_mean[b][w] = g[w].f_mean[b];
+            }
+        }
+
+        let mut last_f = [[NONE; W]; MAX_BEAMS];
+        let mut last_b = [[0.0f64; W]; MAX_BEAMS];
+        let mut last_sigma = [[0.0f64; W]; MAX_BEAMS];
+        let mut d_last = [[0.0f64; W]; MAX_BEAMS];
+        let mut resolved_once = [[false; W]; MAX_BEAMS];
+        let mut last_wrong = [[false; W]; MAX_BEAMS];
+        let h0 = p.trajectory.start_altitude_m;
+        for b in 0..nb {
+            let v = h0 / (-p.beams.u(b).x()).max(1e-6);
+            d_last[b] = [v; W];
+        }
+        let mut loc = vec![LocalBeam::default(); nb];
+        // per lane: the cycle of the switch to f4 (u64::MAX: not yet), and whether early
+        let mut switch_cycle = [u64::MAX; W];
+        let mut early = [false; W];
+        let mut k = 0u64;
+        let mut cycle = 0u64;
+        let n_rot = self.n_rotation;
+        let mut rot = 0usize;
+        while k < n_slots {
+            // per lane frequency of this cycle
+            let mut fw = [0usize; W];
+            for w in 0..W {
+                fw[w] = if final_f.is_some() && cycle >= switch_cycle[w] {
+                    ff
+                } else {
+                    rot
+                };
+            }
+            let lw: [f64; W] = std::array::from_fn(|w| len[fw[w]]);
+            let ilw: [f64; W] = std::array::from_fn(|w| inv_l[fw[w]]);
+            let mut beams_done = 0usize;
+            for b in 0..nb {
+                if k >= n_slots {
+                    break;
+                }
+                beams_done += 1;
+                let t = k as f64 * slot_s;
+                let pos = traj.state(t).position_m;
+                let alt = pos.x();
+                let h = normal.dot(pos);
+                // Drawn every slot, as the engine does, so each stream stays aligned.
+                let mut xi = [0.0f64; W];
+                for w in 0..W {
+                    xi[w] = rng[w].normal();
+                }
+                if h <= 0.0 {
+                    k += 1;
+                    continue;
+                }
+                let mut dtrue = [0.0f64; W];
+                let mut sigma = [0.0f64; W];
+                let mut bres = [0.0f64; W];
+                let mut ntf = [0.0f64; W];
+                for w in 0..W {
+                    dtrue[w] = h * f_mean[b][w];
+                    sigma[w] = sigma_of(dtrue[w], lw[w]);
+                    let noisy = dtrue[w] + sigma[w] * xi[w];
+                    bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
+                    ntf[w] = (noisy - bres[w]) * ilw[w];
+                }
+                let bc = &mut loc[b];
+                bc.measurements += W as u64;
+                let band = band_index(alt);
+                bc.bands[band].measurements += W as u64;
+                for w in 0..W {
+                    let f = fw[w];
+                    let l = lw[w];
+                    let is_final = f == ff;
+                    let fo = last_f[b][w];
+                    let n_true = round_fast(ntf[w]);
+                    let resolved: Option<(f64, i64, usize, f64)> = if is_final
+                        || (fo != NONE && (fo == f || fo == ff))
+                    {
+                        let fo2 = if is_final { f } else { fo };
+                        let (r, n) = on_prediction(d_last[b][w], bres[w], l);
+                        Some((r, n, fo2, 0.0))
+                    } else if fo == NONE {
+                        bc.first += 1;
+                        None
+                    } else {
+                        let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
+                            SimError::param("processing.resolver", "missing pair resolver")
+                        })?;
+                        let pf = pair_failure_probability(
+                            self.step_m[fo][f],
+                            last_sigma[b][w],
+                            sigma[w],
+                        );
+                        let n2 = match self.method {
+                            TrialMethod::Seed => {
+                                let seed = fp.seed.as_ref().ok_or_else(|| {
+                                    SimError::param("processing.resolver", "missing pair resolver")
+                                })?;
+                                seed_n2(seed, last_b[b][w], bres[w], d_last[b][w])
+                            }
+                            TrialMethod::Crt | TrialMethod::Ml => {
+                                let crt = fp.crt.as_ref().ok_or_else(|| {
+                                    SimError::param("processing.resolver", "missing pair resolver")
+                                })?;
+                                Some(crt.solve(last_b[b][w], bres[w]).1)
+                            }
+                        };
+                        match n2 {
+                            Some(n2) => Some((n2 as f64 * l + bres[w], n2, fo, pf)),
+                            None => {
+                                bc.failed += 1;
+                                None
+                            }
+                        }
+                    };
+                    if let Some((range, n, fo2, pf)) = resolved {
+                        let wrong = n != n_true;
+                        let idx = self.pair_idx[fo2][f];
+                        let pf = if idx < n_rot { pf } else { 0.0 };
+                        let pc = &mut bc.pairs[idx];
+                        pc.measurements += 1;
+                        pc.predicted_fx += fixed(pf * P_SCALE);
+                        let bd = &mut bc.bands[band];
+                        if wrong {
+                            pc.errors += 1;
+                            bc.resolution_errors += 1;
+                            bd.errors += 1;
+                        } else {
+                            let e = range - dtrue[w];
+                            bd.resolved_ok += 1;
+                            bd.sq_error_fx += fixed(e * e * SQ_SCALE);
+                        }
+                        d_last[b][w] = range;
+                        resolved_once[b][w] = true;
+                        last_wrong[b][w] = wrong;
+                    }
+                    last_f[b][w] = f;
+                }
+                last_b[b] = bres;
+                last_sigma[b] = sigma;
+                k += 1;
+            }
+            if beams_done == nb && final_f.is_some() {
+                for w in 0..W {
+                    if switch_cycle[w] != u64::MAX {
+                        continue;
+                    }
+                    let all = (0..nb).all(|b| resolved_once[b][w]);
+                    let dmax = (0..nb).fold(0.0f64, |a, b| a.max(d_last[b][w]));
+                    if all && dmax < switch_range {
+                        switch_cycle[w] = cycle + 1;
+                        early[w] = (0..nb).any(|b| last_wrong[b][w]);
+                    }
+                }
+            }
+            cycle += 1;
+            rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
+        }
+        for (bc, lb) in acc.beams.iter_mut().zip(&loc) {
+            bc.measurements += lb.measurements;
+            bc.resolution_errors += lb.resolution_errors;
+            bc.first += lb.first;
+            bc.failed += lb.failed;
+            for (a, o) in bc.pairs.iter_mut().zip(&lb.pairs) {
+                a.add(o);
+            }
+            for (a, o) in bc.bands.iter_mut().zip(&lb.bands) {
+                a.add(o);
+            }
+        }
+        acc.descents += W as u64;
+        for w in 0..W {
+            if switch_cycle[w] != u64::MAX {
+                acc.switches += 1;
+                if early[w] {
+                    acc.premature_f4_switches += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::paper;
+    use super::*;
+    use crate::noise::RangeNoise;
+    use crate::trial::TrialSetup;
+
+    fn trial(method: TrialMethod, sigma: f64, rate: f64) -> Trial {
+        Trial::new(TrialSetup {
+            params: paper(sigma, rate),
+            method,
+        })
+        .unwrap()
+    }
+
+    /// W descents in lock step count exactly what the scalar fast path counts on each
+    /// (every counter: fixed-point sums, premature switches), for W = 2, 4, 8, on runs
+    /// whose switches to f4 come at different cycles.
+    fn lanes_equal_scalar<const W: usize>(t: &Trial, seed: u64, first_run: u64) -> TrialCounts {
+        let runs: [u64; W] = std::array::from_fn(|w| first_run + w as u64);
+        let g: [FastGeom; W] =
+            std::array::from_fn(|w| t.fast_setup(seed, runs[w]).unwrap().unwrap());
+        let mut lanes = t.empty_counts();
+        t.fly_lanes(seed, &runs, &g, &mut lanes).unwrap();
+        let mut scalar = t.empty_counts();
+        for (r, gr) in runs.iter().zip(&g) {
+            t.fly_fast(seed, *r, gr, &mut scalar, &mut |_, _| {})
+                .unwrap();
+        }
+        assert_eq!(lanes, scalar, "W {W} seed {seed} runs {runs:?}");
+        lanes
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_fast_path() {
+        let mut errors = 0;
+        let mut premature = 0;
+        for (method, sigma, rate) in [
+            (TrialMethod::Seed, 0.06, 50.0),
+            (TrialMethod::Crt, 0.06, 50.0),
+            (TrialMethod::Seed, 0.01, 50.0),
+            (TrialMethod::Crt, 0.03, 20.0),
+            (TrialMethod::Seed, 0.15, 50.0),
+            (TrialMethod::Crt, 0.15, 50.0),
+        ] {
+            let t = trial(method, sigma, rate);
+            for seed in [5, 1234] {
+                let c = lanes_equal_scalar::<4>(&t, seed, 3);
+                errors += c.beams.iter().map(|b| b.resolution_errors).sum::<u64>();
+                premature += c.premature_f4_switches;
+                lanes_equal_scalar::<2>(&t, seed, 0);
+                lanes_equal_scalar::<8>(&t, seed, 10);
+            }
+        }
+        // A late switch range (3000 m, above the half-wavelengths): a wrong latest range
+        // can then lie below it, so switches come early in some descents.
+        for method in [TrialMethod::Seed, TrialMethod::Crt] {
+            let mut params = paper(0.15, 50.0);
+            params.schedule.switch_range_m = 3000.0;
+            let t = Trial::new(TrialSetup { params, method }).unwrap();
+            for seed in [2, 3] {
+                premature += lanes_equal_scalar::<4>(&t, seed, 0).premature_f4_switches;
+                premature += lanes_equal_scalar::<8>(&t, seed, 4).premature_f4_switches;
+            }
+        }
+        assert!(errors > 0, "the test must see resolution errors");
+        assert!(premature > 0, "the test must see premature switches");
+    }
+
+    /// Other noise models go through the general `sigma_m` (the SNR model's σ depends on
+    /// the half-wavelength, i.e. on each lane's frequency).
+    #[test]
+    fn lanes_match_with_other_noise_models() {
+        for range in [
+            RangeNoise::Absolute { sigma_m: 60.0 },
+            RangeNoise::Snr {
+                snr_db_at_reference: 20.0,
+                reference_range_m: 1000.0,
+            },
+        ] {
+            for method in [TrialMethod::Seed, TrialMethod::Crt] {
+                let mut params = paper(0.01, 50.0);
+                params.noise.range = range;
+                let t = Trial::new(TrialSetup { params, method }).unwrap();
+                lanes_equal_scalar::<4>(&t, 77, 0);
+            }
+        }
+    }
+
+    /// The batch entry point equals one `fly` per run, for batch sizes that are and are
+    /// not multiples of the lane count, and however the runs are split into batches.
+    #[test]
+    fn batch_equals_single_descents() {
+        for (method, sigma) in [(TrialMethod::Seed, 0.05), (TrialMethod::Crt, 0.05)] {
+            let t = trial(method, sigma, 50.0);
+            for seed in [0, 9, 31337] {
+                let n = 2 * LANES as u64 + 3;
+                let mut single = t.empty_counts();
+                for r in 0..n {
+                    t.fly(seed, r, &mut single).unwrap();
+                }
+                let mut batch = t.empty_counts();
+                t.fly_batch(seed, 0..n, &mut batch).unwrap();
+                assert_eq!(batch, single, "{method:?} seed {seed}");
+                let mut split = t.empty_counts();
+                for r in [0..1, 1..6, 6..n] {
+                    t.fly_batch(seed, r, &mut split).unwrap();
+                }
+                assert_eq!(split, single, "{method:?} seed {seed} split");
+                assert_eq!(batch.descents, n);
+            }
+        }
+    }
+
+    /// Descents outside the fast path (dropout) go to the general engine.
+    #[test]
+    fn batch_falls_back_to_the_general_engine() {
+        let mut params = paper(0.03, 50.0);
+        params.noise.dropout_probability = 0.01;
+        let t = Trial::new(TrialSetup {
+            params,
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        let mut single = t.empty_counts();
+        for r in 0..5 {
+            t.fly_general(4, r, &mut single).unwrap();
+        }
+        let mut batch = t.empty_counts();
+        t.fly_batch(4, 0..5, &mut batch).unwrap();
+        assert_eq!(batch, single);
+    }
+}
