@@ -20,8 +20,9 @@
 //! (tests `lanes_match_the_scalar_fast_path`, `batch_equals_single_descents`).
 
 use super::{
-    band_index, fixed, on_prediction, pair_failure_probability, seed_n2, BandCounts, FastGeom,
-    PairCounts, Trial, TrialCounts, TrialError, TrialMethod, N_BANDS, P_SCALE, SQ_SCALE,
+    band_index, erfc_table, fixed, on_prediction, pair_failure_probability, seed_n2, BandCounts,
+    FastGeom, PairCounts, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
+    N_BANDS, P_SCALE, SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 use crate::schedule::MAX_FREQS;
@@ -46,6 +47,70 @@ struct LocalBeam {
 }
 
 const NONE: usize = usize::MAX;
+
+/// 2⁵².
+const TWO_52: f64 = 4_503_599_627_370_496.0;
+
+/// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one: the same
+/// as the crate's `fastmath::floor_small`, copied so that this module stays put while
+/// that one changes).
+#[inline(always)]
+fn floor_nonneg(v: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let r = (v + MAGIC) - MAGIC;
+    r - f64::from(u8::from(r > v))
+}
+
+/// The integer value of an integral `v` ∈ [0, 2⁵²) without a float→int conversion: the
+/// bits of v + 2⁵² are those of 2⁵² plus v.
+#[inline(always)]
+fn int_bits(v: f64) -> u64 {
+    (v + TWO_52).to_bits() - TWO_52.to_bits()
+}
+
+/// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` on W lanes, bit for bit: the
+/// square roots and divisions side by side, the erfc table read per lane, the table's
+/// index and fraction without a float→int conversion (s = z·256 ∈ [0, 1664):
+/// `s as usize` is ⌊s⌋). A lane off the table (|z| ≥ 6.5 where the cut-off does not
+/// apply, NaN) sends all lanes to the scalar functions.
+#[inline(always)]
+fn pair_pf_fixed<const W: usize>(
+    m: f64,
+    s1: &[f64; W],
+    s2: &[f64; W],
+    table: &[[f64; 4]],
+) -> [u64; W] {
+    let mut x = [0.0f64; W];
+    let mut zero = [false; W];
+    for w in 0..W {
+        let se2 = s1[w] * s1[w] + s2[w] * s2[w];
+        zero[w] = se2 <= 0.0 || m * m > 338.0 * se2;
+        x[w] = m / (2.0 * std::f64::consts::SQRT_2 * se2.sqrt());
+    }
+    let mut s = [0.0f64; W];
+    let mut on_table = true;
+    for w in 0..W {
+        let z = x[w].abs();
+        on_table &= zero[w] || z < ERFC_Z_MAX;
+        s[w] = if zero[w] { 0.0 } else { z * ERFC_PER_UNIT };
+    }
+    if !on_table {
+        return std::array::from_fn(|w| {
+            fixed(pair_failure_probability(m, s1[w], s2[w]) * P_SCALE) as u64
+        });
+    }
+    let mut out = [0u64; W];
+    for w in 0..W {
+        let fl = floor_nonneg(s[w]);
+        let t = s[w] - fl;
+        let c = table[int_bits(fl) as usize];
+        let v = ((c[3] * t + c[2]) * t + c[1]) * t + c[0];
+        let v = if x[w] >= 0.0 { v } else { 2.0 - v };
+        let pf = if zero[w] { 0.0 } else { v };
+        out[w] = fixed(pf * P_SCALE) as u64;
+    }
+    out
+}
 
 impl Trial {
     /// Fly descents `runs`, adding to `acc`: the fast-path descents in lock-step groups
@@ -148,6 +213,7 @@ impl Trial {
             d_last[b] = [v; W];
         }
         let mut loc = vec![LocalBeam::default(); nb];
+        let table = erfc_table();
         // per lane: the cycle of the switch to f4 (u64::MAX: not yet), and whether early
         let mut switch_cycle = [u64::MAX; W];
         let mut early = [false; W];
@@ -201,6 +267,70 @@ impl Trial {
                 bc.measurements += W as u64;
                 let band = band_index(alt);
                 bc.bands[band].measurements += W as u64;
+                // The common case: every lane resolves the same rotation pair.
+                let (f0, fo0) = (fw[0], last_f[b][0]);
+                let same = (1..W).all(|w| fw[w] == f0 && last_f[b][w] == fo0);
+                if same && fo0 != NONE && f0 != ff && fo0 != f0 && fo0 != ff {
+                    let (f, fo, l) = (f0, fo0, lw[0]);
+                    let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
+                        SimError::param("processing.resolver", "missing pair resolver")
+                    })?;
+                    let idx = self.pair_idx[fo][f];
+                    let pfx = if idx < n_rot {
+                        pair_pf_fixed(self.step_m[fo][f], &last_sigma[b], &sigma, table)
+                    } else {
+                        [0; W]
+                    };
+                    let mut n2 = [None; W];
+                    match (self.method, &fp.seed, &fp.crt) {
+                        (TrialMethod::Seed, Some(seed), _) => {
+                            for w in 0..W {
+                                n2[w] = seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]);
+                            }
+                        }
+                        (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
+                            for w in 0..W {
+                                n2[w] = Some(crt.solve(last_b[b][w], bres[w]).1);
+                            }
+                        }
+                        _ => {
+                            return Err(SimError::param(
+                                "processing.resolver",
+                                "missing pair resolver",
+                            )
+                            .into())
+                        }
+                    }
+                    let pc = &mut bc.pairs[idx];
+                    let bd = &mut bc.bands[band];
+                    for w in 0..W {
+                        let Some(n) = n2[w] else {
+                            bc.failed += 1;
+                            continue;
+                        };
+                        let range = n as f64 * l + bres[w];
+                        let wrong = n != round_fast(ntf[w]);
+                        pc.measurements += 1;
+                        pc.predicted_fx += u128::from(pfx[w]);
+                        if wrong {
+                            pc.errors += 1;
+                            bc.resolution_errors += 1;
+                            bd.errors += 1;
+                        } else {
+                            let e = range - dtrue[w];
+                            bd.resolved_ok += 1;
+                            bd.sq_error_fx += fixed(e * e * SQ_SCALE);
+                        }
+                        d_last[b][w] = range;
+                        resolved_once[b][w] = true;
+                        last_wrong[b][w] = wrong;
+                    }
+                    last_f[b] = [f; W];
+                    last_b[b] = bres;
+                    last_sigma[b] = sigma;
+                    k += 1;
+                    continue;
+                }
                 for w in 0..W {
                     let f = fw[w];
                     let l = lw[w];
