@@ -19,12 +19,15 @@
 //! summing the lanes' counts in any order gives the scalar path's counts exactly
 //! (tests `lanes_match_the_scalar_fast_path`, `batch_equals_single_descents`).
 
+// Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
+#![allow(clippy::needless_range_loop)]
+
 use super::{
     band_index, erfc_table, fixed, on_prediction, pair_failure_probability, seed_n2, BandCounts,
     FastGeom, PairCounts, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
     N_BANDS, P_SCALE, SQ_SCALE,
 };
-use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
+use crate::descent::{floor_fast as floor_exact, round_fast, wrap_fast, MAX_BEAMS};
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
@@ -66,6 +69,63 @@ fn floor_nonneg(v: f64) -> f64 {
 #[inline(always)]
 fn int_bits(v: f64) -> u64 {
     (v + TWO_52).to_bits() - TWO_52.to_bits()
+}
+
+/// A deferred SPEC A.4 prediction of one slot of the common case: the counter (beam,
+/// pair index), the pair's M, the lanes' σ of the older and the newer residue, and which
+/// lanes resolved (only those count). Evaluated [`PENDING`] at a time by
+/// [`flush_pending`], away from the serial resolution chain (an integer sum: when it is
+/// added does not matter).
+#[derive(Debug, Clone, Copy)]
+struct PendingPf<const W: usize> {
+    b: usize,
+    idx: usize,
+    m: f64,
+    s1: [f64; W],
+    s2: [f64; W],
+    ok: [bool; W],
+}
+
+/// Predictions evaluated per batch.
+const PENDING: usize = 64;
+
+/// Evaluate and add the pending predictions, emptying `pending`.
+#[inline(always)]
+fn flush_pending<const W: usize>(
+    pending: &mut Vec<PendingPf<W>>,
+    loc: &mut [LocalBeam],
+    table: &[[f64; 4]],
+) {
+    for p in pending.iter() {
+        let pfx = pair_pf_fixed(p.m, &p.s1, &p.s2, table);
+        let mut sum = 0u128;
+        for w in 0..W {
+            if p.ok[w] {
+                sum += u128::from(pfx[w]);
+            }
+        }
+        if let Some(lb) = loc.get_mut(p.b) {
+            if let Some(pc) = lb.pairs.get_mut(p.idx) {
+                pc.predicted_fx += sum;
+            }
+        }
+    }
+    pending.clear();
+}
+
+/// `n == round_fast(v)` without the float→integer conversion, for |n| < 2⁵³ (the pair
+/// resolvers' integers: n·L ≤ a few times D̃): round_fast(v) is the saturating i64 of
+/// R = ±⌊|v| + 0.5⌋ (NaN → 0); for finite R, n (exact as f64) equals the saturated R
+/// exactly when it equals R (|R| ≥ 2⁶³ saturates far from any such n).
+#[inline(always)]
+fn same_integer(n: i64, v: f64) -> bool {
+    let r = floor_exact(v.abs() + 0.5);
+    let r = if v < 0.0 { -r } else { r };
+    if r.is_nan() {
+        n == 0
+    } else {
+        n as f64 == r
+    }
 }
 
 /// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` on W lanes, bit for bit: the
@@ -162,7 +222,6 @@ impl Trial {
         }
     }
 
-    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn lanes_inner<const W: usize>(
         &self,
@@ -214,6 +273,7 @@ impl Trial {
         }
         let mut loc = vec![LocalBeam::default(); nb];
         let table = erfc_table();
+        let mut pending: Vec<PendingPf<W>> = Vec::with_capacity(PENDING);
         // per lane: the cycle of the switch to f4 (u64::MAX: not yet), and whether early
         let mut switch_cycle = [u64::MAX; W];
         let mut early = [false; W];
@@ -276,11 +336,6 @@ impl Trial {
                         SimError::param("processing.resolver", "missing pair resolver")
                     })?;
                     let idx = self.pair_idx[fo][f];
-                    let pfx = if idx < n_rot {
-                        pair_pf_fixed(self.step_m[fo][f], &last_sigma[b], &sigma, table)
-                    } else {
-                        [0; W]
-                    };
                     let mut n2 = [None; W];
                     match (self.method, &fp.seed, &fp.crt) {
                         (TrialMethod::Seed, Some(seed), _) => {
@@ -301,29 +356,49 @@ impl Trial {
                             .into())
                         }
                     }
-                    let pc = &mut bc.pairs[idx];
-                    let bd = &mut bc.bands[band];
+                    // the lanes' counts summed in registers, then added once (integer
+                    // sums: the same totals as lane by lane)
+                    let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
+                    let mut sq_sum = 0u128;
                     for w in 0..W {
                         let Some(n) = n2[w] else {
-                            bc.failed += 1;
                             continue;
                         };
                         let range = n as f64 * l + bres[w];
-                        let wrong = n != round_fast(ntf[w]);
-                        pc.measurements += 1;
-                        pc.predicted_fx += u128::from(pfx[w]);
+                        let wrong = !same_integer(n, ntf[w]);
+                        n_res += 1;
                         if wrong {
-                            pc.errors += 1;
-                            bc.resolution_errors += 1;
-                            bd.errors += 1;
+                            n_err += 1;
                         } else {
                             let e = range - dtrue[w];
-                            bd.resolved_ok += 1;
-                            bd.sq_error_fx += fixed(e * e * SQ_SCALE);
+                            n_ok += 1;
+                            sq_sum += fixed(e * e * SQ_SCALE);
                         }
                         d_last[b][w] = range;
                         resolved_once[b][w] = true;
                         last_wrong[b][w] = wrong;
+                    }
+                    bc.failed += W as u64 - n_res;
+                    bc.resolution_errors += n_err;
+                    let pc = &mut bc.pairs[idx];
+                    pc.measurements += n_res;
+                    pc.errors += n_err;
+                    let bd = &mut bc.bands[band];
+                    bd.errors += n_err;
+                    bd.resolved_ok += n_ok;
+                    bd.sq_error_fx += sq_sum;
+                    if idx < n_rot {
+                        pending.push(PendingPf {
+                            b,
+                            idx,
+                            m: self.step_m[fo][f],
+                            s1: last_sigma[b],
+                            s2: sigma,
+                            ok: n2.map(|n| n.is_some()),
+                        });
+                        if pending.len() == PENDING {
+                            flush_pending(&mut pending, &mut loc, table);
+                        }
                     }
                     last_f[b] = [f; W];
                     last_b[b] = bres;
@@ -420,6 +495,7 @@ impl Trial {
             cycle += 1;
             rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
         }
+        flush_pending(&mut pending, &mut loc, table);
         for (bc, lb) in acc.beams.iter_mut().zip(&loc) {
             bc.measurements += lb.measurements;
             bc.resolution_errors += lb.resolution_errors;
