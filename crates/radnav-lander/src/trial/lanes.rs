@@ -53,6 +53,20 @@ const NONE: usize = usize::MAX;
 
 /// 2⁵².
 const TWO_52: f64 = 4_503_599_627_370_496.0;
+/// 2⁶³.
+const TWO_63: f64 = 9_223_372_036_854_775_808.0;
+
+/// ⌊v⌋ as an integer for 0 ≤ v < 2⁶³ (`v as i64 as u64`), exactly, without a float→int
+/// conversion: v = hi·2³² + lo with hi = ⌊v·2⁻³²⌋ < 2³¹ and lo = v − hi·2³² ∈ [0, 2³²)
+/// (both exact: scaling by a power of two, and a difference of multiples of v's ulp
+/// that fits in 53 bits), each part below 2⁵¹ where [`floor_nonneg`] is exact.
+#[inline(always)]
+fn trunc_u63(v: f64) -> u64 {
+    const TWO_32: f64 = 4_294_967_296.0;
+    let hi = floor_nonneg(v * (1.0 / TWO_32));
+    let lo = floor_nonneg(v - hi * TWO_32);
+    (int_bits(hi) << 32) + int_bits(lo)
+}
 
 /// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one: the same
 /// as the crate's `fastmath::floor_small`, copied so that this module stays put while
@@ -71,46 +85,158 @@ fn int_bits(v: f64) -> u64 {
     (v + TWO_52).to_bits() - TWO_52.to_bits()
 }
 
-/// A deferred SPEC A.4 prediction of one slot of the common case: the counter (beam,
-/// pair index), the pair's M, the lanes' σ of the older and the newer residue, and which
-/// lanes resolved (only those count). Evaluated [`PENDING`] at a time by
-/// [`flush_pending`], away from the serial resolution chain (an integer sum: when it is
-/// added does not matter).
-#[derive(Debug, Clone, Copy)]
-struct PendingPf<const W: usize> {
-    b: usize,
-    idx: usize,
-    m: f64,
-    s1: [f64; W],
-    s2: [f64; W],
-    ok: [bool; W],
+/// Values (slot × lane) of the prediction queue.
+const QUEUE: usize = 256;
+
+/// The SPEC A.4 predictions of the common slots, deferred and evaluated [`QUEUE`] values
+/// at a time in flat loops (structure of arrays: LLVM vectorises them), away from the
+/// serial resolution chain; an integer sum, so when it is added does not matter. Per
+/// value: the pair's M, the σ of the older and of the newer residue, whether the lane
+/// resolved (only those count); per slot: the counter (beam, pair index).
+struct PfQueue {
+    m: [f64; QUEUE],
+    s1: [f64; QUEUE],
+    s2: [f64; QUEUE],
+    ok: [bool; QUEUE],
+    target: [(usize, usize); QUEUE],
+    n: usize,
+    slots: usize,
+    // scratch of `flush`
+    x: [f64; QUEUE],
+    sv: [f64; QUEUE],
+    t: [f64; QUEUE],
+    idx: [u64; QUEUE],
+    c: [[f64; 4]; QUEUE],
+    keep: [f64; QUEUE],
+    fx: [u64; QUEUE],
 }
 
-/// Predictions evaluated per batch.
-const PENDING: usize = 64;
+impl PfQueue {
+    fn new() -> Box<Self> {
+        Box::new(Self {
+            m: [0.0; QUEUE],
+            s1: [0.0; QUEUE],
+            s2: [0.0; QUEUE],
+            ok: [false; QUEUE],
+            target: [(0, 0); QUEUE],
+            n: 0,
+            slots: 0,
+            x: [0.0; QUEUE],
+            sv: [0.0; QUEUE],
+            t: [0.0; QUEUE],
+            idx: [0; QUEUE],
+            c: [[0.0; 4]; QUEUE],
+            keep: [0.0; QUEUE],
+            fx: [0; QUEUE],
+        })
+    }
 
-/// Evaluate and add the pending predictions, emptying `pending`.
-#[inline(always)]
-fn flush_pending<const W: usize>(
-    pending: &mut Vec<PendingPf<W>>,
-    loc: &mut [LocalBeam],
-    table: &[[f64; 4]],
-) {
-    for p in pending.iter() {
-        let pfx = pair_pf_fixed(p.m, &p.s1, &p.s2, table);
-        let mut sum = 0u128;
-        for w in 0..W {
-            if p.ok[w] {
-                sum += u128::from(pfx[w]);
+    /// Queue one slot's W values (flushing first when full).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn push<const W: usize>(
+        &mut self,
+        target: (usize, usize),
+        m: f64,
+        s1: &[f64; W],
+        s2: &[f64; W],
+        ok: &[bool; W],
+        loc: &mut [LocalBeam],
+        table: &[[f64; 4]],
+    ) {
+        if self.n + W > QUEUE {
+            self.flush::<W>(loc, table);
+        }
+        let n = self.n;
+        if let (Some(dm), Some(d1), Some(d2), Some(dk)) = (
+            self.m.get_mut(n..n + W),
+            self.s1.get_mut(n..n + W),
+            self.s2.get_mut(n..n + W),
+            self.ok.get_mut(n..n + W),
+        ) {
+            dm.fill(m);
+            d1.copy_from_slice(s1);
+            d2.copy_from_slice(s2);
+            dk.copy_from_slice(ok);
+            self.target[self.slots] = target;
+            self.n += W;
+            self.slots += 1;
+        }
+    }
+
+    /// Evaluate the queued predictions, add them to `loc`, empty the queue:
+    /// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` per value, bit for bit
+    /// (the erfc table's index and fraction and the fixed-point value without a
+    /// float→int conversion: s = z·256 ∈ [0, 1664), [`trunc_u63`] for the fixed values);
+    /// a value off these ranges (|z| ≥ 6.5 where the cut-off does not apply, NaN, a
+    /// fixed value at 2⁶³) sends the batch to the scalar functions.
+    #[inline(never)]
+    fn flush<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
+        let n = self.n.min(QUEUE);
+        // Branch-free loops over f64 arrays (selects; the cut-off as a 0/1 factor; the
+        // off-range test as a count) so that they vectorise; the gather apart.
+        let mut off = 0u64;
+        {
+            let (m, s1, s2) = (&self.m[..n], &self.s1[..n], &self.s2[..n]);
+            let (x, sv, keep) = (&mut self.x[..n], &mut self.sv[..n], &mut self.keep[..n]);
+            let (t, idx) = (&mut self.t[..n], &mut self.idx[..n]);
+            for i in 0..n {
+                let se2 = s1[i] * s1[i] + s2[i] * s2[i];
+                let zi = (se2 <= 0.0) | (m[i] * m[i] > 338.0 * se2);
+                x[i] = m[i] / (2.0 * std::f64::consts::SQRT_2 * se2.sqrt());
+                let z = x[i].abs();
+                off += u64::from(!(zi | (z < ERFC_Z_MAX)));
+                keep[i] = if zi { 0.0 } else { 1.0 };
+                let si = if zi { 0.0 } else { z * ERFC_PER_UNIT };
+                sv[i] = si;
+                let fl = floor_nonneg(si);
+                t[i] = si - fl;
+                idx[i] = int_bits(fl);
             }
         }
-        if let Some(lb) = loc.get_mut(p.b) {
-            if let Some(pc) = lb.pairs.get_mut(p.idx) {
+        if off == 0 {
+            // the table rows, gathered (per value: scalar loads)
+            let c = &mut self.c[..n];
+            for (ci, &i) in c.iter_mut().zip(&self.idx[..n]) {
+                *ci = table.get(i as usize).copied().unwrap_or([0.0; 4]);
+            }
+            let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
+            let fx = &mut self.fx[..n];
+            for i in 0..n {
+                let (ci, ti) = (&c[i], t[i]);
+                let v = ((ci[3] * ti + ci[2]) * ti + ci[1]) * ti + ci[0];
+                let v = if x[i] >= 0.0 { v } else { 2.0 - v };
+                // the cut-off: pf = 0 exactly (v·0 may be −0: the same fixed value 0)
+                let pf = v * keep[i];
+                let y = (pf * P_SCALE + 0.5).max(0.0);
+                off += u64::from(y.is_nan() | (y >= TWO_63));
+                fx[i] = trunc_u63(y);
+            }
+        }
+        if off > 0 {
+            for i in 0..n {
+                self.fx[i] =
+                    fixed(pair_failure_probability(self.m[i], self.s1[i], self.s2[i]) * P_SCALE)
+                        as u64;
+            }
+        }
+        let fx = &self.fx;
+        for j in 0..self.slots {
+            let mut sum = 0u128;
+            for w in 0..W {
+                let i = j * W + w;
+                if self.ok[i] {
+                    sum += u128::from(fx[i]);
+                }
+            }
+            let (b, p) = self.target[j];
+            if let Some(pc) = loc.get_mut(b).and_then(|lb| lb.pairs.get_mut(p)) {
                 pc.predicted_fx += sum;
             }
         }
+        self.n = 0;
+        self.slots = 0;
     }
-    pending.clear();
 }
 
 /// `n == round_fast(v)` without the float→integer conversion, for |n| < 2⁵³ (the pair
@@ -126,50 +252,6 @@ fn same_integer(n: i64, v: f64) -> bool {
     } else {
         n as f64 == r
     }
-}
-
-/// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` on W lanes, bit for bit: the
-/// square roots and divisions side by side, the erfc table read per lane, the table's
-/// index and fraction without a float→int conversion (s = z·256 ∈ [0, 1664):
-/// `s as usize` is ⌊s⌋). A lane off the table (|z| ≥ 6.5 where the cut-off does not
-/// apply, NaN) sends all lanes to the scalar functions.
-#[inline(always)]
-fn pair_pf_fixed<const W: usize>(
-    m: f64,
-    s1: &[f64; W],
-    s2: &[f64; W],
-    table: &[[f64; 4]],
-) -> [u64; W] {
-    let mut x = [0.0f64; W];
-    let mut zero = [false; W];
-    for w in 0..W {
-        let se2 = s1[w] * s1[w] + s2[w] * s2[w];
-        zero[w] = se2 <= 0.0 || m * m > 338.0 * se2;
-        x[w] = m / (2.0 * std::f64::consts::SQRT_2 * se2.sqrt());
-    }
-    let mut s = [0.0f64; W];
-    let mut on_table = true;
-    for w in 0..W {
-        let z = x[w].abs();
-        on_table &= zero[w] || z < ERFC_Z_MAX;
-        s[w] = if zero[w] { 0.0 } else { z * ERFC_PER_UNIT };
-    }
-    if !on_table {
-        return std::array::from_fn(|w| {
-            fixed(pair_failure_probability(m, s1[w], s2[w]) * P_SCALE) as u64
-        });
-    }
-    let mut out = [0u64; W];
-    for w in 0..W {
-        let fl = floor_nonneg(s[w]);
-        let t = s[w] - fl;
-        let c = table[int_bits(fl) as usize];
-        let v = ((c[3] * t + c[2]) * t + c[1]) * t + c[0];
-        let v = if x[w] >= 0.0 { v } else { 2.0 - v };
-        let pf = if zero[w] { 0.0 } else { v };
-        out[w] = fixed(pf * P_SCALE) as u64;
-    }
-    out
 }
 
 impl Trial {
@@ -273,7 +355,7 @@ impl Trial {
         }
         let mut loc = vec![LocalBeam::default(); nb];
         let table = erfc_table();
-        let mut pending: Vec<PendingPf<W>> = Vec::with_capacity(PENDING);
+        let mut queue = PfQueue::new();
         // per lane: the cycle of the switch to f4 (u64::MAX: not yet), and whether early
         let mut switch_cycle = [u64::MAX; W];
         let mut early = [false; W];
@@ -388,17 +470,9 @@ impl Trial {
                     bd.resolved_ok += n_ok;
                     bd.sq_error_fx += sq_sum;
                     if idx < n_rot {
-                        pending.push(PendingPf {
-                            b,
-                            idx,
-                            m: self.step_m[fo][f],
-                            s1: last_sigma[b],
-                            s2: sigma,
-                            ok: n2.map(|n| n.is_some()),
-                        });
-                        if pending.len() == PENDING {
-                            flush_pending(&mut pending, &mut loc, table);
-                        }
+                        let ok = n2.map(|n| n.is_some());
+                        let m = self.step_m[fo][f];
+                        queue.push((b, idx), m, &last_sigma[b], &sigma, &ok, &mut loc, table);
                     }
                     last_f[b] = [f; W];
                     last_b[b] = bres;
@@ -495,7 +569,7 @@ impl Trial {
             cycle += 1;
             rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
         }
-        flush_pending(&mut pending, &mut loc, table);
+        queue.flush::<W>(&mut loc, table);
         for (bc, lb) in acc.beams.iter_mut().zip(&loc) {
             bc.measurements += lb.measurements;
             bc.resolution_errors += lb.resolution_errors;
