@@ -41,6 +41,11 @@
 //! range n·L1 + B1, so when the two best candidates are n ± 1 the D_last test meets an
 //! exact tie in real arithmetic, decided by the rounding of the f64 evaluation.
 //!
+//! [`TrialRunner`] flies its batches through [`Trial::fly_batch`], which flies the
+//! fast-path descents [`LANES`] at a time in lock step (module `lanes`: the same per-lane
+//! operations, bit-identical counts; tests `lanes_match_the_scalar_fast_path`,
+//! `batch_equals_single_descents`).
+//!
 //! The trial turns the cycle estimates (velocity, normal) off: it counts resolutions, and
 //! the f4 residue is resolved against D_last unpropagated (at 2 m/s the propagation
 //! moves the prediction by 0.33 m per cycle against a ±400 m rounding window).
@@ -1068,7 +1073,7 @@ impl<'a> TrialRunner<'a> {
     }
 
     /// Fly descents `runs`, adding to `acc`. Work proceeds in rounds of batches of
-    /// [`BATCH_DESCENTS`] descents (batch boundaries at multiples of [`BATCH_DESCENTS`]
+    /// [`BATCH_DESCENTS`] descents (each flown by [`Trial::fly_batch`]) (batch boundaries at multiples of [`BATCH_DESCENTS`]
     /// from `runs.start`); each round's per-batch counters are merged into `acc` in
     /// run-index order, then `on_round(acc, next_run)` is called — it may stop the run
     /// (checkpointing, progress). Returns the next run index not yet flown.

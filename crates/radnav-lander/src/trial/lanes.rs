@@ -18,6 +18,21 @@
 //! and decisions are per lane). Counters are integers (the fixed-point sums included), so
 //! summing the lanes' counts in any order gives the scalar path's counts exactly
 //! (tests `lanes_match_the_scalar_fast_path`, `batch_equals_single_descents`).
+//!
+//! Shape of a slot: the common case (every lane resolving the same rotation pair, i.e.
+//! everything but the first cycle and the cycles around the lanes' switches to f4) takes
+//! a specialised branch; any divergence (different frequencies or pairings across the
+//! lanes) takes the scalar path's per-slot code lane by lane. The SPEC A.4 prediction
+//! of the common case is not evaluated in the slot loop but queued and evaluated
+//! [`QUEUE`] values at a time in flat, branch-free loops ([`PfQueue`]), with the erfc
+//! table index and the fixed-point value computed without float→int conversions
+//! ([`int_bits`], [`trunc_u63`]; exact on their ranges, the scalar functions outside).
+//!
+//! Measured (docs/BENCHMARKS.md, "Trial loop: lanes"): ≈ 31–35 ns CPU per measurement
+//! against ≈ 47 ns for the scalar fast path — short of 15 ns: at ≈ 390 instructions per
+//! measurement and an IPC near 4 the loop is instruction-bound, and most of the work
+//! (the seed's bucket lookup, the ziggurat, the erfc table, the saturating conversions)
+//! stays per lane on the default SSE2 target.
 
 // Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
@@ -34,8 +49,9 @@ use crate::trajectory::GroundVector;
 use radnav_core::rng::{Stream, StreamId};
 use std::ops::Range;
 
-/// Descents per lane group of [`Trial::fly_batch`].
-pub const LANES: usize = 4;
+/// Descents per lane group of [`Trial::fly_batch`] (8: measured a little faster than
+/// 4 and as fast as 16; the runner's batches are [`super::BATCH_DESCENTS`] = 8).
+pub const LANES: usize = 8;
 
 /// A beam's counters of a lane group, in fixed-size arrays (no `Vec` indexing in the
 /// slot loop); added into [`TrialCounts`] at the end.
@@ -707,6 +723,78 @@ mod tests {
                 assert_eq!(batch.descents, n);
             }
         }
+    }
+
+    /// The conversion helpers equal the conversions they replace, on random values over
+    /// their ranges and on the edges (ties, powers of two, the ends of the ranges).
+    #[test]
+    fn conversion_helpers_are_exact() {
+        const TWO_51: f64 = 2_251_799_813_685_248.0;
+        let mut rng = Stream::new(3, 1, StreamId(77));
+        let mut vals: Vec<f64> = vec![
+            0.0,
+            0.5,
+            1.0,
+            1.5,
+            2.5,
+            0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            TWO_51 - 0.5,
+            TWO_51 - 1.0,
+            TWO_52,
+            TWO_52 + 1.0,
+            4_294_967_295.5,
+            4_294_967_296.0,
+            TWO_63 - 1024.0,
+        ];
+        for i in 0..200_000i32 {
+            let e = (i % 64) - 2;
+            vals.push(rng.uniform() * 2f64.powi(e));
+        }
+        for &v in &vals {
+            if v < TWO_51 {
+                assert_eq!(floor_nonneg(v), v.floor(), "{v}");
+            }
+            if v < TWO_52 && v.fract() == 0.0 {
+                assert_eq!(int_bits(v), v as u64, "{v}");
+            }
+            if v < TWO_63 {
+                assert_eq!(trunc_u63(v), v as i64 as u64, "{v}");
+                // the fixed-point value as `fixed` computes it
+                let y = (v + 0.5).max(0.0);
+                if y < TWO_63 {
+                    assert_eq!(u128::from(trunc_u63(y)), fixed(v), "{v}");
+                }
+            }
+        }
+        // same_integer(n, v) ⇔ n == round_fast(v), near every integer and at the ties
+        for n in -5i64..2000 {
+            for d in [
+                -0.5,
+                -0.499_999_999_999,
+                -0.25,
+                0.0,
+                0.25,
+                0.499_999_999_999,
+                0.5,
+            ] {
+                for v in [
+                    n as f64 + d,
+                    -(n as f64) + d,
+                    (n as f64 + d) * 1.000_000_000_1,
+                ] {
+                    for m in [n - 1, n, n + 1, -n] {
+                        assert_eq!(same_integer(m, v), m == round_fast(v), "{m} {v}");
+                    }
+                }
+            }
+        }
+        assert_eq!(same_integer(0, f64::NAN), 0 == round_fast(f64::NAN));
+        assert_eq!(same_integer(1, f64::NAN), 1 == round_fast(f64::NAN));
+        assert_eq!(
+            same_integer(3, f64::INFINITY),
+            3 == round_fast(f64::INFINITY)
+        );
     }
 
     /// Descents outside the fast path (dropout) go to the general engine.
