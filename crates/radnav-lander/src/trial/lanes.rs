@@ -42,7 +42,7 @@ use super::{
     FastGeom, PairCounts, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
     N_BANDS, P_SCALE, SQ_SCALE,
 };
-use crate::descent::{floor_fast as floor_exact, round_fast, wrap_fast, MAX_BEAMS};
+use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
@@ -122,7 +122,10 @@ struct PfQueue {
     sv: [f64; QUEUE],
     t: [f64; QUEUE],
     idx: [u64; QUEUE],
-    c: [[f64; 4]; QUEUE],
+    c0: [f64; QUEUE],
+    c1: [f64; QUEUE],
+    c2: [f64; QUEUE],
+    c3: [f64; QUEUE],
     keep: [f64; QUEUE],
     fx: [u64; QUEUE],
 }
@@ -141,7 +144,10 @@ impl PfQueue {
             sv: [0.0; QUEUE],
             t: [0.0; QUEUE],
             idx: [0; QUEUE],
-            c: [[0.0; 4]; QUEUE],
+            c0: [0.0; QUEUE],
+            c1: [0.0; QUEUE],
+            c2: [0.0; QUEUE],
+            c3: [0.0; QUEUE],
             keep: [0.0; QUEUE],
             fx: [0; QUEUE],
         })
@@ -188,6 +194,26 @@ impl PfQueue {
     /// fixed value at 2⁶³) sends the batch to the scalar functions.
     #[inline(never)]
     fn flush<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.flush_avx2::<W>(loc, table) };
+            return;
+        }
+        self.flush_generic::<W>(loc, table);
+    }
+
+    /// [`Self::flush`] compiled for AVX2 (4 f64 lanes; FMA not enabled, so every
+    /// operation is the same IEEE operation as on SSE2: bit-identical, test
+    /// `flush_paths_agree`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn flush_avx2<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
+        self.flush_generic::<W>(loc, table);
+    }
+
+    #[inline(always)]
+    fn flush_generic<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
         let n = self.n.min(QUEUE);
         // Branch-free loops over f64 arrays (selects; the cut-off as a 0/1 factor; the
         // off-range test as a count) so that they vectorise; the gather apart.
@@ -211,16 +237,20 @@ impl PfQueue {
             }
         }
         if off == 0 {
-            // the table rows, gathered (per value: scalar loads)
-            let c = &mut self.c[..n];
-            for (ci, &i) in c.iter_mut().zip(&self.idx[..n]) {
-                *ci = table.get(i as usize).copied().unwrap_or([0.0; 4]);
+            // the table rows, gathered into four arrays (per value: scalar loads)
+            for (i, &j) in self.idx[..n].iter().enumerate() {
+                let c = table.get(j as usize).copied().unwrap_or([0.0; 4]);
+                self.c0[i] = c[0];
+                self.c1[i] = c[1];
+                self.c2[i] = c[2];
+                self.c3[i] = c[3];
             }
+            let (c0, c1, c2, c3) = (&self.c0[..n], &self.c1[..n], &self.c2[..n], &self.c3[..n]);
             let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
             let fx = &mut self.fx[..n];
             for i in 0..n {
-                let (ci, ti) = (&c[i], t[i]);
-                let v = ((ci[3] * ti + ci[2]) * ti + ci[1]) * ti + ci[0];
+                let ti = t[i];
+                let v = ((c3[i] * ti + c2[i]) * ti + c1[i]) * ti + c0[i];
                 let v = if x[i] >= 0.0 { v } else { 2.0 - v };
                 // the cut-off: pf = 0 exactly (v·0 may be −0: the same fixed value 0)
                 let pf = v * keep[i];
@@ -255,19 +285,17 @@ impl PfQueue {
     }
 }
 
-/// `n == round_fast(v)` without the float→integer conversion, for |n| < 2⁵³ (the pair
-/// resolvers' integers: n·L ≤ a few times D̃): round_fast(v) is the saturating i64 of
-/// R = ±⌊|v| + 0.5⌋ (NaN → 0); for finite R, n (exact as f64) equals the saturated R
-/// exactly when it equals R (|R| ≥ 2⁶³ saturates far from any such n).
+/// `n == round_fast(v)` without a float→integer conversion or a floor, for |n| < 2⁵²
+/// (the pair resolvers' integers: n·L ≤ a few times D̃). round_fast(v) is the saturating
+/// i64 of R = ±⌊a⌋, a = |v| + 0.5 (the same f64 sum; − when v < 0; NaN → 0). With
+/// s = ±n (the same sign), n = R ⇔ ⌊a⌋ = s ⇔ s ≤ a < s + 1 (s an integer, s + 1
+/// exact); a saturated R (|R| ≥ 2⁶³, ∞) fails the test as it fails n = R.
 #[inline(always)]
 fn same_integer(n: i64, v: f64) -> bool {
-    let r = floor_exact(v.abs() + 0.5);
-    let r = if v < 0.0 { -r } else { r };
-    if r.is_nan() {
-        n == 0
-    } else {
-        n as f64 == r
-    }
+    let a = v.abs() + 0.5;
+    let nf = n as f64;
+    let s = if v < 0.0 { -nf } else { nf };
+    ((s <= a) & (a < s + 1.0)) | (a.is_nan() & (n == 0))
 }
 
 impl Trial {
@@ -795,6 +823,54 @@ mod tests {
             same_integer(3, f64::INFINITY),
             3 == round_fast(f64::INFINITY)
         );
+    }
+
+    /// The queued predictions, by the generic (SSE2) and the dispatched (AVX2 here)
+    /// flush, equal the scalar functions' fixed-point sum, value by value: random σ over
+    /// the regimes (cut-off, table, large probabilities), zeros, NaN and off-table values.
+    #[test]
+    fn flush_paths_agree() {
+        const W: usize = 8;
+        let table = erfc_table();
+        let mut rng = Stream::new(8, 2, StreamId(78));
+        for round in 0..40 {
+            let mut q = [PfQueue::new(), PfQueue::new()];
+            let mut want = vec![LocalBeam::default(); 2];
+            let mut loc = [vec![LocalBeam::default(); 2], vec![LocalBeam::default(); 2]];
+            for slot in 0..(QUEUE / W) {
+                let m = [609.6, 365.8, 487.7][slot % 3];
+                let scale = 10f64.powf(4.0 * rng.uniform() - 1.0);
+                let mut s1: [f64; W] = std::array::from_fn(|_| scale * rng.uniform());
+                let s2: [f64; W] = std::array::from_fn(|_| scale * rng.uniform());
+                if slot == 5 {
+                    s1[0] = 0.0;
+                    s1[1] = if round % 2 == 0 { f64::NAN } else { 1e300 };
+                }
+                let ok: [bool; W] = std::array::from_fn(|_| rng.uniform() < 0.9);
+                let target = (slot % 2, slot % 3);
+                let mut sum = 0u128;
+                for w in 0..W {
+                    if ok[w] {
+                        sum += fixed(pair_failure_probability(m, s1[w], s2[w]) * P_SCALE);
+                    }
+                }
+                want[target.0].pairs[target.1].predicted_fx += sum;
+                for (qi, li) in q.iter_mut().zip(loc.iter_mut()) {
+                    qi.push(target, m, &s1, &s2, &ok, li, table);
+                }
+            }
+            let [q0, q1] = &mut q;
+            let [l0, l1] = &mut loc;
+            q0.flush_generic::<W>(l0, table);
+            q1.flush::<W>(l1, table);
+            for b in 0..2 {
+                for p in 0..3 {
+                    let w = want[b].pairs[p].predicted_fx;
+                    assert_eq!(l0[b].pairs[p].predicted_fx, w, "generic, round {round}");
+                    assert_eq!(l1[b].pairs[p].predicted_fx, w, "dispatched, round {round}");
+                }
+            }
+        }
     }
 
     /// Descents outside the fast path (dropout) go to the general engine.
