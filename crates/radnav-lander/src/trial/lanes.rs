@@ -195,7 +195,7 @@ impl PfQueue {
     #[inline(never)]
     fn flush<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
+        if use_avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { self.flush_avx2::<W>(loc, table) };
             return;
@@ -296,6 +296,173 @@ fn same_integer(n: i64, v: f64) -> bool {
     let nf = n as f64;
     let s = if v < 0.0 { -nf } else { nf };
     ((s <= a) & (a < s + 1.0)) | (a.is_nan() & (n == 0))
+}
+
+/// Whether to run the AVX2-compiled loops: the CPU has AVX2 (and, in tests, the
+/// generic loops are not being checked, see [`FORCE_GENERIC`]).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn use_avx2() -> bool {
+    #[cfg(test)]
+    if FORCE_GENERIC.with(|c| c.get()) {
+        return false;
+    }
+    std::is_x86_feature_detected!("avx2")
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests: run the generic (SSE2) loops on an AVX2 machine.
+    static FORCE_GENERIC: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Slots per truth block.
+const BLOCK: usize = 32;
+
+/// What the truth of a slot depends on besides the lane: the descent's common geometry.
+struct BlockGeometry<'a> {
+    traj: &'a crate::trajectory::Trajectory,
+    normal: GroundVector,
+    slot_s: f64,
+    nb: usize,
+    n_rot: usize,
+    len: [f64; MAX_FREQS],
+    inv_l: [f64; MAX_FREQS],
+}
+
+/// The slots' truth, noise and residues, computed [`BLOCK`] slots ahead of the decisions
+/// (they do not depend on them): per slot the altitude and the height above the plane,
+/// per slot and lane the normal draw ξ and, on the slot's rotation frequency, the
+/// scalar path's D, σ, B and (D + σξ − B)/L, in its operation order. A lane already
+/// on f4 recomputes its values from D and ξ in the slot loop.
+struct TruthBlock<const W: usize> {
+    start: u64,
+    end: u64,
+    alt: [f64; BLOCK],
+    h: [f64; BLOCK],
+    beam: [usize; BLOCK],
+    freq: [usize; BLOCK],
+    xi: [[f64; W]; BLOCK],
+    dtrue: [[f64; W]; BLOCK],
+    sigma: [[f64; W]; BLOCK],
+    bres: [[f64; W]; BLOCK],
+    ntf: [[f64; W]; BLOCK],
+}
+
+impl<const W: usize> TruthBlock<W> {
+    fn new() -> Box<Self> {
+        Box::new(Self {
+            start: 0,
+            end: 0,
+            alt: [0.0; BLOCK],
+            h: [0.0; BLOCK],
+            beam: [0; BLOCK],
+            freq: [0; BLOCK],
+            xi: [[0.0; W]; BLOCK],
+            dtrue: [[0.0; W]; BLOCK],
+            sigma: [[0.0; W]; BLOCK],
+            bres: [[0.0; W]; BLOCK],
+            ntf: [[0.0; W]; BLOCK],
+        })
+    }
+
+    /// Compute slots `k0..min(k0 + BLOCK, n_slots)`, drawing each lane's normals in slot
+    /// order (one per slot, as the scalar path).
+    fn fill(
+        &mut self,
+        k0: u64,
+        n_slots: u64,
+        rng: &mut [Stream; W],
+        f_mean: &[[f64; W]; MAX_BEAMS],
+        geo: &BlockGeometry<'_>,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) {
+        let n = (n_slots - k0).min(BLOCK as u64) as usize;
+        self.start = k0;
+        self.end = k0 + n as u64;
+        let nb = geo.nb as u64;
+        for j in 0..n {
+            let k = k0 + j as u64;
+            let t = k as f64 * geo.slot_s;
+            let pos = geo.traj.state(t).position_m;
+            self.alt[j] = pos.x();
+            self.h[j] = geo.normal.dot(pos);
+            self.beam[j] = (k % nb) as usize;
+            self.freq[j] = ((k / nb) % geo.n_rot as u64) as usize;
+            for w in 0..W {
+                self.xi[j][w] = rng[w].normal();
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        if use_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.arith_avx2(n, f_mean, geo, sigma_of) };
+            return;
+        }
+        self.arith(n, f_mean, geo, sigma_of);
+    }
+
+    /// [`Self::arith`] compiled for AVX2 (no FMA: the same IEEE operations).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn arith_avx2(
+        &mut self,
+        n: usize,
+        f_mean: &[[f64; W]; MAX_BEAMS],
+        geo: &BlockGeometry<'_>,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) {
+        self.arith(n, f_mean, geo, sigma_of);
+    }
+
+    /// D = h·f_b, σ, D + σξ, B = wrap(D + σξ), (D + σξ − B)/L for the first `n` slots, as
+    /// `wrap_fast` (⌊x/L⌋ by the rounding trick; a value with |x/L| ≥ 2⁵¹ or NaN
+    /// recomputed by `wrap_fast` itself).
+    #[inline(always)]
+    fn arith(
+        &mut self,
+        n: usize,
+        f_mean: &[[f64; W]; MAX_BEAMS],
+        geo: &BlockGeometry<'_>,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) {
+        const MAGIC: f64 = 6_755_399_441_055_744.0;
+        const TWO_51: f64 = 2_251_799_813_685_248.0;
+        for j in 0..n {
+            let h = self.h[j];
+            let fm = &f_mean[self.beam[j] % MAX_BEAMS];
+            let f = self.freq[j] % MAX_FREQS;
+            let (l, il) = (geo.len[f], geo.inv_l[f]);
+            let mut off = false;
+            for w in 0..W {
+                let d = h * fm[w];
+                let sg = sigma_of(d, l);
+                let noisy = d + sg * self.xi[j][w];
+                let v = noisy * il;
+                let r = (v + MAGIC) - MAGIC;
+                let fl = r - if r > v { 1.0 } else { 0.0 };
+                off |= v.is_nan() | (v.abs() >= TWO_51);
+                let b = noisy - fl * l;
+                // `wrap_fast`'s corrections as selects (b < 0 and b ≥ L exclude each
+                // other for L > 0; NaN keeps b)
+                let (lo, hi) = (b < 0.0, b >= l);
+                let bh = if hi { b - l } else { b };
+                let b = if lo { b + l } else { bh };
+                self.dtrue[j][w] = d;
+                self.sigma[j][w] = sg;
+                self.bres[j][w] = b;
+                self.ntf[j][w] = (noisy - b) * il;
+            }
+            if off {
+                for w in 0..W {
+                    let noisy = self.dtrue[j][w] + self.sigma[j][w] * self.xi[j][w];
+                    let b = wrap_fast(noisy, l, il);
+                    self.bres[j][w] = b;
+                    self.ntf[j][w] = (noisy - b) * il;
+                }
+            }
+        }
+    }
 }
 
 impl Trial {
@@ -400,6 +567,16 @@ impl Trial {
         let mut loc = vec![LocalBeam::default(); nb];
         let table = erfc_table();
         let mut queue = PfQueue::new();
+        let geo = BlockGeometry {
+            traj,
+            normal,
+            slot_s,
+            nb,
+            n_rot: self.n_rotation,
+            len,
+            inv_l,
+        };
+        let mut blk = TruthBlock::<W>::new();
         // per lane: the cycle of the switch to f4 (u64::MAX: not yet), and whether early
         let mut switch_cycle = [u64::MAX; W];
         let mut early = [false; W];
@@ -425,29 +602,28 @@ impl Trial {
                     break;
                 }
                 beams_done += 1;
-                let t = k as f64 * slot_s;
-                let pos = traj.state(t).position_m;
-                let alt = pos.x();
-                let h = normal.dot(pos);
-                // Drawn every slot, as the engine does, so each stream stays aligned.
-                let mut xi = [0.0f64; W];
-                for w in 0..W {
-                    xi[w] = rng[w].normal();
+                if k >= blk.end {
+                    blk.fill(k, n_slots, &mut rng, &f_mean, &geo, sigma_of);
                 }
+                let j = (k - blk.start) as usize;
+                let (alt, h) = (blk.alt[j], blk.h[j]);
                 if h <= 0.0 {
+                    // below the plane: a miss for every direction (as the engine)
                     k += 1;
                     continue;
                 }
-                let mut dtrue = [0.0f64; W];
-                let mut sigma = [0.0f64; W];
-                let mut bres = [0.0f64; W];
-                let mut ntf = [0.0f64; W];
+                let dtrue = blk.dtrue[j];
+                let mut sigma = blk.sigma[j];
+                let mut bres = blk.bres[j];
+                let mut ntf = blk.ntf[j];
+                // lanes past their switch to f4: the block assumed the rotation frequency
                 for w in 0..W {
-                    dtrue[w] = h * f_mean[b][w];
-                    sigma[w] = sigma_of(dtrue[w], lw[w]);
-                    let noisy = dtrue[w] + sigma[w] * xi[w];
-                    bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
-                    ntf[w] = (noisy - bres[w]) * ilw[w];
+                    if fw[w] != rot {
+                        sigma[w] = sigma_of(dtrue[w], lw[w]);
+                        let noisy = dtrue[w] + sigma[w] * blk.xi[j][w];
+                        bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
+                        ntf[w] = (noisy - bres[w]) * ilw[w];
+                    }
                 }
                 let bc = &mut loc[b];
                 bc.measurements += W as u64;
@@ -706,6 +882,29 @@ mod tests {
         }
         assert!(errors > 0, "the test must see resolution errors");
         assert!(premature > 0, "the test must see premature switches");
+    }
+
+    /// The generic (SSE2) loops, which an AVX2 machine does not run, count the same.
+    #[test]
+    fn generic_loops_match_the_scalar_fast_path() {
+        FORCE_GENERIC.with(|c| c.set(true));
+        for (method, sigma) in [(TrialMethod::Seed, 0.06), (TrialMethod::Crt, 0.06)] {
+            let t = trial(method, sigma, 50.0);
+            lanes_equal_scalar::<8>(&t, 21, 0);
+            lanes_equal_scalar::<4>(&t, 22, 3);
+        }
+        let mut params = paper(0.01, 50.0);
+        params.noise.range = RangeNoise::Snr {
+            snr_db_at_reference: 20.0,
+            reference_range_m: 1000.0,
+        };
+        let t = Trial::new(TrialSetup {
+            params,
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        lanes_equal_scalar::<8>(&t, 23, 0);
+        FORCE_GENERIC.with(|c| c.set(false));
     }
 
     /// Other noise models go through the general `sigma_m` (the SNR model's σ depends on
