@@ -380,15 +380,23 @@ impl<const W: usize> TruthBlock<W> {
         let n = (n_slots - k0).min(BLOCK as u64) as usize;
         self.start = k0;
         self.end = k0 + n as u64;
-        let nb = geo.nb as u64;
+        let (nb, n_rot) = (geo.nb.max(1), geo.n_rot.max(1));
+        // slot k is beam k mod nb of cycle k / nb, on rotation frequency cycle mod n_rot
+        let mut b = (k0 % nb as u64) as usize;
+        let mut rot = ((k0 / nb as u64) % n_rot as u64) as usize;
         for j in 0..n {
             let k = k0 + j as u64;
             let t = k as f64 * geo.slot_s;
             let pos = geo.traj.state(t).position_m;
             self.alt[j] = pos.x();
             self.h[j] = geo.normal.dot(pos);
-            self.beam[j] = (k % nb) as usize;
-            self.freq[j] = ((k / nb) % geo.n_rot as u64) as usize;
+            self.beam[j] = b;
+            self.freq[j] = rot;
+            b += 1;
+            if b == nb {
+                b = 0;
+                rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
+            }
             for w in 0..W {
                 self.xi[j][w] = rng[w].normal();
             }
