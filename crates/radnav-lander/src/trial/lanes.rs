@@ -475,8 +475,9 @@ impl<const W: usize> TruthBlock<W> {
 
 impl Trial {
     /// Fly descents `runs`, adding to `acc`: the fast-path descents in lock-step groups
-    /// of [`LANES`] ([`Self::fly_lanes`]), the remainder of fewer than [`LANES`] by the
-    /// scalar fast path, the others by the general engine. The counts are those of
+    /// of [`LANES`] ([`Self::fly_lanes`]), a remainder of fewer than [`LANES`] as a group
+    /// of four (if at least four) and the rest by the scalar fast path, the others by
+    /// the general engine. The counts are those of
     /// `fly` on each run (integer sums: the grouping does not change them).
     pub fn fly_batch(
         &self,
@@ -499,7 +500,15 @@ impl Trial {
                 None => self.fly_general(seed, run, acc)?,
             }
         }
-        for (run, g) in &group {
+        // the remainder: four in lock step if there are, the rest one by one
+        let mut rest = &group[..];
+        if rest.len() >= 4 {
+            let r: [u64; 4] = std::array::from_fn(|w| rest[w].0);
+            let g: [FastGeom; 4] = std::array::from_fn(|w| rest[w].1);
+            self.fly_lanes(seed, &r, &g, acc)?;
+            rest = &rest[4..];
+        }
+        for (run, g) in rest {
             self.fly_fast(seed, *run, g, acc, &mut |_, _| {})?;
         }
         Ok(())
@@ -941,8 +950,11 @@ mod tests {
     fn batch_equals_single_descents() {
         for (method, sigma) in [(TrialMethod::Seed, 0.05), (TrialMethod::Crt, 0.05)] {
             let t = trial(method, sigma, 50.0);
-            for seed in [0, 9, 31337] {
-                let n = 2 * LANES as u64 + 3;
+            for (seed, n) in [
+                (0, 2 * LANES as u64 + 3),
+                (9, LANES as u64 + 5),
+                (31337, 2 * LANES as u64 + 3),
+            ] {
                 let mut single = t.empty_counts();
                 for r in 0..n {
                     t.fly(seed, r, &mut single).unwrap();
