@@ -1073,8 +1073,8 @@ impl<'a> TrialRunner<'a> {
     }
 
     /// Fly descents `runs`, adding to `acc`. Work proceeds in rounds of batches of
-    /// [`BATCH_DESCENTS`] descents (each flown by [`Trial::fly_batch`]) (batch boundaries at multiples of [`BATCH_DESCENTS`]
-    /// from `runs.start`); each round's per-batch counters are merged into `acc` in
+    /// [`BATCH_DESCENTS`] descents, each flown by [`Trial::fly_batch`] (batch boundaries
+    /// at multiples of [`BATCH_DESCENTS`] from `runs.start`); each round's per-batch counters are merged into `acc` in
     /// run-index order, then `on_round(acc, next_run)` is called — it may stop the run
     /// (checkpointing, progress). Returns the next run index not yet flown.
     pub fn run(
