@@ -475,7 +475,7 @@ impl<const W: usize> TruthBlock<W> {
 
 impl Trial {
     /// Fly descents `runs`, adding to `acc`: the fast-path descents in lock-step groups
-    /// of [`LANES`] ([`Self::fly_lanes`]), a remainder of fewer than [`LANES`] as a group
+    /// of [`LANES`] in lock step (module docs), a remainder of fewer than [`LANES`] as a group
     /// of four (if at least four) and the rest by the scalar fast path, the others by
     /// the general engine. The counts are those of
     /// `fly` on each run (integer sums: the grouping does not change them).
