@@ -41,6 +41,11 @@
 //! range n·L1 + B1, so when the two best candidates are n ± 1 the D_last test meets an
 //! exact tie in real arithmetic, decided by the rounding of the f64 evaluation.
 //!
+//! [`TrialRunner`] flies its batches through [`Trial::fly_batch`], which flies the
+//! fast-path descents [`LANES`] at a time in lock step (module `lanes`: the same per-lane
+//! operations, bit-identical counts; tests `lanes_match_the_scalar_fast_path`,
+//! `batch_equals_single_descents`).
+//!
 //! The trial turns the cycle estimates (velocity, normal) off: it counts resolutions, and
 //! the f4 residue is resolved against D_last unpropagated (at 2 m/s the propagation
 //! moves the prediction by 0.33 m per cycle against a ±400 m rounding window).
@@ -65,6 +70,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::ops::{ControlFlow, Range};
 use thiserror::Error;
+
+mod lanes;
+pub use lanes::LANES;
 
 /// Width of an altitude band, m.
 pub const BAND_M: f64 = 500.0;
@@ -1065,8 +1073,8 @@ impl<'a> TrialRunner<'a> {
     }
 
     /// Fly descents `runs`, adding to `acc`. Work proceeds in rounds of batches of
-    /// [`BATCH_DESCENTS`] descents (batch boundaries at multiples of [`BATCH_DESCENTS`]
-    /// from `runs.start`); each round's per-batch counters are merged into `acc` in
+    /// [`BATCH_DESCENTS`] descents, each flown by [`Trial::fly_batch`] (batch boundaries
+    /// at multiples of [`BATCH_DESCENTS`] from `runs.start`); each round's per-batch counters are merged into `acc` in
     /// run-index order, then `on_round(acc, next_run)` is called — it may stop the run
     /// (checkpointing, progress). Returns the next run index not yet flown.
     pub fn run(
@@ -1085,9 +1093,11 @@ impl<'a> TrialRunner<'a> {
                     .par_iter()
                     .map(|&s| {
                         let mut c = self.trial.empty_counts();
-                        for r in s..(s + BATCH_DESCENTS).min(round_end) {
-                            self.trial.fly(self.seed, r, &mut c)?;
-                        }
+                        self.trial.fly_batch(
+                            self.seed,
+                            s..(s + BATCH_DESCENTS).min(round_end),
+                            &mut c,
+                        )?;
                         Ok(c)
                     })
                     .collect()
@@ -1127,7 +1137,7 @@ mod tests {
     use crate::terrain::Plane;
     use crate::trajectory::TrajectoryParams;
 
-    fn paper(sigma_rel: f64, rate: f64) -> DescentParams {
+    pub(super) fn paper(sigma_rel: f64, rate: f64) -> DescentParams {
         DescentParams {
             beams: BeamSet::default(),
             schedule: ScheduleParams::seed_printed(),

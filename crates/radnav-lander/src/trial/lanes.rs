@@ -1,0 +1,1113 @@
+//! The trial's fast path across descents: W descents flown in lock step (SPEC A.4, A.7).
+//!
+//! Each descent is a serial chain (a beam's D_last feeds its next decision), but
+//! different descents are independent, and on the fast path (plane terrain, no dropout)
+//! they share everything but the beam-pattern factors (ω per beam and run) and the noise
+//! stream: the trajectory, the schedule and hence the slot count, the slots' times, heights
+//! and altitude bands are the same for every run. [`Trial::fly_lanes`] keeps the state of
+//! W descents side by side (structure of arrays, `[f64; W]` per quantity) and walks the
+//! slots once for all of them: the common work (time, position, height, band, loop
+//! control) is done once per slot, the per-descent arithmetic as short loops over the
+//! lanes, and the independent chains give the core W times the work to overlap.
+//!
+//! Every lane does exactly the scalar fast path's operations on its own descent, in the
+//! same order ([`Trial::fly_fast`]): the same f64 expressions (no FMA: the default target
+//! has none, and no `target_feature` is enabled here), its own range-noise stream
+//! `Stream::new(seed, run, RANGE_NOISE)` drawn once per slot, its own frequency (the
+//! switch to f4 comes at a different cycle in different descents: frequencies, pairings
+//! and decisions are per lane). Counters are integers (the fixed-point sums included), so
+//! summing the lanes' counts in any order gives the scalar path's counts exactly
+//! (tests `lanes_match_the_scalar_fast_path`, `batch_equals_single_descents`).
+//!
+//! Shape of a slot: the common case (every lane resolving the same rotation pair, i.e.
+//! everything but the first cycle and the cycles around the lanes' switches to f4) takes
+//! a specialised branch; any divergence (different frequencies or pairings across the
+//! lanes) takes the scalar path's per-slot code lane by lane. The SPEC A.4 prediction
+//! of the common case is not evaluated in the slot loop but queued and evaluated
+//! [`QUEUE`] values at a time in flat, branch-free loops ([`PfQueue`]), with the erfc
+//! table index and the fixed-point value computed without float→int conversions
+//! ([`int_bits`], [`trunc_u63`]; exact on their ranges, the scalar functions outside).
+//!
+//! Measured (docs/BENCHMARKS.md, "Trial loop: lanes"): ≈ 31–35 ns CPU per measurement
+//! against ≈ 47 ns for the scalar fast path — short of 15 ns: at ≈ 390 instructions per
+//! measurement and an IPC near 4 the loop is instruction-bound, and most of the work
+//! (the seed's bucket lookup, the ziggurat, the erfc table, the saturating conversions)
+//! stays per lane on the default SSE2 target.
+
+// Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
+#![allow(clippy::needless_range_loop)]
+
+use super::{
+    band_index, erfc_table, fixed, on_prediction, pair_failure_probability, seed_n2, BandCounts,
+    FastGeom, PairCounts, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
+    N_BANDS, P_SCALE, SQ_SCALE,
+};
+use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
+use crate::schedule::MAX_FREQS;
+use crate::sim_error::SimError;
+use crate::trajectory::GroundVector;
+use radnav_core::rng::{Stream, StreamId};
+use std::ops::Range;
+
+/// Descents per lane group of [`Trial::fly_batch`] (8: measured a little faster than
+/// 4 and as fast as 16; the runner's batches are [`super::BATCH_DESCENTS`] = 8).
+pub const LANES: usize = 8;
+
+/// A beam's counters of a lane group, in fixed-size arrays (no `Vec` indexing in the
+/// slot loop); added into [`TrialCounts`] at the end.
+#[derive(Debug, Clone, Copy, Default)]
+struct LocalBeam {
+    measurements: u64,
+    resolution_errors: u64,
+    first: u64,
+    failed: u64,
+    pairs: [PairCounts; MAX_FREQS + 2],
+    bands: [BandCounts; N_BANDS],
+}
+
+const NONE: usize = usize::MAX;
+
+/// 2⁵².
+const TWO_52: f64 = 4_503_599_627_370_496.0;
+/// 2⁶³.
+const TWO_63: f64 = 9_223_372_036_854_775_808.0;
+
+/// ⌊v⌋ as an integer for 0 ≤ v < 2⁶³ (`v as i64 as u64`), exactly, without a float→int
+/// conversion: v = hi·2³² + lo with hi = ⌊v·2⁻³²⌋ < 2³¹ and lo = v − hi·2³² ∈ [0, 2³²)
+/// (both exact: scaling by a power of two, and a difference of multiples of v's ulp
+/// that fits in 53 bits), each part below 2⁵¹ where [`floor_nonneg`] is exact.
+#[inline(always)]
+fn trunc_u63(v: f64) -> u64 {
+    const TWO_32: f64 = 4_294_967_296.0;
+    let hi = floor_nonneg(v * (1.0 / TWO_32));
+    let lo = floor_nonneg(v - hi * TWO_32);
+    (int_bits(hi) << 32) + int_bits(lo)
+}
+
+/// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one: the same
+/// as the crate's `fastmath::floor_small`, copied so that this module stays put while
+/// that one changes).
+#[inline(always)]
+fn floor_nonneg(v: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    let r = (v + MAGIC) - MAGIC;
+    r - f64::from(u8::from(r > v))
+}
+
+/// The integer value of an integral `v` ∈ [0, 2⁵²) without a float→int conversion: the
+/// bits of v + 2⁵² are those of 2⁵² plus v.
+#[inline(always)]
+fn int_bits(v: f64) -> u64 {
+    (v + TWO_52).to_bits() - TWO_52.to_bits()
+}
+
+/// Values (slot × lane) of the prediction queue.
+const QUEUE: usize = 256;
+
+/// The SPEC A.4 predictions of the common slots, deferred and evaluated [`QUEUE`] values
+/// at a time in flat loops (structure of arrays: LLVM vectorises them), away from the
+/// serial resolution chain; an integer sum, so when it is added does not matter. Per
+/// value: the pair's M, the σ of the older and of the newer residue, whether the lane
+/// resolved (only those count); per slot: the counter (beam, pair index).
+struct PfQueue {
+    m: [f64; QUEUE],
+    s1: [f64; QUEUE],
+    s2: [f64; QUEUE],
+    ok: [bool; QUEUE],
+    target: [(usize, usize); QUEUE],
+    n: usize,
+    slots: usize,
+    // scratch of `flush`
+    x: [f64; QUEUE],
+    sv: [f64; QUEUE],
+    t: [f64; QUEUE],
+    idx: [u64; QUEUE],
+    c0: [f64; QUEUE],
+    c1: [f64; QUEUE],
+    c2: [f64; QUEUE],
+    c3: [f64; QUEUE],
+    keep: [f64; QUEUE],
+    fx: [u64; QUEUE],
+}
+
+impl PfQueue {
+    fn new() -> Box<Self> {
+        Box::new(Self {
+            m: [0.0; QUEUE],
+            s1: [0.0; QUEUE],
+            s2: [0.0; QUEUE],
+            ok: [false; QUEUE],
+            target: [(0, 0); QUEUE],
+            n: 0,
+            slots: 0,
+            x: [0.0; QUEUE],
+            sv: [0.0; QUEUE],
+            t: [0.0; QUEUE],
+            idx: [0; QUEUE],
+            c0: [0.0; QUEUE],
+            c1: [0.0; QUEUE],
+            c2: [0.0; QUEUE],
+            c3: [0.0; QUEUE],
+            keep: [0.0; QUEUE],
+            fx: [0; QUEUE],
+        })
+    }
+
+    /// Queue one slot's W values (flushing first when full).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn push<const W: usize>(
+        &mut self,
+        target: (usize, usize),
+        m: f64,
+        s1: &[f64; W],
+        s2: &[f64; W],
+        ok: &[bool; W],
+        loc: &mut [LocalBeam],
+        table: &[[f64; 4]],
+    ) {
+        if self.n + W > QUEUE {
+            self.flush::<W>(loc, table);
+        }
+        let n = self.n;
+        if let (Some(dm), Some(d1), Some(d2), Some(dk)) = (
+            self.m.get_mut(n..n + W),
+            self.s1.get_mut(n..n + W),
+            self.s2.get_mut(n..n + W),
+            self.ok.get_mut(n..n + W),
+        ) {
+            dm.fill(m);
+            d1.copy_from_slice(s1);
+            d2.copy_from_slice(s2);
+            dk.copy_from_slice(ok);
+            self.target[self.slots] = target;
+            self.n += W;
+            self.slots += 1;
+        }
+    }
+
+    /// Evaluate the queued predictions, add them to `loc`, empty the queue:
+    /// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` per value, bit for bit
+    /// (the erfc table's index and fraction and the fixed-point value without a
+    /// float→int conversion: s = z·256 ∈ [0, 1664), [`trunc_u63`] for the fixed values);
+    /// a value off these ranges (|z| ≥ 6.5 where the cut-off does not apply, NaN, a
+    /// fixed value at 2⁶³) sends the batch to the scalar functions.
+    #[inline(never)]
+    fn flush<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
+        #[cfg(target_arch = "x86_64")]
+        if use_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.flush_avx2::<W>(loc, table) };
+            return;
+        }
+        self.flush_generic::<W>(loc, table);
+    }
+
+    /// [`Self::flush`] compiled for AVX2 (4 f64 lanes; FMA not enabled, so every
+    /// operation is the same IEEE operation as on SSE2: bit-identical, test
+    /// `flush_paths_agree`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn flush_avx2<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
+        self.flush_generic::<W>(loc, table);
+    }
+
+    #[inline(always)]
+    fn flush_generic<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
+        let n = self.n.min(QUEUE);
+        // Branch-free loops over f64 arrays (selects; the cut-off as a 0/1 factor; the
+        // off-range test as a count) so that they vectorise; the gather apart.
+        let mut off = 0u64;
+        {
+            let (m, s1, s2) = (&self.m[..n], &self.s1[..n], &self.s2[..n]);
+            let (x, sv, keep) = (&mut self.x[..n], &mut self.sv[..n], &mut self.keep[..n]);
+            let (t, idx) = (&mut self.t[..n], &mut self.idx[..n]);
+            for i in 0..n {
+                let se2 = s1[i] * s1[i] + s2[i] * s2[i];
+                let zi = (se2 <= 0.0) | (m[i] * m[i] > 338.0 * se2);
+                x[i] = m[i] / (2.0 * std::f64::consts::SQRT_2 * se2.sqrt());
+                let z = x[i].abs();
+                off += u64::from(!(zi | (z < ERFC_Z_MAX)));
+                keep[i] = if zi { 0.0 } else { 1.0 };
+                let si = if zi { 0.0 } else { z * ERFC_PER_UNIT };
+                sv[i] = si;
+                let fl = floor_nonneg(si);
+                t[i] = si - fl;
+                idx[i] = int_bits(fl);
+            }
+        }
+        if off == 0 {
+            // the table rows, gathered into four arrays (per value: scalar loads)
+            for (i, &j) in self.idx[..n].iter().enumerate() {
+                let c = table.get(j as usize).copied().unwrap_or([0.0; 4]);
+                self.c0[i] = c[0];
+                self.c1[i] = c[1];
+                self.c2[i] = c[2];
+                self.c3[i] = c[3];
+            }
+            let (c0, c1, c2, c3) = (&self.c0[..n], &self.c1[..n], &self.c2[..n], &self.c3[..n]);
+            let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
+            let fx = &mut self.fx[..n];
+            for i in 0..n {
+                let ti = t[i];
+                let v = ((c3[i] * ti + c2[i]) * ti + c1[i]) * ti + c0[i];
+                let v = if x[i] >= 0.0 { v } else { 2.0 - v };
+                // the cut-off: pf = 0 exactly (v·0 may be −0: the same fixed value 0)
+                let pf = v * keep[i];
+                let y = (pf * P_SCALE + 0.5).max(0.0);
+                off += u64::from(y.is_nan() | (y >= TWO_63));
+                fx[i] = trunc_u63(y);
+            }
+        }
+        if off > 0 {
+            for i in 0..n {
+                self.fx[i] =
+                    fixed(pair_failure_probability(self.m[i], self.s1[i], self.s2[i]) * P_SCALE)
+                        as u64;
+            }
+        }
+        let fx = &self.fx;
+        for j in 0..self.slots {
+            let mut sum = 0u128;
+            for w in 0..W {
+                let i = j * W + w;
+                if self.ok[i] {
+                    sum += u128::from(fx[i]);
+                }
+            }
+            let (b, p) = self.target[j];
+            if let Some(pc) = loc.get_mut(b).and_then(|lb| lb.pairs.get_mut(p)) {
+                pc.predicted_fx += sum;
+            }
+        }
+        self.n = 0;
+        self.slots = 0;
+    }
+}
+
+/// `n == round_fast(v)` without a float→integer conversion or a floor, for |n| < 2⁵²
+/// (the pair resolvers' integers: n·L ≤ a few times D̃). round_fast(v) is the saturating
+/// i64 of R = ±⌊a⌋, a = |v| + 0.5 (the same f64 sum; − when v < 0; NaN → 0). With
+/// s = ±n (the same sign), n = R ⇔ ⌊a⌋ = s ⇔ s ≤ a < s + 1 (s an integer, s + 1
+/// exact); a saturated R (|R| ≥ 2⁶³, ∞) fails the test as it fails n = R.
+#[inline(always)]
+fn same_integer(n: i64, v: f64) -> bool {
+    let a = v.abs() + 0.5;
+    let nf = n as f64;
+    let s = if v < 0.0 { -nf } else { nf };
+    ((s <= a) & (a < s + 1.0)) | (a.is_nan() & (n == 0))
+}
+
+/// Whether to run the AVX2-compiled loops: the CPU has AVX2 (and, in tests, the
+/// generic loops are not being checked, see [`FORCE_GENERIC`]).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn use_avx2() -> bool {
+    #[cfg(test)]
+    if FORCE_GENERIC.with(|c| c.get()) {
+        return false;
+    }
+    std::is_x86_feature_detected!("avx2")
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests: run the generic (SSE2) loops on an AVX2 machine.
+    static FORCE_GENERIC: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Slots per truth block.
+const BLOCK: usize = 32;
+
+/// What the truth of a slot depends on besides the lane: the descent's common geometry.
+struct BlockGeometry<'a> {
+    traj: &'a crate::trajectory::Trajectory,
+    normal: GroundVector,
+    slot_s: f64,
+    nb: usize,
+    n_rot: usize,
+    len: [f64; MAX_FREQS],
+    inv_l: [f64; MAX_FREQS],
+}
+
+/// The slots' truth, noise and residues, computed [`BLOCK`] slots ahead of the decisions
+/// (they do not depend on them): per slot the altitude and the height above the plane,
+/// per slot and lane the normal draw ξ and, on the slot's rotation frequency, the
+/// scalar path's D, σ, B and (D + σξ − B)/L, in its operation order. A lane already
+/// on f4 recomputes its values from D and ξ in the slot loop.
+struct TruthBlock<const W: usize> {
+    start: u64,
+    end: u64,
+    alt: [f64; BLOCK],
+    h: [f64; BLOCK],
+    beam: [usize; BLOCK],
+    freq: [usize; BLOCK],
+    xi: [[f64; W]; BLOCK],
+    dtrue: [[f64; W]; BLOCK],
+    sigma: [[f64; W]; BLOCK],
+    bres: [[f64; W]; BLOCK],
+    ntf: [[f64; W]; BLOCK],
+}
+
+impl<const W: usize> TruthBlock<W> {
+    fn new() -> Box<Self> {
+        Box::new(Self {
+            start: 0,
+            end: 0,
+            alt: [0.0; BLOCK],
+            h: [0.0; BLOCK],
+            beam: [0; BLOCK],
+            freq: [0; BLOCK],
+            xi: [[0.0; W]; BLOCK],
+            dtrue: [[0.0; W]; BLOCK],
+            sigma: [[0.0; W]; BLOCK],
+            bres: [[0.0; W]; BLOCK],
+            ntf: [[0.0; W]; BLOCK],
+        })
+    }
+
+    /// Compute slots `k0..min(k0 + BLOCK, n_slots)`, drawing each lane's normals in slot
+    /// order (one per slot, as the scalar path).
+    fn fill(
+        &mut self,
+        k0: u64,
+        n_slots: u64,
+        rng: &mut [Stream; W],
+        f_mean: &[[f64; W]; MAX_BEAMS],
+        geo: &BlockGeometry<'_>,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) {
+        let n = (n_slots - k0).min(BLOCK as u64) as usize;
+        self.start = k0;
+        self.end = k0 + n as u64;
+        let (nb, n_rot) = (geo.nb.max(1), geo.n_rot.max(1));
+        // slot k is beam k mod nb of cycle k / nb, on rotation frequency cycle mod n_rot
+        let mut b = (k0 % nb as u64) as usize;
+        let mut rot = ((k0 / nb as u64) % n_rot as u64) as usize;
+        for j in 0..n {
+            let k = k0 + j as u64;
+            let t = k as f64 * geo.slot_s;
+            let pos = geo.traj.state(t).position_m;
+            self.alt[j] = pos.x();
+            self.h[j] = geo.normal.dot(pos);
+            self.beam[j] = b;
+            self.freq[j] = rot;
+            b += 1;
+            if b == nb {
+                b = 0;
+                rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
+            }
+            for w in 0..W {
+                self.xi[j][w] = rng[w].normal();
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        if use_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.arith_avx2(n, f_mean, geo, sigma_of) };
+            return;
+        }
+        self.arith(n, f_mean, geo, sigma_of);
+    }
+
+    /// [`Self::arith`] compiled for AVX2 (no FMA: the same IEEE operations).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn arith_avx2(
+        &mut self,
+        n: usize,
+        f_mean: &[[f64; W]; MAX_BEAMS],
+        geo: &BlockGeometry<'_>,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) {
+        self.arith(n, f_mean, geo, sigma_of);
+    }
+
+    /// D = h·f_b, σ, D + σξ, B = wrap(D + σξ), (D + σξ − B)/L for the first `n` slots, as
+    /// `wrap_fast` (⌊x/L⌋ by the rounding trick; a value with |x/L| ≥ 2⁵¹ or NaN
+    /// recomputed by `wrap_fast` itself).
+    #[inline(always)]
+    fn arith(
+        &mut self,
+        n: usize,
+        f_mean: &[[f64; W]; MAX_BEAMS],
+        geo: &BlockGeometry<'_>,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) {
+        const MAGIC: f64 = 6_755_399_441_055_744.0;
+        const TWO_51: f64 = 2_251_799_813_685_248.0;
+        for j in 0..n {
+            let h = self.h[j];
+            let fm = &f_mean[self.beam[j] % MAX_BEAMS];
+            let f = self.freq[j] % MAX_FREQS;
+            let (l, il) = (geo.len[f], geo.inv_l[f]);
+            let mut off = false;
+            for w in 0..W {
+                let d = h * fm[w];
+                let sg = sigma_of(d, l);
+                let noisy = d + sg * self.xi[j][w];
+                let v = noisy * il;
+                let r = (v + MAGIC) - MAGIC;
+                let fl = r - if r > v { 1.0 } else { 0.0 };
+                off |= v.is_nan() | (v.abs() >= TWO_51);
+                let b = noisy - fl * l;
+                // `wrap_fast`'s corrections as selects (b < 0 and b ≥ L exclude each
+                // other for L > 0; NaN keeps b)
+                let (lo, hi) = (b < 0.0, b >= l);
+                let bh = if hi { b - l } else { b };
+                let b = if lo { b + l } else { bh };
+                self.dtrue[j][w] = d;
+                self.sigma[j][w] = sg;
+                self.bres[j][w] = b;
+                self.ntf[j][w] = (noisy - b) * il;
+            }
+            if off {
+                for w in 0..W {
+                    let noisy = self.dtrue[j][w] + self.sigma[j][w] * self.xi[j][w];
+                    let b = wrap_fast(noisy, l, il);
+                    self.bres[j][w] = b;
+                    self.ntf[j][w] = (noisy - b) * il;
+                }
+            }
+        }
+    }
+}
+
+impl Trial {
+    /// Fly descents `runs`, adding to `acc`: the fast-path descents in lock-step groups
+    /// of [`LANES`] in lock step (module docs), a remainder of fewer than [`LANES`] as a group
+    /// of four (if at least four) and the rest by the scalar fast path, the others by
+    /// the general engine. The counts are those of
+    /// `fly` on each run (integer sums: the grouping does not change them).
+    pub fn fly_batch(
+        &self,
+        seed: u64,
+        runs: Range<u64>,
+        acc: &mut TrialCounts,
+    ) -> Result<(), TrialError> {
+        let mut group: Vec<(u64, FastGeom)> = Vec::with_capacity(LANES);
+        for run in runs {
+            match self.fast_setup(seed, run)? {
+                Some(g) => {
+                    group.push((run, g));
+                    if group.len() == LANES {
+                        let r: [u64; LANES] = std::array::from_fn(|w| group[w].0);
+                        let g: [FastGeom; LANES] = std::array::from_fn(|w| group[w].1);
+                        self.fly_lanes(seed, &r, &g, acc)?;
+                        group.clear();
+                    }
+                }
+                None => self.fly_general(seed, run, acc)?,
+            }
+        }
+        // the remainder: four in lock step if there are, the rest one by one
+        let mut rest = &group[..];
+        if rest.len() >= 4 {
+            let r: [u64; 4] = std::array::from_fn(|w| rest[w].0);
+            let g: [FastGeom; 4] = std::array::from_fn(|w| rest[w].1);
+            self.fly_lanes(seed, &r, &g, acc)?;
+            rest = &rest[4..];
+        }
+        for (run, g) in rest {
+            self.fly_fast(seed, *run, g, acc, &mut |_, _| {})?;
+        }
+        Ok(())
+    }
+
+    /// W fast-path descents `runs` (geometry `g` from `fast_setup`) in lock step, adding
+    /// to `acc`. See the module docs.
+    pub(super) fn fly_lanes<const W: usize>(
+        &self,
+        seed: u64,
+        runs: &[u64; W],
+        g: &[FastGeom; W],
+        acc: &mut TrialCounts,
+    ) -> Result<(), TrialError> {
+        let noise = self.descent.params().noise.range;
+        match noise {
+            crate::noise::RangeNoise::Relative { sigma_rel } => {
+                self.lanes_inner(seed, runs, g, acc, move |d, _| sigma_rel * d)
+            }
+            _ => self.lanes_inner(seed, runs, g, acc, move |d, l| noise.sigma_m(d, l)),
+        }
+    }
+
+    #[inline(always)]
+    fn lanes_inner<const W: usize>(
+        &self,
+        seed: u64,
+        runs: &[u64; W],
+        g: &[FastGeom; W],
+        acc: &mut TrialCounts,
+        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+    ) -> Result<(), TrialError> {
+        let d = &self.descent;
+        let p = d.params();
+        let sch = d.schedule();
+        let traj = d.trajectory();
+        let normal = self
+            .plane_normal
+            .unwrap_or(GroundVector::new(1.0, 0.0, 0.0));
+        let nb = self.n_beams;
+        let n_slots = d.slot_count();
+        let slot_s = sch.slot_s();
+        let final_f = self.final_f;
+        let ff = final_f.unwrap_or(NONE);
+        let switch_range = sch.switch_range_m();
+        let mut rng: [Stream; W] =
+            std::array::from_fn(|w| Stream::new(seed, runs[w], StreamId::RANGE_NOISE));
+        let mut len = [0.0; MAX_FREQS];
+        let mut inv_l = [0.0; MAX_FREQS];
+        for fi in 0..sch.n_freqs() {
+            len[fi] = sch.half_wavelength_m(fi);
+            inv_l[fi] = 1.0 / len[fi];
+        }
+        // the pattern factors, lanes innermost
+        let mut f_mean = [[0.0f64; W]; MAX_BEAMS];
+        for b in 0..nb {
+            for w in 0..W {
+                f_mean[b][w] = g[w].f_mean[b];
+            }
+        }
+
+        let mut last_f = [[NONE; W]; MAX_BEAMS];
+        let mut last_b = [[0.0f64; W]; MAX_BEAMS];
+        let mut last_sigma = [[0.0f64; W]; MAX_BEAMS];
+        let mut d_last = [[0.0f64; W]; MAX_BEAMS];
+        let mut resolved_once = [[false; W]; MAX_BEAMS];
+        let mut last_wrong = [[false; W]; MAX_BEAMS];
+        let h0 = p.trajectory.start_altitude_m;
+        for b in 0..nb {
+            let v = h0 / (-p.beams.u(b).x()).max(1e-6);
+            d_last[b] = [v; W];
+        }
+        let mut loc = vec![LocalBeam::default(); nb];
+        let table = erfc_table();
+        let mut queue = PfQueue::new();
+        let geo = BlockGeometry {
+            traj,
+            normal,
+            slot_s,
+            nb,
+            n_rot: self.n_rotation,
+            len,
+            inv_l,
+        };
+        let mut blk = TruthBlock::<W>::new();
+        // per lane: the cycle of the switch to f4 (u64::MAX: not yet), and whether early
+        let mut switch_cycle = [u64::MAX; W];
+        let mut early = [false; W];
+        let mut k = 0u64;
+        let mut cycle = 0u64;
+        let n_rot = self.n_rotation;
+        let mut rot = 0usize;
+        while k < n_slots {
+            // per lane frequency of this cycle
+            let mut fw = [0usize; W];
+            for w in 0..W {
+                fw[w] = if final_f.is_some() && cycle >= switch_cycle[w] {
+                    ff
+                } else {
+                    rot
+                };
+            }
+            let lw: [f64; W] = std::array::from_fn(|w| len[fw[w]]);
+            let ilw: [f64; W] = std::array::from_fn(|w| inv_l[fw[w]]);
+            let mut beams_done = 0usize;
+            for b in 0..nb {
+                if k >= n_slots {
+                    break;
+                }
+                beams_done += 1;
+                if k >= blk.end {
+                    blk.fill(k, n_slots, &mut rng, &f_mean, &geo, sigma_of);
+                }
+                let j = (k - blk.start) as usize;
+                let (alt, h) = (blk.alt[j], blk.h[j]);
+                if h <= 0.0 {
+                    // below the plane: a miss for every direction (as the engine)
+                    k += 1;
+                    continue;
+                }
+                let dtrue = blk.dtrue[j];
+                let mut sigma = blk.sigma[j];
+                let mut bres = blk.bres[j];
+                let mut ntf = blk.ntf[j];
+                // lanes past their switch to f4: the block assumed the rotation frequency
+                for w in 0..W {
+                    if fw[w] != rot {
+                        sigma[w] = sigma_of(dtrue[w], lw[w]);
+                        let noisy = dtrue[w] + sigma[w] * blk.xi[j][w];
+                        bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
+                        ntf[w] = (noisy - bres[w]) * ilw[w];
+                    }
+                }
+                let bc = &mut loc[b];
+                bc.measurements += W as u64;
+                let band = band_index(alt);
+                bc.bands[band].measurements += W as u64;
+                // The common case: every lane resolves the same rotation pair.
+                let (f0, fo0) = (fw[0], last_f[b][0]);
+                let same = (1..W).all(|w| fw[w] == f0 && last_f[b][w] == fo0);
+                if same && fo0 != NONE && f0 != ff && fo0 != f0 && fo0 != ff {
+                    let (f, fo, l) = (f0, fo0, lw[0]);
+                    let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
+                        SimError::param("processing.resolver", "missing pair resolver")
+                    })?;
+                    let idx = self.pair_idx[fo][f];
+                    let mut n2 = [None; W];
+                    match (self.method, &fp.seed, &fp.crt) {
+                        (TrialMethod::Seed, Some(seed), _) => {
+                            for w in 0..W {
+                                n2[w] = seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]);
+                            }
+                        }
+                        (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
+                            for w in 0..W {
+                                n2[w] = Some(crt.solve(last_b[b][w], bres[w]).1);
+                            }
+                        }
+                        _ => {
+                            return Err(SimError::param(
+                                "processing.resolver",
+                                "missing pair resolver",
+                            )
+                            .into())
+                        }
+                    }
+                    // the lanes' counts summed in registers, then added once (integer
+                    // sums: the same totals as lane by lane)
+                    let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
+                    let mut sq_sum = 0u128;
+                    for w in 0..W {
+                        let Some(n) = n2[w] else {
+                            continue;
+                        };
+                        let range = n as f64 * l + bres[w];
+                        let wrong = !same_integer(n, ntf[w]);
+                        n_res += 1;
+                        if wrong {
+                            n_err += 1;
+                        } else {
+                            let e = range - dtrue[w];
+                            n_ok += 1;
+                            sq_sum += fixed(e * e * SQ_SCALE);
+                        }
+                        d_last[b][w] = range;
+                        resolved_once[b][w] = true;
+                        last_wrong[b][w] = wrong;
+                    }
+                    bc.failed += W as u64 - n_res;
+                    bc.resolution_errors += n_err;
+                    let pc = &mut bc.pairs[idx];
+                    pc.measurements += n_res;
+                    pc.errors += n_err;
+                    let bd = &mut bc.bands[band];
+                    bd.errors += n_err;
+                    bd.resolved_ok += n_ok;
+                    bd.sq_error_fx += sq_sum;
+                    if idx < n_rot {
+                        let ok = n2.map(|n| n.is_some());
+                        let m = self.step_m[fo][f];
+                        queue.push((b, idx), m, &last_sigma[b], &sigma, &ok, &mut loc, table);
+                    }
+                    last_f[b] = [f; W];
+                    last_b[b] = bres;
+                    last_sigma[b] = sigma;
+                    k += 1;
+                    continue;
+                }
+                for w in 0..W {
+                    let f = fw[w];
+                    let l = lw[w];
+                    let is_final = f == ff;
+                    let fo = last_f[b][w];
+                    let n_true = round_fast(ntf[w]);
+                    let resolved: Option<(f64, i64, usize, f64)> = if is_final
+                        || (fo != NONE && (fo == f || fo == ff))
+                    {
+                        let fo2 = if is_final { f } else { fo };
+                        let (r, n) = on_prediction(d_last[b][w], bres[w], l);
+                        Some((r, n, fo2, 0.0))
+                    } else if fo == NONE {
+                        bc.first += 1;
+                        None
+                    } else {
+                        let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
+                            SimError::param("processing.resolver", "missing pair resolver")
+                        })?;
+                        let pf = pair_failure_probability(
+                            self.step_m[fo][f],
+                            last_sigma[b][w],
+                            sigma[w],
+                        );
+                        let n2 = match self.method {
+                            TrialMethod::Seed => {
+                                let seed = fp.seed.as_ref().ok_or_else(|| {
+                                    SimError::param("processing.resolver", "missing pair resolver")
+                                })?;
+                                seed_n2(seed, last_b[b][w], bres[w], d_last[b][w])
+                            }
+                            TrialMethod::Crt | TrialMethod::Ml => {
+                                let crt = fp.crt.as_ref().ok_or_else(|| {
+                                    SimError::param("processing.resolver", "missing pair resolver")
+                                })?;
+                                Some(crt.solve(last_b[b][w], bres[w]).1)
+                            }
+                        };
+                        match n2 {
+                            Some(n2) => Some((n2 as f64 * l + bres[w], n2, fo, pf)),
+                            None => {
+                                bc.failed += 1;
+                                None
+                            }
+                        }
+                    };
+                    if let Some((range, n, fo2, pf)) = resolved {
+                        let wrong = n != n_true;
+                        let idx = self.pair_idx[fo2][f];
+                        let pf = if idx < n_rot { pf } else { 0.0 };
+                        let pc = &mut bc.pairs[idx];
+                        pc.measurements += 1;
+                        pc.predicted_fx += fixed(pf * P_SCALE);
+                        let bd = &mut bc.bands[band];
+                        if wrong {
+                            pc.errors += 1;
+                            bc.resolution_errors += 1;
+                            bd.errors += 1;
+                        } else {
+                            let e = range - dtrue[w];
+                            bd.resolved_ok += 1;
+                            bd.sq_error_fx += fixed(e * e * SQ_SCALE);
+                        }
+                        d_last[b][w] = range;
+                        resolved_once[b][w] = true;
+                        last_wrong[b][w] = wrong;
+                    }
+                    last_f[b][w] = f;
+                }
+                last_b[b] = bres;
+                last_sigma[b] = sigma;
+                k += 1;
+            }
+            if beams_done == nb && final_f.is_some() {
+                for w in 0..W {
+                    if switch_cycle[w] != u64::MAX {
+                        continue;
+                    }
+                    let all = (0..nb).all(|b| resolved_once[b][w]);
+                    let dmax = (0..nb).fold(0.0f64, |a, b| a.max(d_last[b][w]));
+                    if all && dmax < switch_range {
+                        switch_cycle[w] = cycle + 1;
+                        early[w] = (0..nb).any(|b| last_wrong[b][w]);
+                    }
+                }
+            }
+            cycle += 1;
+            rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
+        }
+        queue.flush::<W>(&mut loc, table);
+        for (bc, lb) in acc.beams.iter_mut().zip(&loc) {
+            bc.measurements += lb.measurements;
+            bc.resolution_errors += lb.resolution_errors;
+            bc.first += lb.first;
+            bc.failed += lb.failed;
+            for (a, o) in bc.pairs.iter_mut().zip(&lb.pairs) {
+                a.add(o);
+            }
+            for (a, o) in bc.bands.iter_mut().zip(&lb.bands) {
+                a.add(o);
+            }
+        }
+        acc.descents += W as u64;
+        for w in 0..W {
+            if switch_cycle[w] != u64::MAX {
+                acc.switches += 1;
+                if early[w] {
+                    acc.premature_f4_switches += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::paper;
+    use super::*;
+    use crate::noise::RangeNoise;
+    use crate::trial::TrialSetup;
+
+    fn trial(method: TrialMethod, sigma: f64, rate: f64) -> Trial {
+        Trial::new(TrialSetup {
+            params: paper(sigma, rate),
+            method,
+        })
+        .unwrap()
+    }
+
+    /// W descents in lock step count exactly what the scalar fast path counts on each
+    /// (every counter: fixed-point sums, premature switches), for W = 2, 4, 8, on runs
+    /// whose switches to f4 come at different cycles.
+    fn lanes_equal_scalar<const W: usize>(t: &Trial, seed: u64, first_run: u64) -> TrialCounts {
+        let runs: [u64; W] = std::array::from_fn(|w| first_run + w as u64);
+        let g: [FastGeom; W] =
+            std::array::from_fn(|w| t.fast_setup(seed, runs[w]).unwrap().unwrap());
+        let mut lanes = t.empty_counts();
+        t.fly_lanes(seed, &runs, &g, &mut lanes).unwrap();
+        let mut scalar = t.empty_counts();
+        for (r, gr) in runs.iter().zip(&g) {
+            t.fly_fast(seed, *r, gr, &mut scalar, &mut |_, _| {})
+                .unwrap();
+        }
+        assert_eq!(lanes, scalar, "W {W} seed {seed} runs {runs:?}");
+        lanes
+    }
+
+    #[test]
+    fn lanes_match_the_scalar_fast_path() {
+        let mut errors = 0;
+        let mut premature = 0;
+        for (method, sigma, rate) in [
+            (TrialMethod::Seed, 0.06, 50.0),
+            (TrialMethod::Crt, 0.06, 50.0),
+            (TrialMethod::Seed, 0.01, 50.0),
+            (TrialMethod::Crt, 0.03, 20.0),
+            (TrialMethod::Seed, 0.15, 50.0),
+            (TrialMethod::Crt, 0.15, 50.0),
+        ] {
+            let t = trial(method, sigma, rate);
+            for seed in [5, 1234] {
+                let c = lanes_equal_scalar::<4>(&t, seed, 3);
+                errors += c.beams.iter().map(|b| b.resolution_errors).sum::<u64>();
+                premature += c.premature_f4_switches;
+                lanes_equal_scalar::<2>(&t, seed, 0);
+                lanes_equal_scalar::<8>(&t, seed, 10);
+            }
+        }
+        // A late switch range (3000 m, above the half-wavelengths): a wrong latest range
+        // can then lie below it, so switches come early in some descents.
+        for method in [TrialMethod::Seed, TrialMethod::Crt] {
+            let mut params = paper(0.15, 50.0);
+            params.schedule.switch_range_m = 3000.0;
+            let t = Trial::new(TrialSetup { params, method }).unwrap();
+            for seed in [2, 3] {
+                premature += lanes_equal_scalar::<4>(&t, seed, 0).premature_f4_switches;
+                premature += lanes_equal_scalar::<8>(&t, seed, 4).premature_f4_switches;
+            }
+        }
+        assert!(errors > 0, "the test must see resolution errors");
+        assert!(premature > 0, "the test must see premature switches");
+    }
+
+    /// The generic (SSE2) loops, which an AVX2 machine does not run, count the same.
+    #[test]
+    fn generic_loops_match_the_scalar_fast_path() {
+        FORCE_GENERIC.with(|c| c.set(true));
+        for (method, sigma) in [(TrialMethod::Seed, 0.06), (TrialMethod::Crt, 0.06)] {
+            let t = trial(method, sigma, 50.0);
+            lanes_equal_scalar::<8>(&t, 21, 0);
+            lanes_equal_scalar::<4>(&t, 22, 3);
+        }
+        let mut params = paper(0.01, 50.0);
+        params.noise.range = RangeNoise::Snr {
+            snr_db_at_reference: 20.0,
+            reference_range_m: 1000.0,
+        };
+        let t = Trial::new(TrialSetup {
+            params,
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        lanes_equal_scalar::<8>(&t, 23, 0);
+        FORCE_GENERIC.with(|c| c.set(false));
+    }
+
+    /// Other noise models go through the general `sigma_m` (the SNR model's σ depends on
+    /// the half-wavelength, i.e. on each lane's frequency).
+    #[test]
+    fn lanes_match_with_other_noise_models() {
+        for range in [
+            RangeNoise::Absolute { sigma_m: 60.0 },
+            RangeNoise::Snr {
+                snr_db_at_reference: 20.0,
+                reference_range_m: 1000.0,
+            },
+        ] {
+            for method in [TrialMethod::Seed, TrialMethod::Crt] {
+                let mut params = paper(0.01, 50.0);
+                params.noise.range = range;
+                let t = Trial::new(TrialSetup { params, method }).unwrap();
+                lanes_equal_scalar::<4>(&t, 77, 0);
+            }
+        }
+    }
+
+    /// The batch entry point equals one `fly` per run, for batch sizes that are and are
+    /// not multiples of the lane count, and however the runs are split into batches.
+    #[test]
+    fn batch_equals_single_descents() {
+        for (method, sigma) in [(TrialMethod::Seed, 0.05), (TrialMethod::Crt, 0.05)] {
+            let t = trial(method, sigma, 50.0);
+            for (seed, n) in [
+                (0, 2 * LANES as u64 + 3),
+                (9, LANES as u64 + 5),
+                (31337, 2 * LANES as u64 + 3),
+            ] {
+                let mut single = t.empty_counts();
+                for r in 0..n {
+                    t.fly(seed, r, &mut single).unwrap();
+                }
+                let mut batch = t.empty_counts();
+                t.fly_batch(seed, 0..n, &mut batch).unwrap();
+                assert_eq!(batch, single, "{method:?} seed {seed}");
+                let mut split = t.empty_counts();
+                for r in [0..1, 1..6, 6..n] {
+                    t.fly_batch(seed, r, &mut split).unwrap();
+                }
+                assert_eq!(split, single, "{method:?} seed {seed} split");
+                assert_eq!(batch.descents, n);
+            }
+        }
+    }
+
+    /// The conversion helpers equal the conversions they replace, on random values over
+    /// their ranges and on the edges (ties, powers of two, the ends of the ranges).
+    #[test]
+    fn conversion_helpers_are_exact() {
+        const TWO_51: f64 = 2_251_799_813_685_248.0;
+        let mut rng = Stream::new(3, 1, StreamId(77));
+        let mut vals: Vec<f64> = vec![
+            0.0,
+            0.5,
+            1.0,
+            1.5,
+            2.5,
+            0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            TWO_51 - 0.5,
+            TWO_51 - 1.0,
+            TWO_52,
+            TWO_52 + 1.0,
+            4_294_967_295.5,
+            4_294_967_296.0,
+            TWO_63 - 1024.0,
+        ];
+        for i in 0..200_000i32 {
+            let e = (i % 64) - 2;
+            vals.push(rng.uniform() * 2f64.powi(e));
+        }
+        for &v in &vals {
+            if v < TWO_51 {
+                assert_eq!(floor_nonneg(v), v.floor(), "{v}");
+            }
+            if v < TWO_52 && v.fract() == 0.0 {
+                assert_eq!(int_bits(v), v as u64, "{v}");
+            }
+            if v < TWO_63 {
+                assert_eq!(trunc_u63(v), v as i64 as u64, "{v}");
+                // the fixed-point value as `fixed` computes it
+                let y = (v + 0.5).max(0.0);
+                if y < TWO_63 {
+                    assert_eq!(u128::from(trunc_u63(y)), fixed(v), "{v}");
+                }
+            }
+        }
+        // same_integer(n, v) ⇔ n == round_fast(v), near every integer and at the ties
+        for n in -5i64..2000 {
+            for d in [
+                -0.5,
+                -0.499_999_999_999,
+                -0.25,
+                0.0,
+                0.25,
+                0.499_999_999_999,
+                0.5,
+            ] {
+                for v in [
+                    n as f64 + d,
+                    -(n as f64) + d,
+                    (n as f64 + d) * 1.000_000_000_1,
+                ] {
+                    for m in [n - 1, n, n + 1, -n] {
+                        assert_eq!(same_integer(m, v), m == round_fast(v), "{m} {v}");
+                    }
+                }
+            }
+        }
+        assert_eq!(same_integer(0, f64::NAN), 0 == round_fast(f64::NAN));
+        assert_eq!(same_integer(1, f64::NAN), 1 == round_fast(f64::NAN));
+        assert_eq!(
+            same_integer(3, f64::INFINITY),
+            3 == round_fast(f64::INFINITY)
+        );
+    }
+
+    /// The queued predictions, by the generic (SSE2) and the dispatched (AVX2 here)
+    /// flush, equal the scalar functions' fixed-point sum, value by value: random σ over
+    /// the regimes (cut-off, table, large probabilities), zeros, NaN and off-table values.
+    #[test]
+    fn flush_paths_agree() {
+        const W: usize = 8;
+        let table = erfc_table();
+        let mut rng = Stream::new(8, 2, StreamId(78));
+        for round in 0..40 {
+            let mut q = [PfQueue::new(), PfQueue::new()];
+            let mut want = vec![LocalBeam::default(); 2];
+            let mut loc = [vec![LocalBeam::default(); 2], vec![LocalBeam::default(); 2]];
+            for slot in 0..(QUEUE / W) {
+                let m = [609.6, 365.8, 487.7][slot % 3];
+                let scale = 10f64.powf(4.0 * rng.uniform() - 1.0);
+                let mut s1: [f64; W] = std::array::from_fn(|_| scale * rng.uniform());
+                let s2: [f64; W] = std::array::from_fn(|_| scale * rng.uniform());
+                if slot == 5 {
+                    s1[0] = 0.0;
+                    s1[1] = if round % 2 == 0 { f64::NAN } else { 1e300 };
+                }
+                let ok: [bool; W] = std::array::from_fn(|_| rng.uniform() < 0.9);
+                let target = (slot % 2, slot % 3);
+                let mut sum = 0u128;
+                for w in 0..W {
+                    if ok[w] {
+                        sum += fixed(pair_failure_probability(m, s1[w], s2[w]) * P_SCALE);
+                    }
+                }
+                want[target.0].pairs[target.1].predicted_fx += sum;
+                for (qi, li) in q.iter_mut().zip(loc.iter_mut()) {
+                    qi.push(target, m, &s1, &s2, &ok, li, table);
+                }
+            }
+            let [q0, q1] = &mut q;
+            let [l0, l1] = &mut loc;
+            q0.flush_generic::<W>(l0, table);
+            q1.flush::<W>(l1, table);
+            for b in 0..2 {
+                for p in 0..3 {
+                    let w = want[b].pairs[p].predicted_fx;
+                    assert_eq!(l0[b].pairs[p].predicted_fx, w, "generic, round {round}");
+                    assert_eq!(l1[b].pairs[p].predicted_fx, w, "dispatched, round {round}");
+                }
+            }
+        }
+    }
+
+    /// Descents outside the fast path (dropout) go to the general engine.
+    #[test]
+    fn batch_falls_back_to_the_general_engine() {
+        let mut params = paper(0.03, 50.0);
+        params.noise.dropout_probability = 0.01;
+        let t = Trial::new(TrialSetup {
+            params,
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        let mut single = t.empty_counts();
+        for r in 0..5 {
+            t.fly_general(4, r, &mut single).unwrap();
+        }
+        let mut batch = t.empty_counts();
+        t.fly_batch(4, 0..5, &mut batch).unwrap();
+        assert_eq!(batch, single);
+    }
+}
