@@ -19,8 +19,11 @@
 //!   rounding formula P_fail = 1 − P_s = erfc(M/(2√2·σ_e)), σ_e = √(σ1² + σ2²), with σ1,
 //!   σ2 the standard deviations of the two residues' noise (from the true ranges), M the
 //!   largest common step of the pair ([`common_step_m`]); exact for pairwise rounding
-//!   (`crt` on two frequencies, and `seed` on (f1,f2) where δ decides), an upper bound for
-//!   `seed` on the pairs where D_last decides;
+//!   (`crt` on two frequencies), an upper bound for `seed` on the pairs where D_last
+//!   decides, and for `seed` on (f1,f2), where δ decides, 0.26 % (σ_rel 0.03) to 2.2 %
+//!   (0.01) low: on the printed half-wavelengths δ's decision boundaries lie at
+//!   ±(L1 − L2)/2 = ±304.5 m, not ±M/2 (docs/REPRODUCTION.md,
+//!   `tests/python/seed_pair_lattice.py`);
 //! - per altitude band of [`BAND_M`] metres: measurements, errors and the RMS range error
 //!   of the correctly resolved ranges (against the true, pattern-mean range);
 //! - per descent: the switch to f4 and whether it came early (a wrong latest range below

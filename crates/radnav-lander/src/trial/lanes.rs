@@ -37,12 +37,14 @@
 // Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
 
+// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
 use super::{
     band_index, erfc_table, fixed, on_prediction, pair_failure_probability, seed_n2, BandCounts,
     FastGeom, PairCounts, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
     N_BANDS, P_SCALE, SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
+use crate::fastmath::floor_small as floor_nonneg;
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
@@ -82,16 +84,6 @@ fn trunc_u63(v: f64) -> u64 {
     let hi = floor_nonneg(v * (1.0 / TWO_32));
     let lo = floor_nonneg(v - hi * TWO_32);
     (int_bits(hi) << 32) + int_bits(lo)
-}
-
-/// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one: the same
-/// as the crate's `fastmath::floor_small`, copied so that this module stays put while
-/// that one changes).
-#[inline(always)]
-fn floor_nonneg(v: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
-    let r = (v + MAGIC) - MAGIC;
-    r - f64::from(u8::from(r > v))
 }
 
 /// The integer value of an integral `v` ∈ [0, 2⁵²) without a float→int conversion: the
