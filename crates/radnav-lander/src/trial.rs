@@ -499,6 +499,25 @@ struct FastGeom {
     f_mean: [f64; MAX_BEAMS],
 }
 
+/// The per-trial constants of the two fast slot loops (the scalar [`Trial::fly_fast`]
+/// and the lanes), computed once in one place so both loops start from the same values.
+#[derive(Clone, Copy)]
+struct LoopConsts<'a> {
+    traj: &'a crate::trajectory::Trajectory,
+    /// The plane's unit normal (the ground's x axis when there is none).
+    normal: GroundVector,
+    nb: usize,
+    n_slots: u64,
+    slot_s: f64,
+    final_f: Option<usize>,
+    switch_range_m: f64,
+    /// L and 1/L per frequency (0 beyond the schedule's frequencies).
+    len: [f64; MAX_FREQS],
+    inv_l: [f64; MAX_FREQS],
+    /// The first D_last per beam: the range expected at the start altitude (SPEC A.4 a).
+    d_last0: [f64; MAX_BEAMS],
+}
+
 /// A trial, ready to fly descents.
 pub struct Trial {
     descent: Descent,
@@ -777,6 +796,38 @@ impl Trial {
         Ok(Some(g))
     }
 
+    /// The constants of the fast slot loops.
+    fn loop_consts(&self) -> LoopConsts<'_> {
+        let d = &self.descent;
+        let p = d.params();
+        let sch = d.schedule();
+        let mut len = [0.0; MAX_FREQS];
+        let mut inv_l = [0.0; MAX_FREQS];
+        for fi in 0..sch.n_freqs().min(MAX_FREQS) {
+            len[fi] = sch.half_wavelength_m(fi);
+            inv_l[fi] = 1.0 / len[fi];
+        }
+        let mut d_last0 = [0.0; MAX_BEAMS];
+        let h0 = p.trajectory.start_altitude_m;
+        for (b, dl) in d_last0.iter_mut().enumerate().take(self.n_beams) {
+            *dl = h0 / (-p.beams.u(b).x()).max(1e-6);
+        }
+        LoopConsts {
+            traj: d.trajectory(),
+            normal: self
+                .plane_normal
+                .unwrap_or(GroundVector::new(1.0, 0.0, 0.0)),
+            nb: self.n_beams,
+            n_slots: d.slot_count(),
+            slot_s: sch.slot_s(),
+            final_f: self.final_f,
+            switch_range_m: sch.switch_range_m(),
+            len,
+            inv_l,
+            d_last0,
+        }
+    }
+
     /// The fast path (plane terrain): the same slot loop as [`Descent::run`] with
     /// estimation off, specialised. See the module docs.
     fn fly_fast(
@@ -787,36 +838,29 @@ impl Trial {
         acc: &mut TrialCounts,
         on_slot: &mut impl FnMut(u64, Option<i64>),
     ) -> Result<(), TrialError> {
-        let d = &self.descent;
-        let p = d.params();
-        let sch = d.schedule();
-        let traj = d.trajectory();
-        let normal = self
-            .plane_normal
-            .unwrap_or(GroundVector::new(1.0, 0.0, 0.0));
-        let nb = self.n_beams;
-        let n_slots = d.slot_count();
-        let slot_s = sch.slot_s();
-        let noise = p.noise.range;
-        let final_f = self.final_f;
-        let switch_range = sch.switch_range_m();
+        let sch = self.descent.schedule();
+        let noise = self.descent.params().noise.range;
+        let LoopConsts {
+            traj,
+            normal,
+            nb,
+            n_slots,
+            slot_s,
+            final_f,
+            switch_range_m: switch_range,
+            inv_l,
+            d_last0,
+            ..
+        } = self.loop_consts();
         let mut noise_rng = Stream::new(seed, run, StreamId::RANGE_NOISE);
-        let mut inv_l = [0.0; MAX_FREQS];
-        for (fi, il) in inv_l.iter_mut().enumerate().take(sch.n_freqs()) {
-            *il = 1.0 / sch.half_wavelength_m(fi);
-        }
 
         const NONE: usize = usize::MAX;
         let mut last_f = [NONE; MAX_BEAMS];
         let mut last_b = [0.0f64; MAX_BEAMS];
         let mut last_sigma = [0.0f64; MAX_BEAMS];
-        let mut d_last = [0.0f64; MAX_BEAMS];
+        let mut d_last = d_last0;
         let mut resolved_once = [false; MAX_BEAMS];
         let mut last_wrong = [false; MAX_BEAMS];
-        let h0 = p.trajectory.start_altitude_m;
-        for (b, dl) in d_last.iter_mut().enumerate().take(nb) {
-            *dl = h0 / (-p.beams.u(b).x()).max(1e-6);
-        }
         let mut switch_cycle: Option<u64> = None;
         let mut early = false;
         let mut k = 0u64;
@@ -903,19 +947,14 @@ impl Trial {
                     let wrong = n != n_true;
                     let idx = self.pair_idx[fo2][f];
                     let pf = if idx < self.n_rotation { pf } else { 0.0 };
-                    let pc = &mut bc.pairs[idx];
-                    pc.measurements += 1;
-                    pc.predicted_fx += fixed(pf * P_SCALE);
-                    let bd = &mut bc.bands[band];
-                    if wrong {
-                        pc.errors += 1;
-                        bc.resolution_errors += 1;
-                        bd.errors += 1;
-                    } else {
-                        let e = range - dtrue;
-                        bd.resolved_ok += 1;
-                        bd.sq_error_fx += fixed(e * e * SQ_SCALE);
-                    }
+                    count_resolution(
+                        &mut bc.pairs[idx],
+                        &mut bc.bands[band],
+                        &mut bc.resolution_errors,
+                        wrong,
+                        pf,
+                        range - dtrue,
+                    );
                     d_last[b] = range;
                     resolved_once[b] = true;
                     last_wrong[b] = wrong;
@@ -955,6 +994,30 @@ impl Trial {
 #[inline(always)]
 fn fixed(v: f64) -> u128 {
     (v + 0.5).max(0.0) as i64 as u64 as u128
+}
+
+/// Count one resolution (the three loops: scalar, lanes, the engine's sink): its pair's
+/// measurement and prediction, and either an error (pair, beam, band) or the band's
+/// squared range error `e_m` of a right one.
+#[inline(always)]
+fn count_resolution(
+    pc: &mut PairCounts,
+    bd: &mut BandCounts,
+    resolution_errors: &mut u64,
+    wrong: bool,
+    pf: f64,
+    e_m: f64,
+) {
+    pc.measurements += 1;
+    pc.predicted_fx += fixed(pf * P_SCALE);
+    if wrong {
+        pc.errors += 1;
+        *resolution_errors += 1;
+        bd.errors += 1;
+    } else {
+        bd.resolved_ok += 1;
+        bd.sq_error_fx += fixed(e_m * e_m * SQ_SCALE);
+    }
 }
 
 /// Altitude band of `alt_m`.
@@ -1024,19 +1087,14 @@ impl DescentSink for CountSink<'_> {
                 } else {
                     0.0
                 };
-                let pc = &mut bc.pairs[idx];
-                pc.measurements += 1;
-                pc.predicted_fx += fixed(pf * P_SCALE);
-                let bd = &mut bc.bands[band];
-                if r.resolution_error {
-                    pc.errors += 1;
-                    bc.resolution_errors += 1;
-                    bd.errors += 1;
-                } else {
-                    let e = range - dtrue;
-                    bd.resolved_ok += 1;
-                    bd.sq_error_fx += fixed(e * e * SQ_SCALE);
-                }
+                count_resolution(
+                    &mut bc.pairs[idx],
+                    &mut bc.bands[band],
+                    &mut bc.resolution_errors,
+                    r.resolution_error,
+                    pf,
+                    range - dtrue,
+                );
             }
         }
     }

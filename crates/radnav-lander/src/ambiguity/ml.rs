@@ -1744,10 +1744,7 @@ mod tests {
     /// relative). `ML_FAST_TRIALS` sets the epoch count (default 400 000).
     #[test]
     fn fast_path_equals_the_reference() {
-        let trials: usize = std::env::var("ML_FAST_TRIALS")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(400_000);
+        let trials: usize = env_or("ML_FAST_TRIALS", 400_000);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(2026);
         let sets: [&[f64]; 4] = [&L3, &L3C, &L4, &L3[..2]];
         let rs: Vec<MlResolver> = sets
@@ -2203,6 +2200,15 @@ mod tests {
 
     const NO_PRIOR: Option<fn(f64) -> f64> = None;
 
+    /// An environment variable's value, or `default` when unset or unparsable (the
+    /// trial-count knobs of the Monte Carlo tests).
+    fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    }
+
     /// The settings, ~1e5 epochs each, sigmas given (the honest use of `ml`),
     /// D uniform on [0, 7300) m, default failure rate 1e-6. Zero wrong fixes asserted; the
     /// fix rates asserted are the ones the lattice allows at that integrity (module docs),
@@ -2322,14 +2328,8 @@ mod tests {
     #[test]
     #[ignore]
     fn integrity_report() {
-        let trials: usize = std::env::var("ML_TRIALS")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(1_000_000);
-        let rate: f64 = std::env::var("ML_PF")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(DEFAULT_FAILURE_RATE);
+        let trials: usize = env_or("ML_TRIALS", 1_000_000);
+        let rate: f64 = env_or("ML_PF", DEFAULT_FAILURE_RATE);
         let p20: Option<fn(f64) -> f64> = Some(|_| 20.0);
         let p50: Option<fn(f64) -> f64> = Some(|_| 50.0);
         let p100: Option<fn(f64) -> f64> = Some(|_| 100.0);
@@ -2379,10 +2379,7 @@ mod tests {
     #[test]
     #[ignore]
     fn integrity_vs_assumed_sigma() {
-        let trials: usize = std::env::var("ML_TRIALS")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(200_000);
+        let trials: usize = env_or("ML_TRIALS", 200_000);
         for assumed in [0.01, 0.015, 0.02] {
             for rel in [0.01, 0.02] {
                 for d_hi in [7300.0, 4500.0] {

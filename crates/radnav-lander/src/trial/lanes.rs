@@ -37,13 +37,13 @@
 // Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
 
-// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
 use super::{
-    band_index, erfc_table, fixed, on_prediction, pair_failure_probability, seed_n2, BandCounts,
-    FastGeom, PairCounts, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
-    N_BANDS, P_SCALE, SQ_SCALE,
+    band_index, count_resolution, erfc_table, fixed, on_prediction, pair_failure_probability,
+    seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, Trial, TrialCounts, TrialError,
+    TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
+// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
 use crate::fastmath::floor_small as floor_nonneg;
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
@@ -533,27 +533,21 @@ impl Trial {
         acc: &mut TrialCounts,
         sigma_of: impl Fn(f64, f64) -> f64 + Copy,
     ) -> Result<(), TrialError> {
-        let d = &self.descent;
-        let p = d.params();
-        let sch = d.schedule();
-        let traj = d.trajectory();
-        let normal = self
-            .plane_normal
-            .unwrap_or(GroundVector::new(1.0, 0.0, 0.0));
-        let nb = self.n_beams;
-        let n_slots = d.slot_count();
-        let slot_s = sch.slot_s();
-        let final_f = self.final_f;
+        let LoopConsts {
+            traj,
+            normal,
+            nb,
+            n_slots,
+            slot_s,
+            final_f,
+            switch_range_m: switch_range,
+            len,
+            inv_l,
+            d_last0,
+        } = self.loop_consts();
         let ff = final_f.unwrap_or(NONE);
-        let switch_range = sch.switch_range_m();
         let mut rng: [Stream; W] =
             std::array::from_fn(|w| Stream::new(seed, runs[w], StreamId::RANGE_NOISE));
-        let mut len = [0.0; MAX_FREQS];
-        let mut inv_l = [0.0; MAX_FREQS];
-        for fi in 0..sch.n_freqs() {
-            len[fi] = sch.half_wavelength_m(fi);
-            inv_l[fi] = 1.0 / len[fi];
-        }
         // the pattern factors, lanes innermost
         let mut f_mean = [[0.0f64; W]; MAX_BEAMS];
         for b in 0..nb {
@@ -568,10 +562,8 @@ impl Trial {
         let mut d_last = [[0.0f64; W]; MAX_BEAMS];
         let mut resolved_once = [[false; W]; MAX_BEAMS];
         let mut last_wrong = [[false; W]; MAX_BEAMS];
-        let h0 = p.trajectory.start_altitude_m;
         for b in 0..nb {
-            let v = h0 / (-p.beams.u(b).x()).max(1e-6);
-            d_last[b] = [v; W];
+            d_last[b] = [d_last0[b]; W];
         }
         let mut loc = vec![LocalBeam::default(); nb];
         let table = erfc_table();
@@ -759,19 +751,14 @@ impl Trial {
                         let wrong = n != n_true;
                         let idx = self.pair_idx[fo2][f];
                         let pf = if idx < n_rot { pf } else { 0.0 };
-                        let pc = &mut bc.pairs[idx];
-                        pc.measurements += 1;
-                        pc.predicted_fx += fixed(pf * P_SCALE);
-                        let bd = &mut bc.bands[band];
-                        if wrong {
-                            pc.errors += 1;
-                            bc.resolution_errors += 1;
-                            bd.errors += 1;
-                        } else {
-                            let e = range - dtrue[w];
-                            bd.resolved_ok += 1;
-                            bd.sq_error_fx += fixed(e * e * SQ_SCALE);
-                        }
+                        count_resolution(
+                            &mut bc.pairs[idx],
+                            &mut bc.bands[band],
+                            &mut bc.resolution_errors,
+                            wrong,
+                            pf,
+                            range - dtrue[w],
+                        );
                         d_last[b][w] = range;
                         resolved_once[b][w] = true;
                         last_wrong[b][w] = wrong;
