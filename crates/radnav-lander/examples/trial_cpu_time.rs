@@ -20,10 +20,11 @@ use radnav_lander::terrain::{Plane, Terrain};
 use radnav_lander::trajectory::TrajectoryParams;
 use radnav_lander::trial::{Trial, TrialCounts, TrialMethod, TrialSetup};
 
-fn cpu_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
+mod common {
+    #[path = "cpu.rs"]
+    pub mod cpu;
 }
+use common::cpu::cpu_ns;
 
 fn main() {
     let descents: u64 = std::env::args()

@@ -599,7 +599,8 @@ impl CrtResolver {
     }
 
     /// The two- and three-frequency route, unweighted mean, without input checks: one
-    /// multiply-add and ⌊·⌋ per q_j (j ≠ r), one load of the precomputed cell (n_i and
+    /// subtract-multiply and its rounding per q_j (j ≠ r, ties to even, read from the bit
+    /// pattern: no float→int conversion), one load of the precomputed cell (n_i and
     /// n_i·L_i), the N reconstructions D̂_i = n_i·L_i + B_i, their mean and spread —
     /// bit for bit the general route's answer. No integer division, no libm call.
     ///
