@@ -20,56 +20,35 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("ambiguity");
     let mut i = 0usize;
-    g.bench_function("seed_f1f2_k4", |bch| {
-        bch.iter(|| {
-            i = (i + 1) % N;
-            let e = &ep[i];
-            let o = Observation {
-                residues_m: &e.b[..2],
-                sigmas_m: None,
-                prior: Some(e.prior),
-            };
-            black_box(seed.resolve(black_box(&o)))
-        })
-    });
-    // The same resolutions through the allocation-free, unchecked hot-path methods the
-    // statistical trial uses.
-    g.bench_function("seed_f1f2_k4_resolve_pair", |bch| {
-        bch.iter(|| {
-            i = (i + 1) % N;
-            let e = &ep[i];
-            black_box(seed.resolve_pair(
-                black_box(e.b[0]),
-                black_box(e.b[1]),
-                Some(e.prior.range_m),
-            ))
-        })
-    });
-    // With the bucket table (as the trial, the descent engine and `lander resolve` use it).
+    // Without and with the bucket table (as the trial, the descent engine and
+    // `lander resolve` use it): the checked API, then the allocation-free, unchecked
+    // hot-path method.
     let seed_t = seed.clone().with_bucket_table(4096);
-    g.bench_function("seed_f1f2_k4_table", |bch| {
-        bch.iter(|| {
-            i = (i + 1) % N;
-            let e = &ep[i];
-            let o = Observation {
-                residues_m: &e.b[..2],
-                sigmas_m: None,
-                prior: Some(e.prior),
-            };
-            black_box(seed_t.resolve(black_box(&o)))
-        })
-    });
-    g.bench_function("seed_f1f2_k4_table_resolve_pair", |bch| {
-        bch.iter(|| {
-            i = (i + 1) % N;
-            let e = &ep[i];
-            black_box(seed_t.resolve_pair(
-                black_box(e.b[0]),
-                black_box(e.b[1]),
-                Some(e.prior.range_m),
-            ))
-        })
-    });
+    for (name, r) in [("seed_f1f2_k4", &seed), ("seed_f1f2_k4_table", &seed_t)] {
+        g.bench_function(name, |bch| {
+            bch.iter(|| {
+                i = (i + 1) % N;
+                let e = &ep[i];
+                let o = Observation {
+                    residues_m: &e.b[..2],
+                    sigmas_m: None,
+                    prior: Some(e.prior),
+                };
+                black_box(r.resolve(black_box(&o)))
+            })
+        });
+        g.bench_function(format!("{name}_resolve_pair"), |bch| {
+            bch.iter(|| {
+                i = (i + 1) % N;
+                let e = &ep[i];
+                black_box(r.resolve_pair(
+                    black_box(e.b[0]),
+                    black_box(e.b[1]),
+                    Some(e.prior.range_m),
+                ))
+            })
+        });
+    }
     g.bench_function("seed_f1f2_k4_table_n2", |bch| {
         bch.iter(|| {
             i = (i + 1) % N;

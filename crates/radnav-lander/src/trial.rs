@@ -217,15 +217,32 @@ impl BeamCounts {
         }
     }
     fn add(&mut self, o: &Self) {
-        self.measurements += o.measurements;
-        self.resolution_errors += o.resolution_errors;
-        self.first += o.first;
-        self.failed += o.failed;
-        self.held += o.held;
-        for (a, b) in self.pairs.iter_mut().zip(&o.pairs) {
+        self.add_parts(
+            [
+                o.measurements,
+                o.resolution_errors,
+                o.first,
+                o.failed,
+                o.held,
+            ],
+            &o.pairs,
+            &o.bands,
+        );
+    }
+
+    /// Add counters given by parts: [measurements, resolution_errors, first, failed,
+    /// held], the pairs and the bands (also the lanes' fixed-size per-beam counters).
+    fn add_parts(&mut self, scalars: [u64; 5], pairs: &[PairCounts], bands: &[BandCounts]) {
+        let [m, e, f, fl, h] = scalars;
+        self.measurements += m;
+        self.resolution_errors += e;
+        self.first += f;
+        self.failed += fl;
+        self.held += h;
+        for (a, b) in self.pairs.iter_mut().zip(pairs) {
             a.add(b);
         }
-        for (a, b) in self.bands.iter_mut().zip(&o.bands) {
+        for (a, b) in self.bands.iter_mut().zip(bands) {
             a.add(b);
         }
     }

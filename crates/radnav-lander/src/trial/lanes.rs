@@ -787,16 +787,17 @@ impl Trial {
         }
         queue.flush::<W>(&mut loc, table);
         for (bc, lb) in acc.beams.iter_mut().zip(&loc) {
-            bc.measurements += lb.measurements;
-            bc.resolution_errors += lb.resolution_errors;
-            bc.first += lb.first;
-            bc.failed += lb.failed;
-            for (a, o) in bc.pairs.iter_mut().zip(&lb.pairs) {
-                a.add(o);
-            }
-            for (a, o) in bc.bands.iter_mut().zip(&lb.bands) {
-                a.add(o);
-            }
+            bc.add_parts(
+                [
+                    lb.measurements,
+                    lb.resolution_errors,
+                    lb.first,
+                    lb.failed,
+                    0,
+                ],
+                &lb.pairs,
+                &lb.bands,
+            );
         }
         acc.descents += W as u64;
         for w in 0..W {
