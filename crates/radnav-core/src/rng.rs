@@ -19,9 +19,12 @@
 //! assert!((0.0..1.0).contains(&x));
 //! ```
 
-use rand_core::{RngCore, SeedableRng};
+use rand_core::RngCore;
 use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
+
+#[path = "ziggurat_tables.rs"]
+mod ziggurat_tables;
+use ziggurat_tables::{ZIG_NORM_F, ZIG_NORM_R, ZIG_NORM_X};
 
 /// The name of a random stream: one per independent random effect.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -64,7 +67,62 @@ pub fn stream_key(seed: u64, run: u64, stream: StreamId) -> u64 {
 /// [`stream_key`]).
 #[derive(Debug, Clone)]
 pub struct Stream {
-    rng: Xoshiro256PlusPlus,
+    rng: Xoshiro,
+}
+
+/// Xoshiro256++ (Blackman & Vigna 2018) exactly as rand_xoshiro 0.7's
+/// `Xoshiro256PlusPlus` (state from 32 little-endian seed bytes; the all-zero seed
+/// replaced as there, by SplitMix64 from 0; `next_u32` the upper half), written out so
+/// that [`StreamLanes`] can step W streams side by side. Test `xoshiro_equals_rand_xoshiro`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Xoshiro {
+    s: [u64; 4],
+}
+
+impl Xoshiro {
+    fn from_seed(bytes: [u8; 32]) -> Self {
+        let mut s = [0u64; 4];
+        for (w, chunk) in s.iter_mut().zip(bytes.chunks_exact(8)) {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(chunk);
+            *w = u64::from_le_bytes(b);
+        }
+        if s == [0; 4] {
+            // rand_xoshiro: `seed_from_u64(0)`, the state filled by SplitMix64 from 0
+            let mut st = 0u64;
+            s = std::array::from_fn(|_| splitmix64(&mut st));
+        }
+        Self { s }
+    }
+
+    #[inline(always)]
+    fn step(s: &mut [u64; 4]) -> u64 {
+        let r = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        r
+    }
+}
+
+impl RngCore for Xoshiro {
+    #[inline]
+    fn next_u32(&mut self) -> u32 {
+        (self.next_u64() >> 32) as u32
+    }
+
+    #[inline]
+    fn next_u64(&mut self) -> u64 {
+        Self::step(&mut self.s)
+    }
+
+    fn fill_bytes(&mut self, dest: &mut [u8]) {
+        rand_core::impls::fill_bytes_via_next(self, dest);
+    }
 }
 
 impl Stream {
@@ -76,7 +134,7 @@ impl Stream {
             chunk.copy_from_slice(&splitmix64(&mut s).to_le_bytes());
         }
         Self {
-            rng: Xoshiro256PlusPlus::from_seed(bytes),
+            rng: Xoshiro::from_seed(bytes),
         }
     }
 
@@ -108,6 +166,164 @@ impl Stream {
     #[inline]
     pub fn bernoulli(&mut self, p: f64) -> bool {
         self.uniform() < p
+    }
+}
+
+/// ⌊·⌋ of the ziggurat's first draw: the layer i (low 8 bits) and u ∈ [−1, 1) from the
+/// upper 52 bits (rand_distr: `(bits >> 12).into_float_with_exponent(1) - 3.0`).
+#[inline(always)]
+fn zig_layer(bits: u64) -> (usize, f64) {
+    const EXP_2_TO_4: u64 = 1024 << 52; // biased exponent 1 + 1023: [2, 4)
+    (
+        (bits & 0xff) as usize,
+        f64::from_bits((bits >> 12) | EXP_2_TO_4) - 3.0,
+    )
+}
+
+/// rand_distr's `StandardNormal` (utils::ziggurat with the normal's pdf and tail),
+/// continued after a first draw `bits` whose fast test failed: the same operations in
+/// the same order, so the value and the stream's state afterwards are rand_distr's.
+#[inline(never)]
+fn zig_continue(rng: &mut Xoshiro, mut bits: u64) -> f64 {
+    loop {
+        let (i, u) = zig_layer(bits);
+        let x = u * ZIG_NORM_X[i];
+        let test_x = x.abs();
+        if test_x < ZIG_NORM_X[i + 1] {
+            return x;
+        }
+        if i == 0 {
+            return zig_tail(rng, u);
+        }
+        let r = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        if ZIG_NORM_F[i + 1] + (ZIG_NORM_F[i] - ZIG_NORM_F[i + 1]) * r < (-x * x / 2.0).exp() {
+            return x;
+        }
+        bits = rng.next_u64();
+    }
+}
+
+/// The normal's tail beyond R (rand_distr's `zero_case`, Open01 draws).
+fn zig_tail(rng: &mut Xoshiro, u: f64) -> f64 {
+    let open01 = |rng: &mut Xoshiro| {
+        const EXP_1_TO_2: u64 = 1023 << 52;
+        f64::from_bits((rng.next_u64() >> 12) | EXP_1_TO_2) - (1.0 - f64::EPSILON / 2.0)
+    };
+    let mut x = 1.0f64;
+    let mut y = 0.0f64;
+    while -2.0 * y < x * x {
+        let x_ = open01(rng);
+        let y_ = open01(rng);
+        x = x_.ln() / ZIG_NORM_R;
+        y = y_.ln();
+    }
+    if u < 0.0 {
+        x - ZIG_NORM_R
+    } else {
+        ZIG_NORM_R - x
+    }
+}
+
+/// W streams stepped side by side for their normal draws: row by row, lane w's value is
+/// the next `normal()` of stream w, bit for bit (test `lanes_equal_the_streams`). The
+/// xoshiro steps and the ziggurat's fast test (≈ 99 % of draws) run as flat loops over
+/// the lanes, which LLVM vectorises (two lanes on SSE2, four on AVX2, picked at run
+/// time, no FMA: the same operations); a lane whose first draw fails the fast test
+/// finishes it by the scalar ziggurat ([`zig_continue`]).
+#[derive(Debug, Clone)]
+pub struct StreamLanes<const W: usize> {
+    /// s[k][w]: word k of lane w's state.
+    s: [[u64; W]; 4],
+}
+
+impl<const W: usize> StreamLanes<W> {
+    /// The lanes of `streams` (their states as they are).
+    pub fn new(streams: &[Stream; W]) -> Self {
+        Self {
+            s: std::array::from_fn(|k| std::array::from_fn(|w| streams[w].rng.s[k])),
+        }
+    }
+
+    /// Lane w's stream in its current state.
+    pub fn stream(&self, w: usize) -> Stream {
+        Stream {
+            rng: Xoshiro {
+                s: std::array::from_fn(|k| self.s[k][w % W]),
+            },
+        }
+    }
+
+    /// Fill `out` row by row: `out[j][w]` = lane w's next normal draw.
+    pub fn fill_normals(&mut self, out: &mut [[f64; W]]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.fill_normals_avx2(out) };
+            return;
+        }
+        self.fill_normals_generic(out);
+    }
+
+    /// [`Self::fill_normals`] compiled for AVX2 (integer and IEEE operations as on
+    /// SSE2; no FMA).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn fill_normals_avx2(&mut self, out: &mut [[f64; W]]) {
+        self.fill_normals_generic(out);
+    }
+
+    /// The portable loops (also what the tests compare on every machine).
+    #[inline(always)]
+    fn fill_normals_generic(&mut self, out: &mut [[f64; W]]) {
+        for row in out.iter_mut() {
+            let mut bits = [0u64; W];
+            {
+                let [s0, s1, s2, s3] = &mut self.s;
+                for w in 0..W {
+                    bits[w] = s0[w]
+                        .wrapping_add(s3[w])
+                        .rotate_left(23)
+                        .wrapping_add(s0[w]);
+                    let t = s1[w] << 17;
+                    s2[w] ^= s0[w];
+                    s3[w] ^= s1[w];
+                    s1[w] ^= s2[w];
+                    s0[w] ^= s3[w];
+                    s2[w] ^= t;
+                    s3[w] = s3[w].rotate_left(45);
+                }
+            }
+            let mut slow = false;
+            for w in 0..W {
+                let (i, u) = zig_layer(bits[w]);
+                let x = u * ZIG_NORM_X[i];
+                row[w] = x;
+                slow |= x.abs() >= ZIG_NORM_X[i + 1]; // (never NaN: u and the table are finite)
+            }
+            if slow {
+                Self::finish_slow(&mut self.s, row, &bits);
+            }
+        }
+    }
+
+    /// The lanes of a row whose first draw failed the fast test: finished by the scalar
+    /// ziggurat on the lane's state (out of line: ≈ 1 % of draws).
+    #[cold]
+    #[inline(never)]
+    fn finish_slow(s: &mut [[u64; W]; 4], row: &mut [f64; W], bits: &[u64; W]) {
+        for w in 0..W {
+            let (i, u) = zig_layer(bits[w]);
+            if (u * ZIG_NORM_X[i]).abs() < ZIG_NORM_X[i + 1] {
+                continue;
+            }
+            let mut g = Xoshiro {
+                s: [s[0][w], s[1][w], s[2][w], s[3][w]],
+            };
+            row[w] = zig_continue(&mut g, bits[w]);
+            for (sk, gk) in s.iter_mut().zip(g.s) {
+                sk[w] = gk;
+            }
+        }
     }
 }
 
@@ -176,5 +392,103 @@ mod tests {
         assert!(m.abs() < 0.012, "mean {m}");
         assert!((v - 1.0).abs() < 0.016, "variance {v}");
         assert!((um - 0.5).abs() < 0.0033, "uniform mean {um}");
+    }
+
+    #[test]
+    fn xoshiro_equals_rand_xoshiro() {
+        use rand_core::SeedableRng;
+        use rand_xoshiro::Xoshiro256PlusPlus;
+        let mut seeds = vec![[0u8; 32], [1u8; 32]];
+        let mut k = 5u64;
+        for _ in 0..6 {
+            let mut b = [0u8; 32];
+            for c in b.chunks_exact_mut(8) {
+                c.copy_from_slice(&splitmix64(&mut k).to_le_bytes());
+            }
+            seeds.push(b);
+        }
+        for seed in seeds {
+            let mut a = Xoshiro::from_seed(seed);
+            let mut b = Xoshiro256PlusPlus::from_seed(seed);
+            for _ in 0..1000 {
+                assert_eq!(a.next_u64(), b.next_u64());
+            }
+            assert_eq!(a.next_u32(), b.next_u32());
+            let (mut x, mut y) = ([0u8; 13], [0u8; 13]);
+            a.fill_bytes(&mut x);
+            b.fill_bytes(&mut y);
+            assert_eq!(x, y);
+        }
+    }
+
+    /// The replica (first draw + [`zig_continue`]) against rand_distr's `StandardNormal`
+    /// on the same generator: every value and the state after it, over enough draws to
+    /// take the slow branch and the tail many times (counted).
+    #[test]
+    fn ziggurat_replica_equals_rand_distr() {
+        let n = if cfg!(debug_assertions) {
+            300_000
+        } else {
+            3_000_000
+        };
+        let mut a = Stream::new(11, 3, StreamId::RANGE_NOISE).rng;
+        let mut b = a.clone();
+        let (mut slow, mut tail) = (0u64, 0u64);
+        for _ in 0..n {
+            let want: f64 = StandardNormal.sample(&mut b);
+            let bits = a.next_u64();
+            let (i, u) = zig_layer(bits);
+            let x = u * ZIG_NORM_X[i];
+            let got = if x.abs() < ZIG_NORM_X[i + 1] {
+                x
+            } else {
+                slow += 1;
+                tail += u64::from(i == 0);
+                zig_continue(&mut a, bits)
+            };
+            assert_eq!(got.to_bits(), want.to_bits());
+            assert_eq!(a, b);
+        }
+        // ≈ 1.2 % slow first draws, ≈ 0.026 % tails (layer 0 and |u| > R/x₀)
+        assert!(slow as f64 > 0.005 * n as f64, "{slow} slow draws");
+        assert!(tail > 20, "{tail} tails");
+    }
+
+    fn check_lanes<const W: usize>(rows: usize, generic: bool) {
+        let mut streams: [Stream; W] =
+            std::array::from_fn(|w| Stream::new(7, w as u64, StreamId::RANGE_NOISE));
+        let mut lanes = StreamLanes::new(&streams);
+        let mut out = vec![[0.0f64; W]; rows];
+        // in two calls, to check that the state carries over
+        let (a, b) = out.split_at_mut(rows / 3);
+        for part in [a, b] {
+            if generic {
+                lanes.fill_normals_generic(part);
+            } else {
+                lanes.fill_normals(part);
+            }
+        }
+        for row in &out {
+            for (x, st) in row.iter().zip(streams.iter_mut()) {
+                assert_eq!(x.to_bits(), st.normal().to_bits());
+            }
+        }
+        for (w, st) in streams.iter_mut().enumerate() {
+            assert_eq!(lanes.stream(w).next_u64(), st.next_u64());
+        }
+    }
+
+    #[test]
+    fn lanes_equal_the_streams() {
+        let rows = if cfg!(debug_assertions) {
+            20_000
+        } else {
+            200_000
+        };
+        check_lanes::<8>(rows, false);
+        check_lanes::<8>(rows, true);
+        check_lanes::<4>(rows, false);
+        check_lanes::<3>(rows / 4, true);
+        check_lanes::<1>(rows / 4, false);
     }
 }

@@ -48,7 +48,7 @@ use crate::fastmath::floor_small as floor_nonneg;
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
-use radnav_core::rng::{Stream, StreamId};
+use radnav_core::rng::{Stream, StreamId, StreamLanes};
 use std::ops::Range;
 
 /// Descents per lane group of [`Trial::fly_batch`] (8: measured a little faster than
@@ -364,7 +364,7 @@ impl<const W: usize> TruthBlock<W> {
         &mut self,
         k0: u64,
         n_slots: u64,
-        rng: &mut [Stream; W],
+        rng: &mut StreamLanes<W>,
         f_mean: &[[f64; W]; MAX_BEAMS],
         geo: &BlockGeometry<'_>,
         sigma_of: impl Fn(f64, f64) -> f64 + Copy,
@@ -389,10 +389,9 @@ impl<const W: usize> TruthBlock<W> {
                 b = 0;
                 rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
             }
-            for w in 0..W {
-                self.xi[j][w] = rng[w].normal();
-            }
         }
+        // each lane's normals in slot order, one per slot (as the scalar path)
+        rng.fill_normals(&mut self.xi[..n]);
         #[cfg(target_arch = "x86_64")]
         if use_avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
@@ -546,8 +545,9 @@ impl Trial {
             d_last0,
         } = self.loop_consts();
         let ff = final_f.unwrap_or(NONE);
-        let mut rng: [Stream; W] =
+        let streams: [Stream; W] =
             std::array::from_fn(|w| Stream::new(seed, runs[w], StreamId::RANGE_NOISE));
+        let mut rng = StreamLanes::new(&streams);
         // the pattern factors, lanes innermost
         let mut f_mean = [[0.0f64; W]; MAX_BEAMS];
         for b in 0..nb {
