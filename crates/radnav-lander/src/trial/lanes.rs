@@ -45,6 +45,7 @@ use super::{
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
 use crate::fastmath::floor_small as floor_nonneg;
+use crate::fastmath::rint_to_int;
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
@@ -339,6 +340,15 @@ struct TruthBlock<const W: usize> {
     sigma: [[f64; W]; BLOCK],
     bres: [[f64; W]; BLOCK],
     ntf: [[f64; W]; BLOCK],
+    /// The resolution's checks when it is right, computed ahead (valid where `right_ok`):
+    /// the true integer n (`same_integer(n, ntf)` ⇔ n = `n_true`), the range n·L + B and
+    /// `fixed(e²·SQ_SCALE)` of its error e = n·L + B − D, as the slot loop computes them.
+    n_true: [[i64; W]; BLOCK],
+    range_right: [[f64; W]; BLOCK],
+    sq_right: [[u64; W]; BLOCK],
+    /// Per slot: the three above are exact for every lane (|ntf| + ½ < 2⁵¹ and the fixed
+    /// value's argument below 2⁵¹; otherwise the slot loop computes them itself).
+    right_ok: [bool; BLOCK],
 }
 
 impl<const W: usize> TruthBlock<W> {
@@ -355,6 +365,10 @@ impl<const W: usize> TruthBlock<W> {
             sigma: [[0.0; W]; BLOCK],
             bres: [[0.0; W]; BLOCK],
             ntf: [[0.0; W]; BLOCK],
+            n_true: [[0; W]; BLOCK],
+            range_right: [[0.0; W]; BLOCK],
+            sq_right: [[0; W]; BLOCK],
+            right_ok: [false; BLOCK],
         })
     }
 
@@ -460,6 +474,29 @@ impl<const W: usize> TruthBlock<W> {
                     self.ntf[j][w] = (noisy - b) * il;
                 }
             }
+        }
+        // The right resolution's values ([`same_integer`]'s n, its range, the fixed
+        // squared error of `count_resolution`), branch-free: n = ±⌊|v| + ½⌋ (− when v < 0)
+        // and the fixed value ⌊y⌋, y = e²·SQ_SCALE + ½ (`fixed` truncates y > 0), both
+        // exact below 2⁵¹ (a slot with a larger value is left to the slot loop).
+        for j in 0..n {
+            let l = geo.len[self.freq[j] % MAX_FREQS];
+            let mut bad = false;
+            for w in 0..W {
+                let v = self.ntf[j][w];
+                let a = v.abs() + 0.5;
+                let fl = floor_nonneg(a);
+                let nf = if v < 0.0 { -fl } else { fl };
+                self.n_true[j][w] = rint_to_int(nf);
+                let range = nf * l + self.bres[j][w];
+                self.range_right[j][w] = range;
+                let e = range - self.dtrue[j][w];
+                let y = e * e * SQ_SCALE + 0.5;
+                self.sq_right[j][w] = int_bits(floor_nonneg(y));
+                // (NaN fails both tests)
+                bad |= !((a < TWO_51) & (y < TWO_51));
+            }
+            self.right_ok[j] = !bad;
         }
     }
 }
@@ -663,23 +700,41 @@ impl Trial {
                     // sums: the same totals as lane by lane)
                     let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
                     let mut sq_sum = 0u128;
-                    for w in 0..W {
-                        let Some(n) = n2[w] else {
-                            continue;
-                        };
-                        let range = n as f64 * l + bres[w];
-                        let wrong = !same_integer(n, ntf[w]);
-                        n_res += 1;
-                        if wrong {
-                            n_err += 1;
-                        } else {
-                            let e = range - dtrue[w];
-                            n_ok += 1;
-                            sq_sum += fixed(e * e * SQ_SCALE);
+                    if blk.right_ok[j] {
+                        // the right resolution's values from the truth block
+                        let (nt, rr, sq) = (&blk.n_true[j], &blk.range_right[j], &blk.sq_right[j]);
+                        for w in 0..W {
+                            let Some(n) = n2[w] else {
+                                continue;
+                            };
+                            let wrong = n != nt[w];
+                            n_res += 1;
+                            n_err += u64::from(wrong);
+                            sq_sum += u128::from(if wrong { 0 } else { sq[w] });
+                            d_last[b][w] = if wrong { n as f64 * l + bres[w] } else { rr[w] };
+                            resolved_once[b][w] = true;
+                            last_wrong[b][w] = wrong;
                         }
-                        d_last[b][w] = range;
-                        resolved_once[b][w] = true;
-                        last_wrong[b][w] = wrong;
+                        n_ok = n_res - n_err;
+                    } else {
+                        for w in 0..W {
+                            let Some(n) = n2[w] else {
+                                continue;
+                            };
+                            let range = n as f64 * l + bres[w];
+                            let wrong = !same_integer(n, ntf[w]);
+                            n_res += 1;
+                            if wrong {
+                                n_err += 1;
+                            } else {
+                                let e = range - dtrue[w];
+                                n_ok += 1;
+                                sq_sum += fixed(e * e * SQ_SCALE);
+                            }
+                            d_last[b][w] = range;
+                            resolved_once[b][w] = true;
+                            last_wrong[b][w] = wrong;
+                        }
                     }
                     bc.failed += W as u64 - n_res;
                     bc.resolution_errors += n_err;
