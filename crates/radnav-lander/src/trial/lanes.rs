@@ -676,16 +676,21 @@ impl Trial {
                         SimError::param("processing.resolver", "missing pair resolver")
                     })?;
                     let idx = self.pair_idx[fo][f];
-                    let mut n2 = [None; W];
+                    // n2 per lane, and whether the lane resolved (the seed may fail)
+                    let mut n2 = [0i64; W];
+                    let mut res = [true; W];
                     match (self.method, &fp.seed, &fp.crt) {
                         (TrialMethod::Seed, Some(seed), _) => {
                             for w in 0..W {
-                                n2[w] = seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]);
+                                match seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]) {
+                                    Some(n) => n2[w] = n,
+                                    None => res[w] = false,
+                                }
                             }
                         }
                         (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
                             for w in 0..W {
-                                n2[w] = Some(crt.solve(last_b[b][w], bres[w]).1);
+                                n2[w] = crt.solve(last_b[b][w], bres[w]).1;
                             }
                         }
                         _ => {
@@ -702,25 +707,38 @@ impl Trial {
                     let mut sq_sum = 0u128;
                     if blk.right_ok[j] {
                         // the right resolution's values from the truth block
+                        // (branch-free over the lanes; a lane that did not resolve keeps
+                        // its state; each fixed value < 2⁵¹, so eight sum in a u64)
                         let (nt, rr, sq) = (&blk.n_true[j], &blk.range_right[j], &blk.sq_right[j]);
+                        let (mut sq64, mut any_wrong) = (0u64, false);
                         for w in 0..W {
-                            let Some(n) = n2[w] else {
-                                continue;
-                            };
-                            let wrong = n != nt[w];
-                            n_res += 1;
-                            n_err += u64::from(wrong);
-                            sq_sum += u128::from(if wrong { 0 } else { sq[w] });
-                            d_last[b][w] = if wrong { n as f64 * l + bres[w] } else { rr[w] };
-                            resolved_once[b][w] = true;
-                            last_wrong[b][w] = wrong;
+                            let r = res[w];
+                            let wrong = n2[w] != nt[w];
+                            let (rw, rr_ok) = (r & wrong, r & !wrong);
+                            n_res += u64::from(r);
+                            n_err += u64::from(rw);
+                            sq64 += if rr_ok { sq[w] } else { 0 };
+                            any_wrong |= rw;
+                            d_last[b][w] = if r { rr[w] } else { d_last[b][w] };
+                            resolved_once[b][w] |= r;
+                            last_wrong[b][w] = if r { wrong } else { last_wrong[b][w] };
                         }
+                        if any_wrong {
+                            // a wrong range is n·L + B with the resolver's n
+                            for w in 0..W {
+                                if res[w] && n2[w] != nt[w] {
+                                    d_last[b][w] = n2[w] as f64 * l + bres[w];
+                                }
+                            }
+                        }
+                        sq_sum = u128::from(sq64);
                         n_ok = n_res - n_err;
                     } else {
                         for w in 0..W {
-                            let Some(n) = n2[w] else {
+                            if !res[w] {
                                 continue;
-                            };
+                            }
+                            let n = n2[w];
                             let range = n as f64 * l + bres[w];
                             let wrong = !same_integer(n, ntf[w]);
                             n_res += 1;
@@ -746,9 +764,8 @@ impl Trial {
                     bd.resolved_ok += n_ok;
                     bd.sq_error_fx += sq_sum;
                     if idx < n_rot {
-                        let ok = n2.map(|n| n.is_some());
                         let m = self.step_m[fo][f];
-                        queue.push((b, idx), m, &last_sigma[b], &sigma, &ok, &mut loc, table);
+                        queue.push((b, idx), m, &last_sigma[b], &sigma, &res, &mut loc, table);
                     }
                     last_f[b] = [f; W];
                     last_b[b] = bres;
