@@ -240,6 +240,7 @@ impl PfQueue {
             }
             let (c0, c1, c2, c3) = (&self.c0[..n], &self.c1[..n], &self.c2[..n], &self.c3[..n]);
             let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
+            let ok = &self.ok[..n];
             let fx = &mut self.fx[..n];
             for i in 0..n {
                 let ti = t[i];
@@ -249,24 +250,25 @@ impl PfQueue {
                 let pf = v * keep[i];
                 let y = (pf * P_SCALE + 0.5).max(0.0);
                 off += u64::from(y.is_nan() | (y >= TWO_63));
-                fx[i] = trunc_u63(y);
+                // only the lanes that resolved count
+                fx[i] = if ok[i] { trunc_u63(y) } else { 0 };
             }
         }
         if off > 0 {
             for i in 0..n {
-                self.fx[i] =
+                self.fx[i] = if self.ok[i] {
                     fixed(pair_failure_probability(self.m[i], self.s1[i], self.s2[i]) * P_SCALE)
-                        as u64;
+                        as u64
+                } else {
+                    0
+                };
             }
         }
         let fx = &self.fx;
         for j in 0..self.slots {
             let mut sum = 0u128;
             for w in 0..W {
-                let i = j * W + w;
-                if self.ok[i] {
-                    sum += u128::from(fx[i]);
-                }
+                sum += u128::from(fx[j * W + w]);
             }
             let (b, p) = self.target[j];
             if let Some(pc) = loc.get_mut(b).and_then(|lb| lb.pairs.get_mut(p)) {
