@@ -504,6 +504,8 @@ pub struct TrialSetup {
 struct FastPair {
     crt: Option<PairCrt>,
     seed: Option<SeedResolver>,
+    /// The seed resolver's bucket table in columns, for the lanes' lookups.
+    seed_cols: Option<crate::ambiguity::seed::BucketColumns>,
 }
 
 /// Per-run geometry of the fast path: c_k = n·q_k per beam and direction.
@@ -663,17 +665,20 @@ impl Trial {
                     Err(_) => f64::NAN,
                 };
                 let fp = match setup.method {
-                    TrialMethod::Seed => FastPair {
-                        seed: Some(
-                            SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
-                                .map_err(SimError::from)?
-                                .with_bucket_table(crate::ambiguity::seed::DEFAULT_BUCKETS),
-                        ),
-                        crt: None,
-                    },
+                    TrialMethod::Seed => {
+                        let seed = SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
+                            .map_err(SimError::from)?
+                            .with_bucket_table(crate::ambiguity::seed::DEFAULT_BUCKETS);
+                        FastPair {
+                            seed_cols: seed.bucket_columns(),
+                            seed: Some(seed),
+                            crt: None,
+                        }
+                    }
                     TrialMethod::Crt | TrialMethod::Ml => FastPair {
                         crt: PairCrt::new(l1, l2).ok(),
                         seed: None,
+                        seed_cols: None,
                     },
                 };
                 row.push(Some(fp));

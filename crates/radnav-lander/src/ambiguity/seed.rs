@@ -221,8 +221,24 @@ struct Bucket {
     mode: u8,
 }
 
-const BUCKET_FIXED: u8 = 1;
-const BUCKET_PRIOR: u8 = 2;
+pub(crate) const BUCKET_FIXED: u8 = 1;
+pub(crate) const BUCKET_PRIOR: u8 = 2;
+
+/// The bucket table in columns (one 8-byte value per bucket and field, so that a lane
+/// loop reads them as arrays): the same buckets, index and tests as
+/// [`SeedResolver::bucket`] (`kind` is the bucket's mode: 0 not settled,
+/// [`BUCKET_FIXED`], [`BUCKET_PRIOR`]).
+#[derive(Debug, Clone)]
+pub(crate) struct BucketColumns {
+    pub(crate) c_mid0: f64,
+    pub(crate) inv_w: f64,
+    pub(crate) max_range_m: f64,
+    pub(crate) nl_b: Vec<f64>,
+    pub(crate) nl_s: Vec<f64>,
+    pub(crate) n2_b: Vec<i64>,
+    pub(crate) n2_s: Vec<i64>,
+    pub(crate) kind: Vec<u64>,
+}
 
 /// The bucket table: c = B2 − B1 ∈ [−L1, L2] cut into equal buckets.
 #[derive(Clone, PartialEq)]
@@ -624,6 +640,22 @@ impl SeedResolver {
             .build_buckets(n_buckets.clamp(16, 1 << 20))
             .map(Box::new);
         self
+    }
+
+    /// The bucket table as flat columns for lane-parallel lookups (the statistical
+    /// trial's lanes): see [`BucketColumns`]. None without a table.
+    pub(crate) fn bucket_columns(&self) -> Option<BucketColumns> {
+        let t = self.buckets.as_deref()?;
+        Some(BucketColumns {
+            c_mid0: t.c_mid0,
+            inv_w: t.inv_w,
+            max_range_m: self.max_range_m,
+            nl_b: t.buckets.iter().map(|b| b.nl_b).collect(),
+            nl_s: t.buckets.iter().map(|b| b.nl_s).collect(),
+            n2_b: t.buckets.iter().map(|b| i64::from(b.n2_b)).collect(),
+            n2_s: t.buckets.iter().map(|b| i64::from(b.n2_s)).collect(),
+            kind: t.buckets.iter().map(|b| u64::from(b.mode)).collect(),
+        })
     }
 
     /// The fraction of buckets that settle (0 without a table).

@@ -44,6 +44,7 @@ use super::{
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
+use crate::ambiguity::seed::{BucketColumns, BUCKET_FIXED};
 use crate::fastmath::floor_small as floor_nonneg;
 use crate::fastmath::rint_to_int;
 use crate::schedule::MAX_FREQS;
@@ -291,6 +292,70 @@ fn same_integer(n: i64, v: f64) -> bool {
     let nf = n as f64;
     let s = if v < 0.0 { -nf } else { nf };
     ((s <= a) & (a < s + 1.0)) | (a.is_nan() & (n == 0))
+}
+
+/// The seed's pair decision ([`SeedResolver::resolve_pair_n2`]) of W lanes from the
+/// bucket table's columns, branch-free over the lanes: each lane's n2 when its bucket
+/// settles it (the index, bound test and D_last comparison of `SeedResolver::bucket`, bit
+/// for bit), and a bit mask of the lanes whose bucket does not (the caller resolves those
+/// by `resolve_pair_n2`, which then takes the untabled route).
+#[inline(always)]
+fn seed_lanes<const W: usize>(
+    t: &BucketColumns,
+    b1: &[f64; W],
+    b2: &[f64; W],
+    d_last: &[f64; W],
+    n2: &mut [i64; W],
+) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { seed_lanes_avx2(t, b1, b2, d_last, n2) };
+    }
+    seed_lanes_generic(t, b1, b2, d_last, n2)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn seed_lanes_avx2<const W: usize>(
+    t: &BucketColumns,
+    b1: &[f64; W],
+    b2: &[f64; W],
+    d_last: &[f64; W],
+    n2: &mut [i64; W],
+) -> u64 {
+    seed_lanes_generic(t, b1, b2, d_last, n2)
+}
+
+#[inline(always)]
+fn seed_lanes_generic<const W: usize>(
+    t: &BucketColumns,
+    b1: &[f64; W],
+    b2: &[f64; W],
+    d_last: &[f64; W],
+    n2: &mut [i64; W],
+) -> u64 {
+    let len = t.kind.len();
+    if len == 0 {
+        return u64::MAX;
+    }
+    // one length for every column: the clamped index is in bounds for all of them
+    let (nl_b, nl_s) = (&t.nl_b[..len], &t.nl_s[..len]);
+    let (n2_b, n2_s, kind) = (&t.n2_b[..len], &t.n2_s[..len], &t.kind[..len]);
+    let mut miss = 0u64;
+    for w in 0..W {
+        let q = rint_to_int((b2[w] - b1[w] - t.c_mid0) * t.inv_w);
+        let i = (q.max(0) as usize).min(len - 1);
+        let d_best = nl_b[i] + b1[w];
+        let d_second = nl_s[i] + b1[w];
+        let d_max = if d_second > d_best { d_second } else { d_best };
+        let settled = (kind[i] != 0) & (d_max <= t.max_range_m);
+        let best = (kind[i] == u64::from(BUCKET_FIXED))
+            | ((d_best - d_last[w]).abs() <= (d_second - d_last[w]).abs());
+        n2[w] = if best { n2_b[i] } else { n2_s[i] };
+        miss |= u64::from(!settled) << (w % 64);
+    }
+    miss
 }
 
 /// Whether to run the AVX2-compiled loops: the CPU has AVX2 (and, in tests, the
@@ -683,10 +748,20 @@ impl Trial {
                     let mut res = [true; W];
                     match (self.method, &fp.seed, &fp.crt) {
                         (TrialMethod::Seed, Some(seed), _) => {
-                            for w in 0..W {
-                                match seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]) {
-                                    Some(n) => n2[w] = n,
-                                    None => res[w] = false,
+                            let miss = match &fp.seed_cols {
+                                Some(cols) => {
+                                    seed_lanes(cols, &last_b[b], &bres, &d_last[b], &mut n2)
+                                }
+                                None => u64::MAX,
+                            };
+                            if miss != 0 {
+                                for w in 0..W {
+                                    if miss >> (w % 64) & 1 != 0 {
+                                        match seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]) {
+                                            Some(n) => n2[w] = n,
+                                            None => res[w] = false,
+                                        }
+                                    }
                                 }
                             }
                         }
@@ -1028,6 +1103,68 @@ mod tests {
 
     /// The conversion helpers equal the conversions they replace, on random values over
     /// their ranges and on the edges (ties, powers of two, the ends of the ranges).
+    /// The lane lookup against the resolver's own `resolve_pair_n2` for the three pairs
+    /// of the printed schedule: random residues, residues on and next to bucket edges,
+    /// D_last anywhere (and far outside [0, D̃]); AVX2 and generic loops.
+    #[test]
+    fn seed_lanes_equal_resolve_pair_n2() {
+        use crate::ambiguity::seed::DEFAULT_BUCKETS;
+        use crate::ambiguity::SeedResolver;
+        let ls = [2438.0, 1829.0, 1463.0];
+        let mut rng = Stream::new(5, 1, StreamId(79));
+        for (a, c) in [(0, 1), (1, 2), (2, 0)] {
+            let r = SeedResolver::new(ls[a], ls[c], 4, 7300.0, 0.05)
+                .unwrap()
+                .with_bucket_table(DEFAULT_BUCKETS);
+            let cols = r.bucket_columns().unwrap();
+            let w_m = 1.0 / cols.inv_w;
+            let (mut hits, mut misses) = (0u64, 0u64);
+            for generic in [false, true] {
+                FORCE_GENERIC.with(|g| g.set(generic));
+                for _ in 0..20_000 {
+                    let mut b1 = [0.0; 8];
+                    let mut b2 = [0.0; 8];
+                    let mut dl = [0.0; 8];
+                    for w in 0..8 {
+                        b1[w] = rng.uniform() * ls[a];
+                        b2[w] = if w % 2 == 0 {
+                            rng.uniform() * ls[c]
+                        } else {
+                            // near a bucket edge: c = B2 − B1 on an edge ± a few ulps
+                            let e = (rng.uniform() * 1000.0).floor();
+                            let cc = cols.c_mid0 + (e - 0.5) * w_m;
+                            let x = b1[w] + cc + (rng.uniform() - 0.5) * 1e-9;
+                            x.clamp(0.0, ls[c] * (1.0 - 1e-16))
+                        };
+                        dl[w] = (rng.uniform() * 1.2 - 0.1) * 7300.0;
+                    }
+                    let mut n2 = [0i64; 8];
+                    let miss = seed_lanes(&cols, &b1, &b2, &dl, &mut n2);
+                    for w in 0..8 {
+                        if miss >> w & 1 == 0 {
+                            hits += 1;
+                            assert_eq!(
+                                Some(n2[w]),
+                                r.resolve_pair_n2(b1[w], b2[w], dl[w]),
+                                "{a}{c} b1 {} b2 {} d_last {}",
+                                b1[w],
+                                b2[w],
+                                dl[w]
+                            );
+                        } else {
+                            misses += 1;
+                        }
+                    }
+                }
+            }
+            FORCE_GENERIC.with(|g| g.set(false));
+            assert!(
+                hits > 200_000 && misses > 100,
+                "{hits} hits, {misses} misses"
+            );
+        }
+    }
+
     #[test]
     fn conversion_helpers_are_exact() {
         const TWO_51: f64 = 2_251_799_813_685_248.0;
