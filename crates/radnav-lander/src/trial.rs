@@ -365,6 +365,22 @@ pub fn erfc(x: f64) -> f64 {
     }
 }
 
+/// x.round() (half away from zero) exactly for |x| < 2⁵¹ without libm (baseline x86-64
+/// has no rounding instruction: `round` is a call): ±(⌊a⌋ + [a − ⌊a⌋ ≥ ½]), a = |x|; the
+/// difference a − ⌊a⌋ is exact. Larger |x| and NaN give some value or NaN (callers
+/// check the range).
+#[inline(always)]
+pub(crate) fn round_half_away_small(x: f64) -> f64 {
+    let a = x.abs();
+    let fl = crate::fastmath::floor_small(a);
+    let r = fl + if a - fl >= 0.5 { 1.0 } else { 0.0 };
+    if x < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
 /// SPEC A.4: the probability that pairwise rounding fails,
 /// 1 − P_s = 1 − (2Φ(M/(2√(σ1² + σ2²))) − 1) = erfc(M/(2√2·√(σ1² + σ2²))).
 /// Returns 0 when the argument exceeds 6.5 (erfc(6.5) ≈ 4e-20: below the fixed-point
@@ -424,6 +440,9 @@ pub struct PairCrt {
     m: f64,
     /// p⁻¹ mod q.
     p_inv: i64,
+    /// n2 of [`Self::solve`] for r = −R ..= R, R = [`Self::r_max`] (the r of residues
+    /// in [0, L) lie in [−p, q]).
+    n2_of_r: Vec<i64>,
 }
 
 impl PairCrt {
@@ -433,13 +452,60 @@ impl PairCrt {
         let p_inv = (0..q)
             .find(|&i| (i * p).rem_euclid(q) == 1 % q)
             .unwrap_or(0);
-        Ok(Self {
+        let mut c = Self {
             l: [l1_m, l2_m],
             p,
             q,
             m,
             p_inv,
-        })
+            n2_of_r: Vec::new(),
+        };
+        let r_max = c.r_max();
+        c.n2_of_r = (-r_max..=r_max).map(|r| c.n_of_r(r).1).collect();
+        Ok(c)
+    }
+
+    /// The largest |r| the table [`Self::n2_of_r`] covers: p + q + 1.
+    pub(crate) fn r_max(&self) -> i64 {
+        self.p + self.q + 1
+    }
+
+    /// The table of n2 by r + R ([`Self::r_max`]).
+    pub(crate) fn n2_table(&self) -> &[i64] {
+        &self.n2_of_r
+    }
+
+    /// The pair step M (m).
+    pub(crate) fn step_m(&self) -> f64 {
+        self.m
+    }
+
+    /// (n1, n2) for the rounded difference r.
+    #[inline]
+    fn n_of_r(&self, r: i64) -> (i64, i64) {
+        let mut n1 = (r * self.p_inv).rem_euclid(self.q);
+        let mut n2 = (n1 * self.p - r).div_euclid(self.q);
+        if n2 < 0 {
+            n1 += self.q;
+            n2 += self.p;
+        }
+        (n1, n2)
+    }
+
+    /// n2 of [`Self::solve`], bit for bit, without its integer divisions or a libm
+    /// `round`: r = round((B2 − B1)/M) half away from zero as ±(⌊a⌋ + [a − ⌊a⌋ ≥ ½]),
+    /// a = |x| (exact for a < 2⁵¹), then the table; other x (|r| > R, NaN) by `solve`.
+    #[inline]
+    pub fn solve_n2(&self, b1: f64, b2: f64) -> i64 {
+        let x = (b2 - b1) / self.m;
+        let r = round_half_away_small(x);
+        let r_max = self.r_max();
+        if r.abs() <= r_max as f64 {
+            if let Some(&n2) = self.n2_of_r.get((r as i64 + r_max) as usize) {
+                return n2;
+            }
+        }
+        self.solve(b1, b2).1
     }
 
     /// (n1, n2, margin) for residues b1 (older), b2 (newer).
@@ -447,12 +513,7 @@ impl PairCrt {
     pub fn solve(&self, b1: f64, b2: f64) -> (i64, i64, f64) {
         let x = (b2 - b1) / self.m;
         let r = x.round() as i64;
-        let mut n1 = (r * self.p_inv).rem_euclid(self.q);
-        let mut n2 = (n1 * self.p - r).div_euclid(self.q);
-        if n2 < 0 {
-            n1 += self.q;
-            n2 += self.p;
-        }
+        let (n1, n2) = self.n_of_r(r);
         (n1, n2, 0.5 * self.m - (x - r as f64).abs() * self.m)
     }
 }
@@ -959,7 +1020,7 @@ impl Trial {
                                 let crt = fp.crt.as_ref().ok_or_else(|| {
                                     SimError::param("processing.resolver", "missing pair resolver")
                                 })?;
-                                let (_, n2, _) = crt.solve(last_b[b], bres);
+                                let n2 = crt.solve_n2(last_b[b], bres);
                                 Some((n2 as f64 * l + bres, n2, fo, pf))
                             }
                         }

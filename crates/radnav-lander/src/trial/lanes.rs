@@ -39,8 +39,8 @@
 
 use super::{
     band_index, count_resolution, erfc_table, fixed, on_prediction, pair_failure_probability,
-    seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, Trial, TrialCounts, TrialError,
-    TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
+    round_half_away_small, seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt, Trial,
+    TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
@@ -354,6 +354,55 @@ fn seed_lanes_generic<const W: usize>(
             | ((d_best - d_last[w]).abs() <= (d_second - d_last[w]).abs());
         n2[w] = if best { n2_b[i] } else { n2_s[i] };
         miss |= u64::from(!settled) << (w % 64);
+    }
+    miss
+}
+
+/// [`PairCrt::solve_n2`] for W lanes at once (its rounding and table, bit for bit),
+/// compiled for AVX2 at run time; a bit mask of the lanes whose r falls outside the
+/// table (or is NaN), which the caller resolves by `solve_n2`.
+#[inline(always)]
+fn crt_lanes<const W: usize>(c: &PairCrt, b1: &[f64; W], b2: &[f64; W], n2: &mut [i64; W]) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { crt_lanes_avx2(c, b1, b2, n2) };
+    }
+    crt_lanes_generic(c, b1, b2, n2)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn crt_lanes_avx2<const W: usize>(
+    c: &PairCrt,
+    b1: &[f64; W],
+    b2: &[f64; W],
+    n2: &mut [i64; W],
+) -> u64 {
+    crt_lanes_generic(c, b1, b2, n2)
+}
+
+#[inline(always)]
+fn crt_lanes_generic<const W: usize>(
+    c: &PairCrt,
+    b1: &[f64; W],
+    b2: &[f64; W],
+    n2: &mut [i64; W],
+) -> u64 {
+    let t = c.n2_table();
+    let (m, r_max) = (c.step_m(), c.r_max());
+    if t.len() != (2 * r_max + 1) as usize {
+        return u64::MAX;
+    }
+    let last = t.len() - 1;
+    let mut miss = 0u64;
+    for w in 0..W {
+        let r = round_half_away_small((b2[w] - b1[w]) / m);
+        // (NaN fails the test)
+        let inside = r.abs() <= r_max as f64;
+        let i = rint_to_int(if inside { r } else { 0.0 }) + r_max;
+        n2[w] = t[(i.max(0) as usize).min(last)];
+        miss |= u64::from(!inside) << (w % 64);
     }
     miss
 }
@@ -766,8 +815,13 @@ impl Trial {
                             }
                         }
                         (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
-                            for w in 0..W {
-                                n2[w] = crt.solve(last_b[b][w], bres[w]).1;
+                            let miss = crt_lanes(crt, &last_b[b], &bres, &mut n2);
+                            if miss != 0 {
+                                for w in 0..W {
+                                    if miss >> (w % 64) & 1 != 0 {
+                                        n2[w] = crt.solve_n2(last_b[b][w], bres[w]);
+                                    }
+                                }
                             }
                         }
                         _ => {
@@ -885,7 +939,7 @@ impl Trial {
                                 let crt = fp.crt.as_ref().ok_or_else(|| {
                                     SimError::param("processing.resolver", "missing pair resolver")
                                 })?;
-                                Some(crt.solve(last_b[b][w], bres[w]).1)
+                                Some(crt.solve_n2(last_b[b][w], bres[w]))
                             }
                         };
                         match n2 {
@@ -1163,6 +1217,69 @@ mod tests {
                 "{hits} hits, {misses} misses"
             );
         }
+    }
+
+    /// The lane CRT and `solve_n2` against `PairCrt::solve` for the three pairs: random
+    /// residues and residue differences on and next to the rounding's half-integers
+    /// (x = k + ½ and its neighbouring floats); AVX2 and generic loops.
+    #[test]
+    fn crt_lanes_equal_solve() {
+        let ls = [2438.0, 1829.0, 1463.0];
+        let mut rng = Stream::new(6, 1, StreamId(80));
+        for (a, c) in [(0, 1), (1, 2), (2, 0)] {
+            let crt = PairCrt::new(ls[a], ls[c]).unwrap();
+            let m = crt.step_m();
+            let mut halves = 0u64;
+            for generic in [false, true] {
+                FORCE_GENERIC.with(|g| g.set(generic));
+                for _ in 0..20_000 {
+                    let mut b1 = [0.0; 8];
+                    let mut b2 = [0.0; 8];
+                    for w in 0..8 {
+                        b1[w] = rng.uniform() * ls[a];
+                        b2[w] = rng.uniform() * ls[c];
+                        if w % 2 == 1 {
+                            // B2 − B1 = (k + ½)·M, then one float either side
+                            let k = (rng.uniform() * 8.0).floor() - 4.0;
+                            let x = b1[w] + (k + 0.5) * m;
+                            let steps = (rng.uniform() * 3.0).floor() as i32 - 1;
+                            let mut y = x;
+                            for _ in 0..steps.abs() {
+                                y = if steps > 0 {
+                                    y.next_up()
+                                } else {
+                                    y.next_down()
+                                };
+                            }
+                            if (0.0..ls[c]).contains(&y) {
+                                b2[w] = y;
+                                let xr = (y - b1[w]) / m;
+                                halves += u64::from((xr.abs().fract() - 0.5).abs() < 1e-12);
+                            }
+                        }
+                    }
+                    let mut n2 = [0i64; 8];
+                    let miss = crt_lanes(&crt, &b1, &b2, &mut n2);
+                    for w in 0..8 {
+                        let want = crt.solve(b1[w], b2[w]).1;
+                        assert_eq!(crt.solve_n2(b1[w], b2[w]), want, "{} {}", b1[w], b2[w]);
+                        if miss >> w & 1 == 0 {
+                            assert_eq!(n2[w], want, "{a}{c} b1 {} b2 {}", b1[w], b2[w]);
+                        }
+                    }
+                    assert_eq!(miss, 0, "residues in [0, L) stay inside the table");
+                }
+            }
+            FORCE_GENERIC.with(|g| g.set(false));
+            assert!(halves > 10_000, "{halves} differences at half-integers");
+        }
+        // off the table: NaN and huge differences go to the scalar route
+        let crt = PairCrt::new(2438.0, 1829.0).unwrap();
+        let mut n2 = [0i64; 2];
+        let miss = crt_lanes(&crt, &[f64::NAN, 0.0], &[0.0, 1e20], &mut n2);
+        assert_eq!(miss, 0b11);
+        assert_eq!(crt.solve_n2(f64::NAN, 0.0), crt.solve(f64::NAN, 0.0).1);
+        assert_eq!(crt.solve_n2(0.0, 1e20), crt.solve(0.0, 1e20).1);
     }
 
     #[test]
