@@ -10,6 +10,12 @@
 //! Streams are identified by a [`StreamId`] so that turning one effect on or off (say,
 //! beam dropout) does not shift the numbers drawn for another (say, range noise).
 //!
+//! [`StreamLanes`] steps W streams side by side for their normal draws (the statistical
+//! trial's lanes): the same numbers as each stream's own [`Stream::normal`], in less
+//! time. The generator is rand_xoshiro's Xoshiro256++ written out (so that its state can
+//! be laid out by lane) and the normal is rand_distr's ziggurat, replicated with its
+//! tables for the lanes; tests check both against the crates, value for value.
+//!
 //! ```
 //! use radnav_core::rng::{Stream, StreamId};
 //! let mut a = Stream::new(42, 7, StreamId::RANGE_NOISE);

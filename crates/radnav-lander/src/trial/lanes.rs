@@ -28,11 +28,17 @@
 //! table index and the fixed-point value computed without float→int conversions
 //! ([`int_bits`], [`trunc_u63`]; exact on their ranges, the scalar functions outside).
 //!
-//! Measured (docs/BENCHMARKS.md, "Trial loop: lanes"): ≈ 31–35 ns CPU per measurement
-//! against ≈ 47 ns for the scalar fast path — short of 15 ns: at ≈ 390 instructions per
-//! measurement and an IPC near 4 the loop is instruction-bound, and most of the work
-//! (the seed's bucket lookup, the ziggurat, the erfc table, the saturating conversions)
-//! stays per lane on the default SSE2 target.
+//! Lane-parallel pieces besides the queue (each compiled for AVX2 at run time, without
+//! FMA, and tested bit for bit against its scalar original): the normal draws
+//! ([`StreamLanes`]: the W xoshiro streams stepped as arrays, the ziggurat's fast test
+//! over the lanes), the right resolution's integer, range and fixed squared error
+//! computed ahead in the truth block, the seed's bucket lookup ([`seed_lanes`], from the
+//! table in columns) and the pair CRT ([`crt_lanes`]); the counting of a common slot is
+//! branch-free over the lanes.
+//!
+//! Measured (docs/BENCHMARKS.md, "Trial loop, session 5"): ≈ 243 instructions per
+//! measurement for `seed` and ≈ 231 for `crt` (callgrind), from ≈ 315 and ≈ 327 at the
+//! session's start; the scalar fast path needs ≈ 460.
 
 // Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
