@@ -141,6 +141,7 @@ use super::{
     check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
     Resolution, Resolver, Status, MAX_FREQS,
 };
+use crate::fastmath::{rint_small, rint_to_int};
 use radnav_core::stats::normal_sf;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -291,15 +292,16 @@ impl<const N: usize> Model<N> for Given<N> {
     #[inline(always)]
     fn cost(&self, a: &GivenAcc) -> f64 {
         // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W.
-        let d = (a.s1 * self.inv_wt).clamp(0.0, self.dmax);
+        let d = clamp_range(a.s1 * self.inv_wt, self.dmax);
         a.s2 + d * (d * self.wt - 2.0 * a.s1)
     }
+    #[inline(always)]
     fn exact(&self, y: &[f64; N]) -> (f64, f64, f64) {
         let mut s1 = self.wp * self.dp;
         for i in 0..N {
             s1 += self.w[i] * y[i];
         }
-        let d = (s1 * self.inv_wt).clamp(0.0, self.dmax);
+        let d = clamp_range(s1 * self.inv_wt, self.dmax);
         let mut c = self.wp * (d - self.dp) * (d - self.dp);
         for i in 0..N {
             c += self.w[i] * (y[i] - d) * (y[i] - d);
@@ -324,7 +326,7 @@ impl<const N: usize> Model<N> for Given<N> {
             sw += self.w[i];
             swy += self.w[i] * y[i];
         }
-        let d = (swy / sw).clamp(0.0, self.dmax);
+        let d = clamp_range(swy / sw, self.dmax);
         (0..N).map(|i| self.w[i] * (y[i] - d) * (y[i] - d)).sum()
     }
 }
@@ -560,11 +562,29 @@ impl std::fmt::Debug for FastTable {
     }
 }
 
-/// ⌊x⌋ for |x| < 2^52 without a library call (baseline x86-64 has no `roundsd`).
+/// ⌊x⌋ for |x| < 2^51 without a library call or a saturating float→int conversion
+/// (baseline x86-64 has no `roundsd`): rint by the 2⁵²+2⁵¹ bit pattern, minus one when
+/// it rounded up. (Outside that range: some integer, no panic; the callers' arguments are
+/// bounded by the residues' [0, L) and D̃.)
 #[inline(always)]
 fn floor_i64(x: f64) -> i64 {
-    let t = x as i64;
-    t - ((t as f64) > x) as i64
+    let k = rint_to_int(x);
+    k - i64::from(rint_small(x) > x)
+}
+
+/// `x.clamp(0.0, dmax)` (the same value for every x, NaN and −0 included: `clamp` is
+/// the two compares below) without the `min ≤ max` assertion, which kept `clamp` out of
+/// line here.
+#[inline(always)]
+fn clamp_range(x: f64, dmax: f64) -> f64 {
+    let mut v = x;
+    if v < 0.0 {
+        v = 0.0;
+    }
+    if v > dmax {
+        v = dmax;
+    }
+    v
 }
 
 /// Every Δ with a common t (inside `t_range`) such that |Δ_i·L_i − t| ≤ r_i for all i,
@@ -897,6 +917,9 @@ impl MlResolver {
     }
 
     /// Check, then dispatch on the frequency count (`fast`: try the fast path first).
+    /// (Out of line: its walk needs a frame of several kB, which `resolve`'s lean route
+    /// should not set up.)
+    #[inline(never)]
     fn resolve_with(
         &self,
         obs: &Observation<'_>,
@@ -966,6 +989,12 @@ impl MlResolver {
 
     fn given_model<const N: usize>(&self, s: &[f64], obs: &Observation<'_>) -> Given<N> {
         let (wp, dp) = Self::prior_terms(obs);
+        self.given_from(s, wp, dp)
+    }
+
+    /// The model of sigmas `s` (one per frequency) and prior terms (w_p, D_pred).
+    #[inline(always)]
+    fn given_from<const N: usize>(&self, s: &[f64], wp: f64, dp: f64) -> Given<N> {
         let mut l = [0.0; N];
         l.copy_from_slice(&self.l[..N]);
         let mut w = [0.0; N];
@@ -1028,13 +1057,9 @@ impl MlResolver {
         self.resolve_with(obs, false)
     }
 
-    /// The fast path (sigmas given, no prior): the walk vectors that can matter, found
-    /// from an anchor through the sorted difference table ([`FastTable`]), then the same
-    /// ranking and integrity test as the walk. None when the epoch needs the walk: a
-    /// prior is given, the window calls for off-walk neighbours, the walk is longer than the near list, more than
-    /// [`FAST_CAP`] walk vectors come into question, or a decision lies within rounding
-    /// of a threshold (window edge, walk membership, the walk's end) where the walk's
-    /// incremental sums could decide otherwise.
+    /// The fast path (sigmas given, no prior) with the integrity test, in full
+    /// (`resolve_detailed`): [`Self::fast_scan`], then [`Self::conclude`]. None when the
+    /// epoch needs the walk.
     ///
     /// Identical to the walk (`resolve_reference`) in status, n, range, χ², S and
     /// candidate count; the margin too, except when no other candidate lies inside the
@@ -1055,16 +1080,97 @@ impl MlResolver {
         if N > FAST_MAX_FREQS || sig.len() != N || obs.prior.is_some() {
             return None;
         }
+        let (ranked, count) = self.fast_scan(t, b, sig, model)?;
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        Some(self.conclude(b, &l, model, obs, ranked, true, count))
+    }
+
+    /// `resolve` for its common case — sigmas given, no prior, 2 to [`FAST_MAX_FREQS`]
+    /// frequencies, every input valid — through [`Self::fast_scan`], returning only the
+    /// [`Resolution`] (what `conclude` would put in it, by the same operations). None:
+    /// the checked route decides (and names bad input).
+    #[inline(always)]
+    fn resolve_lean(&self, obs: &Observation<'_>) -> Option<Resolution> {
+        if obs.prior.is_some() {
+            return None;
+        }
+        let s = obs.sigmas_m?;
+        let t = self.fast.as_deref()?;
+        match self.len {
+            2 => self.lean::<2>(t, obs.residues_m, s),
+            3 => self.lean::<3>(t, obs.residues_m, s),
+            4 => self.lean::<4>(t, obs.residues_m, s),
+            _ => None,
+        }
+    }
+
+    #[inline(always)]
+    fn lean<const N: usize>(&self, t: &FastTable, r: &[f64], s: &[f64]) -> Option<Resolution> {
+        let b: &[f64; N] = r.try_into().ok()?;
+        let sig: &[f64; N] = s.try_into().ok()?;
+        // `check_observation`'s tests (residue in [0, L), sigma finite and positive; NaN
+        // fails both), without building its messages.
+        // (Σσ < ∞ with every σ > 0 holds exactly when every σ is finite, short of an
+        // overflow of the sum, which the checked route then accepts. Written so, not as
+        // `is_finite` per σ, which compiles to a bit-pattern test of a dozen
+        // instructions each.)
+        let mut ok = true;
+        let mut sum = 0.0;
+        for i in 0..N {
+            ok &= (b[i] >= 0.0) & (b[i] < self.l[i]) & (sig[i] > 0.0);
+            sum += sig[i];
+        }
+        if !(ok & (sum < f64::INFINITY)) {
+            return None;
+        }
+        let model = self.given_from::<N>(sig, 0.0, 0.0);
+        let ((best, second, s), _) = self.fast_scan(t, b, sig, &model)?;
+        // `conclude` without a prior (complete: the fast path hands incomplete searches to
+        // the walk).
+        let mut yb = [0.0; N];
+        for i in 0..N {
+            yb[i] = best.n[i] as f64 * self.l[i] + b[i];
+        }
+        let fit_ok = model.data_chi2(&yb) <= self.chi2_max;
+        let status = if fit_ok && s <= self.s_max {
+            Status::Fixed
+        } else {
+            Status::Failed
+        };
+        let mut n = [0i64; MAX_FREQS];
+        n[..N].copy_from_slice(&best.n);
+        Some(Resolution {
+            range_m: best.range_m,
+            n,
+            n_len: N,
+            status,
+            margin: second - best.cost,
+        })
+    }
+
+    /// The fast path's search (sigmas given, no prior): the walk vectors that can matter,
+    /// found from an anchor through the sorted difference table ([`FastTable`]), then the
+    /// walk's own ranking: ((best, second cost, S), walk length). None when the epoch needs
+    /// the walk: the window calls for off-walk neighbours, the walk is longer than the
+    /// near list, more than [`FAST_CAP`] walk vectors come into question, or a decision
+    /// lies within rounding of a threshold (window edge, walk membership, the walk's end)
+    /// where the walk's incremental sums could decide otherwise.
+    #[inline(always)]
+    fn fast_scan<const N: usize>(
+        &self,
+        t: &FastTable,
+        b: &[f64; N],
+        sig: &[f64],
+        model: &Given<N>,
+    ) -> Option<((Cand<N>, f64, f64), usize)> {
         let mut l = [0.0; N];
         l.copy_from_slice(&self.l[..N]);
         let window = self.window;
-        let (mut s_hi, mut s_lo) = (0.0f64, f64::INFINITY);
+        let mut s_hi = 0.0f64;
         for &x in sig {
             if x > s_hi {
                 s_hi = x;
-            }
-            if x < s_lo {
-                s_lo = x;
             }
         }
         // The walk's reach, with max σ_i for its 1/√(min w_i) (equal up to rounding; the
@@ -1076,13 +1182,16 @@ impl MlResolver {
         let slack = 1e-10 * (model.wt * span * span + model.wp * model.dp * model.dp);
         let eps_m = 1e-9 * span;
 
-        // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi}.
+        // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi} = 1 + Σ_i
+        // max(⌈x_i⌉, 0), x_i = (walk_hi − B_i)/L_i − ½; x_i within 1e-9 of an integer is
+        // left to the walk (its incremental breakpoints could count it either way).
         let mut count = 1i64;
         let mut edge = false;
         for i in 0..N {
             let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
-            let c = -floor_i64(-x);
-            edge |= (c as f64 - x) < 1e-9 || (x - (c - 1) as f64) < 1e-9;
+            let k = rint_small(x);
+            edge |= (k - x).abs() < 1e-9;
+            let c = rint_to_int(x) + i64::from(k < x);
             count += c.max(0);
         }
         if edge || count > NEAR_CAP as i64 {
@@ -1101,11 +1210,13 @@ impl MlResolver {
         let mut ya = [0.0; N];
         let (mut swy, mut sy) = (0.0, 0.0);
         let mut outside = false;
+        let mut sum_a = 0i64;
         for i in 0..N {
             outside |= a[i] < t.a_lo[i] || a[i] > t.a_hi[i];
             ya[i] = a[i] as f64 * l[i] + b[i];
             swy += model.w[i] * ya[i];
             sy += ya[i];
+            sum_a += a[i];
         }
         if outside {
             return None;
@@ -1122,18 +1233,16 @@ impl MlResolver {
         let (mean_lo, mean_hi) = (-self.l_max, walk_hi + self.l_max);
 
         // --- Walk vectors in order of the bound, until it passes T = max(best + W,
-        // second) + slack.
-        let mut fnn = [[0i64; N]; FAST_CAP];
+        // second) + slack. Each evaluated vector is kept as (cost, range, entry).
         let mut fc = [0.0f64; FAST_CAP];
-        let mut fchi = [0.0f64; FAST_CAP];
         let mut fr = [0.0f64; FAST_CAP];
-        let mut key = [0i64; FAST_CAP];
+        let mut fe = [0u8; FAST_CAP];
         let mut nf = 0usize;
         let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
         let mut lim = f64::INFINITY;
         let (entries, all) = t.bucket(mean_a)?;
         let mut exhausted = true;
-        for e in entries {
+        for (k, e) in entries.iter().enumerate() {
             if e.norm > lim {
                 exhausted = false;
                 break;
@@ -1145,7 +1254,7 @@ impl MlResolver {
             let mut m = [0i64; N];
             let mut neg = false;
             for i in 0..N {
-                m[i] = a[i] + e.d[i] as i64;
+                m[i] = a[i] + i64::from(e.d[i]);
                 neg |= m[i] < 0;
             }
             if neg {
@@ -1174,12 +1283,11 @@ impl MlResolver {
             if lo > hi - eps_m || nf == FAST_CAP {
                 return None;
             }
-            let (cost, chi2, range_m) = model.exact(&y);
-            fnn[nf] = m;
+            let (cost, _, range_m) = model.exact(&y);
             fc[nf] = cost;
-            fchi[nf] = chi2;
             fr[nf] = range_m;
-            key[nf] = m.iter().sum();
+            // (k < BUCKET_CAP ≤ 256.)
+            fe[nf] = k as u8;
             nf += 1;
             if cost < c1 {
                 c2 = c1;
@@ -1189,7 +1297,9 @@ impl MlResolver {
             } else {
                 continue;
             }
-            let tt = (c1 + window).max(c2) + slack;
+            // T = max(c1 + W, c2) + slack (plain compare: nothing here is NaN).
+            let e1 = c1 + window;
+            let tt = if e1 > c2 { e1 } else { c2 } + slack;
             lim = (tt.sqrt() + r0) * s_hi * (1.0 + 1e-12);
         }
         if exhausted && !all {
@@ -1201,38 +1311,54 @@ impl MlResolver {
             // construction; the walk decides).
             return None;
         }
+        let n_of = |k: usize| {
+            let d = &entries[fe[k] as usize].d;
+            let mut m = [0i64; N];
+            for i in 0..N {
+                m[i] = a[i] + i64::from(d[i]);
+            }
+            m
+        };
+        let key_of = |k: usize| {
+            let d = &entries[fe[k] as usize].d;
+            sum_a + d[..N].iter().map(|&x| i64::from(x)).sum::<i64>()
+        };
 
         // --- The window's walk vectors, in walk order (Σ n rises by one per step).
         let edge = c1 + window;
-        let mut ci = [0usize; FAST_CAP];
+        let mut ci = [0u8; FAST_CAP];
+        let mut ck = [0i64; FAST_CAP];
         let mut nc = 0usize;
         for k in 0..nf {
             if (fc[k] - edge).abs() <= slack {
                 return None;
             }
             if fc[k] < edge {
+                let key = key_of(k);
                 let mut j = nc;
-                while j > 0 && key[ci[j - 1]] > key[k] {
+                while j > 0 && ck[j - 1] > key {
                     ci[j] = ci[j - 1];
+                    ck[j] = ck[j - 1];
                     j -= 1;
                 }
-                ci[j] = k;
+                ci[j] = k as u8;
+                ck[j] = key;
                 nc += 1;
             }
         }
         let cand = |k: usize| Cand {
-            n: fnn[k],
+            n: n_of(k),
             cost: fc[k],
-            chi2: fchi[k],
+            chi2: fc[k],
             range_m: fr[k],
         };
         let mut ib = 0usize;
         for j in 1..nc {
-            if fc[ci[j]] < fc[ci[ib]] {
+            if fc[ci[j] as usize] < fc[ci[ib] as usize] {
                 ib = j;
             }
         }
-        let best = cand(ci[ib]);
+        let best = cand(ci[ib] as usize);
         let (q, level) = model.q_bound((best.cost, best.chi2, best.range_m), window);
         if q.iter().any(|&x| x < level) {
             // Off-walk neighbours could matter: the walk's neighbour search decides.
@@ -1244,7 +1370,7 @@ impl MlResolver {
         } else {
             let mut cands = [best; FAST_CAP];
             for j in 0..nc {
-                cands[j] = cand(ci[j]);
+                cands[j] = cand(ci[j] as usize);
             }
             rank(&cands[..nc], &[], best)
         };
@@ -1252,7 +1378,7 @@ impl MlResolver {
             second = c2.max(best.cost);
         }
         // No overflow (the walk fits in the near list), no neighbours needed: complete.
-        Some(self.conclude(b, &l, model, obs, (best, second, s), true, count as usize))
+        Some(((best, second, s), count as usize))
     }
 
     /// The walk, the off-walk neighbours and the integrity test (module docs).
@@ -1622,6 +1748,9 @@ impl Resolver for MlResolver {
     }
 
     fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
+        if let Some(r) = self.resolve_lean(obs) {
+            return Ok(r);
+        }
         self.resolve_detailed(obs).map(|r| r.resolution)
     }
 }
@@ -1832,6 +1961,20 @@ mod tests {
                 ctx()
             );
             assert_eq!(got.candidates, want.candidates, "{}", ctx());
+            // `resolve` (its lean route when sigmas are given without a prior) returns
+            // exactly `resolve_detailed`'s resolution.
+            let lean = r.resolve(&obs).unwrap();
+            assert_eq!(
+                (
+                    lean.status,
+                    lean.n(),
+                    lean.range_m.to_bits(),
+                    lean.margin.to_bits()
+                ),
+                (g.status, g.n(), g.range_m.to_bits(), g.margin.to_bits()),
+                "lean {lean:?}: {}",
+                ctx()
+            );
             if g.margin.to_bits() == w.margin.to_bits() {
                 margin_exact += 1;
             } else {
