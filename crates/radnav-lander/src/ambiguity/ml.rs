@@ -532,11 +532,17 @@ struct FastTable {
     pair_v: Vec<f64>,
     pair_n: Vec<[i64; 2]>,
     /// The pair nearest to the centre of each of PAIR_CELLS cells of x = B_2 − B_1 over
-    /// [−L_2, L_1] (within a cell width of the nearest one for every x in the cell).
+    /// [−L_1, L_2] (within a cell width of the nearest one for every x in the cell).
+    /// (Until 2026-12-13 the span was [−L_2, L_1]: for L_1 > L_2 an x below −L_2 took
+    /// cell 0's pair, up to 609 m off for the seed's triple against the 309 m the
+    /// difference table allows for.)
     pair_lut: Vec<u16>,
-    /// −L_2 and PAIR_CELLS/(L_1 + L_2).
+    /// −L_1 and PAIR_CELLS/(L_1 + L_2).
     pair_x0: f64,
     pair_scale: f64,
+    /// G: the anchor pair's |n_1·L_1 − n_2·L_2 − x| is at most this for every x in
+    /// [−L_1, L_2] (the table's radii allow for G/2 on each of the pair's components).
+    pair_g: f64,
     /// Box the anchor always lies in (component bounds, inclusive).
     a_lo: [i64; FAST_MAX_FREQS],
     a_hi: [i64; FAST_MAX_FREQS],
@@ -570,6 +576,16 @@ impl std::fmt::Debug for FastTable {
 fn floor_i64(x: f64) -> i64 {
     let k = rint_to_int(x);
     k - i64::from(rint_small(x) > x)
+}
+
+/// a + Δ for a difference-table entry's Δ (first N components).
+#[inline(always)]
+fn add_diff<const N: usize>(a: &[i64; N], d: &[i8; FAST_MAX_FREQS]) -> [i64; N] {
+    let mut m = *a;
+    for i in 0..N {
+        m[i] += i64::from(d[i]);
+    }
+    m
 }
 
 /// `x.clamp(0.0, dmax)` (the same value for every x, NaN and −0 included: `clamp` is
@@ -696,7 +712,8 @@ impl FastTable {
         // (L_i/2 for the rounded components, half the pair mismatch |v − x| ≤ G for the
         // pair), so Δ_i·L_i lies within R_i = L_i + E_i of t = D' − D_est for every i.
         let mut g = 0.0f64;
-        let (x_lo, x_hi) = (-l[1], l[0]);
+        // x = B_2 − B_1 ∈ (−L_1, L_2) for residues in [0, L).
+        let (x_lo, x_hi) = (-l[0], l[1]);
         let near = |x: f64| {
             pair_v[..pair_n.len()]
                 .iter()
@@ -758,6 +775,7 @@ impl FastTable {
             pair_lut: Vec::new(),
             pair_x0: x_lo,
             pair_scale: PAIR_CELLS as f64 / (x_hi - x_lo),
+            pair_g: g,
             a_lo,
             a_hi,
             inv_l,
@@ -777,8 +795,9 @@ impl FastTable {
     /// The anchor pair for x = B_2 − B_1 (see `pair_lut`).
     #[inline(always)]
     fn anchor_pair(&self, x: f64) -> [i64; 2] {
-        // `as usize` saturates (x is inside [−L_2, L_1) for valid residues anyway).
-        let c = (((x - self.pair_x0) * self.pair_scale) as usize).min(PAIR_CELLS - 1);
+        // (x is inside (−L_1, L_2) for valid residues; the clamp keeps any x in the table.)
+        let c = floor_i64((x - self.pair_x0) * self.pair_scale).clamp(0, PAIR_CELLS as i64 - 1)
+            as usize;
         self.pair_n[self.pair_lut[c] as usize]
     }
 
@@ -1210,13 +1229,11 @@ impl MlResolver {
         let mut ya = [0.0; N];
         let (mut swy, mut sy) = (0.0, 0.0);
         let mut outside = false;
-        let mut sum_a = 0i64;
         for i in 0..N {
             outside |= a[i] < t.a_lo[i] || a[i] > t.a_hi[i];
             ya[i] = a[i] as f64 * l[i] + b[i];
             swy += model.w[i] * ya[i];
             sy += ya[i];
-            sum_a += a[i];
         }
         if outside {
             return None;
@@ -1237,6 +1254,7 @@ impl MlResolver {
         let mut fc = [0.0f64; FAST_CAP];
         let mut fr = [0.0f64; FAST_CAP];
         let mut fe = [0u8; FAST_CAP];
+        let mut fk = [0i64; FAST_CAP];
         let mut nf = 0usize;
         let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
         let mut lim = f64::INFINITY;
@@ -1265,7 +1283,9 @@ impl MlResolver {
             let mut y = [0.0; N];
             let (mut lo, mut hi) = (0.0f64, walk_hi);
             for i in 0..N {
-                y[i] = m[i] as f64 * l[i] + b[i];
+                // (m_i is inside the anchor box plus an i8: `as i32` is exact, and its
+                // conversion to f64 is one instruction, the i64 one several.)
+                y[i] = f64::from(m[i] as i32) * l[i] + b[i];
                 // (Plain comparisons: `f64::max` spends seven instructions on NaN, and
                 // nothing here is NaN.)
                 let enter = y[i] - 0.5 * l[i];
@@ -1286,6 +1306,7 @@ impl MlResolver {
             let (cost, _, range_m) = model.exact(&y);
             fc[nf] = cost;
             fr[nf] = range_m;
+            fk[nf] = m.iter().sum();
             // (k < BUCKET_CAP ≤ 256.)
             fe[nf] = k as u8;
             nf += 1;
@@ -1311,18 +1332,6 @@ impl MlResolver {
             // construction; the walk decides).
             return None;
         }
-        let n_of = |k: usize| {
-            let d = &entries[fe[k] as usize].d;
-            let mut m = [0i64; N];
-            for i in 0..N {
-                m[i] = a[i] + i64::from(d[i]);
-            }
-            m
-        };
-        let key_of = |k: usize| {
-            let d = &entries[fe[k] as usize].d;
-            sum_a + d[..N].iter().map(|&x| i64::from(x)).sum::<i64>()
-        };
 
         // --- The window's walk vectors, in walk order (Σ n rises by one per step).
         let edge = c1 + window;
@@ -1334,7 +1343,7 @@ impl MlResolver {
                 return None;
             }
             if fc[k] < edge {
-                let key = key_of(k);
+                let key = fk[k];
                 let mut j = nc;
                 while j > 0 && ck[j - 1] > key {
                     ci[j] = ci[j - 1];
@@ -1347,7 +1356,7 @@ impl MlResolver {
             }
         }
         let cand = |k: usize| Cand {
-            n: n_of(k),
+            n: add_diff(&a, &entries[usize::from(fe[k])].d),
             cost: fc[k],
             chi2: fc[k],
             range_m: fr[k],
@@ -1999,6 +2008,37 @@ mod tests {
             common_fast * 100 >= common * 90,
             "{common_fast} of {common}"
         );
+    }
+
+    /// The anchor's pair is within the G the difference table is built for, for every
+    /// x = B_2 − B_1 that residues in [0, L) can give (both orders of L_1, L_2).
+    #[test]
+    fn anchor_pair_is_within_the_tables_allowance() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let rev = [L3[2], L3[1], L3[0]];
+        let sets: [&[f64]; 6] = [&L3, &L3C, &L4, &L3[..2], &rev, &L3[1..]];
+        for l in sets {
+            let r = MlResolver::new(l, 7300.0).unwrap();
+            let t = r.fast.as_ref().unwrap();
+            let check = |x: f64| {
+                let p = t.anchor_pair(x);
+                let v = p[0] as f64 * l[0] - p[1] as f64 * l[1];
+                assert!(
+                    (v - x).abs() <= t.pair_g,
+                    "L={l:?} x={x}: pair {p:?} ({v}) off by {} > G {}",
+                    (v - x).abs(),
+                    t.pair_g
+                );
+            };
+            for k in 0..=20_000 {
+                check(-l[0] + (l[0] + l[1]) * k as f64 / 20_000.0);
+            }
+            for _ in 0..20_000 {
+                let b0: f64 = rng.random_range(0.0..l[0]);
+                let b1: f64 = rng.random_range(0.0..l[1]);
+                check(b1 - b0);
+            }
+        }
     }
 
     #[test]
