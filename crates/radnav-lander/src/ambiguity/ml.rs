@@ -225,6 +225,9 @@ pub struct MlResolver {
     min_sigma_range_m: f64,
     /// The fast path's tables (sigmas given, 2 to [`FAST_MAX_FREQS`] frequencies).
     fast: Option<Arc<FastTable>>,
+    /// The walk cannot visit more than NEAR_CAP vectors while its reach D̃ + e is at
+    /// most this, m, whatever the residues (see [`walk_free_reach`]).
+    walk_free_hi: f64,
 }
 
 /// One evaluated candidate.
@@ -578,6 +581,37 @@ fn floor_i64(x: f64) -> i64 {
     k - i64::from(rint_small(x) > x)
 }
 
+/// The largest walk reach w ≤ `w_max` for which the walk visits at most NEAR_CAP vectors
+/// whatever the residues: it visits 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)·L_i < w} ≤ 1 +
+/// Σ_i max(⌈w/L_i − ½⌉, 0) of them (B_i ≥ 0), plus at most one per frequency for its
+/// incremental breakpoints' rounding. (Bisection on that monotone bound; 0 when even
+/// w = 0 exceeds it.)
+fn walk_free_reach(l: &[f64], w_max: f64) -> f64 {
+    let bound = |w: f64| {
+        1 + l.len()
+            + l.iter()
+                .map(|x| (w / x - 0.5).ceil().max(0.0) as usize)
+                .sum::<usize>()
+    };
+    if bound(w_max) <= NEAR_CAP {
+        return w_max;
+    }
+    if bound(0.0) > NEAR_CAP {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (0.0f64, w_max);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if bound(mid) <= NEAR_CAP {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // (A hair below the last good w: the bound's steps are exact in w/L_i.)
+    lo * (1.0 - 1e-12)
+}
+
 /// a + Δ for a difference-table entry's Δ (first N components).
 #[inline(always)]
 fn add_diff<const N: usize>(a: &[i64; N], d: &[i8; FAST_MAX_FREQS]) -> [i64; N] {
@@ -864,6 +898,7 @@ impl MlResolver {
             sigma_rel: DEFAULT_SIGMA_REL,
             min_sigma_range_m: DEFAULT_MIN_SIGMA_RANGE_M,
             fast: FastTable::shared(l_m, max_range_m, l_max),
+            walk_free_hi: walk_free_reach(l_m, max_range_m + l_max),
         };
         Ok(r.with_rate(DEFAULT_FAILURE_RATE))
     }
@@ -1099,7 +1134,7 @@ impl MlResolver {
         if N > FAST_MAX_FREQS || sig.len() != N || obs.prior.is_some() {
             return None;
         }
-        let (ranked, count) = self.fast_scan(t, b, sig, model)?;
+        let (ranked, count) = self.fast_scan(t, b, sig, model, true)?;
         let mut l = [0.0; N];
         l.copy_from_slice(&self.l[..N]);
         Some(self.conclude(b, &l, model, obs, ranked, true, count))
@@ -1144,14 +1179,28 @@ impl MlResolver {
             return None;
         }
         let model = self.given_from::<N>(sig, 0.0, 0.0);
-        let ((best, second, s), _) = self.fast_scan(t, b, sig, &model)?;
+        let ((best, second, s), _) = self.fast_scan(t, b, sig, &model, false)?;
         // `conclude` without a prior (complete: the fast path hands incomplete searches to
-        // the walk).
-        let mut yb = [0.0; N];
-        for i in 0..N {
-            yb[i] = best.n[i] as f64 * self.l[i] + b[i];
-        }
-        let fit_ok = model.data_chi2(&yb) <= self.chi2_max;
+        // the walk). Its χ² fit statistic, data_chi2, is the best cost but for its range
+        // d' = clamp(Σw·y / Σw) where the cost has d = clamp(Σw·y · (1/Σw)): |d − d'| ≤
+        // δ = 3.01·2⁻⁵³·D̃, so (f(x) = Σ w (y − x)², |f'| ≤ 2√(W·f), 2ab ≤ a²/ε + ε·b² with
+        // ε = 1e-9, and each evaluation good to 8·2⁻⁵³ relative) the two differ by less
+        // than 1.2e-22·W·D̃² + 1.01e-9·f. Only within the tolerance below of the threshold
+        // is the statistic computed.
+        let c = best.cost;
+        let tol =
+            1e-21 * model.wt * self.max_range_m * self.max_range_m + 4e-9 * (c + self.chi2_max);
+        let fit_ok = if c + tol < self.chi2_max {
+            true
+        } else if c - tol > self.chi2_max {
+            false
+        } else {
+            let mut yb = [0.0; N];
+            for i in 0..N {
+                yb[i] = best.n[i] as f64 * self.l[i] + b[i];
+            }
+            model.data_chi2(&yb) <= self.chi2_max
+        };
         let status = if fit_ok && s <= self.s_max {
             Status::Fixed
         } else {
@@ -1182,6 +1231,7 @@ impl MlResolver {
         b: &[f64; N],
         sig: &[f64],
         model: &Given<N>,
+        need_count: bool,
     ) -> Option<((Cand<N>, f64, f64), usize)> {
         let mut l = [0.0; N];
         l.copy_from_slice(&self.l[..N]);
@@ -1204,17 +1254,22 @@ impl MlResolver {
         // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi} = 1 + Σ_i
         // max(⌈x_i⌉, 0), x_i = (walk_hi − B_i)/L_i − ½; x_i within 1e-9 of an integer is
         // left to the walk (its incremental breakpoints could count it either way).
-        let mut count = 1i64;
-        let mut edge = false;
-        for i in 0..N {
-            let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
-            let k = rint_small(x);
-            edge |= (k - x).abs() < 1e-9;
-            let c = rint_to_int(x) + i64::from(k < x);
-            count += c.max(0);
-        }
-        if edge || count > NEAR_CAP as i64 {
-            return None;
+        // (Not needed when the caller does not report it and no residues could make the
+        // walk longer than the near list; 0 then.)
+        let mut count = 0i64;
+        if need_count || walk_hi > self.walk_free_hi {
+            count = 1;
+            let mut edge = false;
+            for i in 0..N {
+                let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
+                let k = rint_small(x);
+                edge |= (k - x).abs() < 1e-9;
+                let c = rint_to_int(x) + i64::from(k < x);
+                count += c.max(0);
+            }
+            if edge || count > NEAR_CAP as i64 {
+                return None;
+            }
         }
 
         // --- Anchor, its unconstrained cost (two-pass, prior left out) and mean.
@@ -1257,8 +1312,10 @@ impl MlResolver {
         let mut fk = [0i64; FAST_CAP];
         let mut nf = 0usize;
         let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
+        // T = max(c1 + W, c2) + slack and the norm bound it gives; both only fall.
+        let mut tt = f64::INFINITY;
         let mut lim = f64::INFINITY;
-        let (entries, all) = t.bucket(mean_a)?;
+        let (entries, _) = t.bucket(mean_a)?;
         let mut exhausted = true;
         for (k, e) in entries.iter().enumerate() {
             if e.norm > lim {
@@ -1278,14 +1335,22 @@ impl MlResolver {
             if neg {
                 continue;
             }
-            // Walk membership: the D intervals where each m_i is the nearest n ≥ 0 meet
-            // inside [0, walk_hi].
             let mut y = [0.0; N];
-            let (mut lo, mut hi) = (0.0f64, walk_hi);
             for i in 0..N {
                 // (m_i is inside the anchor box plus an i8: `as i32` is exact, and its
                 // conversion to f64 is one instruction, the i64 one several.)
                 y[i] = f64::from(m[i] as i32) * l[i] + b[i];
+            }
+            // A vector costing more than T can be neither inside the final window nor
+            // the runner-up (T only falls), walk vector or not: not kept.
+            let (cost, _, range_m) = model.exact(&y);
+            if cost > tt {
+                continue;
+            }
+            // Walk membership: the D intervals where each m_i is the nearest n ≥ 0 meet
+            // inside [0, walk_hi].
+            let (mut lo, mut hi) = (0.0f64, walk_hi);
+            for i in 0..N {
                 // (Plain comparisons: `f64::max` spends seven instructions on NaN, and
                 // nothing here is NaN.)
                 let enter = y[i] - 0.5 * l[i];
@@ -1303,7 +1368,6 @@ impl MlResolver {
             if lo > hi - eps_m || nf == FAST_CAP {
                 return None;
             }
-            let (cost, _, range_m) = model.exact(&y);
             fc[nf] = cost;
             fr[nf] = range_m;
             fk[nf] = m.iter().sum();
@@ -1320,16 +1384,13 @@ impl MlResolver {
             }
             // T = max(c1 + W, c2) + slack (plain compare: nothing here is NaN).
             let e1 = c1 + window;
-            let tt = if e1 > c2 { e1 } else { c2 } + slack;
+            tt = if e1 > c2 { e1 } else { c2 } + slack;
             lim = (tt.sqrt() + r0) * s_hi * (1.0 + 1e-12);
         }
-        if exhausted && !all {
-            // The bucket's list ended before the bound: the walk decides.
-            return None;
-        }
-        if nf == 0 || (exhausted && nf < count as usize) {
-            // The table did not reach every walk vector (cannot happen by its
-            // construction; the walk decides).
+        if exhausted || nf == 0 {
+            // The bucket's list ended before the bound (or held no walk vector): the walk
+            // decides. (With every entry kept the list would hold every walk vector, but
+            // the vectors above T are not counted, so that cannot be checked here.)
             return None;
         }
 
