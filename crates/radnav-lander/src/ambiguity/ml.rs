@@ -1243,8 +1243,10 @@ impl MlResolver {
             }
         }
         // The walk's reach, with max σ_i for its 1/√(min w_i) (equal up to rounding; the
-        // reach is only compared with allowances below).
-        let walk_hi = self.max_range_m + self.l_max.min(8.0 * s_hi);
+        // reach is only compared with allowances below). (L_max.min(8σ) by a plain
+        // compare: σ is finite here.)
+        let e8 = 8.0 * s_hi;
+        let walk_hi = self.max_range_m + if e8 < self.l_max { e8 } else { self.l_max };
         // Rounding allowances: incremental costs carry ≲ 1e-14·Σ w·y², incremental
         // breakpoints ≲ 1e-11 m.
         let span = walk_hi + self.l_max;
@@ -1308,7 +1310,7 @@ impl MlResolver {
         // second) + slack. Each evaluated vector is kept as (cost, range, entry).
         let mut fc = [0.0f64; FAST_CAP];
         let mut fr = [0.0f64; FAST_CAP];
-        let mut fe = [0u8; FAST_CAP];
+        let mut fd = [[0i8; FAST_MAX_FREQS]; FAST_CAP];
         let mut fk = [0i64; FAST_CAP];
         let mut nf = 0usize;
         let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
@@ -1317,7 +1319,7 @@ impl MlResolver {
         let mut lim = f64::INFINITY;
         let (entries, _) = t.bucket(mean_a)?;
         let mut exhausted = true;
-        for (k, e) in entries.iter().enumerate() {
+        for e in entries {
             if e.norm > lim {
                 exhausted = false;
                 break;
@@ -1371,8 +1373,7 @@ impl MlResolver {
             fc[nf] = cost;
             fr[nf] = range_m;
             fk[nf] = m.iter().sum();
-            // (k < BUCKET_CAP ≤ 256.)
-            fe[nf] = k as u8;
+            fd[nf] = e.d;
             nf += 1;
             if cost < c1 {
                 c2 = c1;
@@ -1417,7 +1418,7 @@ impl MlResolver {
             }
         }
         let cand = |k: usize| Cand {
-            n: add_diff(&a, &entries[usize::from(fe[k])].d),
+            n: add_diff(&a, &fd[k]),
             cost: fc[k],
             chi2: fc[k],
             range_m: fr[k],
@@ -1445,7 +1446,8 @@ impl MlResolver {
             rank(&cands[..nc], &[], best)
         };
         if !second.is_finite() {
-            second = c2.max(best.cost);
+            // c2.max(best.cost), by a plain compare (neither is NaN).
+            second = if c2 > best.cost { c2 } else { best.cost };
         }
         // No overflow (the walk fits in the near list), no neighbours needed: complete.
         Some(((best, second, s), count as usize))
@@ -2069,6 +2071,115 @@ mod tests {
             common_fast * 100 >= common * 90,
             "{common_fast} of {common}"
         );
+    }
+
+    /// `resolve`'s lean route (sigmas given, no prior) against the walk, near the
+    /// thresholds it decides with shortcuts: the χ² fit test (the stated sigmas scaled
+    /// so that the true vector's χ² lies within 1e-17 … 1e-2 relative of the quantile, on
+    /// both sides), the integrity test's S (2 % and 3 % noise near D̃, where the ±(1,1,1)
+    /// aliases come within the window), D near 0 and near D̃, equal and unequal sigmas;
+    /// the four resolvers of `fast_path_equals_the_reference`. Status, n and range bit
+    /// for bit, the margin as there (bit for bit against `resolve_detailed`).
+    /// `ML_LEAN_TRIALS` sets the epoch count (default 200 000).
+    #[test]
+    fn lean_route_equals_the_reference_near_thresholds() {
+        let trials: usize = env_or("ML_LEAN_TRIALS", 200_000);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2027);
+        let sets: [&[f64]; 4] = [&L3, &L3C, &L4, &L3[..2]];
+        let rs: Vec<MlResolver> = sets
+            .iter()
+            .map(|l| MlResolver::new(l, 7300.0).unwrap())
+            .collect();
+        let (mut done, mut fast, mut near_chi2, mut near_chi2_fast) = (0usize, 0, 0, 0);
+        let (mut fixed, mut failed, mut in_window) = (0usize, 0, 0);
+        while done < trials {
+            let which = [0, 0, 0, 1, 2, 3][rng.random_range(0..6)];
+            let (l, r) = (sets[which], &rs[which]);
+            let d: f64 = match rng.random_range(0..10) {
+                0 | 1 => rng.random_range(0.0..30.0),
+                2 | 3 => rng.random_range(7200.0..7300.0),
+                _ => rng.random_range(0.0..7300.0),
+            };
+            let rel = [0.01, 0.02, 0.03][rng.random_range(0..3)];
+            let s = rel * d + 1.0;
+            let Some((b, nt)) = draw(&mut rng, d, s, l) else {
+                continue;
+            };
+            let mut sig: Vec<f64> = match rng.random_range(0..3) {
+                0 => l.iter().map(|_| s * rng.random_range(0.5..2.0)).collect(),
+                _ => vec![s; l.len()],
+            };
+            if rng.random_range(0..2) == 0 {
+                // Scale the sigmas so that the true vector's χ² is chi2_max·(1 + ε).
+                let obs = Observation {
+                    residues_m: &b,
+                    sigmas_m: Some(&sig),
+                    prior: None,
+                };
+                let (_, chi2_true, _) = r.cost_of(&nt, &obs).unwrap();
+                if chi2_true > 0.0 {
+                    let eps = 10f64.powf(rng.random_range(-17.0..-2.0))
+                        * if rng.random::<bool>() { 1.0 } else { -1.0 };
+                    let k = (chi2_true / (r.chi2_max * (1.0 + eps))).sqrt();
+                    sig.iter_mut().for_each(|x| *x *= k);
+                }
+            }
+            done += 1;
+            let obs = Observation {
+                residues_m: &b,
+                sigmas_m: Some(&sig),
+                prior: None,
+            };
+            let want = r.resolve_reference(&obs).unwrap();
+            let det = r.resolve_detailed(&obs).unwrap();
+            let got = r.resolve(&obs).unwrap();
+            let took = fast_only(r, &obs).is_some();
+            fast += took as usize;
+            let near = (want.chi2_best / r.chi2_max - 1.0).abs() < 1e-6;
+            near_chi2 += near as usize;
+            near_chi2_fast += (near && took) as usize;
+            in_window += (want.p_wrong > 0.0) as usize;
+            fixed += (got.status == Status::Fixed) as usize;
+            failed += (got.status == Status::Failed) as usize;
+            let w = &want.resolution;
+            let ctx = || format!("L={l:?} D={d} b={b:?} sig={sig:?}\nwant {want:?}\ngot  {got:?}");
+            assert_eq!(got.status, w.status, "{}", ctx());
+            assert_eq!(got.n(), w.n(), "{}", ctx());
+            assert_eq!(got.range_m.to_bits(), w.range_m.to_bits(), "{}", ctx());
+            assert!(
+                (got.margin - w.margin).abs() <= 1e-9 * w.margin.abs().max(1.0),
+                "margin: {}",
+                ctx()
+            );
+            assert_eq!(
+                (
+                    got.status,
+                    got.n(),
+                    got.range_m.to_bits(),
+                    got.margin.to_bits()
+                ),
+                (
+                    det.resolution.status,
+                    det.resolution.n(),
+                    det.resolution.range_m.to_bits(),
+                    det.resolution.margin.to_bits()
+                ),
+                "{}",
+                ctx()
+            );
+        }
+        println!(
+            "{done} epochs: fast path {fast}, χ² within 1e-6 of the quantile {near_chi2} \
+             ({near_chi2_fast} on the fast path), a competitor inside the window {in_window}, \
+             fixed {fixed}, failed {failed}"
+        );
+        // The thresholds were exercised, on the fast path too.
+        assert!(near_chi2_fast * 50 >= trials, "{near_chi2_fast}");
+        assert!(
+            fixed * 4 >= trials && failed * 4 >= trials,
+            "{fixed} {failed}"
+        );
+        assert!(in_window * 100 >= trials, "{in_window}");
     }
 
     /// The anchor's pair is within the G the difference table is built for, for every
