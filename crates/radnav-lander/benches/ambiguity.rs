@@ -115,6 +115,18 @@ fn bench(c: &mut Criterion) {
             black_box(ml.resolve(black_box(&o)))
         })
     });
+    // The fast path with every detail (`resolve_detailed`: P_wrong, χ², walk length).
+    g.bench_function("ml_f1f2f3_sigmas_detailed", |bch| {
+        bch.iter(|| {
+            i = (i + 1) % N;
+            let o = Observation {
+                residues_m: &ep[i].b,
+                sigmas_m: Some(&ep[i].sigma),
+                prior: None,
+            };
+            black_box(ml.resolve_detailed(black_box(&o)))
+        })
+    });
     g.bench_function("ml_f1f2f3_sigmas_prior", |bch| {
         bch.iter(|| {
             i = (i + 1) % N;

@@ -48,7 +48,8 @@ fn main() {
     // The scheduler's CPU clock may tick coarsely (4 ms on this VM): 1e7 calls per run
     // keep that below 0.4 ns per call for the fast resolvers.
     let reps = 10_000_000;
-    let reps_ml = 200_000;
+    // ml: 1e6 calls per run (4 ns steps of the 4 ms tick at ≈ 100 ns per call).
+    let reps_ml = 1_000_000;
     let obs = |k: usize, m: usize, s: bool, p: bool| Observation {
         residues_m: &b[k % n][..m],
         sigmas_m: if s { Some(&sig[k % n][..m]) } else { None },
@@ -95,6 +96,9 @@ fn main() {
     });
     time("ml 3 freq, sigmas", reps_ml, |k| {
         black_box(ml.resolve(black_box(&obs(k, 3, true, false))).ok());
+    });
+    time("ml 3 freq, sigmas, detailed", reps_ml, |k| {
+        black_box(ml.resolve_detailed(black_box(&obs(k, 3, true, false))).ok());
     });
     time("ml 3 freq, sigmas + prior", reps_ml, |k| {
         black_box(ml.resolve(black_box(&obs(k, 3, true, true))).ok());

@@ -8,9 +8,11 @@
 //! REPS=20001 valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null target/release/examples/ml_driver fast
 //! ```
 //!
-//! (instructions per resolution = difference of the two "I refs" / 20 000; `walk` for
-//! `resolve_reference`, `prior` for the fast entry point with a 20 m prior). Without
-//! valgrind it prints the CPU time per resolution (best of `RUNS`, default 9).
+//! (instructions per resolution = difference of the two "I refs" / 20 000; `fast` is
+//! `resolve` (its lean route), `detailed` the fast path through `resolve_detailed`
+//! (every field of `MlResolution`), `walk` `resolve_reference`, `prior` `resolve` with a
+//! 20 m prior). Without valgrind it prints the CPU time per resolution (best of `RUNS`,
+//! default 9).
 
 use radnav_lander::ambiguity::{MlResolver, Observation, Resolver};
 use std::hint::black_box;
@@ -33,12 +35,13 @@ fn env(name: &str, default: usize) -> usize {
 
 fn main() {
     let mode = std::env::args().nth(1).unwrap_or_else(|| "fast".into());
-    let (walk, with_prior) = match mode.as_str() {
-        "fast" => (false, false),
-        "walk" => (true, false),
-        "prior" => (false, true),
+    let (walk, detailed, with_prior) = match mode.as_str() {
+        "fast" => (false, false, false),
+        "detailed" => (false, true, false),
+        "walk" => (true, false, false),
+        "prior" => (false, false, true),
         _ => {
-            eprintln!("usage: ml_driver [fast|walk|prior]");
+            eprintln!("usage: ml_driver [fast|detailed|walk|prior]");
             return;
         }
     };
@@ -60,6 +63,8 @@ fn main() {
             };
             if walk {
                 black_box(ml.resolve_reference(black_box(&o)).ok());
+            } else if detailed {
+                black_box(ml.resolve_detailed(black_box(&o)).ok());
             } else {
                 black_box(ml.resolve(black_box(&o)).ok());
             }

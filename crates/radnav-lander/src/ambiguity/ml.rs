@@ -504,7 +504,7 @@ const BUCKET_M: f64 = 128.0;
 /// Entries kept per bucket (a search that needs more goes to the walk).
 const BUCKET_CAP: usize = 192;
 /// Walk vectors the fast path evaluates before it hands the epoch to the walk.
-const FAST_CAP: usize = 8;
+const FAST_CAP: usize = 6;
 
 /// One integer difference Δ (anchor → candidate) of the fast path's table.
 #[derive(Debug, Clone, Copy, PartialEq)]
