@@ -305,8 +305,15 @@ impl<const N: usize> Model<N> for Given<N> {
             s1 += self.w[i] * y[i];
         }
         let d = clamp_range(s1 * self.inv_wt, self.dmax);
-        let mut c = self.wp * (d - self.dp) * (d - self.dp);
-        for i in 0..N {
+        // Without a prior (w_p = 0) the prior term w_p·(D − D_p)² is +0, and so is or
+        // positive each w·(y − D)² (y − D is never −0), so starting the sum at the first
+        // of these instead changes no bit — and saves the prior term's instructions
+        // where w_p is a known 0 (the fast path).
+        let mut c = self.w[0] * (y[0] - d) * (y[0] - d);
+        if self.wp != 0.0 {
+            c += self.wp * (d - self.dp) * (d - self.dp);
+        }
+        for i in 1..N {
             c += self.w[i] * (y[i] - d) * (y[i] - d);
         }
         (c, c, d)
