@@ -974,13 +974,22 @@ impl MlResolver {
 
     /// Resolve one epoch with all details (see the module docs).
     pub fn resolve_detailed(&self, obs: &Observation<'_>) -> Result<MlResolution, AmbiguityError> {
-        self.resolve_with(obs, true)
+        // The fast path first, outside the walk's large frame.
+        let fast = match self.len {
+            2 => self.detailed_fast::<2>(obs),
+            3 => self.detailed_fast::<3>(obs),
+            4 => self.detailed_fast::<4>(obs),
+            _ => Err(()),
+        };
+        match fast {
+            Ok(Some(r)) => Ok(r),
+            // Valid, and the fast path declined: the walk alone.
+            Ok(None) => self.resolve_with(obs, false),
+            Err(()) => self.resolve_with(obs, true),
+        }
     }
 
     /// Check, then dispatch on the frequency count (`fast`: try the fast path first).
-    /// (Out of line: its walk needs a frame of several kB, which `resolve`'s lean route
-    /// should not set up.)
-    #[inline(never)]
     fn resolve_with(
         &self,
         obs: &Observation<'_>,
@@ -1166,12 +1175,18 @@ impl MlResolver {
         }
     }
 
+    /// The residues and sigmas of an observation the fast path can take (N of each,
+    /// every one valid; the caller has checked that sigmas are given and no prior), or
+    /// None: `check_observation`'s tests (residue in [0, L), sigma finite and positive;
+    /// NaN fails both), without building its messages.
     #[inline(always)]
-    fn lean<const N: usize>(&self, t: &FastTable, r: &[f64], s: &[f64]) -> Option<Resolution> {
+    fn fast_inputs<'o, const N: usize>(
+        &self,
+        r: &'o [f64],
+        s: &'o [f64],
+    ) -> Option<(&'o [f64; N], &'o [f64; N])> {
         let b: &[f64; N] = r.try_into().ok()?;
         let sig: &[f64; N] = s.try_into().ok()?;
-        // `check_observation`'s tests (residue in [0, L), sigma finite and positive; NaN
-        // fails both), without building its messages.
         // (Σσ < ∞ with every σ > 0 holds exactly when every σ is finite, short of an
         // overflow of the sum, which the checked route then accepts. Written so, not as
         // `is_finite` per σ, which compiles to a bit-pattern test of a dozen
@@ -1182,9 +1197,28 @@ impl MlResolver {
             ok &= (b[i] >= 0.0) & (b[i] < self.l[i]) & (sig[i] > 0.0);
             sum += sig[i];
         }
-        if !(ok & (sum < f64::INFINITY)) {
-            return None;
-        }
+        (ok & (sum < f64::INFINITY)).then_some((b, sig))
+    }
+
+    /// `resolve_detailed` through the fast path: Err(()) when the observation is not
+    /// the fast path's (no sigmas, a prior, another frequency count, or bad input: the
+    /// checked route decides), Ok(None) when the fast path hands it to the walk.
+    #[inline(always)]
+    fn detailed_fast<const N: usize>(
+        &self,
+        obs: &Observation<'_>,
+    ) -> Result<Option<MlResolution>, ()> {
+        let (Some(s), None, Some(t)) = (obs.sigmas_m, obs.prior, self.fast.as_deref()) else {
+            return Err(());
+        };
+        let (b, sig) = self.fast_inputs::<N>(obs.residues_m, s).ok_or(())?;
+        let model = self.given_from::<N>(sig, 0.0, 0.0);
+        Ok(self.fast_given(t, b, sig, &model, obs))
+    }
+
+    #[inline(always)]
+    fn lean<const N: usize>(&self, t: &FastTable, r: &[f64], s: &[f64]) -> Option<Resolution> {
+        let (b, sig) = self.fast_inputs::<N>(r, s)?;
         let model = self.given_from::<N>(sig, 0.0, 0.0);
         let ((best, second, s), _) = self.fast_scan(t, b, sig, &model, false)?;
         // `conclude` without a prior (complete: the fast path hands incomplete searches to
