@@ -45,6 +45,18 @@
 //! ≈ 1e-14 of Σ w·y² apart (checked to 1e-9 relative on 4e5 random epochs by
 //! `fast_path_equals_the_reference`, on 2e6 with `ML_FAST_TRIALS=2000000`).
 //!
+//! The scan costs each vector before testing its walk membership: one costing more than
+//! T = max(c_best + W, c_second) + slack (T only falls during the scan) can be neither
+//! inside the final window nor the runner-up, so it is neither tested nor kept.
+//! `resolve` (the trait method) takes a lean route to it: the checks inline (bad input
+//! goes to the checked route, which names it), no [`MlResolution`], the walk length not
+//! computed when no residues could make the walk longer than its near list
+//! (`walk_free_reach`: for the seed's triple while σ_max ≤ 93 m), and the χ² fit test
+//! decided from the best cost — equal to the fit statistic but for the rounding of its
+//! range, bounded in `lean` — except within 4e-9 relative of the quantile, where the
+//! statistic itself is computed. `lean_route_equals_the_reference_near_thresholds`
+//! checks `resolve` against the walk on 2e5 epochs aimed at those thresholds.
+//!
 //! **Integrity test.** With a flat prior over the candidates the posterior probability
 //! that the best vector is wrong is P_wrong = S/(1 + S), S = Σ_{a ≠ best} exp(−(c_a −
 //! c_best)/2). The epoch is `fixed` when P_wrong ≤ α (the failure rate, default 1e-6), the
@@ -275,6 +287,27 @@ struct GivenAcc {
     s2: f64,
 }
 
+impl<const N: usize> Given<N> {
+    /// [`Model::exact`]'s (cost, range) without a prior (w_p = 0, the fast path's case):
+    /// the prior term w_p·(D − D_p)² is +0 there, and each w·(y − D)² is +0 or positive
+    /// (y − D is never −0), so the sum started at the first of these has the same bits —
+    /// and the compiler, held to signed zeros, would not drop the term itself.
+    #[inline(always)]
+    fn exact_no_prior(&self, y: &[f64; N]) -> (f64, f64) {
+        debug_assert!(self.wp == 0.0);
+        let mut s1 = self.wp * self.dp;
+        for i in 0..N {
+            s1 += self.w[i] * y[i];
+        }
+        let d = clamp_range(s1 * self.inv_wt, self.dmax);
+        let mut c = self.w[0] * (y[0] - d) * (y[0] - d);
+        for i in 1..N {
+            c += self.w[i] * (y[i] - d) * (y[i] - d);
+        }
+        (c, d)
+    }
+}
+
 impl<const N: usize> Model<N> for Given<N> {
     type Acc = GivenAcc;
     #[inline(always)]
@@ -294,8 +327,9 @@ impl<const N: usize> Model<N> for Given<N> {
     }
     #[inline(always)]
     fn cost(&self, a: &GivenAcc) -> f64 {
-        // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W.
-        let d = clamp_range(a.s1 * self.inv_wt, self.dmax);
+        // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W. (`clamp` here, not
+        // `clamp_range`: in the walk's loop it compiles shorter.)
+        let d = (a.s1 * self.inv_wt).clamp(0.0, self.dmax);
         a.s2 + d * (d * self.wt - 2.0 * a.s1)
     }
     #[inline(always)]
@@ -305,15 +339,8 @@ impl<const N: usize> Model<N> for Given<N> {
             s1 += self.w[i] * y[i];
         }
         let d = clamp_range(s1 * self.inv_wt, self.dmax);
-        // Without a prior (w_p = 0) the prior term w_p·(D − D_p)² is +0, and so is or
-        // positive each w·(y − D)² (y − D is never −0), so starting the sum at the first
-        // of these instead changes no bit — and saves the prior term's instructions
-        // where w_p is a known 0 (the fast path).
-        let mut c = self.w[0] * (y[0] - d) * (y[0] - d);
-        if self.wp != 0.0 {
-            c += self.wp * (d - self.dp) * (d - self.dp);
-        }
-        for i in 1..N {
+        let mut c = self.wp * (d - self.dp) * (d - self.dp);
+        for i in 0..N {
             c += self.w[i] * (y[i] - d) * (y[i] - d);
         }
         (c, c, d)
@@ -1386,7 +1413,7 @@ impl MlResolver {
             }
             // A vector costing more than T can be neither inside the final window nor
             // the runner-up (T only falls), walk vector or not: not kept.
-            let (cost, _, range_m) = model.exact(&y);
+            let (cost, range_m) = model.exact_no_prior(&y);
             if cost > tt {
                 continue;
             }
