@@ -577,6 +577,9 @@ struct FastTable {
     /// −L_1 and PAIR_CELLS/(L_1 + L_2).
     pair_x0: f64,
     pair_scale: f64,
+    /// Walk vector means lie in [−reach_lo, walk_hi + reach_hi], m.
+    reach_lo: f64,
+    reach_hi: f64,
     /// G: the anchor pair's |n_1·L_1 − n_2·L_2 − x| is at most this for every x in
     /// [−L_1, L_2] (the table's radii allow for G/2 on each of the pair's components).
     pair_g: f64,
@@ -810,9 +813,16 @@ impl FastTable {
         for i in 0..nf {
             inv_l[i] = 1.0 / l[i];
         }
-        // Per anchor-mean bucket, the entries whose range test can pass there (walk
-        // vector means lie in [−L_max/2, D̃ + 2·L_max]), in norm order, at most
-        // BUCKET_CAP of them.
+        // Walk vector means: a walk vector m is the nearest (n ≥ 0) vector at some
+        // D' ∈ [0, walk_hi], so y_i ≥ D' − L_i/2 for every i (|y_i − D'| ≤ L_i/2 when
+        // m_i > 0; y_i = B_i with D' ≤ B_i + L_i/2 when m_i = 0), and y_i ≤ D' + L_i/2
+        // (m_i > 0) or y_i = B_i < L_i ≤ walk_hi + L_i/2 + max(0, L_max/2 − D̃) (m_i = 0):
+        // its mean lies in [−L̄/2, walk_hi + L̄/2 + max(0, L_max/2 − D̃)].
+        let l_bar = l.iter().sum::<f64>() / nf as f64;
+        let reach_lo = 0.5 * l_bar;
+        let reach_hi = 0.5 * l_bar + (0.5 * l_max - max_range_m).max(0.0);
+        // Per anchor-mean bucket, the entries whose range test can pass there (walk_hi
+        // ≤ D̃ + L_max), in norm order, at most BUCKET_CAP of them.
         let (mut y0, mut y1) = (0.0, 0.0);
         for i in 0..nf {
             y0 += a_lo[i] as f64 * l[i];
@@ -824,8 +834,8 @@ impl FastTable {
         let mut flat = Vec::new();
         for k in 0..nb {
             let u = y0 + k as f64 * BUCKET_M;
-            let lo = -l_max - u - BUCKET_M - 1.0;
-            let hi = max_range_m + 2.0 * l_max - u + 1.0;
+            let lo = -reach_lo - u - BUCKET_M - 1.0;
+            let hi = max_range_m + l_max + reach_hi - u + 1.0;
             let start = flat.len();
             let mut all = true;
             for e in entries.iter().filter(|e| (lo..=hi).contains(&e.mean)) {
@@ -844,6 +854,8 @@ impl FastTable {
             pair_x0: x_lo,
             pair_scale: PAIR_CELLS as f64 / (x_hi - x_lo),
             pair_g: g,
+            reach_lo,
+            reach_hi,
             a_lo,
             a_hi,
             inv_l,
@@ -1370,9 +1382,10 @@ impl MlResolver {
             cu += model.w[i] * (ya[i] - ma) * (ya[i] - ma);
         }
         let r0 = cu.sqrt();
-        // A walk vector's mean y lies in [−L_max/2, walk_hi + L_max].
+        // A walk vector's mean y lies in [−L̄/2, walk_hi + L̄/2 + max(0, L_max/2 − D̃)]
+        // (see `FastTable::build`), here with the breakpoints' rounding allowance.
         let mean_a = sy * (1.0 / N as f64);
-        let (mean_lo, mean_hi) = (-self.l_max, walk_hi + self.l_max);
+        let (mean_lo, mean_hi) = (-t.reach_lo - eps_m, walk_hi + t.reach_hi + eps_m);
 
         // --- Walk vectors in order of the bound, until it passes T = max(best + W,
         // second) + slack. Each evaluated vector is kept as (cost, range, entry).
