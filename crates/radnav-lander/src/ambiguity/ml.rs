@@ -45,6 +45,18 @@
 //! ≈ 1e-14 of Σ w·y² apart (checked to 1e-9 relative on 4e5 random epochs by
 //! `fast_path_equals_the_reference`, on 2e6 with `ML_FAST_TRIALS=2000000`).
 //!
+//! The scan costs each vector before testing its walk membership: one costing more than
+//! T = max(c_best + W, c_second) + slack (T only falls during the scan) can be neither
+//! inside the final window nor the runner-up, so it is neither tested nor kept.
+//! `resolve` (the trait method) takes a lean route to it: the checks inline (bad input
+//! goes to the checked route, which names it), no [`MlResolution`], the walk length not
+//! computed when no residues could make the walk longer than its near list
+//! (`walk_free_reach`: for the seed's triple while σ_max ≤ 93 m), and the χ² fit test
+//! decided from the best cost — equal to the fit statistic but for the rounding of its
+//! range, bounded in `lean` — except within 4e-9 relative of the quantile, where the
+//! statistic itself is computed. `lean_route_equals_the_reference_near_thresholds`
+//! checks `resolve` against the walk on 2e5 epochs aimed at those thresholds.
+//!
 //! **Integrity test.** With a flat prior over the candidates the posterior probability
 //! that the best vector is wrong is P_wrong = S/(1 + S), S = Σ_{a ≠ best} exp(−(c_a −
 //! c_best)/2). The epoch is `fixed` when P_wrong ≤ α (the failure rate, default 1e-6), the
@@ -141,6 +153,7 @@ use super::{
     check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
     Resolution, Resolver, Status, MAX_FREQS,
 };
+use crate::fastmath::{rint_small, rint_to_int};
 use radnav_core::stats::normal_sf;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -224,6 +237,9 @@ pub struct MlResolver {
     min_sigma_range_m: f64,
     /// The fast path's tables (sigmas given, 2 to [`FAST_MAX_FREQS`] frequencies).
     fast: Option<Arc<FastTable>>,
+    /// The walk cannot visit more than NEAR_CAP vectors while its reach D̃ + e is at
+    /// most this, m, whatever the residues (see [`walk_free_reach`]).
+    walk_free_hi: f64,
 }
 
 /// One evaluated candidate.
@@ -271,6 +287,27 @@ struct GivenAcc {
     s2: f64,
 }
 
+impl<const N: usize> Given<N> {
+    /// [`Model::exact`]'s (cost, range) without a prior (w_p = 0, the fast path's case):
+    /// the prior term w_p·(D − D_p)² is +0 there, and each w·(y − D)² is +0 or positive
+    /// (y − D is never −0), so the sum started at the first of these has the same bits —
+    /// and the compiler, held to signed zeros, would not drop the term itself.
+    #[inline(always)]
+    fn exact_no_prior(&self, y: &[f64; N]) -> (f64, f64) {
+        debug_assert!(self.wp == 0.0);
+        let mut s1 = self.wp * self.dp;
+        for i in 0..N {
+            s1 += self.w[i] * y[i];
+        }
+        let d = clamp_range(s1 * self.inv_wt, self.dmax);
+        let mut c = self.w[0] * (y[0] - d) * (y[0] - d);
+        for i in 1..N {
+            c += self.w[i] * (y[i] - d) * (y[i] - d);
+        }
+        (c, d)
+    }
+}
+
 impl<const N: usize> Model<N> for Given<N> {
     type Acc = GivenAcc;
     #[inline(always)]
@@ -290,16 +327,18 @@ impl<const N: usize> Model<N> for Given<N> {
     }
     #[inline(always)]
     fn cost(&self, a: &GivenAcc) -> f64 {
-        // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W.
+        // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W. (`clamp` here, not
+        // `clamp_range`: in the walk's loop it compiles shorter.)
         let d = (a.s1 * self.inv_wt).clamp(0.0, self.dmax);
         a.s2 + d * (d * self.wt - 2.0 * a.s1)
     }
+    #[inline(always)]
     fn exact(&self, y: &[f64; N]) -> (f64, f64, f64) {
         let mut s1 = self.wp * self.dp;
         for i in 0..N {
             s1 += self.w[i] * y[i];
         }
-        let d = (s1 * self.inv_wt).clamp(0.0, self.dmax);
+        let d = clamp_range(s1 * self.inv_wt, self.dmax);
         let mut c = self.wp * (d - self.dp) * (d - self.dp);
         for i in 0..N {
             c += self.w[i] * (y[i] - d) * (y[i] - d);
@@ -324,7 +363,7 @@ impl<const N: usize> Model<N> for Given<N> {
             sw += self.w[i];
             swy += self.w[i] * y[i];
         }
-        let d = (swy / sw).clamp(0.0, self.dmax);
+        let d = clamp_range(swy / sw, self.dmax);
         (0..N).map(|i| self.w[i] * (y[i] - d) * (y[i] - d)).sum()
     }
 }
@@ -499,7 +538,7 @@ const BUCKET_M: f64 = 128.0;
 /// Entries kept per bucket (a search that needs more goes to the walk).
 const BUCKET_CAP: usize = 192;
 /// Walk vectors the fast path evaluates before it hands the epoch to the walk.
-const FAST_CAP: usize = 8;
+const FAST_CAP: usize = 6;
 
 /// One integer difference Δ (anchor → candidate) of the fast path's table.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -530,11 +569,20 @@ struct FastTable {
     pair_v: Vec<f64>,
     pair_n: Vec<[i64; 2]>,
     /// The pair nearest to the centre of each of PAIR_CELLS cells of x = B_2 − B_1 over
-    /// [−L_2, L_1] (within a cell width of the nearest one for every x in the cell).
+    /// [−L_1, L_2] (within a cell width of the nearest one for every x in the cell).
+    /// (Until 2026-12-13 the span was [−L_2, L_1]: for L_1 > L_2 an x below −L_2 took
+    /// cell 0's pair, up to 609 m off for the seed's triple against the 309 m the
+    /// difference table allows for.)
     pair_lut: Vec<u16>,
-    /// −L_2 and PAIR_CELLS/(L_1 + L_2).
+    /// −L_1 and PAIR_CELLS/(L_1 + L_2).
     pair_x0: f64,
     pair_scale: f64,
+    /// Walk vector means lie in [−reach_lo, walk_hi + reach_hi], m.
+    reach_lo: f64,
+    reach_hi: f64,
+    /// G: the anchor pair's |n_1·L_1 − n_2·L_2 − x| is at most this for every x in
+    /// [−L_1, L_2] (the table's radii allow for G/2 on each of the pair's components).
+    pair_g: f64,
     /// Box the anchor always lies in (component bounds, inclusive).
     a_lo: [i64; FAST_MAX_FREQS],
     a_hi: [i64; FAST_MAX_FREQS],
@@ -560,11 +608,70 @@ impl std::fmt::Debug for FastTable {
     }
 }
 
-/// ⌊x⌋ for |x| < 2^52 without a library call (baseline x86-64 has no `roundsd`).
+/// ⌊x⌋ for |x| < 2^51 without a library call or a saturating float→int conversion
+/// (baseline x86-64 has no `roundsd`): rint by the 2⁵²+2⁵¹ bit pattern, minus one when
+/// it rounded up. (Outside that range: some integer, no panic; the callers' arguments are
+/// bounded by the residues' [0, L) and D̃.)
 #[inline(always)]
 fn floor_i64(x: f64) -> i64 {
-    let t = x as i64;
-    t - ((t as f64) > x) as i64
+    let k = rint_to_int(x);
+    k - i64::from(rint_small(x) > x)
+}
+
+/// The largest walk reach w ≤ `w_max` for which the walk visits at most NEAR_CAP vectors
+/// whatever the residues: it visits 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)·L_i < w} ≤ 1 +
+/// Σ_i max(⌈w/L_i − ½⌉, 0) of them (B_i ≥ 0), plus at most one per frequency for its
+/// incremental breakpoints' rounding. (Bisection on that monotone bound; 0 when even
+/// w = 0 exceeds it.)
+fn walk_free_reach(l: &[f64], w_max: f64) -> f64 {
+    let bound = |w: f64| {
+        1 + l.len()
+            + l.iter()
+                .map(|x| (w / x - 0.5).ceil().max(0.0) as usize)
+                .sum::<usize>()
+    };
+    if bound(w_max) <= NEAR_CAP {
+        return w_max;
+    }
+    if bound(0.0) > NEAR_CAP {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (0.0f64, w_max);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if bound(mid) <= NEAR_CAP {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // (A hair below the last good w: the bound's steps are exact in w/L_i.)
+    lo * (1.0 - 1e-12)
+}
+
+/// a + Δ for a difference-table entry's Δ (first N components).
+#[inline(always)]
+fn add_diff<const N: usize>(a: &[i64; N], d: &[i8; FAST_MAX_FREQS]) -> [i64; N] {
+    let mut m = *a;
+    for i in 0..N {
+        m[i] += i64::from(d[i]);
+    }
+    m
+}
+
+/// `x.clamp(0.0, dmax)` (the same value for every x, NaN and −0 included: `clamp` is
+/// the two compares below) without the `min ≤ max` assertion, which kept `clamp` out of
+/// line here.
+#[inline(always)]
+fn clamp_range(x: f64, dmax: f64) -> f64 {
+    let mut v = x;
+    if v < 0.0 {
+        v = 0.0;
+    }
+    if v > dmax {
+        v = dmax;
+    }
+    v
 }
 
 /// Every Δ with a common t (inside `t_range`) such that |Δ_i·L_i − t| ≤ r_i for all i,
@@ -676,7 +783,8 @@ impl FastTable {
         // (L_i/2 for the rounded components, half the pair mismatch |v − x| ≤ G for the
         // pair), so Δ_i·L_i lies within R_i = L_i + E_i of t = D' − D_est for every i.
         let mut g = 0.0f64;
-        let (x_lo, x_hi) = (-l[1], l[0]);
+        // x = B_2 − B_1 ∈ (−L_1, L_2) for residues in [0, L).
+        let (x_lo, x_hi) = (-l[0], l[1]);
         let near = |x: f64| {
             pair_v[..pair_n.len()]
                 .iter()
@@ -705,9 +813,16 @@ impl FastTable {
         for i in 0..nf {
             inv_l[i] = 1.0 / l[i];
         }
-        // Per anchor-mean bucket, the entries whose range test can pass there (walk
-        // vector means lie in [−L_max/2, D̃ + 2·L_max]), in norm order, at most
-        // BUCKET_CAP of them.
+        // Walk vector means: a walk vector m is the nearest (n ≥ 0) vector at some
+        // D' ∈ [0, walk_hi], so y_i ≥ D' − L_i/2 for every i (|y_i − D'| ≤ L_i/2 when
+        // m_i > 0; y_i = B_i with D' ≤ B_i + L_i/2 when m_i = 0), and y_i ≤ D' + L_i/2
+        // (m_i > 0) or y_i = B_i < L_i ≤ walk_hi + L_i/2 + max(0, L_max/2 − D̃) (m_i = 0):
+        // its mean lies in [−L̄/2, walk_hi + L̄/2 + max(0, L_max/2 − D̃)].
+        let l_bar = l.iter().sum::<f64>() / nf as f64;
+        let reach_lo = 0.5 * l_bar;
+        let reach_hi = 0.5 * l_bar + (0.5 * l_max - max_range_m).max(0.0);
+        // Per anchor-mean bucket, the entries whose range test can pass there (walk_hi
+        // ≤ D̃ + L_max), in norm order, at most BUCKET_CAP of them.
         let (mut y0, mut y1) = (0.0, 0.0);
         for i in 0..nf {
             y0 += a_lo[i] as f64 * l[i];
@@ -719,8 +834,8 @@ impl FastTable {
         let mut flat = Vec::new();
         for k in 0..nb {
             let u = y0 + k as f64 * BUCKET_M;
-            let lo = -l_max - u - BUCKET_M - 1.0;
-            let hi = max_range_m + 2.0 * l_max - u + 1.0;
+            let lo = -reach_lo - u - BUCKET_M - 1.0;
+            let hi = max_range_m + l_max + reach_hi - u + 1.0;
             let start = flat.len();
             let mut all = true;
             for e in entries.iter().filter(|e| (lo..=hi).contains(&e.mean)) {
@@ -738,6 +853,9 @@ impl FastTable {
             pair_lut: Vec::new(),
             pair_x0: x_lo,
             pair_scale: PAIR_CELLS as f64 / (x_hi - x_lo),
+            pair_g: g,
+            reach_lo,
+            reach_hi,
             a_lo,
             a_hi,
             inv_l,
@@ -757,8 +875,9 @@ impl FastTable {
     /// The anchor pair for x = B_2 − B_1 (see `pair_lut`).
     #[inline(always)]
     fn anchor_pair(&self, x: f64) -> [i64; 2] {
-        // `as usize` saturates (x is inside [−L_2, L_1) for valid residues anyway).
-        let c = (((x - self.pair_x0) * self.pair_scale) as usize).min(PAIR_CELLS - 1);
+        // (x is inside (−L_1, L_2) for valid residues; the clamp keeps any x in the table.)
+        let c = floor_i64((x - self.pair_x0) * self.pair_scale).clamp(0, PAIR_CELLS as i64 - 1)
+            as usize;
         self.pair_n[self.pair_lut[c] as usize]
     }
 
@@ -825,6 +944,7 @@ impl MlResolver {
             sigma_rel: DEFAULT_SIGMA_REL,
             min_sigma_range_m: DEFAULT_MIN_SIGMA_RANGE_M,
             fast: FastTable::shared(l_m, max_range_m, l_max),
+            walk_free_hi: walk_free_reach(l_m, max_range_m + l_max),
         };
         Ok(r.with_rate(DEFAULT_FAILURE_RATE))
     }
@@ -893,7 +1013,19 @@ impl MlResolver {
 
     /// Resolve one epoch with all details (see the module docs).
     pub fn resolve_detailed(&self, obs: &Observation<'_>) -> Result<MlResolution, AmbiguityError> {
-        self.resolve_with(obs, true)
+        // The fast path first, outside the walk's large frame.
+        let fast = match self.len {
+            2 => self.detailed_fast::<2>(obs),
+            3 => self.detailed_fast::<3>(obs),
+            4 => self.detailed_fast::<4>(obs),
+            _ => Err(()),
+        };
+        match fast {
+            Ok(Some(r)) => Ok(r),
+            // Valid, and the fast path declined: the walk alone.
+            Ok(None) => self.resolve_with(obs, false),
+            Err(()) => self.resolve_with(obs, true),
+        }
     }
 
     /// Check, then dispatch on the frequency count (`fast`: try the fast path first).
@@ -966,6 +1098,12 @@ impl MlResolver {
 
     fn given_model<const N: usize>(&self, s: &[f64], obs: &Observation<'_>) -> Given<N> {
         let (wp, dp) = Self::prior_terms(obs);
+        self.given_from(s, wp, dp)
+    }
+
+    /// The model of sigmas `s` (one per frequency) and prior terms (w_p, D_pred).
+    #[inline(always)]
+    fn given_from<const N: usize>(&self, s: &[f64], wp: f64, dp: f64) -> Given<N> {
         let mut l = [0.0; N];
         l.copy_from_slice(&self.l[..N]);
         let mut w = [0.0; N];
@@ -1028,13 +1166,9 @@ impl MlResolver {
         self.resolve_with(obs, false)
     }
 
-    /// The fast path (sigmas given, no prior): the walk vectors that can matter, found
-    /// from an anchor through the sorted difference table ([`FastTable`]), then the same
-    /// ranking and integrity test as the walk. None when the epoch needs the walk: a
-    /// prior is given, the window calls for off-walk neighbours, the walk is longer than the near list, more than
-    /// [`FAST_CAP`] walk vectors come into question, or a decision lies within rounding
-    /// of a threshold (window edge, walk membership, the walk's end) where the walk's
-    /// incremental sums could decide otherwise.
+    /// The fast path (sigmas given, no prior) with the integrity test, in full
+    /// (`resolve_detailed`): [`Self::fast_scan`], then [`Self::conclude`]. None when the
+    /// epoch needs the walk.
     ///
     /// Identical to the walk (`resolve_reference`) in status, n, range, χ², S and
     /// candidate count; the margin too, except when no other candidate lies inside the
@@ -1055,38 +1189,169 @@ impl MlResolver {
         if N > FAST_MAX_FREQS || sig.len() != N || obs.prior.is_some() {
             return None;
         }
+        let (ranked, count) = self.fast_scan(t, b, sig, model, true)?;
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        Some(self.conclude(b, &l, model, obs, ranked, true, count))
+    }
+
+    /// `resolve` for its common case — sigmas given, no prior, 2 to [`FAST_MAX_FREQS`]
+    /// frequencies, every input valid — through [`Self::fast_scan`], returning only the
+    /// [`Resolution`] (what `conclude` would put in it, by the same operations). None:
+    /// the checked route decides (and names bad input).
+    #[inline(always)]
+    fn resolve_lean(&self, obs: &Observation<'_>) -> Option<Resolution> {
+        if obs.prior.is_some() {
+            return None;
+        }
+        let s = obs.sigmas_m?;
+        let t = self.fast.as_deref()?;
+        match self.len {
+            2 => self.lean::<2>(t, obs.residues_m, s),
+            3 => self.lean::<3>(t, obs.residues_m, s),
+            4 => self.lean::<4>(t, obs.residues_m, s),
+            _ => None,
+        }
+    }
+
+    /// The residues and sigmas of an observation the fast path can take (N of each,
+    /// every one valid; the caller has checked that sigmas are given and no prior), or
+    /// None: `check_observation`'s tests (residue in [0, L), sigma finite and positive;
+    /// NaN fails both), without building its messages.
+    #[inline(always)]
+    fn fast_inputs<'o, const N: usize>(
+        &self,
+        r: &'o [f64],
+        s: &'o [f64],
+    ) -> Option<(&'o [f64; N], &'o [f64; N])> {
+        let b: &[f64; N] = r.try_into().ok()?;
+        let sig: &[f64; N] = s.try_into().ok()?;
+        // (Σσ < ∞ with every σ > 0 holds exactly when every σ is finite, short of an
+        // overflow of the sum, which the checked route then accepts. Written so, not as
+        // `is_finite` per σ, which compiles to a bit-pattern test of a dozen
+        // instructions each.)
+        let mut ok = true;
+        let mut sum = 0.0;
+        for i in 0..N {
+            ok &= (b[i] >= 0.0) & (b[i] < self.l[i]) & (sig[i] > 0.0);
+            sum += sig[i];
+        }
+        (ok & (sum < f64::INFINITY)).then_some((b, sig))
+    }
+
+    /// `resolve_detailed` through the fast path: Err(()) when the observation is not
+    /// the fast path's (no sigmas, a prior, another frequency count, or bad input: the
+    /// checked route decides), Ok(None) when the fast path hands it to the walk.
+    #[inline(always)]
+    fn detailed_fast<const N: usize>(
+        &self,
+        obs: &Observation<'_>,
+    ) -> Result<Option<MlResolution>, ()> {
+        let (Some(s), None, Some(t)) = (obs.sigmas_m, obs.prior, self.fast.as_deref()) else {
+            return Err(());
+        };
+        let (b, sig) = self.fast_inputs::<N>(obs.residues_m, s).ok_or(())?;
+        let model = self.given_from::<N>(sig, 0.0, 0.0);
+        Ok(self.fast_given(t, b, sig, &model, obs))
+    }
+
+    #[inline(always)]
+    fn lean<const N: usize>(&self, t: &FastTable, r: &[f64], s: &[f64]) -> Option<Resolution> {
+        let (b, sig) = self.fast_inputs::<N>(r, s)?;
+        let model = self.given_from::<N>(sig, 0.0, 0.0);
+        let ((best, second, s), _) = self.fast_scan(t, b, sig, &model, false)?;
+        // `conclude` without a prior (complete: the fast path hands incomplete searches to
+        // the walk). Its χ² fit statistic, data_chi2, is the best cost but for its range
+        // d' = clamp(Σw·y / Σw) where the cost has d = clamp(Σw·y · (1/Σw)): |d − d'| ≤
+        // δ = 3.01·2⁻⁵³·D̃, so (f(x) = Σ w (y − x)², |f'| ≤ 2√(W·f), 2ab ≤ a²/ε + ε·b² with
+        // ε = 1e-9, and each evaluation good to 8·2⁻⁵³ relative) the two differ by less
+        // than 1.2e-22·W·D̃² + 1.01e-9·f. Only within the tolerance below of the threshold
+        // is the statistic computed.
+        let c = best.cost;
+        let tol =
+            1e-21 * model.wt * self.max_range_m * self.max_range_m + 4e-9 * (c + self.chi2_max);
+        let fit_ok = if c + tol < self.chi2_max {
+            true
+        } else if c - tol > self.chi2_max {
+            false
+        } else {
+            let mut yb = [0.0; N];
+            for i in 0..N {
+                yb[i] = best.n[i] as f64 * self.l[i] + b[i];
+            }
+            model.data_chi2(&yb) <= self.chi2_max
+        };
+        let status = if fit_ok && s <= self.s_max {
+            Status::Fixed
+        } else {
+            Status::Failed
+        };
+        let mut n = [0i64; MAX_FREQS];
+        n[..N].copy_from_slice(&best.n);
+        Some(Resolution {
+            range_m: best.range_m,
+            n,
+            n_len: N,
+            status,
+            margin: second - best.cost,
+        })
+    }
+
+    /// The fast path's search (sigmas given, no prior): the walk vectors that can matter,
+    /// found from an anchor through the sorted difference table ([`FastTable`]), then the
+    /// walk's own ranking: ((best, second cost, S), walk length). None when the epoch needs
+    /// the walk: the window calls for off-walk neighbours, the walk is longer than the
+    /// near list, more than [`FAST_CAP`] walk vectors come into question, or a decision
+    /// lies within rounding of a threshold (window edge, walk membership, the walk's end)
+    /// where the walk's incremental sums could decide otherwise.
+    #[inline(always)]
+    fn fast_scan<const N: usize>(
+        &self,
+        t: &FastTable,
+        b: &[f64; N],
+        sig: &[f64],
+        model: &Given<N>,
+        need_count: bool,
+    ) -> Option<((Cand<N>, f64, f64), usize)> {
         let mut l = [0.0; N];
         l.copy_from_slice(&self.l[..N]);
         let window = self.window;
-        let (mut s_hi, mut s_lo) = (0.0f64, f64::INFINITY);
+        let mut s_hi = 0.0f64;
         for &x in sig {
             if x > s_hi {
                 s_hi = x;
             }
-            if x < s_lo {
-                s_lo = x;
-            }
         }
         // The walk's reach, with max σ_i for its 1/√(min w_i) (equal up to rounding; the
-        // reach is only compared with allowances below).
-        let walk_hi = self.max_range_m + self.l_max.min(8.0 * s_hi);
+        // reach is only compared with allowances below). (L_max.min(8σ) by a plain
+        // compare: σ is finite here.)
+        let e8 = 8.0 * s_hi;
+        let walk_hi = self.max_range_m + if e8 < self.l_max { e8 } else { self.l_max };
         // Rounding allowances: incremental costs carry ≲ 1e-14·Σ w·y², incremental
         // breakpoints ≲ 1e-11 m.
         let span = walk_hi + self.l_max;
         let slack = 1e-10 * (model.wt * span * span + model.wp * model.dp * model.dp);
         let eps_m = 1e-9 * span;
 
-        // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi}.
-        let mut count = 1i64;
-        let mut edge = false;
-        for i in 0..N {
-            let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
-            let c = -floor_i64(-x);
-            edge |= (c as f64 - x) < 1e-9 || (x - (c - 1) as f64) < 1e-9;
-            count += c.max(0);
-        }
-        if edge || count > NEAR_CAP as i64 {
-            return None;
+        // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi} = 1 + Σ_i
+        // max(⌈x_i⌉, 0), x_i = (walk_hi − B_i)/L_i − ½; x_i within 1e-9 of an integer is
+        // left to the walk (its incremental breakpoints could count it either way).
+        // (Not needed when the caller does not report it and no residues could make the
+        // walk longer than the near list; 0 then.)
+        let mut count = 0i64;
+        if need_count || walk_hi > self.walk_free_hi {
+            count = 1;
+            let mut edge = false;
+            for i in 0..N {
+                let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
+                let k = rint_small(x);
+                edge |= (k - x).abs() < 1e-9;
+                let c = rint_to_int(x) + i64::from(k < x);
+                count += c.max(0);
+            }
+            if edge || count > NEAR_CAP as i64 {
+                return None;
+            }
         }
 
         // --- Anchor, its unconstrained cost (two-pass, prior left out) and mean.
@@ -1117,21 +1382,23 @@ impl MlResolver {
             cu += model.w[i] * (ya[i] - ma) * (ya[i] - ma);
         }
         let r0 = cu.sqrt();
-        // A walk vector's mean y lies in [−L_max/2, walk_hi + L_max].
+        // A walk vector's mean y lies in [−L̄/2, walk_hi + L̄/2 + max(0, L_max/2 − D̃)]
+        // (see `FastTable::build`), here with the breakpoints' rounding allowance.
         let mean_a = sy * (1.0 / N as f64);
-        let (mean_lo, mean_hi) = (-self.l_max, walk_hi + self.l_max);
+        let (mean_lo, mean_hi) = (-t.reach_lo - eps_m, walk_hi + t.reach_hi + eps_m);
 
         // --- Walk vectors in order of the bound, until it passes T = max(best + W,
-        // second) + slack.
-        let mut fnn = [[0i64; N]; FAST_CAP];
+        // second) + slack. Each evaluated vector is kept as (cost, range, entry).
         let mut fc = [0.0f64; FAST_CAP];
-        let mut fchi = [0.0f64; FAST_CAP];
         let mut fr = [0.0f64; FAST_CAP];
-        let mut key = [0i64; FAST_CAP];
+        let mut fd = [[0i8; FAST_MAX_FREQS]; FAST_CAP];
+        let mut fk = [0i64; FAST_CAP];
         let mut nf = 0usize;
         let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
+        // T = max(c1 + W, c2) + slack and the norm bound it gives; both only fall.
+        let mut tt = f64::INFINITY;
         let mut lim = f64::INFINITY;
-        let (entries, all) = t.bucket(mean_a)?;
+        let (entries, _) = t.bucket(mean_a)?;
         let mut exhausted = true;
         for e in entries {
             if e.norm > lim {
@@ -1145,18 +1412,28 @@ impl MlResolver {
             let mut m = [0i64; N];
             let mut neg = false;
             for i in 0..N {
-                m[i] = a[i] + e.d[i] as i64;
+                m[i] = a[i] + i64::from(e.d[i]);
                 neg |= m[i] < 0;
             }
             if neg {
                 continue;
             }
+            let mut y = [0.0; N];
+            for i in 0..N {
+                // (m_i is inside the anchor box plus an i8: `as i32` is exact, and its
+                // conversion to f64 is one instruction, the i64 one several.)
+                y[i] = f64::from(m[i] as i32) * l[i] + b[i];
+            }
+            // A vector costing more than T can be neither inside the final window nor
+            // the runner-up (T only falls), walk vector or not: not kept.
+            let (cost, range_m) = model.exact_no_prior(&y);
+            if cost > tt {
+                continue;
+            }
             // Walk membership: the D intervals where each m_i is the nearest n ≥ 0 meet
             // inside [0, walk_hi].
-            let mut y = [0.0; N];
             let (mut lo, mut hi) = (0.0f64, walk_hi);
             for i in 0..N {
-                y[i] = m[i] as f64 * l[i] + b[i];
                 // (Plain comparisons: `f64::max` spends seven instructions on NaN, and
                 // nothing here is NaN.)
                 let enter = y[i] - 0.5 * l[i];
@@ -1174,12 +1451,10 @@ impl MlResolver {
             if lo > hi - eps_m || nf == FAST_CAP {
                 return None;
             }
-            let (cost, chi2, range_m) = model.exact(&y);
-            fnn[nf] = m;
             fc[nf] = cost;
-            fchi[nf] = chi2;
             fr[nf] = range_m;
-            key[nf] = m.iter().sum();
+            fk[nf] = m.iter().sum();
+            fd[nf] = e.d;
             nf += 1;
             if cost < c1 {
                 c2 = c1;
@@ -1189,50 +1464,53 @@ impl MlResolver {
             } else {
                 continue;
             }
-            let tt = (c1 + window).max(c2) + slack;
+            // T = max(c1 + W, c2) + slack (plain compare: nothing here is NaN).
+            let e1 = c1 + window;
+            tt = if e1 > c2 { e1 } else { c2 } + slack;
             lim = (tt.sqrt() + r0) * s_hi * (1.0 + 1e-12);
         }
-        if exhausted && !all {
-            // The bucket's list ended before the bound: the walk decides.
-            return None;
-        }
-        if nf == 0 || (exhausted && nf < count as usize) {
-            // The table did not reach every walk vector (cannot happen by its
-            // construction; the walk decides).
+        if exhausted || nf == 0 {
+            // The bucket's list ended before the bound (or held no walk vector): the walk
+            // decides. (With every entry kept the list would hold every walk vector, but
+            // the vectors above T are not counted, so that cannot be checked here.)
             return None;
         }
 
         // --- The window's walk vectors, in walk order (Σ n rises by one per step).
         let edge = c1 + window;
-        let mut ci = [0usize; FAST_CAP];
+        let mut ci = [0u8; FAST_CAP];
+        let mut ck = [0i64; FAST_CAP];
         let mut nc = 0usize;
         for k in 0..nf {
             if (fc[k] - edge).abs() <= slack {
                 return None;
             }
             if fc[k] < edge {
+                let key = fk[k];
                 let mut j = nc;
-                while j > 0 && key[ci[j - 1]] > key[k] {
+                while j > 0 && ck[j - 1] > key {
                     ci[j] = ci[j - 1];
+                    ck[j] = ck[j - 1];
                     j -= 1;
                 }
-                ci[j] = k;
+                ci[j] = k as u8;
+                ck[j] = key;
                 nc += 1;
             }
         }
         let cand = |k: usize| Cand {
-            n: fnn[k],
+            n: add_diff(&a, &fd[k]),
             cost: fc[k],
-            chi2: fchi[k],
+            chi2: fc[k],
             range_m: fr[k],
         };
         let mut ib = 0usize;
         for j in 1..nc {
-            if fc[ci[j]] < fc[ci[ib]] {
+            if fc[ci[j] as usize] < fc[ci[ib] as usize] {
                 ib = j;
             }
         }
-        let best = cand(ci[ib]);
+        let best = cand(ci[ib] as usize);
         let (q, level) = model.q_bound((best.cost, best.chi2, best.range_m), window);
         if q.iter().any(|&x| x < level) {
             // Off-walk neighbours could matter: the walk's neighbour search decides.
@@ -1244,15 +1522,16 @@ impl MlResolver {
         } else {
             let mut cands = [best; FAST_CAP];
             for j in 0..nc {
-                cands[j] = cand(ci[j]);
+                cands[j] = cand(ci[j] as usize);
             }
             rank(&cands[..nc], &[], best)
         };
         if !second.is_finite() {
-            second = c2.max(best.cost);
+            // c2.max(best.cost), by a plain compare (neither is NaN).
+            second = if c2 > best.cost { c2 } else { best.cost };
         }
         // No overflow (the walk fits in the near list), no neighbours needed: complete.
-        Some(self.conclude(b, &l, model, obs, (best, second, s), true, count as usize))
+        Some(((best, second, s), count as usize))
     }
 
     /// The walk, the off-walk neighbours and the integrity test (module docs).
@@ -1622,6 +1901,9 @@ impl Resolver for MlResolver {
     }
 
     fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
+        if let Some(r) = self.resolve_lean(obs) {
+            return Ok(r);
+        }
         self.resolve_detailed(obs).map(|r| r.resolution)
     }
 }
@@ -1832,6 +2114,20 @@ mod tests {
                 ctx()
             );
             assert_eq!(got.candidates, want.candidates, "{}", ctx());
+            // `resolve` (its lean route when sigmas are given without a prior) returns
+            // exactly `resolve_detailed`'s resolution.
+            let lean = r.resolve(&obs).unwrap();
+            assert_eq!(
+                (
+                    lean.status,
+                    lean.n(),
+                    lean.range_m.to_bits(),
+                    lean.margin.to_bits()
+                ),
+                (g.status, g.n(), g.range_m.to_bits(), g.margin.to_bits()),
+                "lean {lean:?}: {}",
+                ctx()
+            );
             if g.margin.to_bits() == w.margin.to_bits() {
                 margin_exact += 1;
             } else {
@@ -1856,6 +2152,146 @@ mod tests {
             common_fast * 100 >= common * 90,
             "{common_fast} of {common}"
         );
+    }
+
+    /// `resolve`'s lean route (sigmas given, no prior) against the walk, near the
+    /// thresholds it decides with shortcuts: the χ² fit test (the stated sigmas scaled
+    /// so that the true vector's χ² lies within 1e-17 … 1e-2 relative of the quantile, on
+    /// both sides), the integrity test's S (2 % and 3 % noise near D̃, where the ±(1,1,1)
+    /// aliases come within the window), D near 0 and near D̃, equal and unequal sigmas;
+    /// the four resolvers of `fast_path_equals_the_reference`. Status, n and range bit
+    /// for bit, the margin as there (bit for bit against `resolve_detailed`).
+    /// `ML_LEAN_TRIALS` sets the epoch count (default 200 000).
+    #[test]
+    fn lean_route_equals_the_reference_near_thresholds() {
+        let trials: usize = env_or("ML_LEAN_TRIALS", 200_000);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(2027);
+        let sets: [&[f64]; 4] = [&L3, &L3C, &L4, &L3[..2]];
+        let rs: Vec<MlResolver> = sets
+            .iter()
+            .map(|l| MlResolver::new(l, 7300.0).unwrap())
+            .collect();
+        let (mut done, mut fast, mut near_chi2, mut near_chi2_fast) = (0usize, 0, 0, 0);
+        let (mut fixed, mut failed, mut in_window) = (0usize, 0, 0);
+        while done < trials {
+            let which = [0, 0, 0, 1, 2, 3][rng.random_range(0..6)];
+            let (l, r) = (sets[which], &rs[which]);
+            let d: f64 = match rng.random_range(0..10) {
+                0 | 1 => rng.random_range(0.0..30.0),
+                2 | 3 => rng.random_range(7200.0..7300.0),
+                _ => rng.random_range(0.0..7300.0),
+            };
+            let rel = [0.01, 0.02, 0.03][rng.random_range(0..3)];
+            let s = rel * d + 1.0;
+            let Some((b, nt)) = draw(&mut rng, d, s, l) else {
+                continue;
+            };
+            let mut sig: Vec<f64> = match rng.random_range(0..3) {
+                0 => l.iter().map(|_| s * rng.random_range(0.5..2.0)).collect(),
+                _ => vec![s; l.len()],
+            };
+            if rng.random_range(0..2) == 0 {
+                // Scale the sigmas so that the true vector's χ² is chi2_max·(1 + ε).
+                let obs = Observation {
+                    residues_m: &b,
+                    sigmas_m: Some(&sig),
+                    prior: None,
+                };
+                let (_, chi2_true, _) = r.cost_of(&nt, &obs).unwrap();
+                if chi2_true > 0.0 {
+                    let eps = 10f64.powf(rng.random_range(-17.0..-2.0))
+                        * if rng.random::<bool>() { 1.0 } else { -1.0 };
+                    let k = (chi2_true / (r.chi2_max * (1.0 + eps))).sqrt();
+                    sig.iter_mut().for_each(|x| *x *= k);
+                }
+            }
+            done += 1;
+            let obs = Observation {
+                residues_m: &b,
+                sigmas_m: Some(&sig),
+                prior: None,
+            };
+            let want = r.resolve_reference(&obs).unwrap();
+            let det = r.resolve_detailed(&obs).unwrap();
+            let got = r.resolve(&obs).unwrap();
+            let took = fast_only(r, &obs).is_some();
+            fast += took as usize;
+            let near = (want.chi2_best / r.chi2_max - 1.0).abs() < 1e-6;
+            near_chi2 += near as usize;
+            near_chi2_fast += (near && took) as usize;
+            in_window += (want.p_wrong > 0.0) as usize;
+            fixed += (got.status == Status::Fixed) as usize;
+            failed += (got.status == Status::Failed) as usize;
+            let w = &want.resolution;
+            let ctx = || format!("L={l:?} D={d} b={b:?} sig={sig:?}\nwant {want:?}\ngot  {got:?}");
+            assert_eq!(got.status, w.status, "{}", ctx());
+            assert_eq!(got.n(), w.n(), "{}", ctx());
+            assert_eq!(got.range_m.to_bits(), w.range_m.to_bits(), "{}", ctx());
+            assert!(
+                (got.margin - w.margin).abs() <= 1e-9 * w.margin.abs().max(1.0),
+                "margin: {}",
+                ctx()
+            );
+            assert_eq!(
+                (
+                    got.status,
+                    got.n(),
+                    got.range_m.to_bits(),
+                    got.margin.to_bits()
+                ),
+                (
+                    det.resolution.status,
+                    det.resolution.n(),
+                    det.resolution.range_m.to_bits(),
+                    det.resolution.margin.to_bits()
+                ),
+                "{}",
+                ctx()
+            );
+        }
+        println!(
+            "{done} epochs: fast path {fast}, χ² within 1e-6 of the quantile {near_chi2} \
+             ({near_chi2_fast} on the fast path), a competitor inside the window {in_window}, \
+             fixed {fixed}, failed {failed}"
+        );
+        // The thresholds were exercised, on the fast path too.
+        assert!(near_chi2_fast * 50 >= trials, "{near_chi2_fast}");
+        assert!(
+            fixed * 4 >= trials && failed * 4 >= trials,
+            "{fixed} {failed}"
+        );
+        assert!(in_window * 100 >= trials, "{in_window}");
+    }
+
+    /// The anchor's pair is within the G the difference table is built for, for every
+    /// x = B_2 − B_1 that residues in [0, L) can give (both orders of L_1, L_2).
+    #[test]
+    fn anchor_pair_is_within_the_tables_allowance() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let rev = [L3[2], L3[1], L3[0]];
+        let sets: [&[f64]; 6] = [&L3, &L3C, &L4, &L3[..2], &rev, &L3[1..]];
+        for l in sets {
+            let r = MlResolver::new(l, 7300.0).unwrap();
+            let t = r.fast.as_ref().unwrap();
+            let check = |x: f64| {
+                let p = t.anchor_pair(x);
+                let v = p[0] as f64 * l[0] - p[1] as f64 * l[1];
+                assert!(
+                    (v - x).abs() <= t.pair_g,
+                    "L={l:?} x={x}: pair {p:?} ({v}) off by {} > G {}",
+                    (v - x).abs(),
+                    t.pair_g
+                );
+            };
+            for k in 0..=20_000 {
+                check(-l[0] + (l[0] + l[1]) * k as f64 / 20_000.0);
+            }
+            for _ in 0..20_000 {
+                let b0: f64 = rng.random_range(0.0..l[0]);
+                let b1: f64 = rng.random_range(0.0..l[1]);
+                check(b1 - b0);
+            }
+        }
     }
 
     #[test]
