@@ -565,8 +565,8 @@ pub struct TrialSetup {
 struct FastPair {
     crt: Option<PairCrt>,
     seed: Option<SeedResolver>,
-    /// The seed resolver's bucket table in columns, for the lanes' lookups.
-    seed_cols: Option<crate::ambiguity::seed::BucketColumns>,
+    /// The seed resolver's bucket table as rows, for the lanes' lookups.
+    seed_cols: Option<crate::ambiguity::seed::BucketRows>,
 }
 
 /// Per-run geometry of the fast path: c_k = n·q_k per beam and direction.
@@ -731,7 +731,7 @@ impl Trial {
                             .map_err(SimError::from)?
                             .with_bucket_table(crate::ambiguity::seed::DEFAULT_BUCKETS);
                         FastPair {
-                            seed_cols: seed.bucket_columns(),
+                            seed_cols: seed.bucket_rows(),
                             seed: Some(seed),
                             crt: None,
                         }

@@ -221,23 +221,31 @@ struct Bucket {
     mode: u8,
 }
 
-pub(crate) const BUCKET_FIXED: u8 = 1;
-pub(crate) const BUCKET_PRIOR: u8 = 2;
+const BUCKET_FIXED: u8 = 1;
+const BUCKET_PRIOR: u8 = 2;
 
-/// The bucket table in columns (one 8-byte value per bucket and field, so that a lane
-/// loop reads them as arrays): the same buckets, index and tests as
-/// [`SeedResolver::bucket`] (`kind` is the bucket's mode: 0 not settled,
-/// [`BUCKET_FIXED`], [`BUCKET_PRIOR`]).
+/// The bucket table for lane-parallel lookups: one 32-byte row per bucket (one cache
+/// line per lookup), with the mode folded in so that the lookup is the same few
+/// operations for every bucket — an unsettled bucket has D = +∞ (it fails the bound test
+/// D ≤ D̃ as `SeedResolver::bucket` rejects it), and a fixed one has n2_b in both halves
+/// of `n2` (so that the D_last comparison cannot change its answer).
 #[derive(Debug, Clone)]
-pub(crate) struct BucketColumns {
+pub(crate) struct BucketRows {
     pub(crate) c_mid0: f64,
     pub(crate) inv_w: f64,
     pub(crate) max_range_m: f64,
-    pub(crate) nl_b: Vec<f64>,
-    pub(crate) nl_s: Vec<f64>,
-    pub(crate) n2_b: Vec<i64>,
-    pub(crate) n2_s: Vec<i64>,
-    pub(crate) kind: Vec<u64>,
+    pub(crate) rows: Vec<BucketRow>,
+}
+
+/// A row of [`BucketRows`]: n1·L1 of the best and the second candidate, and their n2
+/// packed (best in the low half, second in the high half).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+pub(crate) struct BucketRow {
+    pub(crate) nl_b: f64,
+    pub(crate) nl_s: f64,
+    pub(crate) n2: u64,
+    _pad: u64,
 }
 
 /// The bucket table: c = B2 − B1 ∈ [−L1, L2] cut into equal buckets.
@@ -642,19 +650,36 @@ impl SeedResolver {
         self
     }
 
-    /// The bucket table as flat columns for lane-parallel lookups (the statistical
-    /// trial's lanes): see [`BucketColumns`]. None without a table.
-    pub(crate) fn bucket_columns(&self) -> Option<BucketColumns> {
+    /// The bucket table as rows for lane-parallel lookups (the statistical trial's
+    /// lanes): see [`BucketRows`]. None without a table (or if an n2 does not fit the
+    /// packed row).
+    pub(crate) fn bucket_rows(&self) -> Option<BucketRows> {
         let t = self.buckets.as_deref()?;
-        Some(BucketColumns {
+        let mut rows = Vec::with_capacity(t.buckets.len());
+        for b in &t.buckets {
+            let (n2_b, n2_s) = (u32::try_from(b.n2_b).ok()?, u32::try_from(b.n2_s).ok()?);
+            rows.push(match b.mode {
+                0 => BucketRow {
+                    nl_b: f64::INFINITY,
+                    nl_s: f64::INFINITY,
+                    n2: 0,
+                    _pad: 0,
+                },
+                mode => BucketRow {
+                    nl_b: b.nl_b,
+                    nl_s: b.nl_s,
+                    // a fixed bucket takes its best whatever D_last: both halves n2_b
+                    n2: u64::from(n2_b)
+                        | u64::from(if mode == BUCKET_FIXED { n2_b } else { n2_s }) << 32,
+                    _pad: 0,
+                },
+            });
+        }
+        Some(BucketRows {
             c_mid0: t.c_mid0,
             inv_w: t.inv_w,
             max_range_m: self.max_range_m,
-            nl_b: t.buckets.iter().map(|b| b.nl_b).collect(),
-            nl_s: t.buckets.iter().map(|b| b.nl_s).collect(),
-            n2_b: t.buckets.iter().map(|b| i64::from(b.n2_b)).collect(),
-            n2_s: t.buckets.iter().map(|b| i64::from(b.n2_s)).collect(),
-            kind: t.buckets.iter().map(|b| u64::from(b.mode)).collect(),
+            rows,
         })
     }
 

@@ -33,7 +33,7 @@
 //! ([`StreamLanes`]: the W xoshiro streams stepped as arrays, the ziggurat's fast test
 //! over the lanes), the right resolution's integer, range and fixed squared error
 //! computed ahead in the truth block, the seed's bucket lookup ([`seed_lanes`], from the
-//! table in columns) and the pair CRT ([`crt_lanes`]); the counting of a common slot is
+//! table as 32-byte rows) and the pair CRT ([`crt_lanes`]); the counting of a common slot is
 //! branch-free over the lanes.
 //!
 //! Measured (docs/BENCHMARKS.md, "Trial loop, session 5"): ≈ 243 instructions per
@@ -50,7 +50,7 @@ use super::{
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
-use crate::ambiguity::seed::{BucketColumns, BUCKET_FIXED};
+use crate::ambiguity::seed::BucketRows;
 use crate::fastmath::floor_small as floor_nonneg;
 use crate::fastmath::rint_to_int;
 use crate::schedule::MAX_FREQS;
@@ -301,13 +301,13 @@ fn same_integer(n: i64, v: f64) -> bool {
 }
 
 /// The seed's pair decision ([`SeedResolver::resolve_pair_n2`]) of W lanes from the
-/// bucket table's columns, branch-free over the lanes: each lane's n2 when its bucket
+/// bucket table's rows, branch-free over the lanes: each lane's n2 when its bucket
 /// settles it (the index, bound test and D_last comparison of `SeedResolver::bucket`, bit
 /// for bit), and a bit mask of the lanes whose bucket does not (the caller resolves those
 /// by `resolve_pair_n2`, which then takes the untabled route).
 #[inline(always)]
 fn seed_lanes<const W: usize>(
-    t: &BucketColumns,
+    t: &BucketRows,
     b1: &[f64; W],
     b2: &[f64; W],
     d_last: &[f64; W],
@@ -324,7 +324,7 @@ fn seed_lanes<const W: usize>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn seed_lanes_avx2<const W: usize>(
-    t: &BucketColumns,
+    t: &BucketRows,
     b1: &[f64; W],
     b2: &[f64; W],
     d_last: &[f64; W],
@@ -335,30 +335,31 @@ fn seed_lanes_avx2<const W: usize>(
 
 #[inline(always)]
 fn seed_lanes_generic<const W: usize>(
-    t: &BucketColumns,
+    t: &BucketRows,
     b1: &[f64; W],
     b2: &[f64; W],
     d_last: &[f64; W],
     n2: &mut [i64; W],
 ) -> u64 {
-    let len = t.kind.len();
-    if len == 0 {
+    let rows = &t.rows[..];
+    let Some(last) = rows.len().checked_sub(1) else {
         return u64::MAX;
-    }
-    // one length for every column: the clamped index is in bounds for all of them
-    let (nl_b, nl_s) = (&t.nl_b[..len], &t.nl_s[..len]);
-    let (n2_b, n2_s, kind) = (&t.n2_b[..len], &t.n2_s[..len], &t.kind[..len]);
+    };
     let mut miss = 0u64;
     for w in 0..W {
         let q = rint_to_int((b2[w] - b1[w] - t.c_mid0) * t.inv_w);
-        let i = (q.max(0) as usize).min(len - 1);
-        let d_best = nl_b[i] + b1[w];
-        let d_second = nl_s[i] + b1[w];
+        let row = &rows[(q.max(0) as usize).min(last)];
+        let d_best = row.nl_b + b1[w];
+        let d_second = row.nl_s + b1[w];
         let d_max = if d_second > d_best { d_second } else { d_best };
-        let settled = (kind[i] != 0) & (d_max <= t.max_range_m);
-        let best = (kind[i] == u64::from(BUCKET_FIXED))
-            | ((d_best - d_last[w]).abs() <= (d_second - d_last[w]).abs());
-        n2[w] = if best { n2_b[i] } else { n2_s[i] };
+        // (an unsettled bucket's D = +∞ fails the bound; NaN fails it too)
+        let settled = d_max <= t.max_range_m;
+        let best = (d_best - d_last[w]).abs() <= (d_second - d_last[w]).abs();
+        n2[w] = (if best {
+            row.n2 & 0xffff_ffff
+        } else {
+            row.n2 >> 32
+        }) as i64;
         miss |= u64::from(!settled) << (w % 64);
     }
     miss
@@ -1176,7 +1177,7 @@ mod tests {
             let r = SeedResolver::new(ls[a], ls[c], 4, 7300.0, 0.05)
                 .unwrap()
                 .with_bucket_table(DEFAULT_BUCKETS);
-            let cols = r.bucket_columns().unwrap();
+            let cols = r.bucket_rows().unwrap();
             let w_m = 1.0 / cols.inv_w;
             let (mut hits, mut misses) = (0u64, 0u64);
             for generic in [false, true] {
