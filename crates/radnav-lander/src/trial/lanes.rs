@@ -36,7 +36,7 @@
 //! table as 32-byte rows) and the pair CRT ([`crt_lanes`]); the counting of a common slot is
 //! branch-free over the lanes.
 //!
-//! Measured (docs/BENCHMARKS.md, "Trial loop, session 5"): ≈ 243 instructions per
+//! Measured (docs/BENCHMARKS.md, "Trial loop, session 5"): ≈ 229 instructions per
 //! measurement for `seed` and ≈ 231 for `crt` (callgrind), from ≈ 315 and ≈ 327 at the
 //! session's start; the scalar fast path needs ≈ 460.
 
