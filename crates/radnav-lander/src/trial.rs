@@ -470,12 +470,8 @@ impl PairCrt {
         self.p + self.q + 1
     }
 
-    /// The table of n2 by r + R ([`Self::r_max`]).
-    pub(crate) fn n2_table(&self) -> &[i64] {
-        &self.n2_of_r
-    }
-
     /// The pair step M (m).
+    #[cfg(test)]
     pub(crate) fn step_m(&self) -> f64 {
         self.m
     }
@@ -493,19 +489,39 @@ impl PairCrt {
     }
 
     /// n2 of [`Self::solve`], bit for bit, without its integer divisions or a libm
-    /// `round`: r = round((B2 − B1)/M) half away from zero as ±(⌊a⌋ + [a − ⌊a⌋ ≥ ½]),
-    /// a = |x| (exact for a < 2⁵¹), then the table; other x (|r| > R, NaN) by `solve`.
+    /// `round` when [`Self::table_n2`] covers the residues; other x (|r| > R, NaN) by
+    /// `solve`.
     #[inline]
     pub fn solve_n2(&self, b1: f64, b2: f64) -> i64 {
-        let x = (b2 - b1) / self.m;
-        let r = round_half_away_small(x);
-        let r_max = self.r_max();
-        if r.abs() <= r_max as f64 {
-            if let Some(&n2) = self.n2_of_r.get((r as i64 + r_max) as usize) {
-                return n2;
-            }
+        match self.table_n2(b1, b2) {
+            (n2, true) => n2,
+            _ => self.solve(b1, b2).1,
         }
-        self.solve(b1, b2).1
+    }
+
+    /// The table route of [`Self::solve_n2`], branch-free (the statistical trial's lanes
+    /// run it over eight descents at once): r = round((B2 − B1)/M) half away from zero as
+    /// ±(⌊a⌋ + [a − ⌊a⌋ ≥ ½]), a = |x| (exact for a < 2⁵¹), then n2 from the table over
+    /// r; and whether |r| ≤ R (false also for NaN), i.e. whether that n2 is `solve`'s.
+    #[inline(always)]
+    pub(crate) fn table_n2(&self, b1: f64, b2: f64) -> (i64, bool) {
+        let r = round_half_away_small((b2 - b1) / self.m);
+        let r_max = self.r_max();
+        let inside = r.abs() <= r_max as f64;
+        let i = crate::fastmath::rint_to_int(if inside { r } else { 0.0 }) + r_max;
+        // (the table has 2R + 1 ≥ 5 entries by construction, so i ∈ [0, 2R] when inside;
+        // the clamp keeps an outside lane's index in range without a branch, and a
+        // caller that checks `!table_is_empty()` before a loop of these lets the
+        // compiler drop the bound check)
+        let t = &self.n2_of_r;
+        let n2 = t[(i.max(0) as usize).min(t.len().saturating_sub(1))];
+        (n2, inside)
+    }
+
+    /// Whether the table of [`Self::table_n2`] is empty (never, by construction).
+    #[inline(always)]
+    pub(crate) fn table_is_empty(&self) -> bool {
+        self.n2_of_r.is_empty()
     }
 
     /// (n1, n2, margin) for residues b1 (older), b2 (newer).
@@ -565,8 +581,6 @@ pub struct TrialSetup {
 struct FastPair {
     crt: Option<PairCrt>,
     seed: Option<SeedResolver>,
-    /// The seed resolver's bucket table as rows, for the lanes' lookups.
-    seed_cols: Option<crate::ambiguity::seed::BucketRows>,
 }
 
 /// Per-run geometry of the fast path: c_k = n·q_k per beam and direction.
@@ -731,7 +745,6 @@ impl Trial {
                             .map_err(SimError::from)?
                             .with_bucket_table(crate::ambiguity::seed::DEFAULT_BUCKETS);
                         FastPair {
-                            seed_cols: seed.bucket_rows(),
                             seed: Some(seed),
                             crt: None,
                         }
@@ -739,7 +752,6 @@ impl Trial {
                     TrialMethod::Crt | TrialMethod::Ml => FastPair {
                         crt: PairCrt::new(l1, l2).ok(),
                         seed: None,
-                        seed_cols: None,
                     },
                 };
                 row.push(Some(fp));

@@ -224,38 +224,79 @@ struct Bucket {
 const BUCKET_FIXED: u8 = 1;
 const BUCKET_PRIOR: u8 = 2;
 
-/// The bucket table for lane-parallel lookups: one 32-byte row per bucket (one cache
-/// line per lookup), with the mode folded in so that the lookup is the same few
-/// operations for every bucket — an unsettled bucket has D = +∞ (it fails the bound test
-/// D ≤ D̃ as `SeedResolver::bucket` rejects it), and a fixed one has n2_b in both halves
-/// of `n2` (so that the D_last comparison cannot change its answer).
-#[derive(Debug, Clone)]
+/// The bucket table's n2 route ([`SeedResolver::resolve_pair_n2`], the statistical
+/// trial's call, also run over eight descents at once): one 32-byte row per bucket (one
+/// cache line per lookup), with the mode folded in so that [`Self::lookup`] is the same
+/// few operations for every bucket — an unsettled bucket has D = +∞ (it fails the bound
+/// test D ≤ D̃ as [`SeedResolver::bucket`] rejects it), and a fixed one has n2_b in both
+/// halves of `n2` (so that the D_last comparison cannot change its answer).
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct BucketRows {
+    /// −L1 + w/2 (the centre of the first bucket, whose lower edge is −L1), and 1/w (w
+    /// the bucket width).
     pub(crate) c_mid0: f64,
     pub(crate) inv_w: f64,
-    pub(crate) max_range_m: f64,
-    pub(crate) rows: Vec<BucketRow>,
+    /// D̃.
+    max_range_m: f64,
+    rows: Vec<BucketRow>,
 }
 
 /// A row of [`BucketRows`]: n1·L1 of the best and the second candidate, and their n2
-/// packed (best in the low half, second in the high half).
-#[derive(Debug, Clone, Copy)]
+/// packed as two i32 (best in the low half, second in the high half).
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(32))]
-pub(crate) struct BucketRow {
-    pub(crate) nl_b: f64,
-    pub(crate) nl_s: f64,
-    pub(crate) n2: u64,
+struct BucketRow {
+    nl_b: f64,
+    nl_s: f64,
+    n2: u64,
     _pad: u64,
 }
 
-/// The bucket table: c = B2 − B1 ∈ [−L1, L2] cut into equal buckets.
+impl BucketRows {
+    /// Whether the table has no rows (never, by construction).
+    #[inline(always)]
+    pub(crate) fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    /// The bucket index of (B1, B2): ⌊(c − c0)/w⌋ as rint((c − c0)/w − ½), by the bit
+    /// pattern (no float→int conversion), clamped to the table (residues outside [0, L)
+    /// are the caller's error; no panic). The two differ only when (c − c0)/w lies
+    /// within rounding of an integer, i.e. c on a bucket edge: a settled bucket has no
+    /// event within its 1e-6 m pad, so either neighbour that is settled decides that c
+    /// as the scan does.
+    #[inline(always)]
+    fn index(&self, b1: f64, b2: f64) -> usize {
+        let q = rint_to_int((b2 - b1 - self.c_mid0) * self.inv_w);
+        (q.max(0) as usize).min(self.rows.len().saturating_sub(1))
+    }
+
+    /// (n2, settled): the decision of [`SeedResolver::resolve_pair_n2`] when the bucket
+    /// of (B1, B2) settles it and both its candidates pass the bound test (settled), bit
+    /// for bit; branch-free. With settled false the n2 is meaningless.
+    #[inline(always)]
+    pub(crate) fn lookup(&self, b1: f64, b2: f64, d_last: f64) -> (i64, bool) {
+        // (the table is never empty: at least 16 buckets; a caller that checks
+        // `!is_empty()` before a loop of lookups lets the compiler drop this bound check)
+        let row = &self.rows[self.index(b1, b2)];
+        let d_best = row.nl_b + b1;
+        let d_second = row.nl_s + b1;
+        // fl(x + B1) is monotone in x: both pass the bound test iff the larger one does
+        // (an unsettled bucket's D = +∞ fails it; NaN fails it too)
+        let d_max = if d_second > d_best { d_second } else { d_best };
+        let settled = d_max <= self.max_range_m;
+        let best = (d_best - d_last).abs() <= (d_second - d_last).abs();
+        let half = if best { row.n2 } else { row.n2 >> 32 };
+        (i64::from(half as u32 as i32), settled)
+    }
+}
+
+/// The bucket table: c = B2 − B1 ∈ [−L1, L2] cut into equal buckets; per bucket the
+/// full route's [`Bucket`] and the n2 route's row (the same index, from [`BucketRows`]).
 #[derive(Clone, PartialEq)]
 struct BucketTable {
-    /// −L1 + w/2 (the centre of the first bucket, whose lower edge is −L1), and 1/w (w
-    /// the bucket width).
-    c_mid0: f64,
-    inv_w: f64,
     buckets: Vec<Bucket>,
+    rows: BucketRows,
 }
 
 impl std::fmt::Debug for BucketTable {
@@ -650,37 +691,10 @@ impl SeedResolver {
         self
     }
 
-    /// The bucket table as rows for lane-parallel lookups (the statistical trial's
-    /// lanes): see [`BucketRows`]. None without a table (or if an n2 does not fit the
-    /// packed row).
-    pub(crate) fn bucket_rows(&self) -> Option<BucketRows> {
-        let t = self.buckets.as_deref()?;
-        let mut rows = Vec::with_capacity(t.buckets.len());
-        for b in &t.buckets {
-            let (n2_b, n2_s) = (u32::try_from(b.n2_b).ok()?, u32::try_from(b.n2_s).ok()?);
-            rows.push(match b.mode {
-                0 => BucketRow {
-                    nl_b: f64::INFINITY,
-                    nl_s: f64::INFINITY,
-                    n2: 0,
-                    _pad: 0,
-                },
-                mode => BucketRow {
-                    nl_b: b.nl_b,
-                    nl_s: b.nl_s,
-                    // a fixed bucket takes its best whatever D_last: both halves n2_b
-                    n2: u64::from(n2_b)
-                        | u64::from(if mode == BUCKET_FIXED { n2_b } else { n2_s }) << 32,
-                    _pad: 0,
-                },
-            });
-        }
-        Some(BucketRows {
-            c_mid0: t.c_mid0,
-            inv_w: t.inv_w,
-            max_range_m: self.max_range_m,
-            rows,
-        })
+    /// The bucket table's n2 route ([`BucketRows`]; None without a table): the
+    /// statistical trial's lanes look eight descents up at once.
+    pub(crate) fn bucket_rows(&self) -> Option<&BucketRows> {
+        self.buckets.as_deref().map(|t| &t.rows)
     }
 
     /// The fraction of buckets that settle (0 without a table).
@@ -814,10 +828,35 @@ impl SeedResolver {
                 mode,
             };
         }
+        let rows = buckets
+            .iter()
+            .map(|b| match b.mode {
+                0 => BucketRow {
+                    nl_b: f64::INFINITY,
+                    nl_s: f64::INFINITY,
+                    n2: 0,
+                    _pad: 0,
+                },
+                mode => {
+                    // a fixed bucket takes its best whatever D_last: both halves n2_b
+                    let second = if mode == BUCKET_FIXED { b.n2_b } else { b.n2_s };
+                    BucketRow {
+                        nl_b: b.nl_b,
+                        nl_s: b.nl_s,
+                        n2: u64::from(b.n2_b as u32) | u64::from(second as u32) << 32,
+                        _pad: 0,
+                    }
+                }
+            })
+            .collect();
         Some(BucketTable {
-            c_mid0: -l1 + 0.5 * w,
-            inv_w: 1.0 / w,
             buckets,
+            rows: BucketRows {
+                c_mid0: -l1 + 0.5 * w,
+                inv_w: 1.0 / w,
+                max_range_m: self.max_range_m,
+                rows,
+            },
         })
     }
 
@@ -826,13 +865,7 @@ impl SeedResolver {
     #[inline(always)]
     fn bucket(&self, b1: f64, b2: f64) -> Option<(&Bucket, f64, f64)> {
         let t = self.buckets.as_deref()?;
-        // The bucket index ⌊(c − c0)/w⌋ as rint((c − c0)/w − ½), by the bit pattern (no
-        // float→int conversion). The two differ only when (c − c0)/w lies within rounding
-        // of an integer, i.e. c on a bucket edge: a settled bucket has no event within its
-        // 1e-6 m pad, so either neighbour that is settled decides that c as the scan does.
-        let q = rint_to_int((b2 - b1 - t.c_mid0) * t.inv_w);
-        // (clamped: residues outside [0, L) are the caller's error; no panic)
-        let bk = &t.buckets[(q.max(0) as usize).min(t.buckets.len() - 1)];
+        let bk = t.buckets.get(t.rows.index(b1, b2))?;
         let d_best = bk.nl_b + b1;
         let d_second = bk.nl_s + b1;
         // fl(x + B1) is monotone in x: both pass the bound test iff the larger one does
@@ -882,10 +915,10 @@ impl SeedResolver {
     /// `failed`), without building the [`Resolution`]: the statistical trial's call.
     #[inline(always)]
     pub fn resolve_pair_n2(&self, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
-        if let Some((bk, d_best, d_second)) = self.bucket(b1, b2) {
-            let best =
-                bk.mode == BUCKET_FIXED || (d_best - d_last).abs() <= (d_second - d_last).abs();
-            return Some(i64::from(if best { bk.n2_b } else { bk.n2_s }));
+        if let Some(rows) = self.bucket_rows() {
+            if let (n2, true) = rows.lookup(b1, b2, d_last) {
+                return Some(n2);
+            }
         }
         self.resolve_pair_n2_untabled(b1, b2, d_last)
     }
@@ -1424,7 +1457,7 @@ mod tests {
                     .unwrap()
                     .with_bucket_table(nb);
                 let t = r.buckets.as_deref().unwrap();
-                let w = 1.0 / t.inv_w;
+                let w = 1.0 / t.rows.inv_w;
                 let settled = |q: usize| t.buckets[q].mode != 0;
                 for q in 1..nb - 1 {
                     if !settled(q) || (settled(q - 1) && settled(q + 1)) {

@@ -45,8 +45,8 @@
 
 use super::{
     band_index, count_resolution, erfc_table, fixed, on_prediction, pair_failure_probability,
-    round_half_away_small, seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt, Trial,
-    TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
+    seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt, Trial, TrialCounts, TrialError,
+    TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
@@ -300,11 +300,10 @@ fn same_integer(n: i64, v: f64) -> bool {
     ((s <= a) & (a < s + 1.0)) | (a.is_nan() & (n == 0))
 }
 
-/// The seed's pair decision ([`SeedResolver::resolve_pair_n2`]) of W lanes from the
-/// bucket table's rows, branch-free over the lanes: each lane's n2 when its bucket
-/// settles it (the index, bound test and D_last comparison of `SeedResolver::bucket`, bit
-/// for bit), and a bit mask of the lanes whose bucket does not (the caller resolves those
-/// by `resolve_pair_n2`, which then takes the untabled route).
+/// The seed's pair decision ([`SeedResolver::resolve_pair_n2`]) of W lanes, by
+/// [`BucketRows::lookup`] lane by lane (branch-free: the loop vectorises): each lane's n2
+/// when its bucket settles it, and a bit mask of the lanes whose bucket does not (the
+/// caller resolves those by `resolve_pair_n2`, which then takes the untabled route).
 #[inline(always)]
 fn seed_lanes<const W: usize>(
     t: &BucketRows,
@@ -313,102 +312,30 @@ fn seed_lanes<const W: usize>(
     d_last: &[f64; W],
     n2: &mut [i64; W],
 ) -> u64 {
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { seed_lanes_avx2(t, b1, b2, d_last, n2) };
-    }
-    seed_lanes_generic(t, b1, b2, d_last, n2)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn seed_lanes_avx2<const W: usize>(
-    t: &BucketRows,
-    b1: &[f64; W],
-    b2: &[f64; W],
-    d_last: &[f64; W],
-    n2: &mut [i64; W],
-) -> u64 {
-    seed_lanes_generic(t, b1, b2, d_last, n2)
-}
-
-#[inline(always)]
-fn seed_lanes_generic<const W: usize>(
-    t: &BucketRows,
-    b1: &[f64; W],
-    b2: &[f64; W],
-    d_last: &[f64; W],
-    n2: &mut [i64; W],
-) -> u64 {
-    let rows = &t.rows[..];
-    let Some(last) = rows.len().checked_sub(1) else {
+    if t.is_empty() {
         return u64::MAX;
-    };
+    }
     let mut miss = 0u64;
     for w in 0..W {
-        let q = rint_to_int((b2[w] - b1[w] - t.c_mid0) * t.inv_w);
-        let row = &rows[(q.max(0) as usize).min(last)];
-        let d_best = row.nl_b + b1[w];
-        let d_second = row.nl_s + b1[w];
-        let d_max = if d_second > d_best { d_second } else { d_best };
-        // (an unsettled bucket's D = +∞ fails the bound; NaN fails it too)
-        let settled = d_max <= t.max_range_m;
-        let best = (d_best - d_last[w]).abs() <= (d_second - d_last[w]).abs();
-        n2[w] = (if best {
-            row.n2 & 0xffff_ffff
-        } else {
-            row.n2 >> 32
-        }) as i64;
+        let (n, settled) = t.lookup(b1[w], b2[w], d_last[w]);
+        n2[w] = n;
         miss |= u64::from(!settled) << (w % 64);
     }
     miss
 }
 
-/// [`PairCrt::solve_n2`] for W lanes at once (its rounding and table, bit for bit),
-/// compiled for AVX2 at run time; a bit mask of the lanes whose r falls outside the
+/// [`PairCrt::solve_n2`] for W lanes at once, by [`PairCrt::table_n2`] lane by lane
+/// (branch-free: the loop vectorises); a bit mask of the lanes whose r falls outside the
 /// table (or is NaN), which the caller resolves by `solve_n2`.
 #[inline(always)]
 fn crt_lanes<const W: usize>(c: &PairCrt, b1: &[f64; W], b2: &[f64; W], n2: &mut [i64; W]) -> u64 {
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { crt_lanes_avx2(c, b1, b2, n2) };
-    }
-    crt_lanes_generic(c, b1, b2, n2)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn crt_lanes_avx2<const W: usize>(
-    c: &PairCrt,
-    b1: &[f64; W],
-    b2: &[f64; W],
-    n2: &mut [i64; W],
-) -> u64 {
-    crt_lanes_generic(c, b1, b2, n2)
-}
-
-#[inline(always)]
-fn crt_lanes_generic<const W: usize>(
-    c: &PairCrt,
-    b1: &[f64; W],
-    b2: &[f64; W],
-    n2: &mut [i64; W],
-) -> u64 {
-    let t = c.n2_table();
-    let (m, r_max) = (c.step_m(), c.r_max());
-    if t.len() != (2 * r_max + 1) as usize {
+    if c.table_is_empty() {
         return u64::MAX;
     }
-    let last = t.len() - 1;
     let mut miss = 0u64;
     for w in 0..W {
-        let r = round_half_away_small((b2[w] - b1[w]) / m);
-        // (NaN fails the test)
-        let inside = r.abs() <= r_max as f64;
-        let i = rint_to_int(if inside { r } else { 0.0 }) + r_max;
-        n2[w] = t[(i.max(0) as usize).min(last)];
+        let (n, inside) = c.table_n2(b1[w], b2[w]);
+        n2[w] = n;
         miss |= u64::from(!inside) << (w % 64);
     }
     miss
@@ -496,7 +423,9 @@ impl<const W: usize> TruthBlock<W> {
     }
 
     /// Compute slots `k0..min(k0 + BLOCK, n_slots)`, drawing each lane's normals in slot
-    /// order (one per slot, as the scalar path).
+    /// order (one per slot, as the scalar path). Inlined into the slot loop, so that
+    /// the AVX2 loop's copy computes [`Self::arith`] with AVX2.
+    #[inline(always)]
     fn fill(
         &mut self,
         k0: u64,
@@ -529,25 +458,6 @@ impl<const W: usize> TruthBlock<W> {
         }
         // each lane's normals in slot order, one per slot (as the scalar path)
         rng.fill_normals(&mut self.xi[..n]);
-        #[cfg(target_arch = "x86_64")]
-        if use_avx2() {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { self.arith_avx2(n, f_mean, geo, sigma_of) };
-            return;
-        }
-        self.arith(n, f_mean, geo, sigma_of);
-    }
-
-    /// [`Self::arith`] compiled for AVX2 (no FMA: the same IEEE operations).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn arith_avx2(
-        &mut self,
-        n: usize,
-        f_mean: &[[f64; W]; MAX_BEAMS],
-        geo: &BlockGeometry<'_>,
-        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
-    ) {
         self.arith(n, f_mean, geo, sigma_of);
     }
 
@@ -675,6 +585,38 @@ impl Trial {
         acc: &mut TrialCounts,
     ) -> Result<(), TrialError> {
         let noise = self.descent.params().noise.range;
+        #[cfg(target_arch = "x86_64")]
+        if use_avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.lanes_avx2(seed, runs, g, acc, noise) };
+        }
+        self.lanes_noise(seed, runs, g, acc, noise)
+    }
+
+    /// [`Self::lanes_noise`] compiled for AVX2 (no FMA: the same IEEE operations, so the
+    /// same counts; tests `lanes_match_the_scalar_fast_path`, `generic_loops_match_the_scalar_fast_path`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn lanes_avx2<const W: usize>(
+        &self,
+        seed: u64,
+        runs: &[u64; W],
+        g: &[FastGeom; W],
+        acc: &mut TrialCounts,
+        noise: crate::noise::RangeNoise,
+    ) -> Result<(), TrialError> {
+        self.lanes_noise(seed, runs, g, acc, noise)
+    }
+
+    #[inline(always)]
+    fn lanes_noise<const W: usize>(
+        &self,
+        seed: u64,
+        runs: &[u64; W],
+        g: &[FastGeom; W],
+        acc: &mut TrialCounts,
+        noise: crate::noise::RangeNoise,
+    ) -> Result<(), TrialError> {
         match noise {
             crate::noise::RangeNoise::Relative { sigma_rel } => {
                 self.lanes_inner(seed, runs, g, acc, move |d, _| sigma_rel * d)
@@ -804,9 +746,9 @@ impl Trial {
                     let mut res = [true; W];
                     match (self.method, &fp.seed, &fp.crt) {
                         (TrialMethod::Seed, Some(seed), _) => {
-                            let miss = match &fp.seed_cols {
-                                Some(cols) => {
-                                    seed_lanes(cols, &last_b[b], &bres, &d_last[b], &mut n2)
+                            let miss = match seed.bucket_rows() {
+                                Some(rows) => {
+                                    seed_lanes(rows, &last_b[b], &bres, &d_last[b], &mut n2)
                                 }
                                 None => u64::MAX,
                             };
@@ -1162,8 +1104,60 @@ mod tests {
         }
     }
 
-    /// The conversion helpers equal the conversions they replace, on random values over
-    /// their ranges and on the edges (ties, powers of two, the ends of the ranges).
+    /// The lane functions as the AVX2 loop compiles them (inlined into AVX2 code), or
+    /// the generic ones: `avx2` and the CPU has it.
+    fn seed_lanes_as<const W: usize>(
+        avx2: bool,
+        t: &BucketRows,
+        b1: &[f64; W],
+        b2: &[f64; W],
+        d_last: &[f64; W],
+        n2: &mut [i64; W],
+    ) -> u64 {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        fn on_avx2<const W: usize>(
+            t: &BucketRows,
+            b1: &[f64; W],
+            b2: &[f64; W],
+            d_last: &[f64; W],
+            n2: &mut [i64; W],
+        ) -> u64 {
+            seed_lanes(t, b1, b2, d_last, n2)
+        }
+        #[cfg(target_arch = "x86_64")]
+        if avx2 && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { on_avx2(t, b1, b2, d_last, n2) };
+        }
+        seed_lanes(t, b1, b2, d_last, n2)
+    }
+
+    fn crt_lanes_as<const W: usize>(
+        avx2: bool,
+        c: &PairCrt,
+        b1: &[f64; W],
+        b2: &[f64; W],
+        n2: &mut [i64; W],
+    ) -> u64 {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        fn on_avx2<const W: usize>(
+            c: &PairCrt,
+            b1: &[f64; W],
+            b2: &[f64; W],
+            n2: &mut [i64; W],
+        ) -> u64 {
+            crt_lanes(c, b1, b2, n2)
+        }
+        #[cfg(target_arch = "x86_64")]
+        if avx2 && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { on_avx2(c, b1, b2, n2) };
+        }
+        crt_lanes(c, b1, b2, n2)
+    }
+
     /// The lane lookup against the resolver's own `resolve_pair_n2` for the three pairs
     /// of the printed schedule: random residues, residues on and next to bucket edges,
     /// D_last anywhere (and far outside [0, D̃]); AVX2 and generic loops.
@@ -1180,8 +1174,7 @@ mod tests {
             let cols = r.bucket_rows().unwrap();
             let w_m = 1.0 / cols.inv_w;
             let (mut hits, mut misses) = (0u64, 0u64);
-            for generic in [false, true] {
-                FORCE_GENERIC.with(|g| g.set(generic));
+            for avx2 in [true, false] {
                 for _ in 0..20_000 {
                     let mut b1 = [0.0; 8];
                     let mut b2 = [0.0; 8];
@@ -1200,7 +1193,7 @@ mod tests {
                         dl[w] = (rng.uniform() * 1.2 - 0.1) * 7300.0;
                     }
                     let mut n2 = [0i64; 8];
-                    let miss = seed_lanes(&cols, &b1, &b2, &dl, &mut n2);
+                    let miss = seed_lanes_as(avx2, cols, &b1, &b2, &dl, &mut n2);
                     for w in 0..8 {
                         if miss >> w & 1 == 0 {
                             hits += 1;
@@ -1218,7 +1211,6 @@ mod tests {
                     }
                 }
             }
-            FORCE_GENERIC.with(|g| g.set(false));
             assert!(
                 hits > 200_000 && misses > 100,
                 "{hits} hits, {misses} misses"
@@ -1237,8 +1229,7 @@ mod tests {
             let crt = PairCrt::new(ls[a], ls[c]).unwrap();
             let m = crt.step_m();
             let mut halves = 0u64;
-            for generic in [false, true] {
-                FORCE_GENERIC.with(|g| g.set(generic));
+            for avx2 in [true, false] {
                 for _ in 0..20_000 {
                     let mut b1 = [0.0; 8];
                     let mut b2 = [0.0; 8];
@@ -1266,7 +1257,7 @@ mod tests {
                         }
                     }
                     let mut n2 = [0i64; 8];
-                    let miss = crt_lanes(&crt, &b1, &b2, &mut n2);
+                    let miss = crt_lanes_as(avx2, &crt, &b1, &b2, &mut n2);
                     for w in 0..8 {
                         let want = crt.solve(b1[w], b2[w]).1;
                         assert_eq!(crt.solve_n2(b1[w], b2[w]), want, "{} {}", b1[w], b2[w]);
@@ -1277,7 +1268,6 @@ mod tests {
                     assert_eq!(miss, 0, "residues in [0, L) stay inside the table");
                 }
             }
-            FORCE_GENERIC.with(|g| g.set(false));
             assert!(halves > 10_000, "{halves} differences at half-integers");
         }
         // off the table: NaN and huge differences go to the scalar route
@@ -1289,6 +1279,8 @@ mod tests {
         assert_eq!(crt.solve_n2(0.0, 1e20), crt.solve(0.0, 1e20).1);
     }
 
+    /// The conversion helpers equal the conversions they replace, on random values over
+    /// their ranges and on the edges (ties, powers of two, the ends of the ranges).
     #[test]
     fn conversion_helpers_are_exact() {
         const TWO_51: f64 = 2_251_799_813_685_248.0;
