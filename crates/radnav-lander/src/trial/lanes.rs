@@ -119,13 +119,10 @@ struct PfQueue {
     slots: usize,
     // scratch of `flush`
     x: [f64; QUEUE],
-    sv: [f64; QUEUE],
     t: [f64; QUEUE],
     idx: [u64; QUEUE],
-    c0: [f64; QUEUE],
-    c1: [f64; QUEUE],
-    c2: [f64; QUEUE],
-    c3: [f64; QUEUE],
+    /// The erfc table's rows of the values (one 32-byte copy each).
+    c: [[f64; 4]; QUEUE],
     keep: [f64; QUEUE],
     fx: [u64; QUEUE],
 }
@@ -141,13 +138,9 @@ impl PfQueue {
             n: 0,
             slots: 0,
             x: [0.0; QUEUE],
-            sv: [0.0; QUEUE],
             t: [0.0; QUEUE],
             idx: [0; QUEUE],
-            c0: [0.0; QUEUE],
-            c1: [0.0; QUEUE],
-            c2: [0.0; QUEUE],
-            c3: [0.0; QUEUE],
+            c: [[0.0; 4]; QUEUE],
             keep: [0.0; QUEUE],
             fx: [0; QUEUE],
         })
@@ -220,7 +213,7 @@ impl PfQueue {
         let mut off = 0u64;
         {
             let (m, s1, s2) = (&self.m[..n], &self.s1[..n], &self.s2[..n]);
-            let (x, sv, keep) = (&mut self.x[..n], &mut self.sv[..n], &mut self.keep[..n]);
+            let (x, keep) = (&mut self.x[..n], &mut self.keep[..n]);
             let (t, idx) = (&mut self.t[..n], &mut self.idx[..n]);
             for i in 0..n {
                 let se2 = s1[i] * s1[i] + s2[i] * s2[i];
@@ -230,28 +223,24 @@ impl PfQueue {
                 off += u64::from(!(zi | (z < ERFC_Z_MAX)));
                 keep[i] = if zi { 0.0 } else { 1.0 };
                 let si = if zi { 0.0 } else { z * ERFC_PER_UNIT };
-                sv[i] = si;
                 let fl = floor_nonneg(si);
                 t[i] = si - fl;
                 idx[i] = int_bits(fl);
             }
         }
         if off == 0 {
-            // the table rows, gathered into four arrays (per value: scalar loads)
-            for (i, &j) in self.idx[..n].iter().enumerate() {
-                let c = table.get(j as usize).copied().unwrap_or([0.0; 4]);
-                self.c0[i] = c[0];
-                self.c1[i] = c[1];
-                self.c2[i] = c[2];
-                self.c3[i] = c[3];
+            // the table rows, gathered (per value: one 32-byte copy)
+            for (c, &j) in self.c[..n].iter_mut().zip(&self.idx[..n]) {
+                *c = table.get(j as usize).copied().unwrap_or([0.0; 4]);
             }
-            let (c0, c1, c2, c3) = (&self.c0[..n], &self.c1[..n], &self.c2[..n], &self.c3[..n]);
+            let c = &self.c[..n];
             let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
             let ok = &self.ok[..n];
             let fx = &mut self.fx[..n];
             for i in 0..n {
                 let ti = t[i];
-                let v = ((c3[i] * ti + c2[i]) * ti + c1[i]) * ti + c0[i];
+                let ci = &c[i];
+                let v = ((ci[3] * ti + ci[2]) * ti + ci[1]) * ti + ci[0];
                 let v = if x[i] >= 0.0 { v } else { 2.0 - v };
                 // the cut-off: pf = 0 exactly (v·0 may be −0: the same fixed value 0)
                 let pf = v * keep[i];
@@ -396,6 +385,8 @@ struct TruthBlock<const W: usize> {
     n_true: [[i64; W]; BLOCK],
     range_right: [[f64; W]; BLOCK],
     sq_right: [[u64; W]; BLOCK],
+    /// Per slot: the sum of `sq_right` over the lanes (each < 2⁵¹ where `right_ok`).
+    sq_sum: [u64; BLOCK],
     /// Per slot: the three above are exact for every lane (|ntf| + ½ < 2⁵¹ and the fixed
     /// value's argument below 2⁵¹; otherwise the slot loop computes them itself).
     right_ok: [bool; BLOCK],
@@ -418,6 +409,7 @@ impl<const W: usize> TruthBlock<W> {
             n_true: [[0; W]; BLOCK],
             range_right: [[0.0; W]; BLOCK],
             sq_right: [[0; W]; BLOCK],
+            sq_sum: [0; BLOCK],
             right_ok: [false; BLOCK],
         })
     }
@@ -515,6 +507,7 @@ impl<const W: usize> TruthBlock<W> {
         for j in 0..n {
             let l = geo.len[self.freq[j] % MAX_FREQS];
             let mut bad = false;
+            let mut sq_sum = 0u64;
             for w in 0..W {
                 let v = self.ntf[j][w];
                 let a = v.abs() + 0.5;
@@ -525,11 +518,14 @@ impl<const W: usize> TruthBlock<W> {
                 self.range_right[j][w] = range;
                 let e = range - self.dtrue[j][w];
                 let y = e * e * SQ_SCALE + 0.5;
-                self.sq_right[j][w] = int_bits(floor_nonneg(y));
+                let sq = int_bits(floor_nonneg(y));
+                self.sq_right[j][w] = sq;
+                sq_sum = sq_sum.wrapping_add(sq);
                 // (NaN fails both tests)
                 bad |= !((a < TWO_51) & (y < TWO_51));
             }
             self.right_ok[j] = !bad;
+            self.sq_sum[j] = sq_sum;
         }
     }
 }
@@ -744,6 +740,8 @@ impl Trial {
                     // n2 per lane, and whether the lane resolved (the seed may fail)
                     let mut n2 = [0i64; W];
                     let mut res = [true; W];
+                    // whether every lane resolved (the seed's lookup may fail a lane)
+                    let mut all_res = true;
                     match (self.method, &fp.seed, &fp.crt) {
                         (TrialMethod::Seed, Some(seed), _) => {
                             let miss = match seed.bucket_rows() {
@@ -757,7 +755,10 @@ impl Trial {
                                     if miss >> (w % 64) & 1 != 0 {
                                         match seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]) {
                                             Some(n) => n2[w] = n,
-                                            None => res[w] = false,
+                                            None => {
+                                                res[w] = false;
+                                                all_res = false;
+                                            }
                                         }
                                     }
                                 }
@@ -785,11 +786,24 @@ impl Trial {
                     // sums: the same totals as lane by lane)
                     let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
                     let mut sq_sum = 0u128;
-                    if blk.right_ok[j] {
+                    let nt = &blk.n_true[j];
+                    // every lane resolved and right (the common slot): no per-lane select
+                    let mut all_right = all_res & blk.right_ok[j];
+                    for w in 0..W {
+                        all_right &= n2[w] == nt[w];
+                    }
+                    if all_right {
+                        n_res = W as u64;
+                        n_ok = W as u64;
+                        sq_sum = u128::from(blk.sq_sum[j]);
+                        d_last[b] = blk.range_right[j];
+                        resolved_once[b] = [true; W];
+                        last_wrong[b] = [false; W];
+                    } else if blk.right_ok[j] {
                         // the right resolution's values from the truth block
                         // (branch-free over the lanes; a lane that did not resolve keeps
                         // its state; each fixed value < 2⁵¹, so eight sum in a u64)
-                        let (nt, rr, sq) = (&blk.n_true[j], &blk.range_right[j], &blk.sq_right[j]);
+                        let (rr, sq) = (&blk.range_right[j], &blk.sq_right[j]);
                         let (mut sq64, mut any_wrong) = (0u64, false);
                         for w in 0..W {
                             let r = res[w];
@@ -845,7 +859,17 @@ impl Trial {
                     bd.sq_error_fx += sq_sum;
                     if idx < n_rot {
                         let m = self.step_m[fo][f];
-                        queue.push((b, idx), m, &last_sigma[b], &sigma, &res, &mut loc, table);
+                        // a slot whose every value is cut off (z > 6.5: `flush`'s test on
+                        // the same σ_e², so exactly its zeros) adds nothing: not queued
+                        let mut all_cut = true;
+                        for w in 0..W {
+                            let (s1, s2) = (last_sigma[b][w], sigma[w]);
+                            let se2 = s1 * s1 + s2 * s2;
+                            all_cut &= (se2 <= 0.0) | (m * m > 338.0 * se2);
+                        }
+                        if !all_cut {
+                            queue.push((b, idx), m, &last_sigma[b], &sigma, &res, &mut loc, table);
+                        }
                     }
                     last_f[b] = [f; W];
                     last_b[b] = bres;
