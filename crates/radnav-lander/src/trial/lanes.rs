@@ -79,6 +79,8 @@ const NONE: usize = usize::MAX;
 
 /// 2⁵².
 const TWO_52: f64 = 4_503_599_627_370_496.0;
+/// 2⁵¹.
+const TWO_51: f64 = 2_251_799_813_685_248.0;
 /// 2⁶³.
 const TWO_63: f64 = 9_223_372_036_854_775_808.0;
 
@@ -415,8 +417,10 @@ impl<const W: usize> TruthBlock<W> {
     }
 
     /// Compute slots `k0..min(k0 + BLOCK, n_slots)`, drawing each lane's normals in slot
-    /// order (one per slot, as the scalar path). Inlined into the slot loop, so that
+    /// order (one per slot, as the scalar path), on the rotation frequency of each slot,
+    /// or on `final_f` for every slot (every lane has switched to it). Inlined into the slot loop, so that
     /// the AVX2 loop's copy computes [`Self::arith`] with AVX2.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn fill(
         &mut self,
@@ -426,6 +430,7 @@ impl<const W: usize> TruthBlock<W> {
         f_mean: &[[f64; W]; MAX_BEAMS],
         geo: &BlockGeometry<'_>,
         sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+        final_f: Option<usize>,
     ) {
         let n = (n_slots - k0).min(BLOCK as u64) as usize;
         self.start = k0;
@@ -441,7 +446,7 @@ impl<const W: usize> TruthBlock<W> {
             self.alt[j] = pos.x();
             self.h[j] = geo.normal.dot(pos);
             self.beam[j] = b;
-            self.freq[j] = rot;
+            self.freq[j] = final_f.unwrap_or(rot);
             b += 1;
             if b == nb {
                 b = 0;
@@ -465,7 +470,6 @@ impl<const W: usize> TruthBlock<W> {
         sigma_of: impl Fn(f64, f64) -> f64 + Copy,
     ) {
         const MAGIC: f64 = 6_755_399_441_055_744.0;
-        const TWO_51: f64 = 2_251_799_813_685_248.0;
         for j in 0..n {
             let h = self.h[j];
             let fm = &f_mean[self.beam[j] % MAX_BEAMS];
@@ -702,7 +706,10 @@ impl Trial {
                 }
                 beams_done += 1;
                 if k >= blk.end {
-                    blk.fill(k, n_slots, &mut rng, &f_mean, &geo, sigma_of);
+                    // every lane on f4 from this cycle on (switches are never undone):
+                    // the block on f4
+                    let on_final = final_f.filter(|_| switch_cycle.iter().all(|&c| c <= cycle));
+                    blk.fill(k, n_slots, &mut rng, &f_mean, &geo, sigma_of, on_final);
                 }
                 let j = (k - blk.start) as usize;
                 let (alt, h) = (blk.alt[j], blk.h[j]);
@@ -715,9 +722,10 @@ impl Trial {
                 let mut sigma = blk.sigma[j];
                 let mut bres = blk.bres[j];
                 let mut ntf = blk.ntf[j];
-                // lanes past their switch to f4: the block assumed the rotation frequency
+                // lanes past their switch to f4 in a block on the rotation frequency
+                let fb = blk.freq[j];
                 for w in 0..W {
-                    if fw[w] != rot {
+                    if fw[w] != fb {
                         sigma[w] = sigma_of(dtrue[w], lw[w]);
                         let noisy = dtrue[w] + sigma[w] * blk.xi[j][w];
                         bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
@@ -728,6 +736,58 @@ impl Trial {
                 bc.measurements += W as u64;
                 let band = band_index(alt);
                 bc.bands[band].measurements += W as u64;
+                // Every lane on f4, in a block on f4: each resolves on its prediction
+                // (`on_prediction`, as the per-lane code below), branch-free; |v| + ½ ≥ 2⁵¹
+                // or NaN in any lane, or a slot the block could not check, goes below.
+                if fb == ff && blk.right_ok[j] && fw.iter().all(|&f| f == ff) {
+                    let l = len[ff];
+                    let nt = &blk.n_true[j];
+                    let mut n = [0i64; W];
+                    let (mut exact, mut all_right) = (true, true);
+                    for w in 0..W {
+                        // round_fast((D_last − B)/L).max(0), for |v| + ½ < 2⁵¹
+                        let v = (d_last[b][w] - bres[w]) / l;
+                        let a = v.abs() + 0.5;
+                        let fl = floor_nonneg(a);
+                        n[w] = rint_to_int(if v < 0.0 { -fl } else { fl }).max(0);
+                        exact &= a < TWO_51;
+                        all_right &= n[w] == nt[w];
+                    }
+                    if exact {
+                        let idx = self.pair_idx[ff][ff];
+                        if all_right {
+                            let pc = &mut bc.pairs[idx];
+                            pc.measurements += W as u64;
+                            let bd = &mut bc.bands[band];
+                            bd.resolved_ok += W as u64;
+                            bd.sq_error_fx += u128::from(blk.sq_sum[j]);
+                            d_last[b] = blk.range_right[j];
+                            resolved_once[b] = [true; W];
+                            last_wrong[b] = [false; W];
+                        } else {
+                            for w in 0..W {
+                                let range = n[w] as f64 * l + bres[w];
+                                let wrong = n[w] != nt[w];
+                                count_resolution(
+                                    &mut bc.pairs[idx],
+                                    &mut bc.bands[band],
+                                    &mut bc.resolution_errors,
+                                    wrong,
+                                    0.0,
+                                    range - dtrue[w],
+                                );
+                                d_last[b][w] = range;
+                                resolved_once[b][w] = true;
+                                last_wrong[b][w] = wrong;
+                            }
+                        }
+                        last_f[b] = [ff; W];
+                        last_b[b] = bres;
+                        last_sigma[b] = sigma;
+                        k += 1;
+                        continue;
+                    }
+                }
                 // The common case: every lane resolves the same rotation pair.
                 let (f0, fo0) = (fw[0], last_f[b][0]);
                 let same = (1..W).all(|w| fw[w] == f0 && last_f[b][w] == fo0);
