@@ -114,12 +114,13 @@ fn checkpoint_resume_after_a_stop_is_identical() {
     let dir = tempdir("ckpt");
     let cp = dir.join("trial.ckpt");
     let cps = cp.to_str().unwrap();
-    let whole = summary(&with(&["--descents", "60", "--threads", "1"]));
+    // (one round on one thread is four batches of 16 descents: 120 stops mid-way)
+    let whole = summary(&with(&["--descents", "120", "--threads", "1"]));
     // Stop early, as if killed after the first rounds.
     radnav()
         .args(with(&[
             "--descents",
-            "60",
+            "120",
             "--threads",
             "1",
             "--checkpoint",
@@ -131,11 +132,11 @@ fn checkpoint_resume_after_a_stop_is_identical() {
         .success();
     let saved: Value = serde_json::from_str(&std::fs::read_to_string(&cp).unwrap()).unwrap();
     let next = saved["next_run"].as_u64().unwrap();
-    assert!(next > 0 && next < 60, "checkpoint at {next}");
+    assert!(next > 0 && next < 120, "checkpoint at {next}");
     // Resume on another thread count.
     let resumed = summary(&with(&[
         "--descents",
-        "60",
+        "120",
         "--threads",
         "2",
         "--checkpoint",

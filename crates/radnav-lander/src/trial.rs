@@ -85,8 +85,9 @@ pub const N_BANDS: usize = 10;
 pub const SQ_SCALE: f64 = 4_294_967_296.0;
 /// Fixed-point scale of the summed predicted failure probabilities: 1 unit = 2⁻⁶².
 pub const P_SCALE: f64 = 4_611_686_018_427_387_904.0;
-/// Descents per batch: the unit of parallel work and of checkpointing.
-pub const BATCH_DESCENTS: u64 = 8;
+/// Descents per batch: the unit of parallel work and of checkpointing (one lane group
+/// of [`LANES`]).
+pub const BATCH_DESCENTS: u64 = LANES as u64;
 
 /// Errors of the trial.
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -59,9 +59,11 @@ use crate::trajectory::GroundVector;
 use radnav_core::rng::{Stream, StreamId, StreamLanes};
 use std::ops::Range;
 
-/// Descents per lane group of [`Trial::fly_batch`] (8: measured a little faster than
-/// 4 and as fast as 16; the runner's batches are [`super::BATCH_DESCENTS`] = 8).
-pub const LANES: usize = 8;
+/// Descents per lane group of [`Trial::fly_batch`] (16: the per-slot work shared by
+/// more lanes; with the whole loop compiled for AVX2, 143 instructions per measurement
+/// against 168 with 8 and 138 with 32, whose time was no better; the runner's batches are
+/// [`super::BATCH_DESCENTS`] = `LANES`).
+pub const LANES: usize = 16;
 
 /// A beam's counters of a lane group, in fixed-size arrays (no `Vec` indexing in the
 /// slot loop); added into [`TrialCounts`] at the end.
@@ -536,8 +538,8 @@ impl<const W: usize> TruthBlock<W> {
 
 impl Trial {
     /// Fly descents `runs`, adding to `acc`: the fast-path descents in lock-step groups
-    /// of [`LANES`] in lock step (module docs), a remainder of fewer than [`LANES`] as a group
-    /// of four (if at least four) and the rest by the scalar fast path, the others by
+    /// of [`LANES`] (module docs), a remainder of fewer than [`LANES`] as groups of eight
+    /// and of four (if there are as many) and the rest by the scalar fast path, the others by
     /// the general engine. The counts are those of
     /// `fly` on each run (integer sums: the grouping does not change them).
     pub fn fly_batch(
@@ -561,8 +563,14 @@ impl Trial {
                 None => self.fly_general(seed, run, acc)?,
             }
         }
-        // the remainder: four in lock step if there are, the rest one by one
+        // the remainder: eight, then four in lock step if there are, the rest one by one
         let mut rest = &group[..];
+        if rest.len() >= 8 {
+            let r: [u64; 8] = std::array::from_fn(|w| rest[w].0);
+            let g: [FastGeom; 8] = std::array::from_fn(|w| rest[w].1);
+            self.fly_lanes(seed, &r, &g, acc)?;
+            rest = &rest[8..];
+        }
         if rest.len() >= 4 {
             let r: [u64; 4] = std::array::from_fn(|w| rest[w].0);
             let g: [FastGeom; 4] = std::array::from_fn(|w| rest[w].1);
@@ -1100,6 +1108,7 @@ mod tests {
                 premature += c.premature_f4_switches;
                 lanes_equal_scalar::<2>(&t, seed, 0);
                 lanes_equal_scalar::<8>(&t, seed, 10);
+                lanes_equal_scalar::<16>(&t, seed, 20);
             }
         }
         // A late switch range (3000 m, above the half-wavelengths): a wrong latest range
@@ -1111,6 +1120,7 @@ mod tests {
             for seed in [2, 3] {
                 premature += lanes_equal_scalar::<4>(&t, seed, 0).premature_f4_switches;
                 premature += lanes_equal_scalar::<8>(&t, seed, 4).premature_f4_switches;
+                premature += lanes_equal_scalar::<16>(&t, seed, 12).premature_f4_switches;
             }
         }
         assert!(errors > 0, "the test must see resolution errors");
@@ -1123,7 +1133,7 @@ mod tests {
         FORCE_GENERIC.with(|c| c.set(true));
         for (method, sigma) in [(TrialMethod::Seed, 0.06), (TrialMethod::Crt, 0.06)] {
             let t = trial(method, sigma, 50.0);
-            lanes_equal_scalar::<8>(&t, 21, 0);
+            lanes_equal_scalar::<16>(&t, 21, 0);
             lanes_equal_scalar::<4>(&t, 22, 3);
         }
         let mut params = paper(0.01, 50.0);
@@ -1169,6 +1179,8 @@ mod tests {
             for (seed, n) in [
                 (0, 2 * LANES as u64 + 3),
                 (9, LANES as u64 + 5),
+                // a remainder of 13: a group of eight, one of four and one descent
+                (7, LANES as u64 + 13),
                 (31337, 2 * LANES as u64 + 3),
             ] {
                 let mut single = t.empty_counts();
