@@ -232,10 +232,13 @@ impl PfQueue {
                 idx[i] = int_bits(fl);
             }
         }
-        if off == 0 {
-            // the table rows, gathered (per value: one 32-byte copy)
+        // (an empty table, never: the scalar functions then)
+        off += u64::from(table.is_empty());
+        if let (0, Some(last)) = (off, table.len().checked_sub(1)) {
+            // the table rows, gathered (per value: one 32-byte copy; the index is inside
+            // the table when off = 0, the clamp only spares a branch)
             for (c, &j) in self.c[..n].iter_mut().zip(&self.idx[..n]) {
-                *c = table.get(j as usize).copied().unwrap_or([0.0; 4]);
+                *c = table[(j as usize).min(last)];
             }
             let c = &self.c[..n];
             let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
@@ -264,13 +267,12 @@ impl PfQueue {
                 };
             }
         }
-        let fx = &self.fx;
-        for j in 0..self.slots {
-            let mut sum = 0u128;
-            for w in 0..W {
-                sum += u128::from(fx[j * W + w]);
-            }
-            let (b, p) = self.target[j];
+        let slots = self.slots.min(QUEUE / W.max(1));
+        for (chunk, &(b, p)) in self.fx[..slots * W]
+            .chunks_exact(W)
+            .zip(&self.target[..slots])
+        {
+            let sum: u128 = chunk.iter().map(|&v| u128::from(v)).sum();
             if let Some(pc) = loc.get_mut(b).and_then(|lb| lb.pairs.get_mut(p)) {
                 pc.predicted_fx += sum;
             }
