@@ -490,7 +490,7 @@ impl PairCrt {
     }
 
     /// n2 of [`Self::solve`], bit for bit, without its integer divisions or a libm
-    /// `round` when [`Self::table_n2`] covers the residues; other x (|r| > R, NaN) by
+    /// `round` when its table (r = −R ..= R) covers the residues; other x (|r| > R, NaN) by
     /// `solve`.
     #[inline]
     pub fn solve_n2(&self, b1: f64, b2: f64) -> i64 {

@@ -12,7 +12,8 @@
 //!
 //! Every lane does exactly the scalar fast path's operations on its own descent, in the
 //! same order ([`Trial::fly_fast`]): the same f64 expressions (no FMA: the default target
-//! has none, and no `target_feature` is enabled here), its own range-noise stream
+//! has none, the AVX2 copy does not enable it, and Rust never fuses a·b + c), its own
+//! range-noise stream
 //! `Stream::new(seed, run, RANGE_NOISE)` drawn once per slot, its own frequency (the
 //! switch to f4 comes at a different cycle in different descents: frequencies, pairings
 //! and decisions are per lane). Counters are integers (the fixed-point sums included), so
@@ -28,17 +29,19 @@
 //! table index and the fixed-point value computed without float→int conversions
 //! ([`int_bits`], [`trunc_u63`]; exact on their ranges, the scalar functions outside).
 //!
-//! Lane-parallel pieces besides the queue (each compiled for AVX2 at run time, without
-//! FMA, and tested bit for bit against its scalar original): the normal draws
-//! ([`StreamLanes`]: the W xoshiro streams stepped as arrays, the ziggurat's fast test
-//! over the lanes), the right resolution's integer, range and fixed squared error
-//! computed ahead in the truth block, the seed's bucket lookup ([`seed_lanes`], from the
-//! table as 32-byte rows) and the pair CRT ([`crt_lanes`]); the counting of a common slot is
-//! branch-free over the lanes.
+//! Lane-parallel pieces besides the queue (tested bit for bit against their scalar
+//! originals): the normal draws ([`StreamLanes`]: the W xoshiro streams stepped as
+//! arrays, the ziggurat's fast test over the lanes), the right resolution's integer,
+//! range and fixed squared error computed ahead in the truth block, the seed's bucket
+//! lookup ([`seed_lanes`], from the table as 32-byte rows) and the pair CRT
+//! ([`crt_lanes`]), both over the scalar routes' own per-lane code; a common slot whose
+//! lanes all resolve right is counted in one copy, and once every lane is on f4 the block
+//! is computed on f4 and its slots resolve on their predictions branch-free. The whole
+//! loop is compiled for AVX2 (without FMA) and picked at run time.
 //!
-//! Measured (docs/BENCHMARKS.md, "Trial loop, session 5"): ≈ 229 instructions per
-//! measurement for `seed` and ≈ 231 for `crt` (callgrind), from ≈ 315 and ≈ 327 at the
-//! session's start; the scalar fast path needs ≈ 460.
+//! Measured (docs/BENCHMARKS.md, "Trial loop, session 6"): ≈ 140 instructions per
+//! measurement for `seed` and ≈ 135 for `crt` (callgrind, 16 lanes), from ≈ 229 and ≈ 231
+//! at session 6's start; the scalar fast path needs ≈ 460.
 
 // Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
