@@ -235,7 +235,7 @@ fn zig_tail(rng: &mut Xoshiro, u: f64) -> f64 {
 /// xoshiro steps and the ziggurat's fast test (≈ 99 % of draws) run as flat loops over
 /// the lanes, which LLVM vectorises (two lanes on SSE2, four on AVX2, picked at run
 /// time, no FMA: the same operations); a lane whose first draw fails the fast test
-/// finishes it by the scalar ziggurat ([`zig_continue`]).
+/// finishes it by the scalar ziggurat (`zig_continue`).
 #[derive(Debug, Clone)]
 pub struct StreamLanes<const W: usize> {
     /// s[k][w]: word k of lane w's state.
