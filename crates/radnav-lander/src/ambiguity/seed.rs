@@ -225,7 +225,7 @@ const BUCKET_FIXED: u8 = 1;
 const BUCKET_PRIOR: u8 = 2;
 
 /// The bucket table's n2 route ([`SeedResolver::resolve_pair_n2`], the statistical
-/// trial's call, also run over eight descents at once): one 32-byte row per bucket (one
+/// trial's call, also run over a lane group of descents at once): one 32-byte row per bucket (one
 /// cache line per lookup), with the mode folded in so that [`Self::lookup`] is the same
 /// few operations for every bucket — an unsettled bucket has D = +∞ (it fails the bound
 /// test D ≤ D̃ as [`SeedResolver::bucket`] rejects it), and a fixed one has n2_b in both
@@ -692,7 +692,7 @@ impl SeedResolver {
     }
 
     /// The bucket table's n2 route ([`BucketRows`]; None without a table): the
-    /// statistical trial's lanes look eight descents up at once.
+    /// statistical trial's lanes look a lane group of descents up at once.
     pub(crate) fn bucket_rows(&self) -> Option<&BucketRows> {
         self.buckets.as_deref().map(|t| &t.rows)
     }
