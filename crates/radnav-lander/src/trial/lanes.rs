@@ -737,12 +737,18 @@ impl Trial {
                 let mut ntf = blk.ntf[j];
                 // lanes past their switch to f4 in a block on the rotation frequency
                 let fb = blk.freq[j];
+                let mut other = false;
                 for w in 0..W {
-                    if fw[w] != fb {
-                        sigma[w] = sigma_of(dtrue[w], lw[w]);
-                        let noisy = dtrue[w] + sigma[w] * blk.xi[j][w];
-                        bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
-                        ntf[w] = (noisy - bres[w]) * ilw[w];
+                    other |= fw[w] != fb;
+                }
+                if other {
+                    for w in 0..W {
+                        if fw[w] != fb {
+                            sigma[w] = sigma_of(dtrue[w], lw[w]);
+                            let noisy = dtrue[w] + sigma[w] * blk.xi[j][w];
+                            bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
+                            ntf[w] = (noisy - bres[w]) * ilw[w];
+                        }
                     }
                 }
                 let bc = &mut loc[b];
@@ -803,7 +809,11 @@ impl Trial {
                 }
                 // The common case: every lane resolves the same rotation pair.
                 let (f0, fo0) = (fw[0], last_f[b][0]);
-                let same = (1..W).all(|w| fw[w] == f0 && last_f[b][w] == fo0);
+                // (a reduction without early exit: the loop vectorises)
+                let mut same = true;
+                for w in 1..W {
+                    same &= (fw[w] == f0) & (last_f[b][w] == fo0);
+                }
                 if same && fo0 != NONE && f0 != ff && fo0 != f0 && fo0 != ff {
                     let (f, fo, l) = (f0, fo0, lw[0]);
                     let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
@@ -1019,15 +1029,27 @@ impl Trial {
                 k += 1;
             }
             if beams_done == nb && final_f.is_some() {
-                for w in 0..W {
-                    if switch_cycle[w] != u64::MAX {
-                        continue;
+                // per lane: every beam resolved once and the largest latest range below
+                // the switch range (the lanes side by side, beams outer: the loops
+                // vectorise; the max in the beams' order, as a fold from 0)
+                let mut all = [true; W];
+                let mut dmax = [0.0f64; W];
+                for b in 0..nb.min(MAX_BEAMS) {
+                    for w in 0..W {
+                        all[w] &= resolved_once[b][w];
+                        dmax[w] = dmax[w].max(d_last[b][w]);
                     }
-                    let all = (0..nb).all(|b| resolved_once[b][w]);
-                    let dmax = (0..nb).fold(0.0f64, |a, b| a.max(d_last[b][w]));
-                    if all && dmax < switch_range {
-                        switch_cycle[w] = cycle + 1;
-                        early[w] = (0..nb).any(|b| last_wrong[b][w]);
+                }
+                let mut any = false;
+                for w in 0..W {
+                    any |= (switch_cycle[w] == u64::MAX) & all[w] & (dmax[w] < switch_range);
+                }
+                if any {
+                    for w in 0..W {
+                        if switch_cycle[w] == u64::MAX && all[w] && dmax[w] < switch_range {
+                            switch_cycle[w] = cycle + 1;
+                            early[w] = (0..nb).any(|b| last_wrong[b][w]);
+                        }
                     }
                 }
             }
