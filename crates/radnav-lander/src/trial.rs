@@ -388,7 +388,12 @@ pub(crate) fn round_half_away_small(x: f64) -> f64 {
 /// resolution of the sums).
 #[inline]
 pub fn pair_failure_probability(m_m: f64, sigma1_m: f64, sigma2_m: f64) -> f64 {
-    let se2 = sigma1_m * sigma1_m + sigma2_m * sigma2_m;
+    pair_failure_probability_se2(m_m, sigma1_m * sigma1_m + sigma2_m * sigma2_m)
+}
+
+/// [`pair_failure_probability`] from σ_e² = σ1² + σ2² (as it computes it).
+#[inline]
+pub(crate) fn pair_failure_probability_se2(m_m: f64, se2: f64) -> f64 {
     // z² = M²/(8σ_e²) > 42.25 ⇔ z > 6.5
     if se2 <= 0.0 || m_m * m_m > 338.0 * se2 {
         return 0.0;

@@ -48,8 +48,9 @@
 
 use super::{
     band_index, count_resolution, erfc_table, fixed, on_prediction, pair_failure_probability,
-    seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt, Trial, TrialCounts, TrialError,
-    TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
+    pair_failure_probability_se2, seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt,
+    Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE,
+    SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
@@ -114,12 +115,11 @@ const QUEUE: usize = 256;
 /// The SPEC A.4 predictions of the common slots, deferred and evaluated [`QUEUE`] values
 /// at a time in flat loops (structure of arrays: LLVM vectorises them), away from the
 /// serial resolution chain; an integer sum, so when it is added does not matter. Per
-/// value: the pair's M, the σ of the older and of the newer residue, whether the lane
+/// value: the pair's M, σ_e² = σ1² + σ2² of the older and the newer residue, whether the lane
 /// resolved (only those count); per slot: the counter (beam, pair index).
 struct PfQueue {
     m: [f64; QUEUE],
-    s1: [f64; QUEUE],
-    s2: [f64; QUEUE],
+    se2: [f64; QUEUE],
     ok: [bool; QUEUE],
     target: [(usize, usize); QUEUE],
     n: usize,
@@ -138,8 +138,7 @@ impl PfQueue {
     fn new() -> Box<Self> {
         Box::new(Self {
             m: [0.0; QUEUE],
-            s1: [0.0; QUEUE],
-            s2: [0.0; QUEUE],
+            se2: [0.0; QUEUE],
             ok: [false; QUEUE],
             target: [(0, 0); QUEUE],
             n: 0,
@@ -160,8 +159,7 @@ impl PfQueue {
         &mut self,
         target: (usize, usize),
         m: f64,
-        s1: &[f64; W],
-        s2: &[f64; W],
+        se2: &[f64; W],
         ok: &[bool; W],
         loc: &mut [LocalBeam],
         table: &[[f64; 4]],
@@ -170,15 +168,13 @@ impl PfQueue {
             self.flush::<W>(loc, table);
         }
         let n = self.n;
-        if let (Some(dm), Some(d1), Some(d2), Some(dk)) = (
+        if let (Some(dm), Some(de), Some(dk)) = (
             self.m.get_mut(n..n + W),
-            self.s1.get_mut(n..n + W),
-            self.s2.get_mut(n..n + W),
+            self.se2.get_mut(n..n + W),
             self.ok.get_mut(n..n + W),
         ) {
             dm.fill(m);
-            d1.copy_from_slice(s1);
-            d2.copy_from_slice(s2);
+            de.copy_from_slice(se2);
             dk.copy_from_slice(ok);
             self.target[self.slots] = target;
             self.n += W;
@@ -187,7 +183,8 @@ impl PfQueue {
     }
 
     /// Evaluate the queued predictions, add them to `loc`, empty the queue:
-    /// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` per value, bit for bit
+    /// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` per value (from the queued
+    /// σ_e² = s1² + s2²), bit for bit
     /// (the erfc table's index and fraction and the fixed-point value without a
     /// float→int conversion: s = z·256 ∈ [0, 1664), [`trunc_u63`] for the fixed values);
     /// a value off these ranges (|z| ≥ 6.5 where the cut-off does not apply, NaN, a
@@ -219,11 +216,11 @@ impl PfQueue {
         // off-range test as a count) so that they vectorise; the gather apart.
         let mut off = 0u64;
         {
-            let (m, s1, s2) = (&self.m[..n], &self.s1[..n], &self.s2[..n]);
+            let (m, se2) = (&self.m[..n], &self.se2[..n]);
             let (x, keep) = (&mut self.x[..n], &mut self.keep[..n]);
             let (t, idx) = (&mut self.t[..n], &mut self.idx[..n]);
             for i in 0..n {
-                let se2 = s1[i] * s1[i] + s2[i] * s2[i];
+                let se2 = se2[i];
                 let zi = (se2 <= 0.0) | (m[i] * m[i] > 338.0 * se2);
                 x[i] = m[i] / (2.0 * std::f64::consts::SQRT_2 * se2.sqrt());
                 let z = x[i].abs();
@@ -263,8 +260,7 @@ impl PfQueue {
         if off > 0 {
             for i in 0..n {
                 self.fx[i] = if self.ok[i] {
-                    fixed(pair_failure_probability(self.m[i], self.s1[i], self.s2[i]) * P_SCALE)
-                        as u64
+                    fixed(pair_failure_probability_se2(self.m[i], self.se2[i]) * P_SCALE) as u64
                 } else {
                     0
                 };
@@ -945,13 +941,14 @@ impl Trial {
                         // a slot whose every value is cut off (z > 6.5: `flush`'s test on
                         // the same σ_e², so exactly its zeros) adds nothing: not queued
                         let mut all_cut = true;
+                        let mut se2 = [0.0f64; W];
                         for w in 0..W {
                             let (s1, s2) = (last_sigma[b][w], sigma[w]);
-                            let se2 = s1 * s1 + s2 * s2;
-                            all_cut &= (se2 <= 0.0) | (m * m > 338.0 * se2);
+                            se2[w] = s1 * s1 + s2 * s2;
+                            all_cut &= (se2[w] <= 0.0) | (m * m > 338.0 * se2[w]);
                         }
                         if !all_cut {
-                            queue.push((b, idx), m, &last_sigma[b], &sigma, &res, &mut loc, table);
+                            queue.push((b, idx), m, &se2, &res, &mut loc, table);
                         }
                     }
                     last_f[b] = [f; W];
@@ -1505,7 +1502,8 @@ mod tests {
                 }
                 want[target.0].pairs[target.1].predicted_fx += sum;
                 for (qi, li) in q.iter_mut().zip(loc.iter_mut()) {
-                    qi.push(target, m, &s1, &s2, &ok, li, table);
+                    let se2: [f64; W] = std::array::from_fn(|w| s1[w] * s1[w] + s2[w] * s2[w]);
+                    qi.push(target, m, &se2, &ok, li, table);
                 }
             }
             let [q0, q1] = &mut q;
