@@ -235,7 +235,8 @@ fn zig_tail(rng: &mut Xoshiro, u: f64) -> f64 {
 /// xoshiro steps and the ziggurat's fast test (≈ 99 % of draws) run as flat loops over
 /// the lanes, which LLVM vectorises (two lanes on SSE2, four on AVX2, picked at run
 /// time, no FMA: the same operations); a lane whose first draw fails the fast test
-/// finishes it by the scalar ziggurat (`zig_continue`).
+/// finishes it by the scalar ziggurat (`zig_continue`). At most 64 lanes (a compile-time
+/// check: the slow lanes are a 64-bit mask).
 #[derive(Debug, Clone)]
 pub struct StreamLanes<const W: usize> {
     /// s[k][w]: word k of lane w's state.
@@ -245,6 +246,7 @@ pub struct StreamLanes<const W: usize> {
 impl<const W: usize> StreamLanes<W> {
     /// The lanes of `streams` (their states as they are).
     pub fn new(streams: &[Stream; W]) -> Self {
+        const { assert!(W <= 64, "StreamLanes has at most 64 lanes") };
         Self {
             s: std::array::from_fn(|k| std::array::from_fn(|w| streams[w].rng.s[k])),
         }
@@ -299,28 +301,33 @@ impl<const W: usize> StreamLanes<W> {
                     s3[w] = s3[w].rotate_left(45);
                 }
             }
-            let mut slow = false;
+            // the lanes whose fast test failed, as a bit mask (W ≤ 64)
+            let mut slow = 0u64;
             for w in 0..W {
                 let (i, u) = zig_layer(bits[w]);
                 let x = u * ZIG_NORM_X[i];
                 row[w] = x;
-                slow |= x.abs() >= ZIG_NORM_X[i + 1]; // (never NaN: u and the table are finite)
+                // (never NaN: u and the table are finite)
+                slow |= u64::from(x.abs() >= ZIG_NORM_X[i + 1]) << (w % 64);
             }
-            if slow {
-                Self::finish_slow(&mut self.s, row, &bits);
+            if slow != 0 {
+                Self::finish_slow(&mut self.s, row, &bits, slow);
             }
         }
     }
 
-    /// The lanes of a row whose first draw failed the fast test: finished by the scalar
-    /// ziggurat on the lane's state (out of line: ≈ 1 % of draws).
+    /// The lanes of a row whose first draw failed the fast test (the set bits of
+    /// `slow`): finished by the scalar ziggurat on the lane's state (out of line: ≈ 1 %
+    /// of draws).
     #[cold]
     #[inline(never)]
-    fn finish_slow(s: &mut [[u64; W]; 4], row: &mut [f64; W], bits: &[u64; W]) {
-        for w in 0..W {
-            let (i, u) = zig_layer(bits[w]);
-            if (u * ZIG_NORM_X[i]).abs() < ZIG_NORM_X[i + 1] {
-                continue;
+    fn finish_slow(s: &mut [[u64; W]; 4], row: &mut [f64; W], bits: &[u64; W], slow: u64) {
+        let mut mask = slow;
+        while mask != 0 {
+            let w = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if w >= W {
+                break;
             }
             let mut g = Xoshiro {
                 s: [s[0][w], s[1][w], s[2][w], s[3][w]],
@@ -491,6 +498,9 @@ mod tests {
         } else {
             200_000
         };
+        check_lanes::<16>(rows, false);
+        check_lanes::<16>(rows, true);
+        check_lanes::<64>(rows / 8, false);
         check_lanes::<8>(rows, false);
         check_lanes::<8>(rows, true);
         check_lanes::<4>(rows, false);

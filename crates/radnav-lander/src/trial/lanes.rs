@@ -706,8 +706,6 @@ impl Trial {
                     rot
                 };
             }
-            let lw: [f64; W] = std::array::from_fn(|w| len[fw[w]]);
-            let ilw: [f64; W] = std::array::from_fn(|w| inv_l[fw[w]]);
             let mut beams_done = 0usize;
             for b in 0..nb {
                 if k >= n_slots {
@@ -740,10 +738,11 @@ impl Trial {
                 if other {
                     for w in 0..W {
                         if fw[w] != fb {
-                            sigma[w] = sigma_of(dtrue[w], lw[w]);
+                            let (l, il) = (len[fw[w]], inv_l[fw[w]]);
+                            sigma[w] = sigma_of(dtrue[w], l);
                             let noisy = dtrue[w] + sigma[w] * blk.xi[j][w];
-                            bres[w] = wrap_fast(noisy, lw[w], ilw[w]);
-                            ntf[w] = (noisy - bres[w]) * ilw[w];
+                            bres[w] = wrap_fast(noisy, l, il);
+                            ntf[w] = (noisy - bres[w]) * il;
                         }
                     }
                 }
@@ -811,7 +810,7 @@ impl Trial {
                     same &= (fw[w] == f0) & (last_f[b][w] == fo0);
                 }
                 if same && fo0 != NONE && f0 != ff && fo0 != f0 && fo0 != ff {
-                    let (f, fo, l) = (f0, fo0, lw[0]);
+                    let (f, fo, l) = (f0, fo0, len[f0]);
                     let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
                         SimError::param("processing.resolver", "missing pair resolver")
                     })?;
@@ -959,7 +958,7 @@ impl Trial {
                 }
                 for w in 0..W {
                     let f = fw[w];
-                    let l = lw[w];
+                    let l = len[f];
                     let is_final = f == ff;
                     let fo = last_f[b][w];
                     let n_true = round_fast(ntf[w]);
