@@ -82,6 +82,8 @@ struct LocalBeam {
 }
 
 const NONE: usize = usize::MAX;
+/// "The lanes differ" (of a per-lane frequency summarised over the lanes).
+const MIXED: usize = usize::MAX - 1;
 
 /// 2⁵².
 const TWO_52: f64 = 4_503_599_627_370_496.0;
@@ -668,6 +670,8 @@ impl Trial {
         }
 
         let mut last_f = [[NONE; W]; MAX_BEAMS];
+        // per beam: the lanes' common last frequency, or MIXED (kept with `last_f`)
+        let mut last_f_all = [NONE; MAX_BEAMS];
         let mut last_b = [[0.0f64; W]; MAX_BEAMS];
         let mut last_sigma = [[0.0f64; W]; MAX_BEAMS];
         let mut d_last = [[0.0f64; W]; MAX_BEAMS];
@@ -706,6 +710,12 @@ impl Trial {
                     rot
                 };
             }
+            // the lanes' common frequency this cycle, or MIXED
+            let mut one = true;
+            for w in 1..W {
+                one &= fw[w] == fw[0];
+            }
+            let fw_all = if one { fw[0] } else { MIXED };
             let mut beams_done = 0usize;
             for b in 0..nb {
                 if k >= n_slots {
@@ -753,7 +763,7 @@ impl Trial {
                 // Every lane on f4, in a block on f4: each resolves on its prediction
                 // (`on_prediction`, as the per-lane code below), branch-free; |v| + ½ ≥ 2⁵¹
                 // or NaN in any lane, or a slot the block could not check, goes below.
-                if fb == ff && blk.right_ok[j] && fw.iter().all(|&f| f == ff) {
+                if fb == ff && blk.right_ok[j] && fw_all == ff {
                     let l = len[ff];
                     let nt = &blk.n_true[j];
                     let mut n = [0i64; W];
@@ -796,6 +806,7 @@ impl Trial {
                             }
                         }
                         last_f[b] = [ff; W];
+                        last_f_all[b] = ff;
                         last_b[b] = bres;
                         last_sigma[b] = sigma;
                         k += 1;
@@ -803,12 +814,8 @@ impl Trial {
                     }
                 }
                 // The common case: every lane resolves the same rotation pair.
-                let (f0, fo0) = (fw[0], last_f[b][0]);
-                // (a reduction without early exit: the loop vectorises)
-                let mut same = true;
-                for w in 1..W {
-                    same &= (fw[w] == f0) & (last_f[b][w] == fo0);
-                }
+                let (f0, fo0) = (fw_all, last_f_all[b]);
+                let same = f0 != MIXED && fo0 != MIXED;
                 if same && fo0 != NONE && f0 != ff && fo0 != f0 && fo0 != ff {
                     let (f, fo, l) = (f0, fo0, len[f0]);
                     let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
@@ -951,6 +958,7 @@ impl Trial {
                         }
                     }
                     last_f[b] = [f; W];
+                    last_f_all[b] = f;
                     last_b[b] = bres;
                     last_sigma[b] = sigma;
                     k += 1;
@@ -1020,6 +1028,11 @@ impl Trial {
                     }
                     last_f[b][w] = f;
                 }
+                let mut one = true;
+                for w in 1..W {
+                    one &= last_f[b][w] == last_f[b][0];
+                }
+                last_f_all[b] = if one { last_f[b][0] } else { MIXED };
                 last_b[b] = bres;
                 last_sigma[b] = sigma;
                 k += 1;
