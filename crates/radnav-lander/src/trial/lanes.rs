@@ -39,8 +39,8 @@
 //! is computed on f4 and its slots resolve on their predictions branch-free. The whole
 //! loop is compiled for AVX2 (without FMA) and picked at run time.
 //!
-//! Measured (docs/BENCHMARKS.md, "Trial loop, session 6"): ≈ 140 instructions per
-//! measurement for `seed` and ≈ 135 for `crt` (callgrind, 16 lanes), from ≈ 229 and ≈ 231
+//! Measured (docs/BENCHMARKS.md, "Trial loop, session 6"): ≈ 114 instructions per
+//! measurement for `seed` and ≈ 108 for `crt` (callgrind, 16 lanes), from ≈ 229 and ≈ 231
 //! at session 6's start; the scalar fast path needs ≈ 460.
 
 // Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
@@ -65,8 +65,8 @@ use std::ops::Range;
 
 /// Descents per lane group of [`Trial::fly_batch`] (16: the per-slot work shared by
 /// more lanes; with the whole loop compiled for AVX2, 143 instructions per measurement
-/// against 168 with 8 and 138 with 32, whose time was no better; the runner's batches are
-/// [`super::BATCH_DESCENTS`] = `LANES`).
+/// against 168 with 8 and 138 with 32, whose time was no better, when chosen; the
+/// runner's batches are [`super::BATCH_DESCENTS`] = `LANES`).
 pub const LANES: usize = 16;
 
 /// A beam's counters of a lane group, in fixed-size arrays (no `Vec` indexing in the
