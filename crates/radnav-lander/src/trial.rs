@@ -506,9 +506,10 @@ impl PairCrt {
     }
 
     /// The table route of [`Self::solve_n2`], branch-free (the statistical trial's lanes
-    /// run it over a lane group of descents at once): r = round((B2 − B1)/M) half away from zero as
-    /// ±(⌊a⌋ + [a − ⌊a⌋ ≥ ½]), a = |x| (exact for a < 2⁵¹), then n2 from the table over
-    /// r; and whether |r| ≤ R (false also for NaN), i.e. whether that n2 is `solve`'s.
+    /// run it over a lane group of descents at once): r = round((B2 − B1)/M) half away
+    /// from zero as ±(⌊a⌋ + [a − ⌊a⌋ ≥ ½]), a = |x| (exact for a < 2⁵¹), then n2 from the
+    /// table over r; and whether |r| ≤ R (false also for NaN), i.e. whether that n2 is
+    /// `solve`'s.
     #[inline(always)]
     pub(crate) fn table_n2(&self, b1: f64, b2: f64) -> (i64, bool) {
         let r = round_half_away_small((b2 - b1) / self.m);

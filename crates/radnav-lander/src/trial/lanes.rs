@@ -423,8 +423,8 @@ impl<const W: usize> TruthBlock<W> {
 
     /// Compute slots `k0..min(k0 + BLOCK, n_slots)`, drawing each lane's normals in slot
     /// order (one per slot, as the scalar path), on the rotation frequency of each slot,
-    /// or on `final_f` for every slot (every lane has switched to it). Inlined into the slot loop, so that
-    /// the AVX2 loop's copy computes [`Self::arith`] with AVX2.
+    /// or on `final_f` for every slot (every lane has switched to it). Inlined into the
+    /// slot loop, so that the AVX2 loop's copy computes [`Self::arith`] with AVX2.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn fill(
@@ -605,7 +605,8 @@ impl Trial {
     }
 
     /// [`Self::lanes_noise`] compiled for AVX2 (no FMA: the same IEEE operations, so the
-    /// same counts; tests `lanes_match_the_scalar_fast_path`, `generic_loops_match_the_scalar_fast_path`).
+    /// same counts; tests `lanes_match_the_scalar_fast_path` and
+    /// `generic_loops_match_the_scalar_fast_path`).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn lanes_avx2<const W: usize>(
