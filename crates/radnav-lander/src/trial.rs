@@ -1132,8 +1132,24 @@ fn band_index(alt_m: f64) -> usize {
 /// Resolve against the prediction: n = max(0, round((D_pred − B)/L)) (as the engine).
 #[inline]
 fn on_prediction(pred: f64, b: f64, l: f64) -> (f64, i64) {
-    let n = round_fast((pred - b) / l).max(0);
+    let n = match prediction_n_small(pred, b, l) {
+        (n, true) => n,
+        _ => round_fast((pred - b) / l).max(0),
+    };
     (n as f64 * l + b, n)
+}
+
+/// The n of [`on_prediction`], branch-free (the statistical trial's lanes run it over a
+/// lane group at once): ±⌊|v| + ½⌋, v = (D_pred − B)/L, without a float→int conversion,
+/// then max(0); and whether it is exact (|v| + ½ < 2⁵¹; false for NaN). With false the
+/// n is meaningless.
+#[inline(always)]
+pub(crate) fn prediction_n_small(pred: f64, b: f64, l: f64) -> (i64, bool) {
+    let v = (pred - b) / l;
+    let a = v.abs() + 0.5;
+    let fl = crate::fastmath::floor_small(a);
+    let n = crate::fastmath::rint_to_int(if v < 0.0 { -fl } else { fl }).max(0);
+    (n, a < 2_251_799_813_685_248.0)
 }
 
 /// The seed method's decision for the fast path: n2 of the newer residue (None: failed),

@@ -48,9 +48,9 @@
 
 use super::{
     band_index, count_resolution, erfc_table, fixed, on_prediction, pair_failure_probability,
-    pair_failure_probability_se2, seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt,
-    Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE,
-    SQ_SCALE,
+    pair_failure_probability_se2, prediction_n_small, seed_n2, BandCounts, FastGeom, LoopConsts,
+    PairCounts, PairCrt, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
+    N_BANDS, P_SCALE, SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
@@ -762,7 +762,7 @@ impl Trial {
                 let band = band_index(alt);
                 bc.bands[band].measurements += W as u64;
                 // Every lane on f4, in a block on f4: each resolves on its prediction
-                // (`on_prediction`, as the per-lane code below), branch-free; |v| + ½ ≥ 2⁵¹
+                // (`prediction_n_small`, `on_prediction`'s route), branch-free; |v| + ½ ≥ 2⁵¹
                 // or NaN in any lane, or a slot the block could not check, goes below.
                 if fb == ff && blk.right_ok[j] && fw_all == ff {
                     let l = len[ff];
@@ -770,13 +770,10 @@ impl Trial {
                     let mut n = [0i64; W];
                     let (mut exact, mut all_right) = (true, true);
                     for w in 0..W {
-                        // round_fast((D_last − B)/L).max(0), for |v| + ½ < 2⁵¹
-                        let v = (d_last[b][w] - bres[w]) / l;
-                        let a = v.abs() + 0.5;
-                        let fl = floor_nonneg(a);
-                        n[w] = rint_to_int(if v < 0.0 { -fl } else { fl }).max(0);
-                        exact &= a < TWO_51;
-                        all_right &= n[w] == nt[w];
+                        let (nw, ok) = prediction_n_small(d_last[b][w], bres[w], l);
+                        n[w] = nw;
+                        exact &= ok;
+                        all_right &= nw == nt[w];
                     }
                     if exact {
                         let idx = self.pair_idx[ff][ff];
