@@ -27,7 +27,7 @@
 //! of the common case is not evaluated in the slot loop but queued and evaluated
 //! [`QUEUE`] values at a time in flat, branch-free loops ([`PfQueue`]), with the erfc
 //! table index and the fixed-point value computed without float→int conversions
-//! ([`int_bits`], [`trunc_u63`]; exact on their ranges, the scalar functions outside).
+//! ([`int_bits`], [`floor_u63`]; exact on their ranges, the scalar functions outside).
 //!
 //! Lane-parallel pieces besides the queue (tested bit for bit against their scalar
 //! originals): the normal draws ([`StreamLanes`]: the W xoshiro streams stepped as
@@ -93,15 +93,21 @@ const TWO_51: f64 = 2_251_799_813_685_248.0;
 const TWO_63: f64 = 9_223_372_036_854_775_808.0;
 
 /// ⌊v⌋ as an integer for 0 ≤ v < 2⁶³ (`v as i64 as u64`), exactly, without a float→int
-/// conversion: v = hi·2³² + lo with hi = ⌊v·2⁻³²⌋ < 2³¹ and lo = v − hi·2³² ∈ [0, 2³²)
-/// (both exact: scaling by a power of two, and a difference of multiples of v's ulp
-/// that fits in 53 bits), each part below 2⁵¹ where [`floor_nonneg`] is exact.
+/// conversion (AVX2 has none for 64-bit integers): v = m·2^e with the 53-bit significand
+/// m (the implicit bit set) and e = exponent − 1075, so ⌊v⌋ = m·2^e for e ≥ 0 and
+/// m >> −e for e < 0 (0 once −e ≥ 53, which also covers zero and subnormals, whose
+/// m < 2⁵³ and −e > 1000). Both shifts are taken, unbounded (a count of 64 or more, as
+/// a negative one cast to u32 is, gives 0: AVX2's variable shifts, so the lanes' loop
+/// vectorises): for e > 0 only the left one is non-zero, for e < 0 only the right one,
+/// and for e = 0 both are m.
 #[inline(always)]
-fn trunc_u63(v: f64) -> u64 {
-    const TWO_32: f64 = 4_294_967_296.0;
-    let hi = floor_nonneg(v * (1.0 / TWO_32));
-    let lo = floor_nonneg(v - hi * TWO_32);
-    (int_bits(hi) << 32) + int_bits(lo)
+fn floor_u63(v: f64) -> u64 {
+    let bits = v.to_bits();
+    let e = (bits >> 52) as i64 - 1075;
+    let m = (bits & ((1u64 << 52) - 1)) | (1u64 << 52);
+    // (`u64::unbounded_shl`/`unbounded_shr`, which are newer than the MSRV)
+    let (l, r) = (e as u32, e.wrapping_neg() as u32);
+    m.checked_shl(l).unwrap_or(0) | m.checked_shr(r).unwrap_or(0)
 }
 
 /// The integer value of an integral `v` ∈ [0, 2⁵²) without a float→int conversion: the
@@ -188,7 +194,7 @@ impl PfQueue {
     /// `fixed(pair_failure_probability(m, s1, s2) · P_SCALE)` per value (from the queued
     /// σ_e² = s1² + s2²), bit for bit
     /// (the erfc table's index and fraction and the fixed-point value without a
-    /// float→int conversion: s = z·256 ∈ [0, 1664), [`trunc_u63`] for the fixed values);
+    /// float→int conversion: s = z·256 ∈ [0, 1664), [`floor_u63`] for the fixed values);
     /// a value off these ranges (|z| ≥ 6.5 where the cut-off does not apply, NaN, a
     /// fixed value at 2⁶³) sends the batch to the scalar functions.
     #[inline(never)]
@@ -256,7 +262,7 @@ impl PfQueue {
                 let y = (pf * P_SCALE + 0.5).max(0.0);
                 off += u64::from(y.is_nan() | (y >= TWO_63));
                 // only the lanes that resolved count
-                fx[i] = if ok[i] { trunc_u63(y) } else { 0 };
+                fx[i] = if ok[i] { floor_u63(y) } else { 0 };
             }
         }
         if off > 0 {
@@ -1417,6 +1423,9 @@ mod tests {
         let mut rng = Stream::new(3, 1, StreamId(77));
         let mut vals: Vec<f64> = vec![
             0.0,
+            f64::from_bits(1),
+            f64::MIN_POSITIVE,
+            1e-300,
             0.5,
             1.0,
             1.5,
@@ -1432,7 +1441,7 @@ mod tests {
             TWO_63 - 1024.0,
         ];
         for i in 0..200_000i32 {
-            let e = (i % 64) - 2;
+            let e = (i % 124) - 62;
             vals.push(rng.uniform() * 2f64.powi(e));
         }
         for &v in &vals {
@@ -1443,11 +1452,11 @@ mod tests {
                 assert_eq!(int_bits(v), v as u64, "{v}");
             }
             if v < TWO_63 {
-                assert_eq!(trunc_u63(v), v as i64 as u64, "{v}");
+                assert_eq!(floor_u63(v), v as i64 as u64, "{v}");
                 // the fixed-point value as `fixed` computes it
                 let y = (v + 0.5).max(0.0);
                 if y < TWO_63 {
-                    assert_eq!(u128::from(trunc_u63(y)), fixed(v), "{v}");
+                    assert_eq!(u128::from(floor_u63(y)), fixed(v), "{v}");
                 }
             }
         }
