@@ -92,22 +92,18 @@ const TWO_51: f64 = 2_251_799_813_685_248.0;
 /// 2⁶³.
 const TWO_63: f64 = 9_223_372_036_854_775_808.0;
 
-/// ⌊v⌋ as an integer for 0 ≤ v < 2⁶³ (`v as i64 as u64`), exactly, without a float→int
+/// ⌊v⌋ as an integer for ½ ≤ v < 2⁶³ (`v as i64 as u64`), exactly, without a float→int
 /// conversion (AVX2 has none for 64-bit integers): v = m·2^e with the 53-bit significand
-/// m (the implicit bit set) and e = exponent − 1075, so ⌊v⌋ = m·2^e for e ≥ 0 and
-/// m >> −e for e < 0 (0 once −e ≥ 53, which also covers zero and subnormals, whose
-/// m < 2⁵³ and −e > 1000). Both shifts are taken, unbounded (a count of 64 or more, as
-/// a negative one cast to u32 is, gives 0: AVX2's variable shifts, so the lanes' loop
-/// vectorises): for e > 0 only the left one is non-zero, for e < 0 only the right one,
-/// and for e = 0 both are m.
+/// m (the implicit bit set) and e = exponent − 1075 ∈ [−53, 10], so ⌊v⌋ = m·2^e for
+/// e ≥ 0 and m >> −e for e < 0 — both (m·2¹¹) >> (11 − e), exactly (m·2¹¹ < 2⁶⁴, and
+/// the right shift drops only bits below the point), a count in [1, 64] (64, i.e.
+/// v < 1, gives 0): one variable shift, so the lanes' loop vectorises.
 #[inline(always)]
 fn floor_u63(v: f64) -> u64 {
     let bits = v.to_bits();
     let e = (bits >> 52) as i64 - 1075;
     let m = (bits & ((1u64 << 52) - 1)) | (1u64 << 52);
-    // (`u64::unbounded_shl`/`unbounded_shr`, which are newer than the MSRV)
-    let (l, r) = (e as u32, e.wrapping_neg() as u32);
-    m.checked_shl(l).unwrap_or(0) | m.checked_shr(r).unwrap_or(0)
+    (m << 11).checked_shr((11 - e) as u32).unwrap_or(0)
 }
 
 /// The integer value of an integral `v` ∈ [0, 2⁵²) without a float→int conversion: the
@@ -136,8 +132,6 @@ struct PfQueue {
     x: [f64; QUEUE],
     t: [f64; QUEUE],
     idx: [u64; QUEUE],
-    /// The erfc table's rows of the values (one 32-byte copy each).
-    c: [[f64; 4]; QUEUE],
     keep: [f64; QUEUE],
     fx: [u64; QUEUE],
 }
@@ -154,7 +148,6 @@ impl PfQueue {
             x: [0.0; QUEUE],
             t: [0.0; QUEUE],
             idx: [0; QUEUE],
-            c: [[0.0; 4]; QUEUE],
             keep: [0.0; QUEUE],
             fx: [0; QUEUE],
         })
@@ -243,23 +236,22 @@ impl PfQueue {
         // (an empty table, never: the scalar functions then)
         off += u64::from(table.is_empty());
         if let (0, Some(last)) = (off, table.len().checked_sub(1)) {
-            // the table rows, gathered (per value: one 32-byte copy; the index is inside
-            // the table when off = 0, the clamp only spares a branch)
-            for (c, &j) in self.c[..n].iter_mut().zip(&self.idx[..n]) {
-                *c = table[(j as usize).min(last)];
-            }
-            let c = &self.c[..n];
+            // each value's table row read in place (a copy into a scratch array first
+            // cost 1.3 instructions a measurement more); the index is inside the table
+            // when off = 0, the clamp only spares a branch
+            let idx = &self.idx[..n];
             let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
             let ok = &self.ok[..n];
             let fx = &mut self.fx[..n];
             for i in 0..n {
                 let ti = t[i];
-                let ci = &c[i];
+                let ci = &table[(idx[i] as usize).min(last)];
                 let v = ((ci[3] * ti + ci[2]) * ti + ci[1]) * ti + ci[0];
                 let v = if x[i] >= 0.0 { v } else { 2.0 - v };
                 // the cut-off: pf = 0 exactly (v·0 may be −0: the same fixed value 0)
                 let pf = v * keep[i];
-                let y = (pf * P_SCALE + 0.5).max(0.0);
+                // (held to ½ rather than 0, for `floor_u63`: the same ⌊y⌋ = 0 below 1)
+                let y = (pf * P_SCALE + 0.5).max(0.5);
                 off += u64::from(y.is_nan() | (y >= TWO_63));
                 // only the lanes that resolved count
                 fx[i] = if ok[i] { floor_u63(y) } else { 0 };
@@ -1451,10 +1443,12 @@ mod tests {
             if v < TWO_52 && v.fract() == 0.0 {
                 assert_eq!(int_bits(v), v as u64, "{v}");
             }
-            if v < TWO_63 {
+            if (0.5..TWO_63).contains(&v) {
                 assert_eq!(floor_u63(v), v as i64 as u64, "{v}");
-                // the fixed-point value as `fixed` computes it
-                let y = (v + 0.5).max(0.0);
+            }
+            // the fixed-point value as `fixed` computes it (`flush`'s y, held to ½)
+            for v in [v, -v] {
+                let y = (v + 0.5).max(0.5);
                 if y < TWO_63 {
                     assert_eq!(u128::from(floor_u63(y)), fixed(v), "{v}");
                 }
