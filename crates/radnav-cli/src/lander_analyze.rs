@@ -1,4 +1,4 @@
-//! `radnav lander analyze <study>`: the landing radar's error analysis and the seed's
+//! `radnav lander analyze STUDY`: the landing radar's error analysis and the seed's
 //! figures (SPEC A.2, A.4, A.7) as [`Study`] values — wiring and presentation only; the
 //! numbers come from `radnav_lander::analysis`, the descent engine and `radnav_io`.
 //!

@@ -119,7 +119,7 @@ struct Partial {
     config: RunConfig,
     /// This part's slice of descents [start, end).
     runs: [u64; 2],
-    /// The next descent not yet flown (== runs[1] when complete).
+    /// The next descent not yet flown (`runs[1]` when complete).
     next_run: u64,
     /// Shard "I/N", if any.
     shard: Option<String>,

@@ -495,7 +495,7 @@ th{background:#f0f4f8}table.claims td:first-child{white-space:nowrap;font-weight
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:.9em;color:#444}
 code{background:#f4f4f4;padding:0 .2em}details{margin:.5em 0}.meta{color:#666;font-size:.9em}";
 
-/// Render the page; figure ids are `fig-<system>-<study>-<k>`.
+/// Render the page; figure ids are `fig-SYSTEM-STUDY-K`.
 pub fn render(report: &Report) -> String {
     let mut h = String::new();
     let _ = write!(

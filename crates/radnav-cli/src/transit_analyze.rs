@@ -64,7 +64,7 @@ pub struct AnalyzeArgs {
     /// Print the study as one compact JSON line (last on stdout): {"study", "rows", ...}.
     #[arg(long)]
     json: bool,
-    /// Write <study>.svg and <study>.csv into this directory (created if absent).
+    /// Write STUDY.svg and STUDY.csv into this directory (created if absent).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Transit preset (`paper`).
