@@ -572,6 +572,14 @@ pub const SEED_K: i64 = 4;
 pub const SEED_DELTA: f64 = 0.05;
 /// D̃ of the seed method, m.
 pub const SEED_MAX_RANGE_M: f64 = 7300.0;
+/// Buckets of the seed's table in a trial: four times the library's default
+/// ([`crate::ambiguity::seed::DEFAULT_BUCKETS`]), because the trial makes billions of
+/// lookups. On `paper-2mps` at σ_rel 0.01, 0.36 % of the lane lookups miss the table and
+/// take the scan, against 2.4 % with the default. That is 2.9 instructions per
+/// measurement fewer (callgrind, docs/BENCHMARKS.md, session 7). The cost is about 25
+/// million instructions more to build each of the trial's six pair tables, done once per
+/// trial. The decisions are the scan's at any bucket count.
+pub const TRIAL_SEED_BUCKETS: usize = 4 * crate::ambiguity::seed::DEFAULT_BUCKETS;
 
 /// A trial's setup: the scenario (as descent parameters) and the method.
 #[derive(Debug, Clone, PartialEq)]
@@ -750,7 +758,7 @@ impl Trial {
                     TrialMethod::Seed => {
                         let seed = SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
                             .map_err(SimError::from)?
-                            .with_bucket_table(crate::ambiguity::seed::DEFAULT_BUCKETS);
+                            .with_bucket_table(TRIAL_SEED_BUCKETS);
                         FastPair {
                             seed: Some(seed),
                             crt: None,
