@@ -39,7 +39,7 @@
 //! is computed on f4 and its slots resolve on their predictions branch-free. The whole
 //! loop is compiled for AVX2 (without FMA) and picked at run time.
 //!
-//! Measured (docs/BENCHMARKS.md, "Trial loop, session 7"): ≈ 110 instructions per
+//! Measured (docs/BENCHMARKS.md, "Trial loop, session 7"): ≈ 107 instructions per
 //! measurement for `seed` and ≈ 105 for `crt` (callgrind, 16 lanes), from ≈ 229 and ≈ 231
 //! at session 6's start; the scalar fast path needs ≈ 460. The prediction's flush is the
 //! largest single stage (≈ 40 instructions per evaluated value, a quarter to a third of
