@@ -577,8 +577,9 @@ pub const SEED_MAX_RANGE_M: f64 = 7300.0;
 /// lookups. On `paper-2mps` at σ_rel 0.01, 0.36 % of the lane lookups miss the table and
 /// take the scan, against 2.4 % with the default. That is 2.9 instructions per
 /// measurement fewer (callgrind, docs/BENCHMARKS.md, session 7). The cost is about 25
-/// million instructions more to build each of the trial's six pair tables, done once per
-/// trial. The decisions are the scan's at any bucket count.
+/// million instructions more to build each pair table, done once per trial (the three
+/// pairs of the rotation in `Trial::new`, the others on first use: [`LazySeed`]). The
+/// decisions are the scan's at any bucket count.
 pub const TRIAL_SEED_BUCKETS: usize = 4 * crate::ambiguity::seed::DEFAULT_BUCKETS;
 
 /// A trial's setup: the scenario (as descent parameters) and the method.
@@ -595,7 +596,34 @@ pub struct TrialSetup {
 #[derive(Debug, Clone)]
 struct FastPair {
     crt: Option<PairCrt>,
-    seed: Option<SeedResolver>,
+    seed: Option<LazySeed>,
+}
+
+/// A pair's seed resolver whose bucket table ([`TRIAL_SEED_BUCKETS`], tens of millions
+/// of instructions to build) is built on first use: the fast path pairs only consecutive
+/// frequencies of the rotation, whose tables `Trial::new` builds; the three other
+/// ordered pairs are built only if a descent needs one (a beam that missed a slot). The
+/// table changes no decision, only how fast it is found.
+#[derive(Debug, Clone)]
+struct LazySeed {
+    plain: SeedResolver,
+    tabled: std::sync::OnceLock<SeedResolver>,
+}
+
+impl LazySeed {
+    fn new(plain: SeedResolver) -> Self {
+        Self {
+            plain,
+            tabled: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The resolver with its bucket table (built now if not yet).
+    #[inline]
+    fn get(&self) -> &SeedResolver {
+        self.tabled
+            .get_or_init(|| self.plain.clone().with_bucket_table(TRIAL_SEED_BUCKETS))
+    }
 }
 
 /// Per-run geometry of the fast path: c_k = n·q_k per beam and direction.
@@ -757,8 +785,13 @@ impl Trial {
                 let fp = match setup.method {
                     TrialMethod::Seed => {
                         let seed = SeedResolver::new(l1, l2, SEED_K, SEED_MAX_RANGE_M, SEED_DELTA)
-                            .map_err(SimError::from)?
-                            .with_bucket_table(TRIAL_SEED_BUCKETS);
+                            .map_err(SimError::from)?;
+                        let seed = LazySeed::new(seed);
+                        // the rotation's consecutive pairs, which every descent uses,
+                        // built here (not in the timed loop)
+                        if new == (old + 1) % n_rotation {
+                            seed.get();
+                        }
                         FastPair {
                             seed: Some(seed),
                             crt: None,
@@ -1017,41 +1050,42 @@ impl Trial {
                 bc.bands[band].measurements += 1;
                 let fo = last_f[b];
                 // (range, n, paired frequency, predicted failure probability)
-                let resolved: Option<(f64, i64, usize, f64)> =
-                    if is_final || (fo != NONE && (fo == f || Some(fo) == final_f)) {
-                        let fo2 = if is_final { f } else { fo };
-                        let (r, n) = on_prediction(d_last[b], bres, l);
-                        Some((r, n, fo2, 0.0))
-                    } else if fo == NONE {
-                        bc.first += 1;
-                        None
-                    } else {
-                        let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
-                            SimError::param("processing.resolver", "missing pair resolver")
-                        })?;
-                        let pf = pair_failure_probability(self.step_m[fo][f], last_sigma[b], sigma);
-                        match self.method {
-                            TrialMethod::Seed => {
-                                let seed = fp.seed.as_ref().ok_or_else(|| {
-                                    SimError::param("processing.resolver", "missing pair resolver")
-                                })?;
-                                match seed_n2(seed, last_b[b], bres, d_last[b]) {
-                                    Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
-                                    None => {
-                                        bc.failed += 1;
-                                        None
-                                    }
+                let resolved: Option<(f64, i64, usize, f64)> = if is_final
+                    || (fo != NONE && (fo == f || Some(fo) == final_f))
+                {
+                    let fo2 = if is_final { f } else { fo };
+                    let (r, n) = on_prediction(d_last[b], bres, l);
+                    Some((r, n, fo2, 0.0))
+                } else if fo == NONE {
+                    bc.first += 1;
+                    None
+                } else {
+                    let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
+                        SimError::param("processing.resolver", "missing pair resolver")
+                    })?;
+                    let pf = pair_failure_probability(self.step_m[fo][f], last_sigma[b], sigma);
+                    match self.method {
+                        TrialMethod::Seed => {
+                            let seed = fp.seed.as_ref().map(LazySeed::get).ok_or_else(|| {
+                                SimError::param("processing.resolver", "missing pair resolver")
+                            })?;
+                            match seed_n2(seed, last_b[b], bres, d_last[b]) {
+                                Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
+                                None => {
+                                    bc.failed += 1;
+                                    None
                                 }
                             }
-                            TrialMethod::Crt | TrialMethod::Ml => {
-                                let crt = fp.crt.as_ref().ok_or_else(|| {
-                                    SimError::param("processing.resolver", "missing pair resolver")
-                                })?;
-                                let n2 = crt.solve_n2(last_b[b], bres);
-                                Some((n2 as f64 * l + bres, n2, fo, pf))
-                            }
                         }
-                    };
+                        TrialMethod::Crt | TrialMethod::Ml => {
+                            let crt = fp.crt.as_ref().ok_or_else(|| {
+                                SimError::param("processing.resolver", "missing pair resolver")
+                            })?;
+                            let n2 = crt.solve_n2(last_b[b], bres);
+                            Some((n2 as f64 * l + bres, n2, fo, pf))
+                        }
+                    }
+                };
                 on_slot(k, resolved.map(|r| r.1));
                 if let Some((range, n, fo2, pf)) = resolved {
                     let wrong = n != n_true;
@@ -1423,7 +1457,7 @@ mod tests {
         let mut rng = Stream::new(1, 2, StreamId(99));
         let mut checked = 0;
         for (o, nw) in [(0, 1), (1, 2), (2, 0)] {
-            let fp = t.fast[o][nw].as_ref().unwrap().seed.as_ref().unwrap();
+            let fp = t.fast[o][nw].as_ref().unwrap().seed.as_ref().unwrap().get();
             let r = SeedResolver::new(ls[o], ls[nw], 4, 7300.0, 0.05).unwrap();
             for i in 0..200_000 {
                 let (b1, b2, dl) = if i % 2 == 0 {

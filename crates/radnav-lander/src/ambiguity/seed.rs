@@ -773,20 +773,12 @@ impl SeedResolver {
                 continue;
             }
             let mid = (c_lo + 0.5 * w) / self.den;
-            // the first TOP candidates by (|δ|, x), by selection
-            let ph: Vec<f64> = (0..n).map(|i| phi(i, mid)).collect();
-            let mut taken = [false; FAST_SCAN_MAX];
-            let mut order = [0usize; TOP];
-            for slot in order.iter_mut().take(TOP.min(n)) {
-                let mut best = usize::MAX;
-                for i in 0..n {
-                    if !taken[i] && (best == usize::MAX || ph[i] < ph[best]) {
-                        best = i;
-                    }
-                }
-                taken[best] = true;
-                *slot = best;
+            // the first TOP candidates by (|δ|, x)
+            let mut ph = [0.0f64; FAST_SCAN_MAX];
+            for (i, p) in ph.iter_mut().enumerate().take(n) {
+                *p = phi(i, mid);
             }
+            let order = first_by_value::<TOP>(&ph[..n]);
             let cand = |i: usize| {
                 let v = ax[i] + mid;
                 let n1 = floor_exact(v + 0.5);
@@ -1170,12 +1162,75 @@ fn gcd(a: i64, b: i64) -> i64 {
     }
 }
 
+/// The indices of the `T` smallest values of `v` (no NaN: the construction's |δ| are
+/// finite) in increasing order, ties to the lower index; fewer when `v` is shorter, the
+/// rest `usize::MAX`. The order of `T` rounds of "take the first smallest not yet
+/// taken", in one pass (a stable insertion into `T` places): the bucket table's
+/// construction ran those rounds per bucket, most of its time.
+fn first_by_value<const T: usize>(v: &[f64]) -> [usize; T] {
+    debug_assert!(v.iter().all(|x| !x.is_nan()));
+    let mut order = [usize::MAX; T];
+    let mut kept = [0.0f64; T];
+    let mut len = 0usize;
+    for (i, &x) in v.iter().enumerate() {
+        // (the common case: not below the last of T kept values)
+        if len == T && T > 0 && x >= kept[T - 1] {
+            continue;
+        }
+        // after every kept entry not above x (so an equal value keeps its lower index)
+        let mut p = len;
+        while p > 0 && x < kept[p - 1] {
+            p -= 1;
+        }
+        if p < T {
+            let mut q = if len < T { len } else { T - 1 };
+            while q > p {
+                order[q] = order[q - 1];
+                kept[q] = kept[q - 1];
+                q -= 1;
+            }
+            order[p] = i;
+            kept[p] = x;
+            len = (len + 1).min(T);
+        }
+    }
+    order
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::ambiguity::Prior;
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// `first_by_value` gives the order of repeated selection of the first smallest
+    /// untaken value (the construction's former loop), ties and short inputs included.
+    #[test]
+    fn first_by_value_equals_repeated_selection() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(41);
+        for case in 0..20_000 {
+            let n = rng.random_range(0..=FAST_SCAN_MAX);
+            // few distinct values in some cases, so that ties are common
+            let levels = if case % 2 == 0 { 4 } else { 1 << 20 };
+            let v: Vec<f64> = (0..n)
+                .map(|_| rng.random_range(0..levels) as f64 / levels as f64 * 0.5)
+                .collect();
+            let mut taken = vec![false; n];
+            let mut want = [usize::MAX; 4];
+            for slot in want.iter_mut().take(4.min(n)) {
+                let mut best = usize::MAX;
+                for i in 0..n {
+                    if !taken[i] && (best == usize::MAX || v[i] < v[best]) {
+                        best = i;
+                    }
+                }
+                taken[best] = true;
+                *slot = best;
+            }
+            assert_eq!(first_by_value::<4>(&v), want, "{v:?}");
+        }
+    }
 
     /// A literal transcription of SPEC A.4 (a): build every candidate, sort them by
     /// (|δ|, x), take the first two. Deliberately different in shape from the streaming

@@ -827,6 +827,7 @@ impl Trial {
                     let mut all_res = true;
                     match (self.method, &fp.seed, &fp.crt) {
                         (TrialMethod::Seed, Some(seed), _) => {
+                            let seed = seed.get();
                             let miss = match seed.bucket_rows() {
                                 Some(rows) => {
                                     seed_lanes(rows, &last_b[b], &bres, &d_last[b], &mut n2)
@@ -988,7 +989,7 @@ impl Trial {
                         );
                         let n2 = match self.method {
                             TrialMethod::Seed => {
-                                let seed = fp.seed.as_ref().ok_or_else(|| {
+                                let seed = fp.seed.as_ref().map(|s| s.get()).ok_or_else(|| {
                                     SimError::param("processing.resolver", "missing pair resolver")
                                 })?;
                                 seed_n2(seed, last_b[b][w], bres[w], d_last[b][w])
