@@ -578,7 +578,7 @@ pub const SEED_MAX_RANGE_M: f64 = 7300.0;
 /// take the scan, against 2.4 % with the default. That is 2.9 instructions per
 /// measurement fewer (callgrind, docs/BENCHMARKS.md, session 7). The cost is about 25
 /// million instructions more to build each pair table, done once per trial (the three
-/// pairs of the rotation in `Trial::new`, the others on first use: [`LazySeed`]). The
+/// pairs of the rotation in `Trial::new`, the others on first use: `LazySeed`). The
 /// decisions are the scan's at any bucket count.
 pub const TRIAL_SEED_BUCKETS: usize = 4 * crate::ambiguity::seed::DEFAULT_BUCKETS;
 
