@@ -1445,7 +1445,8 @@ mod tests {
 
     /// The fast path's seed decision (the resolver's two-pass scan, without input checks)
     /// equals the full scan of every candidate and the checked `resolve`, on random and on
-    /// exact-tie residues, for every pair of the rotation.
+    /// exact-tie residues, for every ordered pair: the rotation's (tables built with the
+    /// trial) and the three others (tables built on first use).
     #[test]
     fn fast_seed_equals_the_resolver() {
         let t = Trial::new(TrialSetup {
@@ -1456,10 +1457,14 @@ mod tests {
         let ls = [2438.0, 1829.0, 1463.0];
         let mut rng = Stream::new(1, 2, StreamId(99));
         let mut checked = 0;
-        for (o, nw) in [(0, 1), (1, 2), (2, 0)] {
-            let fp = t.fast[o][nw].as_ref().unwrap().seed.as_ref().unwrap().get();
+        for (o, nw) in [(0, 1), (1, 2), (2, 0), (1, 0), (2, 1), (0, 2)] {
+            let lazy = t.fast[o][nw].as_ref().unwrap().seed.as_ref().unwrap();
+            let rotation = nw == (o + 1) % 3;
+            assert_eq!(lazy.tabled.get().is_some(), rotation, "pair {o}{nw}");
+            let fp = lazy.get();
+            assert!(fp.bucket_rows().is_some(), "pair {o}{nw}");
             let r = SeedResolver::new(ls[o], ls[nw], 4, 7300.0, 0.05).unwrap();
-            for i in 0..200_000 {
+            for i in 0..if rotation { 200_000 } else { 50_000 } {
                 let (b1, b2, dl) = if i % 2 == 0 {
                     (
                         rng.uniform() * ls[o],
@@ -1497,7 +1502,7 @@ mod tests {
                 checked += 1;
             }
         }
-        assert_eq!(checked, 600_000);
+        assert_eq!(checked, 750_000);
     }
 
     /// Timing of the fast path against the general engine (release build):
