@@ -971,6 +971,53 @@ impl Trial {
         }
     }
 
+    /// One slot's resolution on the fast path, shared by the scalar loop and the lanes'
+    /// per-lane code: on f4, or after the same frequency or f4, by the prediction from
+    /// D_last (`on_prediction`); a beam's first slot not at all (counted in `first`);
+    /// otherwise the pair (older frequency `fo`, this one `f`) by the trial's method, the
+    /// seed's scan possibly failing (counted in `failed`). Returns (range, n, the
+    /// paired frequency, the SPEC A.4 pair prediction, 0 on the prediction route).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn fast_resolution(
+        &self,
+        (fo, f, is_final): (usize, usize, bool),
+        (d_last, b_old, sigma_old): (f64, f64, f64),
+        (bres, sigma, l): (f64, f64, f64),
+        (first, failed): (&mut u64, &mut u64),
+    ) -> Result<Option<(f64, i64, usize, f64)>, TrialError> {
+        const NONE: usize = usize::MAX;
+        if is_final || (fo != NONE && (fo == f || Some(fo) == self.final_f)) {
+            let fo2 = if is_final { f } else { fo };
+            let (r, n) = on_prediction(d_last, bres, l);
+            return Ok(Some((r, n, fo2, 0.0)));
+        }
+        if fo == NONE {
+            *first += 1;
+            return Ok(None);
+        }
+        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let fp = self.fast[fo][f].as_ref().ok_or_else(missing)?;
+        let pf = pair_failure_probability(self.step_m[fo][f], sigma_old, sigma);
+        let n2 = match self.method {
+            TrialMethod::Seed => {
+                let seed = fp.seed.as_ref().map(LazySeed::get).ok_or_else(missing)?;
+                seed_n2(seed, b_old, bres, d_last)
+            }
+            TrialMethod::Crt | TrialMethod::Ml => {
+                let crt = fp.crt.as_ref().ok_or_else(missing)?;
+                Some(crt.solve_n2(b_old, bres))
+            }
+        };
+        Ok(match n2 {
+            Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
+            None => {
+                *failed += 1;
+                None
+            }
+        })
+    }
+
     /// The fast path (plane terrain): the same slot loop as [`Descent::run`] with
     /// estimation off, specialised. See the module docs.
     fn fly_fast(
@@ -1049,43 +1096,12 @@ impl Trial {
                 let band = band_index(alt);
                 bc.bands[band].measurements += 1;
                 let fo = last_f[b];
-                // (range, n, paired frequency, predicted failure probability)
-                let resolved: Option<(f64, i64, usize, f64)> = if is_final
-                    || (fo != NONE && (fo == f || Some(fo) == final_f))
-                {
-                    let fo2 = if is_final { f } else { fo };
-                    let (r, n) = on_prediction(d_last[b], bres, l);
-                    Some((r, n, fo2, 0.0))
-                } else if fo == NONE {
-                    bc.first += 1;
-                    None
-                } else {
-                    let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
-                        SimError::param("processing.resolver", "missing pair resolver")
-                    })?;
-                    let pf = pair_failure_probability(self.step_m[fo][f], last_sigma[b], sigma);
-                    match self.method {
-                        TrialMethod::Seed => {
-                            let seed = fp.seed.as_ref().map(LazySeed::get).ok_or_else(|| {
-                                SimError::param("processing.resolver", "missing pair resolver")
-                            })?;
-                            match seed_n2(seed, last_b[b], bres, d_last[b]) {
-                                Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
-                                None => {
-                                    bc.failed += 1;
-                                    None
-                                }
-                            }
-                        }
-                        TrialMethod::Crt | TrialMethod::Ml => {
-                            let crt = fp.crt.as_ref().ok_or_else(|| {
-                                SimError::param("processing.resolver", "missing pair resolver")
-                            })?;
-                            let n2 = crt.solve_n2(last_b[b], bres);
-                            Some((n2 as f64 * l + bres, n2, fo, pf))
-                        }
-                    }
-                };
+                let resolved = self.fast_resolution(
+                    (fo, f, is_final),
+                    (d_last[b], last_b[b], last_sigma[b]),
+                    (bres, sigma, l),
+                    (&mut bc.first, &mut bc.failed),
+                )?;
                 on_slot(k, resolved.map(|r| r.1));
                 if let Some((range, n, fo2, pf)) = resolved {
                     let wrong = n != n_true;

@@ -49,10 +49,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::{
-    band_index, count_resolution, erfc_table, fixed, on_prediction, pair_failure_probability,
-    pair_failure_probability_se2, prediction_n_small, seed_n2, BandCounts, FastGeom, LoopConsts,
-    PairCounts, PairCrt, Trial, TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX,
-    N_BANDS, P_SCALE, SQ_SCALE,
+    band_index, count_resolution, erfc_table, fixed, pair_failure_probability_se2,
+    prediction_n_small, seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt, Trial,
+    TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
@@ -969,46 +968,12 @@ impl Trial {
                     let is_final = f == ff;
                     let fo = last_f[b][w];
                     let n_true = round_fast(ntf[w]);
-                    let resolved: Option<(f64, i64, usize, f64)> = if is_final
-                        || (fo != NONE && (fo == f || fo == ff))
-                    {
-                        let fo2 = if is_final { f } else { fo };
-                        let (r, n) = on_prediction(d_last[b][w], bres[w], l);
-                        Some((r, n, fo2, 0.0))
-                    } else if fo == NONE {
-                        bc.first += 1;
-                        None
-                    } else {
-                        let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
-                            SimError::param("processing.resolver", "missing pair resolver")
-                        })?;
-                        let pf = pair_failure_probability(
-                            self.step_m[fo][f],
-                            last_sigma[b][w],
-                            sigma[w],
-                        );
-                        let n2 = match self.method {
-                            TrialMethod::Seed => {
-                                let seed = fp.seed.as_ref().map(|s| s.get()).ok_or_else(|| {
-                                    SimError::param("processing.resolver", "missing pair resolver")
-                                })?;
-                                seed_n2(seed, last_b[b][w], bres[w], d_last[b][w])
-                            }
-                            TrialMethod::Crt | TrialMethod::Ml => {
-                                let crt = fp.crt.as_ref().ok_or_else(|| {
-                                    SimError::param("processing.resolver", "missing pair resolver")
-                                })?;
-                                Some(crt.solve_n2(last_b[b][w], bres[w]))
-                            }
-                        };
-                        match n2 {
-                            Some(n2) => Some((n2 as f64 * l + bres[w], n2, fo, pf)),
-                            None => {
-                                bc.failed += 1;
-                                None
-                            }
-                        }
-                    };
+                    let resolved = self.fast_resolution(
+                        (fo, f, is_final),
+                        (d_last[b][w], last_b[b][w], last_sigma[b][w]),
+                        (bres[w], sigma[w], l),
+                        (&mut bc.first, &mut bc.failed),
+                    )?;
                     if let Some((range, n, fo2, pf)) = resolved {
                         let wrong = n != n_true;
                         let idx = self.pair_idx[fo2][f];
@@ -1096,7 +1061,7 @@ mod tests {
     use super::super::tests::paper;
     use super::*;
     use crate::noise::RangeNoise;
-    use crate::trial::TrialSetup;
+    use crate::trial::{pair_failure_probability, TrialSetup};
 
     fn trial(method: TrialMethod, sigma: f64, rate: f64) -> Trial {
         Trial::new(TrialSetup {
