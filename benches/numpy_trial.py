@@ -102,8 +102,10 @@ def run(descents, sigma_rel, seed):
     pair_m = np.zeros(3, dtype=np.int64)
     pair_e = np.zeros(3, dtype=np.int64)
     pair_p = np.zeros(3)
-    # per 500 m altitude band: measurements, errors, squared error of the right ones
+    # per 500 m altitude band: measurements, resolutions, errors, squared error of the
+    # right ones
     band_m = np.zeros(10, dtype=np.int64)
+    band_r = np.zeros(10, dtype=np.int64)
     band_e = np.zeros(10, dtype=np.int64)
     band_sq = np.zeros(10)
     k = 0
@@ -151,6 +153,7 @@ def run(descents, sigma_rel, seed):
                 wrong = n != n_true
                 n_wrong = int(np.count_nonzero(wrong))
                 errors += n_wrong
+                band_r[band] += descents
                 band_e[band] += n_wrong
                 e = rng_m - d
                 band_sq[band] += float(np.sum(np.where(wrong, 0.0, e * e)))
@@ -178,7 +181,7 @@ def run(descents, sigma_rel, seed):
         "predicted_errors": float(pair_p.sum()),
         "premature_f4_switches": premature,
         "by_band": [{"measurements": int(band_m[i]), "errors": int(band_e[i]),
-                     "rms_m": math.sqrt(band_sq[i] / max(band_m[i] - band_e[i], 1))} for i in range(10)],
+                     "rms_m": math.sqrt(band_sq[i] / max(band_r[i] - band_e[i], 1))} for i in range(10)],
         "erfc": ERFC,
     }
     return measurements, errors, stats
