@@ -582,6 +582,10 @@ pub const SEED_MAX_RANGE_M: f64 = 7300.0;
 /// decisions are the scan's at any bucket count.
 pub const TRIAL_SEED_BUCKETS: usize = 4 * crate::ambiguity::seed::DEFAULT_BUCKETS;
 
+/// "No frequency yet" (a beam's last frequency before its first slot), in the fast
+/// path's loops.
+const NONE: usize = usize::MAX;
+
 /// A trial's setup: the scenario (as descent parameters) and the method.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialSetup {
@@ -986,7 +990,6 @@ impl Trial {
         (bres, sigma, l): (f64, f64, f64),
         (first, failed): (&mut u64, &mut u64),
     ) -> Result<Option<(f64, i64, usize, f64)>, TrialError> {
-        const NONE: usize = usize::MAX;
         if is_final || (fo != NONE && (fo == f || Some(fo) == self.final_f)) {
             let fo2 = if is_final { f } else { fo };
             let (r, n) = on_prediction(d_last, bres, l);
@@ -1044,7 +1047,6 @@ impl Trial {
         } = self.loop_consts();
         let mut noise_rng = Stream::new(seed, run, StreamId::RANGE_NOISE);
 
-        const NONE: usize = usize::MAX;
         let mut last_f = [NONE; MAX_BEAMS];
         let mut last_b = [0.0f64; MAX_BEAMS];
         let mut last_sigma = [0.0f64; MAX_BEAMS];

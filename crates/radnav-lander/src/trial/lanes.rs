@@ -51,7 +51,8 @@
 use super::{
     band_index, count_resolution, erfc_table, fixed, pair_failure_probability_se2,
     prediction_n_small, seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt, Trial,
-    TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, N_BANDS, P_SCALE, SQ_SCALE,
+    TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, NONE, N_BANDS, P_SCALE,
+    SQ_SCALE,
 };
 use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
@@ -82,7 +83,6 @@ struct LocalBeam {
     bands: [BandCounts; N_BANDS],
 }
 
-const NONE: usize = usize::MAX;
 /// "The lanes differ" (of a per-lane frequency summarised over the lanes).
 const MIXED: usize = usize::MAX - 1;
 
