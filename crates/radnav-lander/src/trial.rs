@@ -980,7 +980,8 @@ impl Trial {
     /// D_last (`on_prediction`); a beam's first slot not at all (counted in `first`);
     /// otherwise the pair (older frequency `fo`, this one `f`) by the trial's method, the
     /// seed's scan possibly failing (counted in `failed`). Returns (range, n, the
-    /// paired frequency, the SPEC A.4 pair prediction, 0 on the prediction route).
+    /// paired frequency, the SPEC A.4 pair prediction: 0 on the prediction route and for
+    /// a pair outside the rotation, which the formula is not summed over).
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     fn fast_resolution(
@@ -1001,7 +1002,11 @@ impl Trial {
         }
         let missing = || SimError::param("processing.resolver", "missing pair resolver");
         let fp = self.fast[fo][f].as_ref().ok_or_else(missing)?;
-        let pf = pair_failure_probability(self.step_m[fo][f], sigma_old, sigma);
+        let pf = if self.pair_idx[fo][f] < self.n_rotation {
+            pair_failure_probability(self.step_m[fo][f], sigma_old, sigma)
+        } else {
+            0.0
+        };
         let n2 = match self.method {
             TrialMethod::Seed => {
                 let seed = fp.seed.as_ref().map(LazySeed::get).ok_or_else(missing)?;
@@ -1019,6 +1024,27 @@ impl Trial {
                 None
             }
         })
+    }
+
+    /// Count a resolution of frequency `f` from [`Self::fast_resolution`] against the
+    /// slot's true integer and range (the scalar loop and the lanes' per-lane code):
+    /// returns (range, wrong), the beam's new D_last and whether it is wrong.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn count_fast(
+        &self,
+        pairs: &mut [PairCounts],
+        band: &mut BandCounts,
+        resolution_errors: &mut u64,
+        f: usize,
+        (range, n, fo2, pf): (f64, i64, usize, f64),
+        n_true: i64,
+        dtrue: f64,
+    ) -> (f64, bool) {
+        let wrong = n != n_true;
+        let pc = &mut pairs[self.pair_idx[fo2][f]];
+        count_resolution(pc, band, resolution_errors, wrong, pf, range - dtrue);
+        (range, wrong)
     }
 
     /// The fast path (plane terrain): the same slot loop as [`Descent::run`] with
@@ -1105,17 +1131,15 @@ impl Trial {
                     (&mut bc.first, &mut bc.failed),
                 )?;
                 on_slot(k, resolved.map(|r| r.1));
-                if let Some((range, n, fo2, pf)) = resolved {
-                    let wrong = n != n_true;
-                    let idx = self.pair_idx[fo2][f];
-                    let pf = if idx < self.n_rotation { pf } else { 0.0 };
-                    count_resolution(
-                        &mut bc.pairs[idx],
+                if let Some(r) = resolved {
+                    let (range, wrong) = self.count_fast(
+                        &mut bc.pairs,
                         &mut bc.bands[band],
                         &mut bc.resolution_errors,
-                        wrong,
-                        pf,
-                        range - dtrue,
+                        f,
+                        r,
+                        n_true,
+                        dtrue,
                     );
                     d_last[b] = range;
                     resolved_once[b] = true;

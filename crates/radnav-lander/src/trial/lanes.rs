@@ -974,17 +974,15 @@ impl Trial {
                         (bres[w], sigma[w], l),
                         (&mut bc.first, &mut bc.failed),
                     )?;
-                    if let Some((range, n, fo2, pf)) = resolved {
-                        let wrong = n != n_true;
-                        let idx = self.pair_idx[fo2][f];
-                        let pf = if idx < n_rot { pf } else { 0.0 };
-                        count_resolution(
-                            &mut bc.pairs[idx],
+                    if let Some(r) = resolved {
+                        let (range, wrong) = self.count_fast(
+                            &mut bc.pairs,
                             &mut bc.bands[band],
                             &mut bc.resolution_errors,
-                            wrong,
-                            pf,
-                            range - dtrue[w],
+                            f,
+                            r,
+                            n_true,
+                            dtrue[w],
                         );
                         d_last[b][w] = range;
                         resolved_once[b][w] = true;
