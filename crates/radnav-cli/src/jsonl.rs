@@ -48,7 +48,7 @@ where
     }
     out.flush()?;
     if failed > 0 {
-        eprintln!("radnav: {failed} input line(s) could not be answered");
+        note!("radnav: {failed} input line(s) could not be answered");
         Ok(ExitCode::from(1))
     } else {
         Ok(ExitCode::SUCCESS)

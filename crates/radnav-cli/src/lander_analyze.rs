@@ -9,6 +9,7 @@
 //!   altitude, Monte Carlo beside the SPEC A.4 formulas;
 //! - `descent`: the seed's Fig. 4–7 (SPEC A.7.2), from the 2 m/s and 50 m/s descents.
 
+use crate::staging::StagedDir;
 use crate::study::{Study, StudyFile};
 use anyhow::{anyhow, bail, Context};
 use clap::builder::PossibleValuesParser;
@@ -73,7 +74,8 @@ pub struct AnalyzeArgs {
     #[arg(long)]
     json: bool,
     /// Write the study's figures (SVG) and tables (CSV) into DIR (created if needed;
-    /// files of the same name are replaced).
+    /// files of the same name are replaced, others kept); all or nothing: a failed run
+    /// leaves DIR as it was.
     #[arg(long)]
     out: Option<PathBuf>,
     /// The preset analysed (unambiguous-range, success); `descent` flies both
@@ -97,18 +99,20 @@ pub fn run_analyze(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
     };
     let s = study(&args.study, &opts)?;
     if let Some(dir) = &args.out {
-        let written = s.write(dir)?;
+        let stage = StagedDir::new(dir)?;
+        let written = s.write(&stage.path())?;
+        stage.commit()?;
         let msg = format!("wrote {} files to {}", written.len(), dir.display());
         if args.json {
-            eprintln!("{msg}");
+            note!("{msg}");
         } else {
-            println!("{msg}");
+            outln!("{msg}")?;
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string(&s.to_json())?);
+        outln!("{}", serde_json::to_string(&s.to_json())?)?;
     } else {
-        print!("{}", human_table(&s));
+        out!("{}", human_table(&s))?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 //! A.7) — parsing and wiring only; the engine is `radnav_lander::descent`, the files and
 //! figures `radnav_io`.
 
+use crate::staging::StagedDir;
 use anyhow::{anyhow, Context};
 use clap::builder::PossibleValuesParser;
 use clap::Args;
@@ -26,7 +27,9 @@ pub struct SimulateArgs {
     /// Override the scenario's seed.
     #[arg(long)]
     seed: Option<u64>,
-    /// Output directory (created if needed; files of the same name are replaced).
+    /// Output directory (created if needed; files of the same name are replaced, others
+    /// kept). All or nothing: the files are staged beside it and moved in when complete,
+    /// so a failed run leaves it as it was.
     #[arg(long, default_value = "radnav-out")]
     out: PathBuf,
     /// Also write the summary as one compact JSON line, last on stdout.
@@ -51,7 +54,7 @@ pub fn run_presets() -> anyhow::Result<ExitCode> {
         } else {
             ""
         };
-        println!("{}{mark}\t{}", p.name, sc.description);
+        outln!("{}{mark}\t{}", p.name, sc.description)?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -59,7 +62,7 @@ pub fn run_presets() -> anyhow::Result<ExitCode> {
 /// `radnav lander preset NAME`: print the preset as an editable scenario file.
 pub fn run_preset(args: &PresetArgs) -> anyhow::Result<ExitCode> {
     let p = preset(&args.name).ok_or_else(|| anyhow!("no preset {:?}", args.name))?;
-    print!("{}", p.text);
+    out!("{}", p.text)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -109,9 +112,13 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let descent =
         Descent::new(params, &standard_resolver).with_context(|| format!("scenario {name}"))?;
     let out_dir = &args.out;
-    let mut out =
-        SimulationOutput::create(out_dir, &descent, scenario.instrument.carrier_mhz * 1e6)
-            .with_context(|| format!("cannot write to {}", out_dir.display()))?;
+    let stage = StagedDir::new(out_dir)?;
+    let mut out = SimulationOutput::create(
+        &stage.path(),
+        &descent,
+        scenario.instrument.carrier_mhz * 1e6,
+    )
+    .with_context(|| format!("cannot write to {}", out_dir.display()))?;
     let bar = ProgressBar::with_draw_target(
         Some(descent.slot_count()),
         if std::io::stderr().is_terminal() {
@@ -138,11 +145,12 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     let summary = out
         .finish(&descent, &outcome, &scenario, scenario.seed, &name)
         .with_context(|| format!("cannot write to {}", out_dir.display()))?;
+    stage.commit()?;
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        outln!("{}", serde_json::to_string(&summary)?)?;
     } else {
         let o = &summary["overall"];
-        println!(
+        outln!(
             "{}: {} slots ({} cycles), {} resolved, {} resolution errors, seed {}",
             scenario.name,
             outcome.slots,
@@ -150,9 +158,9 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             summary["resolved"],
             outcome.resolution_errors(),
             scenario.seed
-        );
+        )?;
         if let Some(s) = outcome.switch {
-            println!(
+            outln!(
                 "switch to f4 at t = {:.1} s, altitude {:.1} m{}",
                 s.t_s,
                 s.altitude_m,
@@ -161,21 +169,21 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
                 } else {
                     ""
                 }
-            );
+            )?;
         }
-        println!(
+        outln!(
             "range error RMS {:.3} m (relative {:.4}); velocity error RMS x {:.4}, y {:.4}, z {:.4} m/s",
             o["range_error_m"]["rms"].as_f64().unwrap_or(f64::NAN),
             o["range_error_relative"]["rms"].as_f64().unwrap_or(f64::NAN),
             o["velocity_error_mps"]["x"]["rms"].as_f64().unwrap_or(f64::NAN),
             o["velocity_error_mps"]["y"]["rms"].as_f64().unwrap_or(f64::NAN),
             o["velocity_error_mps"]["z"]["rms"].as_f64().unwrap_or(f64::NAN),
-        );
-        println!(
+        )?;
+        outln!(
             "wrote {} files to {}",
             summary["files"].as_array().map_or(0, Vec::len),
             out_dir.display()
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }

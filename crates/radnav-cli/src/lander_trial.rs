@@ -205,10 +205,17 @@ fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
-    Ok(())
+    let res = std::fs::write(&tmp, text)
+        .with_context(|| format!("writing {}", tmp.display()))
+        .and_then(|()| {
+            std::fs::rename(&tmp, path)
+                .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+        });
+    if res.is_err() {
+        // A failed write leaves the target as it was and no partial temporary file.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    res
 }
 
 fn first_difference(a: &RunConfig, b: &RunConfig) -> String {
@@ -307,7 +314,7 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
                     part.runs[1]
                 );
             }
-            eprintln!(
+            note!(
                 "radnav: resuming from {} at descent {} of {}..{}",
                 cp.display(),
                 old.next_run,
@@ -377,9 +384,10 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
     part.wall_s = wall_before + t0.elapsed().as_secs_f64();
     part.next_run = next;
     if stopped && next < runs.end {
-        eprintln!(
+        note!(
             "radnav: stopped at descent {next} of {}..{} (--stop-after-batches)",
-            runs.start, runs.end
+            runs.start,
+            runs.end
         );
         return Ok(ExitCode::SUCCESS);
     }
@@ -574,42 +582,42 @@ fn summarize(
 
 fn print_summary(s: &Value, as_json: bool) -> anyhow::Result<()> {
     if as_json {
-        println!("{}", serde_json::to_string(s)?);
+        outln!("{}", serde_json::to_string(s)?)?;
         return Ok(());
     }
     let g = |k: &str| s.get(k).cloned().unwrap_or(Value::Null);
-    println!(
+    outln!(
         "{} descents, {} measurements ({} beams counted), method {}, seed {}",
         g("descents"),
         g("measurements"),
         g("beams"),
         g("method").as_str().unwrap_or(""),
         g("seed")
-    );
-    println!(
+    )?;
+    outln!(
         "resolution errors {}  (rate {:.3e}, 95 % CI [{:.3e}, {:.3e}]); predicted by the pair formula {:.2}",
         g("resolution_errors"),
         g("failure_rate").as_f64().unwrap_or(f64::NAN),
         s["failure_rate_ci95"][0].as_f64().unwrap_or(f64::NAN),
         s["failure_rate_ci95"][1].as_f64().unwrap_or(f64::NAN),
         g("predicted_errors").as_f64().unwrap_or(f64::NAN)
-    );
+    )?;
     if let Some(m) = s["by_pair"].as_object() {
         for (k, v) in m {
-            println!(
+            outln!(
                 "  {k}: {} resolutions, {} errors, {:.2} predicted",
                 v["measurements"],
                 v["errors"],
                 v["predicted_errors"].as_f64().unwrap_or(f64::NAN)
-            );
+            )?;
         }
     }
-    println!(
+    outln!(
         "premature f4 switches {}; wall {:.2} s on {} threads ({:.2} ns per slot per core)",
         g("premature_f4_switches"),
         g("wall_s").as_f64().unwrap_or(f64::NAN),
         g("threads"),
         g("ns_per_slot_per_core").as_f64().unwrap_or(f64::NAN)
-    );
+    )?;
     Ok(())
 }

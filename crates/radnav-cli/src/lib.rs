@@ -2,9 +2,51 @@
 //! printing; the algorithms live in the library crates. The binary (`src/main.rs`) calls
 //! [`main_entry`]; fuzz targets and tests reach the parsers here in-process. Exit codes:
 //! 0 ok, 1 failure (including any bad JSON line), 2 bad usage.
+//!
+//! Output is checked: every write to standard output goes through [`write_stdout`] (the
+//! `outln!`/`out!` macros), whose failure (a closed pipe, a full disk) ends the program
+//! with one line on stderr and exit code 1; a closed standard output is refused before
+//! any work starts ([`check_stdout`]); stdout is flushed explicitly at the end. Notes on
+//! stderr (`note!`) never fail the run: a closed or full stderr only loses them.
 
 use clap::{Parser, Subcommand};
+use std::io::Write as _;
 use std::process::ExitCode;
+
+/// `println!` on standard output, returning `anyhow::Result<()>` instead of panicking.
+macro_rules! outln {
+    () => {
+        $crate::write_stdout(format_args!("\n"))
+    };
+    ($($arg:tt)*) => {
+        $crate::write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` on standard output, returning `anyhow::Result<()>` instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::write_stdout(format_args!($($arg)*))
+    };
+}
+
+/// `eprintln!` that never panics: a closed or full stderr loses the note, nothing more.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// `eprint!` that never panics (progress counters).
+macro_rules! note_part {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut e = std::io::stderr();
+        let _ = write!(e, $($arg)*);
+        let _ = e.flush();
+    }};
+}
 
 pub mod filter;
 pub mod jsonl;
@@ -13,6 +55,7 @@ pub mod lander_analyze;
 pub mod lander_sim;
 pub mod lander_trial;
 pub mod report;
+pub mod staging;
 pub mod study;
 pub mod transit;
 pub mod transit_analyze;
@@ -54,19 +97,103 @@ enum System {
 }
 
 /// Parse the command line and run the command; the process's exit code.
+///
+/// Exit codes: 0 when the command succeeded and all its output was written; 1 on any
+/// failure, including a failed write to stdout; 2 for bad usage. `--help` and
+/// `--version` exit 0 only when their text was written.
 pub fn main_entry() -> ExitCode {
-    let cli = Cli::parse();
+    if let Err(e) = check_stdout() {
+        note!("radnav: error: {e:#}");
+        return ExitCode::from(1);
+    }
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(&e),
+    };
     let result = match cli.system {
         System::Lander(cmd) => lander::run(cmd),
         System::Transit(cmd) => transit::run(cmd),
         System::Filter(cmd) => filter::run(cmd),
         System::Report(args) => report::run(&args),
-    };
+    }
+    .and_then(|code| flush_stdout().map(|()| code));
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("radnav: error: {e:#}");
+            note!("radnav: error: {e:#}");
             ExitCode::from(1)
         }
     }
+}
+
+/// Print clap's help, version or usage error and choose the exit code: a usage error
+/// (on stderr) keeps clap's code 2; help and version (on stdout) exit 0 only if the text
+/// was written, else 1 with a message.
+fn clap_exit(e: &clap::Error) -> ExitCode {
+    let printed = e.print();
+    if e.use_stderr() {
+        return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+    }
+    match printed.map_err(stdout_error).and_then(|()| flush_stdout()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            note!("radnav: error: {err:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn stdout_error(e: std::io::Error) -> anyhow::Error {
+    anyhow::anyhow!("writing to standard output: {e}")
+}
+
+/// Write formatted text to standard output (the `outln!`/`out!` macros). A failed write
+/// — a pipe whose reader has gone, a full disk — is an error naming standard output.
+pub fn write_stdout(args: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
+    std::io::stdout()
+        .lock()
+        .write_fmt(args)
+        .map_err(stdout_error)
+}
+
+/// Flush standard output, reporting a failure (std's buffer is otherwise flushed at
+/// exit with errors ignored).
+pub fn flush_stdout() -> anyhow::Result<()> {
+    std::io::stdout().flush().map_err(stdout_error)
+}
+
+/// Refuse a closed standard output before any work starts.
+///
+/// The Rust runtime reopens a standard stream that the parent left closed (`>&-`) on
+/// `/dev/null` for reading and writing, so that the files a program opens later do not
+/// take descriptor 1; every write then "succeeds" and the output is lost. Redirections
+/// to `/dev/null` (`> /dev/null`, `Stdio::null()`) open it write-only. So a stdout that
+/// is `/dev/null` opened read-write is taken as closed (and a stdout that cannot be
+/// inspected at all as unusable); `> /dev/null` is the way to discard the output.
+#[cfg(unix)]
+pub fn check_stdout() -> anyhow::Result<()> {
+    use rustix::fs::{fcntl_getfl, fstat, stat, FileType, OFlags};
+    let fd = std::io::stdout();
+    let flags =
+        fcntl_getfl(&fd).map_err(|e| anyhow::anyhow!("standard output is not usable: {e}"))?;
+    if flags & OFlags::RWMODE != OFlags::RDWR {
+        return Ok(());
+    }
+    let (Ok(st), Ok(null)) = (fstat(&fd), stat("/dev/null")) else {
+        return Ok(());
+    };
+    if FileType::from_raw_mode(st.st_mode) == FileType::CharacterDevice
+        && st.st_rdev == null.st_rdev
+    {
+        anyhow::bail!(
+            "standard output is closed (the output would be lost; use `> /dev/null` to discard it)"
+        );
+    }
+    Ok(())
+}
+
+/// Refuse a closed standard output (no check on this platform).
+#[cfg(not(unix))]
+pub fn check_stdout() -> anyhow::Result<()> {
+    Ok(())
 }

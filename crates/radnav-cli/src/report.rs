@@ -8,6 +8,7 @@
 //! that decoded and the tables present and writes the counts into `#radnav-check`; the
 //! headless-browser test (tests/report.rs) reads them back.
 
+use crate::staging::StagedDir;
 use crate::study::{Study, StudyFile};
 use anyhow::{bail, Context};
 use clap::Args;
@@ -20,7 +21,9 @@ use std::time::Instant;
 /// `radnav report` options.
 #[derive(Args, Debug)]
 pub struct ReportArgs {
-    /// Output directory (created if absent; index.html and the figure/CSV files replaced).
+    /// Output directory (created if absent; index.html and the figure/CSV files replaced,
+    /// other files kept). The files are moved in together when complete: a failed run
+    /// leaves the directory as it was.
     #[arg(long, default_value = "radnav-report")]
     pub out: PathBuf,
     /// Seed of every random stream in the report.
@@ -77,7 +80,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     }
     let t0 = Instant::now();
     let report = build(args)?;
-    let written = write(&report, &args.out)?;
+    let stage = StagedDir::new(&args.out)?;
+    let written = write(&report, &stage.path())?;
+    stage.commit()?;
     let figures: usize = report
         .sections
         .iter()
@@ -94,15 +99,15 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         "wall_s": t0.elapsed().as_secs_f64(),
     });
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        outln!("{}", serde_json::to_string(&summary)?)?;
     } else {
-        println!(
+        outln!(
             "wrote {} ({} figures, {} files) in {:.1} s",
             args.out.join("index.html").display(),
             figures,
             written.len(),
             t0.elapsed().as_secs_f64()
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -111,7 +116,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
 fn build(args: &ReportArgs) -> anyhow::Result<Report> {
     let mut timings = Vec::new();
     let mut timed = |name: &str, f: &mut dyn FnMut() -> anyhow::Result<Study>| {
-        eprintln!("report: {name} …");
+        note!("report: {name} …");
         let t = Instant::now();
         let s = f().with_context(|| format!("report study {name}"))?;
         timings.push((name.to_string(), t.elapsed().as_secs_f64()));

@@ -5,6 +5,7 @@
 //! `study.to_json()` with `--json`, writes the files with `--out DIR`, and otherwise prints
 //! a short table.
 
+use crate::staging::StagedDir;
 use crate::study::{Study, StudyFile};
 use anyhow::{bail, Context};
 use clap::Args;
@@ -64,7 +65,8 @@ pub struct AnalyzeArgs {
     /// Print the study as one compact JSON line (last on stdout): {"study", "rows", ...}.
     #[arg(long)]
     json: bool,
-    /// Write STUDY.svg and STUDY.csv into this directory (created if absent).
+    /// Write STUDY.svg and STUDY.csv into this directory (created if absent; files of the
+    /// same name replaced, others kept); all or nothing: a failed run leaves it as it was.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Transit preset (`paper`).
@@ -871,15 +873,19 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<ExitCode> {
     };
     let st = study(&args.study, &opts)?;
     if let Some(dir) = &args.out {
-        for p in st.write(dir)? {
-            eprintln!("wrote {}", p.display());
+        let stage = StagedDir::new(dir)?;
+        let written = st.write(&stage.path())?;
+        let shown: Vec<_> = written.iter().map(|p| stage.final_path(p)).collect();
+        stage.commit()?;
+        for p in shown {
+            note!("wrote {}", p.display());
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string(&st.to_json())?);
+        outln!("{}", serde_json::to_string(&st.to_json())?)?;
         return Ok(ExitCode::SUCCESS);
     }
-    println!("{}", st.title);
+    outln!("{}", st.title)?;
     let header: Vec<String> = match st.rows.first().and_then(Value::as_object) {
         Some(o) => o.keys().cloned().collect(),
         None => Vec::new(),
@@ -900,17 +906,17 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<ExitCode> {
     for c in &cols {
         let _ = write!(out, "{:>14}", truncate(c, 13));
     }
-    println!("{out}");
+    outln!("{out}")?;
     for r in &st.rows {
         let mut line = String::new();
         for c in &cols {
             let _ = write!(line, "{:>14}", cell_text(&r[*c]));
         }
-        println!("{line}");
+        outln!("{line}")?;
     }
-    println!("\nseed:     {}", st.seed_claim);
-    println!("measured: {}", st.measured);
-    println!("note:     {}", st.difference);
+    outln!("\nseed:     {}", st.seed_claim)?;
+    outln!("measured: {}", st.measured)?;
+    outln!("note:     {}", st.difference)?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -1,6 +1,7 @@
 //! `radnav transit simulate | process | montecarlo`: the echo signal chain of Part B
 //! (SPEC B.5–B.7), over radnav-transit's `pass`, `chain` and `montecarlo` modules.
 
+use crate::staging::StagedDir;
 use anyhow::{bail, Context};
 use clap::Args;
 use radnav_transit::chain::{process, ChainConfig, ChainOutput, FilterKind};
@@ -10,7 +11,7 @@ use radnav_transit::pass::simulate_scenario;
 use radnav_transit::scenario::Scenario;
 use serde_json::json;
 use std::fmt::Write as _;
-use std::io::Write as _;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -47,7 +48,9 @@ pub struct SimulateArgs {
     /// Pass index (a second key of the random streams, as in montecarlo).
     #[arg(long, default_value = "0")]
     pass: u64,
-    /// Output directory (created if absent; echoes.csv and truth.json replaced).
+    /// Output directory (created if absent; echoes.csv and truth.json replaced, other
+    /// files kept). Both files are moved in together when complete: a failed run leaves
+    /// the directory as it was.
     #[arg(long, default_value = ".")]
     out: PathBuf,
     /// Print the summary as one compact JSON line.
@@ -106,8 +109,8 @@ pub struct MonteCarloArgs {
 pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let s = args.scenario.load()?;
     let p = simulate_scenario(&s, args.seed, args.pass)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    let stage = StagedDir::new(&args.out)?;
+    let dir = stage.path();
     let csv_path = args.out.join("echoes.csv");
     let mut csv = String::with_capacity(p.channels[0].len() * 48);
     csv.push_str("t_s,ch1,ch2,ch3\n");
@@ -119,14 +122,19 @@ pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
             p.channels[0][k], p.channels[1][k], p.channels[2][k]
         );
     }
-    std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
+    std::fs::write(dir.join("echoes.csv"), csv)
+        .with_context(|| format!("writing {}", csv_path.display()))?;
     let truth_path = args.out.join("truth.json");
     let mut truth = serde_json::to_value(&p.truth)?;
     truth["scenario"] = json!(s.name);
     truth["seed"] = json!(args.seed);
     truth["pass"] = json!(args.pass);
-    std::fs::write(&truth_path, serde_json::to_string_pretty(&truth)? + "\n")
-        .with_context(|| format!("writing {}", truth_path.display()))?;
+    std::fs::write(
+        dir.join("truth.json"),
+        serde_json::to_string_pretty(&truth)? + "\n",
+    )
+    .with_context(|| format!("writing {}", truth_path.display()))?;
+    stage.commit()?;
     let summary = json!({
         "echoes": csv_path.display().to_string(),
         "truth": truth_path.display().to_string(),
@@ -135,14 +143,14 @@ pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
         "scenario": s.name,
     });
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        outln!("{}", serde_json::to_string(&summary)?)?;
     } else {
-        println!(
+        outln!(
             "wrote {} ({} samples per channel) and {}",
             csv_path.display(),
             p.channels[0].len(),
             truth_path.display()
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -293,13 +301,10 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
     if let Some(p) = &plot_path {
         v["plot"] = json!(p);
     }
-    let stdout = std::io::stdout();
-    let mut o = stdout.lock();
     if args.json {
-        writeln!(o, "{}", serde_json::to_string(&v)?)?;
+        outln!("{}", serde_json::to_string(&v)?)?;
     } else {
-        writeln!(
-            o,
+        outln!(
             "filter {}  noise sigma {:.4}  threshold {:.4} (fraction {} of peak {:.4})",
             kind.name(),
             out.noise_sigma,
@@ -308,25 +313,25 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
             out.peak
         )?;
         for (i, name) in ["A", "B", "C", "D", "E", "F"].iter().enumerate() {
-            writeln!(
-                o,
+            outln!(
                 "t_{name} = {:.6} s ± {:.2e}",
-                out.times_s[i], out.sigmas_t_s[i]
+                out.times_s[i],
+                out.sigmas_t_s[i]
             )?;
         }
-        writeln!(
-            o,
+        outln!(
             "durations t_AB, t_CD, t_EF = {:.6}, {:.6}, {:.6} s",
-            out.durations_s[0], out.durations_s[1], out.durations_s[2]
+            out.durations_s[0],
+            out.durations_s[1],
+            out.durations_s[2]
         )?;
-        writeln!(
-            o,
+        outln!(
             "offsets t_CA, t_CE = {:.6}, {:.6} s",
-            out.offsets_s[0], out.offsets_s[1]
+            out.offsets_s[0],
+            out.offsets_s[1]
         )?;
         let pm = |x: Option<f64>| x.map(|s| format!(" ± {s:.3}")).unwrap_or_default();
-        writeln!(
-            o,
+        outln!(
             "track ({}): l = {:.3}{} m/s, m = {:.3}{} m/s",
             tr.method,
             tr.l_mps,
@@ -334,8 +339,7 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
             tr.m_mps,
             pm(tr.sigma_m_mps)
         )?;
-        writeln!(
-            o,
+        outln!(
             "  V_f = {:.3}{} m/s, mu = {:.3}{} deg, R = {:.1}{} m",
             tr.v_f_mps,
             pm(tr.sigma_v_f_mps),
@@ -344,8 +348,7 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
             tr.r_m,
             pm(tr.sigma_r_m)
         )?;
-        writeln!(
-            o,
+        outln!(
             "  point ({:.1}, {:.1}) m at t0 = {:.6} s; switches {}",
             tr.x0_m,
             tr.y0_m,
@@ -353,7 +356,7 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
             out.switches()
         )?;
         if let Some(p) = &plot_path {
-            writeln!(o, "plot: {p}")?;
+            outln!("plot: {p}")?;
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -365,23 +368,25 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
     }
     let s = args.scenario.load()?;
     let n = args.passes;
+    // A pass counter for a person watching, not for logs (as the progress bars).
+    let show = std::io::stderr().is_terminal();
     let summary = montecarlo::run(&s, n, args.seed, &FilterKind::ALL, |i| {
-        if (i + 1) % 10 == 0 || i + 1 == n {
-            eprint!("\rpass {}/{}", i + 1, n);
+        if show && ((i + 1) % 10 == 0 || i + 1 == n) {
+            note_part!("\rpass {}/{}", i + 1, n);
             if i + 1 == n {
-                eprintln!();
+                note!();
             }
         }
     })?;
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        outln!("{}", serde_json::to_string(&summary)?)?;
     } else {
-        println!(
+        outln!(
             "{} passes of {} (SNR {}, threshold {}), seed {}: {} samples in {:.2} s ({:.3e} samples/s)",
             summary.passes, summary.scenario, summary.snr, summary.threshold, summary.seed,
             summary.samples, summary.wall_s, summary.samples_per_s
-        );
-        println!(
+        )?;
+        outln!(
             "{:>10} {:>12} {:>12} {:>10} {:>10} {:>9} {:>9} {:>6} {:>9}",
             "filter",
             "dur_rel_rms",
@@ -392,10 +397,10 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
             "R_rel",
             "fail",
             "sw/pass"
-        );
+        )?;
         for k in FilterKind::ALL {
             if let Some(f) = summary.filters.get(k.name()) {
-                println!(
+                outln!(
                     "{:>10} {:>12.5} {:>12.5} {:>10.5} {:>10.5} {:>9.3} {:>9.5} {:>6} {:>9.2}",
                     k.name(),
                     f.duration_rel_err_rms,
@@ -406,7 +411,7 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
                     f.r_rel_err_rms,
                     f.failures,
                     f.switches_per_pass
-                );
+                )?;
             }
         }
     }
