@@ -212,6 +212,7 @@ fn commands_with_a_broken_stdout_fail_with_one_line_and_no_panic() {
             &transit_out,
         ]),
         strings(&["transit", "montecarlo", "--passes", "2"]),
+        strings(&["transit", "analyze", "sensitivity"]),
         strings(&[
             "transit", "process", &echoes, "--a-m", "4000", "--b-m", "4000", "--json",
         ]),
@@ -225,6 +226,20 @@ fn commands_with_a_broken_stdout_fail_with_one_line_and_no_panic() {
             assert_failed_cleanly(&out, &format!("{args:?} with stdout {how:?}"));
         }
     }
+    fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_report_with_a_closed_stdout_is_refused_before_it_runs() {
+    let d = tmpdir("report-closed");
+    let out = d.join("r");
+    let args = strings(&["report", "--quick", "--out", &out.display().to_string()]);
+    let r = run_broken(&args, None, Broken::Closed);
+    assert_failed_cleanly(&r, "report with stdout closed");
+    assert!(
+        !out.exists(),
+        "no work is done when the summary cannot be printed"
+    );
     fs::remove_dir_all(&d).unwrap();
 }
 
