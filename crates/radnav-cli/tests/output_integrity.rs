@@ -326,9 +326,17 @@ fn a_full_stderr_does_not_stop_a_run() {
 /// Run `radnav ARGS` with writes past about 100 KB per file failing (EFBIG), as a full
 /// disk would fail them midway.
 fn run_with_small_disk(args: &[&str]) -> Output {
+    run_with_file_limit("200", args)
+}
+
+/// Run `radnav ARGS` with files limited to `blocks` blocks (sh's `ulimit -f`) and writes
+/// past it failing with EFBIG.
+fn run_with_file_limit(blocks: &str, args: &[&str]) -> Output {
     Command::new("sh")
         .arg("-c")
-        .arg("trap '' XFSZ; ulimit -f 200; exec \"$0\" \"$@\"")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f {blocks}; exec \"$0\" \"$@\""
+        ))
         .arg(bin())
         .args(args)
         .output()
@@ -483,5 +491,37 @@ fn an_analyze_that_cannot_write_one_file_leaves_the_previous_outputs_intact() {
         "{:?}",
         staging_leftovers(&d)
     );
+    fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_montecarlo_result_that_cannot_be_written_leaves_no_temporary_file() {
+    let d = tmpdir("mc-out-fails");
+    let part = d.join("part.json");
+    fs::write(&part, "previous").unwrap();
+    let p = part.display().to_string();
+    let r = run_with_file_limit(
+        "1",
+        &[
+            "lander",
+            "montecarlo",
+            "--preset",
+            "paper-50mps",
+            "--descents",
+            "1",
+            "--seed",
+            "1",
+            "--out",
+            &p,
+        ],
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert_eq!(fs::read_to_string(&part).unwrap(), "previous");
+    let names: Vec<String> = fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["part.json"], "a partial temporary file was left");
     fs::remove_dir_all(&d).unwrap();
 }
