@@ -162,38 +162,25 @@ pub fn flush_stdout() -> anyhow::Result<()> {
     std::io::stdout().flush().map_err(stdout_error)
 }
 
-/// Refuse a closed standard output before any work starts.
-///
-/// The Rust runtime reopens a standard stream that the parent left closed (`>&-`) on
-/// `/dev/null` for reading and writing, so that the files a program opens later do not
-/// take descriptor 1; every write then "succeeds" and the output is lost. Redirections
-/// to `/dev/null` (`> /dev/null`, `Stdio::null()`) open it write-only. So a stdout that
-/// is `/dev/null` opened read-write is taken as closed (and a stdout that cannot be
-/// inspected at all as unusable); `> /dev/null` is the way to discard the output.
-#[cfg(unix)]
+static STDOUT_CLOSED_AT_START: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
+/// Record whether descriptor 1 was closed when the process started. The binary calls
+/// this from a constructor that runs before the Rust runtime reopens closed standard
+/// streams on `/dev/null` (see `src/main.rs`); a program that embeds the library and
+/// never calls it is taken to have a usable stdout.
+pub fn record_stdout_closed_at_start(closed: bool) {
+    STDOUT_CLOSED_AT_START.store(closed, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Refuse a closed standard output before any work starts: the parent left descriptor 1
+/// closed (`>&-`), so every answer would be lost. A deliberate `/dev/null`
+/// (`> /dev/null`, `Stdio::null()`, Python's `subprocess.DEVNULL`) is a usable stdout.
 pub fn check_stdout() -> anyhow::Result<()> {
-    use rustix::fs::{fcntl_getfl, fstat, stat, FileType, OFlags};
-    let fd = std::io::stdout();
-    let flags =
-        fcntl_getfl(&fd).map_err(|e| anyhow::anyhow!("standard output is not usable: {e}"))?;
-    if flags & OFlags::RWMODE != OFlags::RDWR {
-        return Ok(());
-    }
-    let (Ok(st), Ok(null)) = (fstat(&fd), stat("/dev/null")) else {
-        return Ok(());
-    };
-    if FileType::from_raw_mode(st.st_mode) == FileType::CharacterDevice
-        && st.st_rdev == null.st_rdev
-    {
+    if STDOUT_CLOSED_AT_START.load(std::sync::atomic::Ordering::Relaxed) {
         anyhow::bail!(
             "standard output is closed (the output would be lost; use `> /dev/null` to discard it)"
         );
     }
-    Ok(())
-}
-
-/// Refuse a closed standard output (no check on this platform).
-#[cfg(not(unix))]
-pub fn check_stdout() -> anyhow::Result<()> {
     Ok(())
 }

@@ -1,5 +1,28 @@
-//! The `radnav` binary: everything is in the library ([`radnav_cli::main_entry`]).
+//! The `radnav` binary: everything is in the library ([`radnav_cli::main_entry`]), except
+//! the one observation that must be made before the Rust runtime starts: whether the
+//! parent left standard output closed.
 
 fn main() -> std::process::ExitCode {
     radnav_cli::main_entry()
+}
+
+/// Record, before `main`, whether descriptor 1 is closed.
+///
+/// The Rust runtime reopens a standard stream that the parent left closed (`>&-`) on
+/// `/dev/null` before `main` runs, so that files opened later do not take descriptor 1;
+/// after that, every write "succeeds" and the output is lost, and the reopened stream
+/// cannot be told from a deliberate `/dev/null`. glibc runs the executable's
+/// `.init_array` constructors before the runtime's start-up code, so this one sees the
+/// descriptors as the parent left them. It only asks `fcntl(1, F_GETFD)` (EBADF exactly
+/// when descriptor 1 is closed) and stores the answer in an atomic.
+#[cfg(target_os = "linux")]
+mod stdout_at_start {
+    #[used]
+    #[link_section = ".init_array"]
+    static RECORD: extern "C" fn() = record;
+
+    extern "C" fn record() {
+        let closed = rustix::io::fcntl_getfd(rustix::stdio::stdout()).is_err();
+        radnav_cli::record_stdout_closed_at_start(closed);
+    }
 }

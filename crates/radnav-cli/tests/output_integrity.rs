@@ -264,19 +264,23 @@ fn a_closed_stdout_is_named_and_dev_null_is_still_fine() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    // `> /dev/null` (write-only) discards the output on purpose: exit 0.
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg("exec \"$0\" lander presets > /dev/null")
-        .arg(bin())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(out.stderr.is_empty());
+    // `/dev/null` discards the output on purpose: exit 0, whether it is opened write-only
+    // (`> /dev/null`) or read-write (`1<> /dev/null`, as Python's `subprocess.DEVNULL`
+    // and the runtime's own reopening of a closed stream do).
+    for redirect in ["> /dev/null", "1<> /dev/null"] {
+        let out = Command::new("sh")
+            .arg("-c")
+            .arg(format!("exec \"$0\" lander presets {redirect}"))
+            .arg(bin())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{redirect}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.stderr.is_empty(), "{redirect}");
+    }
 }
 
 #[test]
