@@ -1031,7 +1031,7 @@ impl Descent {
             altitude_m: state.position_m.x(),
             freq: f,
             velocity_mps: vel.as_ref().map(|v| v.velocity_mps),
-            error_velocity_mps: vel.as_ref().map(|v| v.error_velocity_mps),
+            error_velocity_mps: vel.as_ref().and_then(|v| v.error_velocity_mps),
             true_velocity_mps: att.to_instrument(state.velocity_mps),
             surface,
             true_normal: truth.map(|(n, _)| att.to_instrument(n)),

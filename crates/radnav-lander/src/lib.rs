@@ -28,7 +28,7 @@
 //! let rates: Vec<Option<f64>> = beams.range_rates(v).into_iter().map(Some).collect();
 //! let sol = solve_velocity(&beams, &rates).unwrap();
 //! assert!((sol.velocity_mps - v).norm() < 1e-12);
-//! assert!(sol.error_velocity_mps.abs() < 1e-12);
+//! assert!(sol.error_velocity_mps.unwrap().abs() < 1e-12);
 //! ```
 
 pub mod ambiguity;

@@ -13,7 +13,8 @@
 //! With four beams there is one redundant measurement; the error velocity
 //! e = ŵᵀV_meas/2 (ŵ the unit left null vector of the beam matrix, ŵ_1 > 0) is the
 //! integrity figure: zero on consistent data, and each beam's least-squares residual is ±e.
-//! For the seed's beams e = (V1 − V2 + V3 − V4)/4.
+//! For the seed's beams e = (V1 − V2 + V3 − V4)/4. With three beams e is undefined (`None`):
+//! there is no redundancy.
 
 use crate::beams::BeamSet;
 use crate::linalg::{left_null_4, lstsq};
@@ -25,10 +26,11 @@ use radnav_core::InstrumentVector;
 pub struct VelocitySolution {
     /// Instrument velocity relative to the ground, instrument frame, m/s.
     pub velocity_mps: InstrumentVector,
-    /// Error velocity, m/s (SPEC A.5). Signed ŵᵀV/2 for exactly four valid beams; zero
-    /// for three (no redundancy); for five or more beams, the RMS least-squares residual
+    /// Error velocity, m/s (SPEC A.5). Signed ŵᵀV/2 for exactly four valid beams; `None`
+    /// for three (no redundancy: the solve fits any three rates exactly, so there is no
+    /// integrity figure); for five or more beams, the RMS least-squares residual
     /// (unsigned), since the left null space then has more than one dimension.
-    pub error_velocity_mps: f64,
+    pub error_velocity_mps: Option<f64>,
     /// Least-squares residual (V, u_i) + V_i of each beam, m/s; `None` for lost beams.
     pub residuals_mps: Vec<Option<f64>>,
     /// Number of beams used.
@@ -85,18 +87,20 @@ pub fn solve_velocity(
         .map(|(i, v)| v.map(|v| velocity_mps.dot(beams.u(i)) + v))
         .collect();
     let error_velocity_mps = match idx.len() {
-        3 => 0.0,
+        3 => None,
         4 => {
             let w = left_null_4(beams, &[idx[0], idx[1], idx[2], idx[3]]);
-            idx.iter()
-                .zip(w)
-                .map(|(&i, wi)| wi * range_rates_mps[i].unwrap_or(0.0))
-                .sum::<f64>()
-                / 2.0
+            Some(
+                idx.iter()
+                    .zip(w)
+                    .map(|(&i, wi)| wi * range_rates_mps[i].unwrap_or(0.0))
+                    .sum::<f64>()
+                    / 2.0,
+            )
         }
         n => {
             let ss: f64 = residuals_mps.iter().flatten().map(|r| r * r).sum();
-            (ss / n as f64).sqrt()
+            Some((ss / n as f64).sqrt())
         }
     };
     Ok(VelocitySolution {
@@ -154,11 +158,27 @@ mod tests {
         let mut r = beams.range_rates(InstrumentVector::new(-2.0, 0.3, -0.1));
         r[2] += 0.4;
         let sol = solve_velocity(&beams, &all(&r)).unwrap();
-        assert_relative_eq!(sol.error_velocity_mps, 0.1, epsilon = 1e-12);
+        assert_relative_eq!(sol.error_velocity_mps.unwrap(), 0.1, epsilon = 1e-12);
         for (i, res) in sol.residuals_mps.iter().enumerate() {
             assert_relative_eq!(res.unwrap().abs(), 0.1, epsilon = 1e-12);
             let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
             assert_relative_eq!(res.unwrap(), sign * 0.1, epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn three_beams_have_no_error_velocity() {
+        let beams = BeamSet::default();
+        let mut r = all(&beams.range_rates(InstrumentVector::new(-2.0, 0.3, -0.1)));
+        r[2] = Some(r[2].unwrap() + 0.4);
+        let four = solve_velocity(&beams, &r).unwrap();
+        assert!(four.error_velocity_mps.is_some_and(|e| e.abs() > 0.09));
+        for lost in 0..4 {
+            let mut three = r.clone();
+            three[lost] = None;
+            let sol = solve_velocity(&beams, &three).unwrap();
+            assert_eq!(sol.beams_used, 3);
+            assert_eq!(sol.error_velocity_mps, None, "beam {} lost", lost + 1);
         }
     }
 
@@ -206,7 +226,10 @@ mod tests {
             let sol = solve_velocity(&beams, &r).unwrap();
             let scale = v.norm().max(1.0);
             prop_assert!((sol.velocity_mps - v).norm() <= 1e-12 * scale);
-            prop_assert!(sol.error_velocity_mps.abs() <= 1e-12 * scale);
+            match sol.error_velocity_mps {
+                Some(e) => prop_assert!(lost == 4 && e.abs() <= 1e-12 * scale),
+                None => prop_assert!(lost < 4, "four beams give an error velocity"),
+            }
         }
 
         #[test]
@@ -216,7 +239,8 @@ mod tests {
             let sol = solve_velocity(&beams, &all(&v)).unwrap();
             let (cf, e) = closed_form_four(psi_deg.to_radians(), v);
             prop_assert!((sol.velocity_mps - cf).norm() <= 1e-11 * (1.0 + cf.norm()));
-            prop_assert!((sol.error_velocity_mps - e).abs() <= 1e-12 * (1.0 + e.abs()));
+            let got = sol.error_velocity_mps.unwrap();
+            prop_assert!((got - e).abs() <= 1e-12 * (1.0 + e.abs()));
         }
 
         #[test]
