@@ -20,8 +20,15 @@ pub enum FilterCmd {
     /// (Joseph form). Output line: {"x": [amplitude, rate], "p": [[..], [..]],
     /// "innovation": z, "innovation_var": s, "nis": z²/s, "log_likelihood": ln N(z; 0, s),
     /// "gain": [k1, k2], "step": n}. "x" and "p" are the updated estimate and covariance.
-    /// A bad line (or a covariance that stops being positive definite) gives an error
-    /// object on that line and leaves the filter as it was; exit code 1 at the end.
+    /// A bad line (or a covariance that stops being positive definite, or an answer that
+    /// would not be finite, e.g. an overflowing sample) gives an error object on that line
+    /// and leaves the filter as it was; exit code 1 at the end.
+    ///
+    /// Input is strict: a key other than "y" and "id" is an error on that line naming the
+    /// known ones; "id" (a string or a number) is echoed unchanged in that line's answer,
+    /// error objects included. A line that is not valid UTF-8 or not a JSON object is an
+    /// error line and the stream goes on. Every number printed is finite; the output has
+    /// no null.
     #[command(
         after_help = "Example (h = 0.01 s, q = 1, r = 0.1, start at 0 with P0 = I):\n  \
         printf '{\"y\": 1.0}\\n{\"y\": 1.2}\\n' | radnav filter kalman --dt 0.01 --q 1 --r 0.1 --x0 0,0 --p0 1\n  \
@@ -37,6 +44,15 @@ pub enum FilterCmd {
     /// "switches": decisions so far that changed the output, "x_narrow", "x_wide",
     /// "innovation_narrow", "innovation_var_narrow", "innovation_wide",
     /// "innovation_var_wide"}. The output starts on the narrow filter.
+    ///
+    /// null in the output: "decision" on a sample where the test did not decide; nowhere
+    /// else. A bad line, or one whose answer would not be finite, is an error object on
+    /// that line and leaves the filters as they were; exit code 1 at the end.
+    ///
+    /// Input is strict: a key other than "y" and "id" is an error on that line naming the
+    /// known ones; "id" (a string or a number) is echoed unchanged in that line's answer,
+    /// error objects included. A line that is not valid UTF-8 or not a JSON object is an
+    /// error line and the stream goes on.
     #[command(after_help = "Example:\n  \
         printf '{\"y\": 1.0}\\n{\"y\": 1.2}\\n' | radnav filter dual --dt 0.001 --q-narrow 1 --q-wide 1e6 --r 0.01 --alpha 0.01 --beta 0.01 --x0 0,0 --p0 1")]
     Dual(DualArgs),
@@ -45,6 +61,13 @@ pub enum FilterCmd {
     /// Markov matrix [[1 − p, p], [p, 1 − p]] with p = --switch-prob, initial mode
     /// probabilities ½, ½. Input line: {"y": sample}. Output line: {"x": [..], "p": [[..],
     /// [..]] (combined), "mu": [narrow, wide], "log_likelihood": ln p(y | past)}.
+    ///
+    /// A bad line, or one whose answer would not be finite, is an error object on that
+    /// line and leaves the estimator as it was; exit code 1 at the end. The output has no
+    /// null. Input is strict: a key other than "y" and "id" is an error on that line
+    /// naming the known ones; "id" (a string or a number) is echoed unchanged in that
+    /// line's answer, error objects included. A line that is not valid UTF-8 or not a JSON
+    /// object is an error line and the stream goes on.
     #[command(after_help = "Example:\n  \
         printf '{\"y\": 1.0}\\n' | radnav filter imm --dt 0.001 --q-narrow 1 --q-wide 1e6 --r 0.01 --switch-prob 0.01 --x0 0,0 --p0 1")]
     Imm(ImmArgs),
@@ -166,25 +189,31 @@ fn dual(args: DualArgs) -> anyhow::Result<ExitCode> {
     let mut d = DualFilter::new(narrow, wide, x0, p0, t).context("--x0/--p0")?;
     let mut switches = 0u64;
     jsonl::run(move |input: KalmanIn| {
-        let st = d.step(&Vector1::new(input.y))?;
-        if st.decision.is_some_and(|dec| dec.changed) {
-            switches += 1;
-        }
+        let before = d;
+        let st = d.step(&Vector1::new(input.y)).inspect_err(|_| d = before)?;
         let (xn, xw) = (d.narrow().state(), d.wide().state());
-        Ok(DualOut {
+        let changed = st.decision.is_some_and(|dec| dec.changed);
+        let out = DualOut {
             x: [st.x[0], st.x[1]],
             choice: st.choice,
             llr: st.llr,
             sum: d.test().sum(),
             decision: st.decision,
-            switches,
+            switches: switches + u64::from(changed),
             x_narrow: [xn[0], xn[1]],
             x_wide: [xw[0], xw[1]],
             innovation_narrow: st.narrow.z[0],
             innovation_var_narrow: st.narrow.s[(0, 0)],
             innovation_wide: st.wide.z[0],
             innovation_var_wide: st.wide.s[(0, 0)],
-        })
+        };
+        // A step whose answer would not be finite is an error line; the filter stays.
+        if let Err(e) = jsonl::check_finite(&out) {
+            d = before;
+            return Err(e.into());
+        }
+        switches = out.switches;
+        Ok(out)
     })
 }
 
@@ -198,13 +227,20 @@ fn imm(args: ImmArgs) -> anyhow::Result<ExitCode> {
     let mut f =
         Imm::new([narrow, wide], pi, Vector2::new(0.5, 0.5), x0, p0).context("--x0/--p0")?;
     jsonl::run(move |input: KalmanIn| {
-        let st = f.step(&Vector1::new(input.y))?;
-        Ok(ImmOut {
+        let before = f;
+        let st = f.step(&Vector1::new(input.y)).inspect_err(|_| f = before)?;
+        let out = ImmOut {
             x: [st.x[0], st.x[1]],
             p: [[st.p[(0, 0)], st.p[(0, 1)]], [st.p[(1, 0)], st.p[(1, 1)]]],
             mu: [st.mu[0], st.mu[1]],
             log_likelihood: st.log_likelihood,
-        })
+        };
+        // A step whose answer would not be finite is an error line; the filter stays.
+        if let Err(e) = jsonl::check_finite(&out) {
+            f = before;
+            return Err(e.into());
+        }
+        Ok(out)
     })
 }
 
@@ -272,12 +308,15 @@ fn kalman(args: KalmanArgs) -> anyhow::Result<ExitCode> {
     let mut kf =
         KalmanFilter::new(model, x0, Matrix2::identity() * args.p0).context("--x0/--p0")?;
     jsonl::run(move |input: KalmanIn| {
-        let inn = kf.step(&Vector1::new(input.y))?;
+        let before = kf;
+        let inn = kf
+            .step(&Vector1::new(input.y))
+            .inspect_err(|_| kf = before)?;
         let x = kf.state();
         let p = kf.covariance();
         // K = P(i|i) Hᵀ R⁻¹ (equal to P(i|i−1) Hᵀ S⁻¹).
         let gain = [p[(0, 0)] / args.r, p[(1, 0)] / args.r];
-        Ok(KalmanOut {
+        let out = KalmanOut {
             x: [x[0], x[1]],
             p: [[p[(0, 0)], p[(0, 1)]], [p[(1, 0)], p[(1, 1)]]],
             innovation: inn.z[0],
@@ -286,6 +325,12 @@ fn kalman(args: KalmanArgs) -> anyhow::Result<ExitCode> {
             log_likelihood: inn.log_likelihood(),
             gain,
             step: kf.steps(),
-        })
+        };
+        // A step whose answer overflows is an error line; the filter stays as it was.
+        if let Err(e) = jsonl::check_finite(&out) {
+            kf = before;
+            return Err(e.into());
+        }
+        Ok(out)
     })
 }

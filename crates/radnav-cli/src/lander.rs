@@ -5,7 +5,7 @@ use anyhow::{bail, Context};
 use clap::{Args, Subcommand, ValueEnum};
 use radnav_lander::ambiguity::crt::Ratios;
 use radnav_lander::ambiguity::{
-    CrtResolver, MlResolver, Observation, Prior, Resolution, Resolver, SeedResolver,
+    CrtResolver, MlResolver, Observation, Prior, Resolution, Resolver, SeedResolver, Status,
 };
 use radnav_lander::beams::{BeamSet, DEFAULT_PHI_DEG};
 use radnav_lander::surface::{lsq_plane, seed_normal, SeedVariant};
@@ -20,7 +20,17 @@ pub enum LanderCmd {
     ///
     /// Input line: {"beam_range_rates_mps": [V1, V2, V3, V4]}, a lost beam as null.
     /// Output line: {"velocity_mps": [vx, vy, vz], "error_velocity_mps": e,
-    /// "residuals_mps": [...], "beams_used": n}. e = 0 with three beams.
+    /// "residuals_mps": [...], "beams_used": n}.
+    ///
+    /// null in the output: e with three beams (no redundancy: any three rates fit
+    /// exactly), and the residual of a lost beam; nowhere else.
+    ///
+    /// Input is strict: a key other than "beam_range_rates_mps" and "id" is an error on
+    /// that line naming the known ones; "id" (a string or a number) is echoed unchanged
+    /// in that line's answer, error objects included. A line that is not valid UTF-8 or
+    /// not a JSON object is an error line and the stream goes on. Every number printed is
+    /// finite: an answer that would overflow is an error line. Exit code 1 at the end if
+    /// any line was an error.
     #[command(after_help = "Example (level descent at 2 m/s, ψ = 70°):\n  \
         echo '{\"beam_range_rates_mps\": [-1.8794, -1.8794, -1.8794, -1.8794]}' | radnav lander velocity --psi-deg 70\n  \
         echo '{\"beam_range_rates_mps\": [-1.8794, null, -1.8794, -1.8794]}' | radnav lander velocity")]
@@ -29,7 +39,18 @@ pub enum LanderCmd {
     ///
     /// Input line: {"ranges_m": [D1, D2, D3, D4]} (null for a lost beam, `lsq` only).
     /// Output line: {"normal": [nx, ny, nz], "theta_xy_deg": a, "theta_xz_deg": b,
-    /// "height_m": h, "planarity": p}; the normal is a unit vector toward the instrument.
+    /// "height_m": h, "planarity": p, "beams_used": n}; the normal is a unit vector toward
+    /// the instrument.
+    ///
+    /// null in the output: p with three beams (no redundancy: a plane fits any three
+    /// points); nowhere else.
+    ///
+    /// Input is strict: a key other than "ranges_m" and "id" is an error on that line
+    /// naming the known ones; "id" (a string or a number) is echoed unchanged in that
+    /// line's answer, error objects included. A line that is not valid UTF-8 or not a
+    /// JSON object is an error line and the stream goes on. Every number printed is
+    /// finite: an answer that would overflow is an error line. Exit code 1 at the end if
+    /// any line was an error.
     #[command(after_help = "Example (level ground 1000 m below, ψ = 70°):\n  \
         echo '{\"ranges_m\": [1064.178, 1064.178, 1064.178, 1064.178]}' | radnav lander normal --method lsq")]
     Normal(NormalArgs),
@@ -44,6 +65,19 @@ pub enum LanderCmd {
     /// |δ_best − δ_second|. crt: margin is the distance (m of residue error) of the
     /// decision from the edge of the guaranteed region, `inside` says whether it lay
     /// inside. ml: margin is the ratio-test statistic; `prior_m` needs `prior_sigma_m`.
+    ///
+    /// null in the output: "range_m" only when the status is "failed" and there is no
+    /// candidate range; "margin" when there is no second candidate to compare with (a
+    /// single candidate within the bound, or none); ml's "cost_best" only when "failed"
+    /// without a candidate and "cost_second" when there is no second candidate; nowhere
+    /// else. Any other value that is not a finite number makes the line an error.
+    ///
+    /// Input is strict: a key other than "residues_m", "prior_m", "prior_sigma_m",
+    /// "sigmas_m" and "id" is an error on that line naming the known ones; "id" (a string
+    /// or a number) is echoed unchanged in that line's answer, error objects included. A
+    /// line that is not valid UTF-8 or not a JSON object is an error line and the stream
+    /// goes on. Every number printed is finite: an answer that would not be is an error
+    /// line. Exit code 1 at the end if any line was an error.
     #[command(after_help = "Examples (3000 m, noise-free):\n  \
         echo '{\"residues_m\": [562, 1171]}' | radnav lander resolve --method seed --half-wavelengths-m 2438,1829\n  \
         echo '{\"residues_m\": [562, 1171, 74]}' | radnav lander resolve --method crt --half-wavelengths-m 2438,1829,1463\n  \
@@ -87,8 +121,8 @@ pub enum LanderCmd {
 /// The beam set: the seed's four beams by default.
 #[derive(Args, Debug, Clone)]
 pub struct BeamArgs {
-    /// Beam angle ψ to the plane OYZ, degrees: one value for all beams, or one per beam
-    /// (comma-separated).
+    /// Beam angle ψ to the plane OYZ, degrees, each in (0, 90): one value for all beams, or
+    /// one per beam (comma-separated).
     #[arg(
         long = "psi-deg",
         value_delimiter = ',',
@@ -117,8 +151,19 @@ impl BeamArgs {
                 phi.len()
             ),
         };
-        if let Some(bad) = psi.iter().chain(&phi).find(|x| !x.is_finite()) {
-            bail!("beam angles must be finite, got {bad}");
+        if phi.len() < 3 {
+            bail!("--phi-deg: {} beam(s), at least 3 needed", phi.len());
+        }
+        if let Some(bad) = psi.iter().find(|x| !x.is_finite()) {
+            bail!("--psi-deg: beam angles must be finite, got {bad}");
+        }
+        if let Some(bad) = phi.iter().find(|x| !x.is_finite()) {
+            bail!("--phi-deg: beam angles must be finite, got {bad}");
+        }
+        // The scenario loader's check (instrument.psi_deg): a beam at or beyond the plane
+        // OYZ, or along OX, does not look at the ground below.
+        if let Some(bad) = psi.iter().find(|x| !(0.0 < **x && **x < 90.0)) {
+            bail!("--psi-deg: each ψ must be in (0, 90)°, got {bad}");
         }
         let angles: Vec<(f64, f64)> = psi
             .iter()
@@ -212,12 +257,13 @@ struct ResolveIn {
 
 #[derive(Serialize)]
 struct ResolveOut {
-    /// NaN (no answer) is written as null.
-    range_m: f64,
+    /// `None` (null) only when the status is `failed` with no candidate.
+    range_m: Option<f64>,
     n: Vec<i64>,
     status: &'static str,
-    /// +∞ (seed, single candidate) and NaN are written as null.
-    margin: f64,
+    /// `None` (null) when there is no second candidate to compare with (a single
+    /// candidate within the bound, or none).
+    margin: Option<f64>,
     method: &'static str,
     /// crt: whether the decision lay inside the guaranteed region.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -225,11 +271,12 @@ struct ResolveOut {
     /// crt: the guaranteed bound τ − μ on every residue error, m.
     #[serde(skip_serializing_if = "Option::is_none")]
     bound_m: Option<f64>,
-    /// ml: costs of the best and second-best integer vectors.
+    /// ml: costs of the best and second-best integer vectors; each null when there is no
+    /// such candidate (absent for the other methods).
     #[serde(skip_serializing_if = "Option::is_none")]
-    cost_best: Option<f64>,
+    cost_best: Option<Option<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    cost_second: Option<f64>,
+    cost_second: Option<Option<f64>>,
     /// ml: posterior probability that the best vector is wrong.
     #[serde(skip_serializing_if = "Option::is_none")]
     p_wrong: Option<f64>,
@@ -243,7 +290,9 @@ struct VelocityIn {
 #[derive(Serialize)]
 struct VelocityOut {
     velocity_mps: [f64; 3],
-    error_velocity_mps: f64,
+    /// `None` (null) with three beams: no redundancy.
+    error_velocity_mps: Option<f64>,
+    /// `None` (null) for a lost beam.
     residuals_mps: Vec<Option<f64>>,
     beams_used: usize,
 }
@@ -259,8 +308,10 @@ struct NormalOut {
     theta_xy_deg: f64,
     theta_xz_deg: f64,
     height_m: f64,
-    planarity: f64,
+    /// `None` (null) with three beams: no redundancy, a plane fits any three points.
+    planarity: Option<f64>,
     method: &'static str,
+    beams_used: usize,
 }
 
 pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
@@ -292,13 +343,15 @@ pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
                     ),
                     NormalMethod::Lsq => (lsq_plane(&beams, &inp.ranges_m)?, "lsq"),
                 };
+                let beams_used = inp.ranges_m.iter().flatten().count();
                 Ok(NormalOut {
                     normal: est.normal.to_array(),
                     theta_xy_deg: est.theta_xy_rad.to_degrees(),
                     theta_xz_deg: est.theta_xz_rad.to_degrees(),
                     height_m: est.height_m,
-                    planarity: est.planarity,
+                    planarity: (beams_used > 3).then_some(est.planarity),
                     method: name,
+                    beams_used,
                 })
             })
         }
@@ -327,7 +380,7 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
                 .with_bucket_table(radnav_lander::ambiguity::seed::DEFAULT_BUCKETS);
             jsonl::run(|inp: ResolveIn| {
                 let res = r.resolve(&resolve_obs(&inp)?)?;
-                Ok(resolve_out(&res, "seed"))
+                resolve_out(&res, "seed")
             })
         }
         ResolveMethod::Crt => {
@@ -342,7 +395,7 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
                 Ok(ResolveOut {
                     inside: Some(inside),
                     bound_m: Some(bound),
-                    ..resolve_out(&res, "crt")
+                    ..resolve_out(&res, "crt")?
                 })
             })
         }
@@ -356,11 +409,17 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
                     bail!("ml needs prior_sigma_m with prior_m");
                 }
                 let det = r.resolve_detailed(&resolve_obs(&inp)?)?;
+                let base = resolve_out(&det.resolution, "ml")?;
+                let failed = det.resolution.status == Status::Failed;
                 Ok(ResolveOut {
-                    cost_best: Some(det.cost_best),
-                    cost_second: Some(det.cost_second),
+                    cost_best: Some(absent_if(det.cost_best, failed, "cost_best")?),
+                    cost_second: Some(absent_if(
+                        det.cost_second,
+                        det.cost_second == f64::INFINITY,
+                        "cost_second",
+                    )?),
                     p_wrong: Some(det.p_wrong),
-                    ..resolve_out(&det.resolution, "ml")
+                    ..base
                 })
             })
         }
@@ -383,17 +442,38 @@ fn resolve_obs(inp: &ResolveIn) -> anyhow::Result<Observation<'_>> {
     })
 }
 
-fn resolve_out(res: &Resolution, method: &'static str) -> ResolveOut {
-    ResolveOut {
-        range_m: res.range_m,
+/// The common output fields of a resolution. `range_m` is null only for a `failed`
+/// resolution without a candidate and `margin` only when there is no second candidate
+/// (the resolvers' +∞) or, for `failed`, no candidate at all; any other non-finite value
+/// is an error, never an answer.
+fn resolve_out(res: &Resolution, method: &'static str) -> anyhow::Result<ResolveOut> {
+    let failed = res.status == Status::Failed;
+    Ok(ResolveOut {
+        range_m: absent_if(res.range_m, failed, "range_m")?,
         n: res.n().to_vec(),
         status: res.status.as_str(),
-        margin: res.margin,
+        margin: absent_if(
+            res.margin,
+            res.margin == f64::INFINITY || (failed && res.margin.is_nan()),
+            "margin",
+        )?,
         method,
         inside: None,
         bound_m: None,
         cost_best: None,
         cost_second: None,
         p_wrong: None,
+    })
+}
+
+/// `Some(x)` for a finite `x`; `None` for a non-finite one where the output defines null
+/// (`absent_ok`); an error naming the field otherwise.
+fn absent_if(x: f64, absent_ok: bool, field: &str) -> anyhow::Result<Option<f64>> {
+    if x.is_finite() {
+        Ok(Some(x))
+    } else if absent_ok {
+        Ok(None)
+    } else {
+        bail!("{field} is {x}: the resolution is not a finite number (degenerate input)")
     }
 }

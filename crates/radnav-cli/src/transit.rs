@@ -44,6 +44,14 @@ pub enum TransitCmd {
     /// t0_s) as position_enu_m, velocity_enu_mps, azimuth_deg, elevation_deg, range_m,
     /// position_ecef_m, velocity_ecef_mps; with a timing sigma also their 1-σ errors
     /// (optional input fields "sigma_range_m", "sigma_radial_velocity_mps", default 0).
+    ///
+    /// Input is strict: a key other than the input fields named above and "id" is an
+    /// error on that line naming the known ones; "id" (a string or a number) is echoed
+    /// unchanged in that line's answer, error objects included. A line that is not valid
+    /// UTF-8 or not a JSON object is an error line and the stream goes on. Every number
+    /// printed is finite: an answer that would not be (overflow, a degenerate fit) is an
+    /// error line; the output has no null (absent optional parts are left out). Exit code
+    /// 1 at the end if any line was an error.
     #[command(after_help = "Example (track along OX at 1000 m/s, R = 800 m):\n  \
         echo '{\"times_s\": [-0.341619, 1.141619, -0.341619, 1.141619, -1.141619, 0.341619]}' | radnav transit solve --a-m 300 --b-m 400\n  \
         Negative option values need the --flag=value form: --x0-m=-100")]

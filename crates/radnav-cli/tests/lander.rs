@@ -60,9 +60,11 @@ fn velocity_four_and_three_beams() {
         for (g, e) in got.iter().zip(v) {
             assert!((g - e).abs() < 1e-12, "{o}");
         }
-        assert!(o["error_velocity_mps"].as_f64().unwrap().abs() < 1e-12);
     }
+    assert!(out[0]["error_velocity_mps"].as_f64().unwrap().abs() < 1e-12);
     assert_eq!(out[1]["beams_used"], 3);
+    // Three beams: no redundancy, so no error velocity.
+    assert!(out[1]["error_velocity_mps"].is_null(), "{}", out[1]);
 }
 
 #[test]
@@ -143,7 +145,7 @@ fn custom_beam_set_and_usage_errors() {
         .args([
             "lander",
             "velocity",
-            "--psi-deg=70,70,70,70,90",
+            "--psi-deg=70,70,70,70,80",
             "--phi-deg=135,45,-45,-135,0",
         ])
         .write_stdin("{\"beam_range_rates_mps\": [0.5, 0.5, 0.5, 0.5, 0.5]}\n")
