@@ -148,14 +148,14 @@ fn parse_line<'a, I: DeserializeOwned>(
         if !is_id(raw) {
             anyhow::bail!(
                 "invalid input: \"{ID_KEY}\" must be a string or a finite number, got {}",
-                raw.get()
+                excerpt(raw.get())
             );
         }
         *id = Some(*raw);
     }
     for (i, (k, _)) in members.iter().enumerate() {
         if members[..i].iter().any(|(p, _)| p == k) {
-            anyhow::bail!("invalid input: duplicate field `{k}`");
+            anyhow::bail!("invalid input: duplicate field `{}`", excerpt(k));
         }
     }
     let unknown: Vec<&str> = members
@@ -166,7 +166,7 @@ fn parse_line<'a, I: DeserializeOwned>(
     if !unknown.is_empty() {
         let quote = |v: &[&str]| {
             v.iter()
-                .map(|k| format!("`{k}`"))
+                .map(|k| format!("`{}`", excerpt(k)))
                 .collect::<Vec<_>>()
                 .join(", ")
         };
@@ -180,6 +180,14 @@ fn parse_line<'a, I: DeserializeOwned>(
         );
     }
     serde_json::from_str::<I>(text).map_err(|e| anyhow::anyhow!("invalid input: {e}"))
+}
+
+/// The start of `text` for an error message: at most 40 characters, "…" if cut.
+fn excerpt(text: &str) -> String {
+    match text.char_indices().nth(40) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text.to_string(),
+    }
 }
 
 /// Whether an `"id"` value is a string or a number that parses to a finite value.
@@ -553,6 +561,7 @@ impl ser::SerializeStructVariant for Compound<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[derive(serde::Deserialize, Debug)]
     struct In {
@@ -662,6 +671,76 @@ mod tests {
         assert!(lines[6].get("id").is_none());
         assert_eq!(lines[7]["a"], 2e300);
         assert_eq!(lines[7]["line"], serde_json::Value::Null);
+    }
+
+    /// A line for the property test: valid, near-valid or arbitrary bytes.
+    fn any_line() -> impl Strategy<Value = Vec<u8>> {
+        let id = prop_oneof![
+            Just(String::new()),
+            "[a-z0-9]{0,6}".prop_map(|s| format!("\"id\": \"{s}\", ")),
+            any::<i64>().prop_map(|n| format!("\"id\": {n}, ")),
+            any::<f64>().prop_map(|x| format!("\"id\": {x:e}, ")),
+            Just("\"id\": null, ".to_string()),
+            Just("\"id\": {\"a\": 1}, ".to_string()),
+        ];
+        let y = prop_oneof![
+            any::<f64>().prop_map(|x| format!("{x:e}")),
+            (-1e6..1e6f64).prop_map(|x| format!("{x}")),
+            Just("1e400".to_string()),
+            Just("\"1\"".to_string()),
+        ];
+        let extra = prop_oneof![
+            Just(String::new()),
+            Just(", \"z\": [1, 2]".to_string()),
+            Just(", \"w\": 1".to_string()),
+            Just(", \"y\": 2".to_string()),
+        ];
+        prop_oneof![
+            (id, y, extra).prop_map(|(i, y, e)| format!("{{{i}\"y\": {y}{e}}}").into_bytes()),
+            proptest::collection::vec(
+                any::<u8>().prop_filter("no newline", |b| *b != b'\n'),
+                0..40
+            ),
+        ]
+    }
+
+    proptest::proptest! {
+        /// Whatever the input, every line gets exactly one JSON object back, in order: an
+        /// answer with finite numbers, or an error object with that line's number; a valid
+        /// id is echoed either way, and the failure count is the number of error lines.
+        #[test]
+        fn one_json_object_per_line(lines in proptest::collection::vec(any_line(), 1..12)) {
+            let mut input = lines.join(&b'\n');
+            input.push(b'\n');
+            let mut out = Vec::new();
+            let failed = process(&input[..], &mut out, false, |i: In| {
+                Ok(Out { a: i.y * 1e10, b: [None, Some(i.y)], inner: Inner { c: i.z.unwrap_or_default() } })
+            })
+            .unwrap();
+            let text = String::from_utf8(out).unwrap();
+            let got: Vec<serde_json::Value> =
+                text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+            prop_assert_eq!(got.len(), lines.len());
+            let mut errors = 0;
+            for (n, (o, line)) in got.iter().zip(&lines).enumerate() {
+                prop_assert!(o.is_object());
+                if let Some(e) = o.get("error") {
+                    errors += 1;
+                    prop_assert_eq!(&o["line"], n + 1);
+                    let prefix = format!("line {}: ", n + 1);
+                    prop_assert!(e.as_str().unwrap().starts_with(&prefix));
+                } else {
+                    let v: serde_json::Value = serde_json::from_slice(line).unwrap();
+                    prop_assert_eq!(&o["b"][1], &v["y"]);
+                    prop_assert!(o["a"].is_number());
+                    prop_assert_eq!(o.get("id"), v.get("id"));
+                }
+                if let Some(id) = o.get("id") {
+                    prop_assert!(id.is_string() || id.is_number());
+                }
+            }
+            prop_assert_eq!(errors, failed);
+        }
     }
 
     #[test]
