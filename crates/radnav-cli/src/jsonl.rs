@@ -41,7 +41,10 @@ where
     let failed = process(stdin.lock(), &mut out, interactive, answer)?;
     out.flush()?;
     if failed > 0 {
-        eprintln!("radnav: {failed} input line(s) could not be answered");
+        writeln!(
+            io::stderr(),
+            "radnav: {failed} input line(s) could not be answered"
+        )?;
         Ok(ExitCode::from(1))
     } else {
         Ok(ExitCode::SUCCESS)

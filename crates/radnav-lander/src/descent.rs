@@ -252,7 +252,8 @@ pub struct CycleRecord {
     pub freq: usize,
     /// Estimated velocity (instrument frame), m/s.
     pub velocity_mps: Option<InstrumentVector>,
-    /// Error velocity, m/s (SPEC A.5).
+    /// Error velocity, m/s (SPEC A.5); `None` without a velocity solution or with three
+    /// beams (no redundancy).
     pub error_velocity_mps: Option<f64>,
     /// True velocity (instrument frame), m/s.
     pub true_velocity_mps: InstrumentVector,
