@@ -331,7 +331,7 @@ fn kalman_overflow_is_an_error_line_and_leaves_the_filter() {
 }
 
 #[test]
-fn dual_and_imm_overflow_are_error_lines() {
+fn filter_overflow_is_an_error_line_for_every_filter() {
     for (args, _) in commands().into_iter().filter(|(a, _)| a[0] == "filter") {
         let (code, out) = run_bytes(&args, b"{\"y\": 1e160}\n{\"y\": 1}\n");
         assert_eq!(code, 1, "{args:?}");
