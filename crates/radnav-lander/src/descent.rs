@@ -252,7 +252,8 @@ pub struct CycleRecord {
     pub freq: usize,
     /// Estimated velocity (instrument frame), m/s.
     pub velocity_mps: Option<InstrumentVector>,
-    /// Error velocity, m/s (SPEC A.5).
+    /// Error velocity, m/s (SPEC A.5); `None` without a velocity solution or with three
+    /// beams (no redundancy).
     pub error_velocity_mps: Option<f64>,
     /// True velocity (instrument frame), m/s.
     pub true_velocity_mps: InstrumentVector,
@@ -1031,7 +1032,7 @@ impl Descent {
             altitude_m: state.position_m.x(),
             freq: f,
             velocity_mps: vel.as_ref().map(|v| v.velocity_mps),
-            error_velocity_mps: vel.as_ref().map(|v| v.error_velocity_mps),
+            error_velocity_mps: vel.as_ref().and_then(|v| v.error_velocity_mps),
             true_velocity_mps: att.to_instrument(state.velocity_mps),
             surface,
             true_normal: truth.map(|(n, _)| att.to_instrument(n)),
