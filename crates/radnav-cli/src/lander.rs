@@ -173,7 +173,10 @@ pub struct ResolveArgs {
     /// older measurement first).
     #[arg(long = "half-wavelengths-m", value_delimiter = ',', required = true)]
     half_wavelengths_m: Vec<f64>,
-    /// Range bound D̃, m.
+    /// Range bound D̃, m. It must lie below the unambiguous range of the half-wavelengths
+    /// (where all their residues repeat: 7315 m for 2438,1829); a bound at or past it, as
+    /// with equal half-wavelengths, is refused at start-up. ml accepts sigmas in
+    /// [1e-6, 1e9] m.
     #[arg(long = "max-range-m", default_value = "7300")]
     max_range_m: f64,
     /// seed: the integer k ≥ -1 (write negative values as --k=-1).
@@ -332,7 +335,7 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
         }
         ResolveMethod::Crt => {
             let r = match &args.ratios {
-                Some(g) => CrtResolver::with_ratios(l, Ratios::from_gamma(l, g)?),
+                Some(g) => CrtResolver::with_ratios(l, Ratios::from_gamma(l, g)?, args.max_range_m),
                 None => CrtResolver::new(l, args.max_range_m),
             }
             .context("--method crt")?;

@@ -167,6 +167,7 @@ fn ml_holds_on_the_prior_and_fails_without() {
 
 #[test]
 fn crt_takes_explicit_ratios() {
+    // 400:300 = 4:3 repeats at 1200 m: the bound lies below it
     let (ok, out) = run(
         &[
             "--method",
@@ -175,6 +176,8 @@ fn crt_takes_explicit_ratios() {
             "400,300",
             "--ratios",
             "4,3",
+            "--max-range-m",
+            "1199",
         ],
         &format!(
             "{{\"residues_m\": [{}]}}\n",
@@ -197,16 +200,49 @@ fn crt_takes_explicit_ratios() {
     assert!(!ok);
 }
 
+/// The command's stderr and whether it succeeded, for a configuration error.
+fn run_err(args: &[&str], input: &str) -> (bool, String, String) {
+    let out = Command::cargo_bin("radnav")
+        .unwrap()
+        .args(["lander", "resolve"])
+        .args(args)
+        .write_stdin(input.to_string())
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 #[test]
 fn crt_exact_ratios_below_the_default_bound_and_k_with_space() {
-    // 500:400 m has an lcm of 2000 m, below the default --max-range-m 7300: the answer
-    // is modulo the lcm.
-    let (ok, out) = run(
+    // 500:400 m repeats at 2000 m, below the default --max-range-m 7300: refused (an
+    // answer modulo 2000 m would be a wrong range marked good); below 2000 m it resolves.
+    let line = format!(
+        "{{\"residues_m\": [{}]}}\n",
+        residues(1234.0, &[500.0, 400.0])
+    );
+    let (ok, stdout, stderr) = run_err(
         &["--method", "crt", "--half-wavelengths-m", "500,400"],
-        &format!(
-            "{{\"residues_m\": [{}]}}\n",
-            residues(1234.0, &[500.0, 400.0])
-        ),
+        &line,
+    );
+    assert!(!ok && stdout.is_empty(), "{stdout}");
+    assert!(
+        stderr.contains("2000.0 m") && stderr.contains("7300"),
+        "{stderr}"
+    );
+    let (ok, out) = run(
+        &[
+            "--method",
+            "crt",
+            "--half-wavelengths-m",
+            "500,400",
+            "--max-range-m",
+            "1999",
+        ],
+        &line,
     );
     assert!(ok);
     assert!((out[0]["range_m"].as_f64().unwrap() - 1234.0).abs() < 1e-9);
@@ -226,4 +262,85 @@ fn crt_exact_ratios_below_the_default_bound_and_k_with_space() {
     );
     assert!(ok);
     assert!((out[0]["range_m"].as_f64().unwrap() - 3000.0).abs() < 1e-9);
+}
+
+/// A bound past the pair's lcm (7315 m) printed `866.5 m, fixed, inside: true` for a
+/// noise-free 3000 m; equal half-wavelengths were `fixed` too. Both are now errors at
+/// start-up that give the unambiguous range and the bound, for every method.
+#[test]
+fn unresolvable_configurations_are_refused_with_the_numbers() {
+    let line = "{\"residues_m\": [562, 1171]}\n";
+    for m in ["crt", "seed", "ml"] {
+        let (ok, stdout, stderr) = run_err(
+            &[
+                "--method",
+                m,
+                "--half-wavelengths-m",
+                "2438,1829",
+                "--max-range-m",
+                "8000",
+            ],
+            line,
+        );
+        assert!(!ok && stdout.is_empty(), "{m}: {stdout}");
+        assert!(
+            stderr.contains("unambiguous range")
+                && stderr.contains("7315.0 m")
+                && stderr.contains("8000"),
+            "{m}: {stderr}"
+        );
+        assert_eq!(stderr.trim().lines().count(), 1, "{m}: {stderr}");
+        let (ok, stdout, stderr) =
+            run_err(&["--method", m, "--half-wavelengths-m", "1829,1829"], line);
+        assert!(!ok && stdout.is_empty(), "{m}: {stdout}");
+        assert!(
+            stderr.contains("1829.0 m") && stderr.contains("7300"),
+            "{m}: {stderr}"
+        );
+    }
+    // the seed's pair at its own bound still resolves the noise-free 3000 m
+    let (ok, out) = run(
+        &["--method", "crt", "--half-wavelengths-m", "2438,1829"],
+        line,
+    );
+    assert!(ok);
+    assert_eq!(out[0]["status"], "fixed");
+    assert!((out[0]["range_m"].as_f64().unwrap() - 3000.0).abs() < 1e-9);
+}
+
+/// `prior_sigma_m` 1e-160 printed `"range_m": null, "status": "fixed"`, sigmas of 1e-200
+/// a null range with exit 0: sigmas outside the accepted range are error lines naming
+/// the field, and the stream goes on.
+#[test]
+fn ml_sigmas_outside_the_accepted_range_are_error_lines() {
+    let b = residues(3000.0, &[2438.0, 1829.0, 1463.0]);
+    let input = format!(
+        "{{\"residues_m\": [{b}], \"prior_m\": 3000, \"prior_sigma_m\": 1e-160}}\n\
+         {{\"residues_m\": [{b}], \"sigmas_m\": [1e-200, 1e-200, 1e-200]}}\n\
+         {{\"residues_m\": [{b}], \"sigmas_m\": [5, 5, 1e200]}}\n\
+         {{\"residues_m\": [{b}], \"sigmas_m\": [5, 5, 5]}}\n"
+    );
+    let (ok, out) = run(
+        &["--method", "ml", "--half-wavelengths-m", "2438,1829,1463"],
+        &input,
+    );
+    assert!(!ok, "error lines exit non-zero");
+    assert_eq!(out.len(), 4);
+    assert!(
+        out[0]["error"].as_str().unwrap().contains("prior_sigma_m"),
+        "{}",
+        out[0]
+    );
+    assert!(
+        out[1]["error"].as_str().unwrap().contains("sigmas_m[0]"),
+        "{}",
+        out[1]
+    );
+    assert!(
+        out[2]["error"].as_str().unwrap().contains("sigmas_m[2]"),
+        "{}",
+        out[2]
+    );
+    assert_eq!(out[3]["status"], "fixed");
+    assert!((out[3]["range_m"].as_f64().unwrap() - 3000.0).abs() < 1e-6);
 }

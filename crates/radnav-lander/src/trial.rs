@@ -452,9 +452,25 @@ pub struct PairCrt {
 }
 
 impl PairCrt {
-    /// A resolver for older `l1_m`, newer `l2_m`.
+    /// A resolver for older `l1_m`, newer `l2_m`, for ranges up to the trial's bound
+    /// [`SEED_MAX_RANGE_M`]: refused (an error with the numbers) when the pair's
+    /// unambiguous range does not exceed it — equal or near-equal half-wavelengths, or an
+    /// lcm p·q·M at or below the bound — since ranges past the lcm would be answered
+    /// modulo it.
     pub fn new(l1_m: f64, l2_m: f64) -> Result<Self, TrialError> {
+        crate::ambiguity::check_unambiguous(&[l1_m, l2_m], SEED_MAX_RANGE_M)
+            .map_err(SimError::from)?;
         let (p, q, m) = common_step_m(l1_m, l2_m)?;
+        let lcm_m = (p * q) as f64 * m;
+        if lcm_m <= SEED_MAX_RANGE_M {
+            return Err(TrialError::InvalidParameter {
+                param: "instrument.rotation_half_wavelengths_m",
+                reason: format!(
+                    "{l1_m} m : {l2_m} m ≈ {p} : {q} has the unambiguous range p·q·M = \
+                     {lcm_m:.1} m, not above the range bound {SEED_MAX_RANGE_M} m"
+                ),
+            });
+        }
         let p_inv = (0..q)
             .find(|&i| (i * p).rem_euclid(q) == 1 % q)
             .unwrap_or(0);

@@ -31,16 +31,27 @@
 //! |ε_i − ε_j| for the extreme pair when the decision is right, so max|ε| ≥ spread/2.
 //! `margin` = τ_eff − spread/2 (metres of residue error): the distance of the decision
 //! from the edge of the guaranteed region, positive when the data are consistent with
-//! every error inside it. Status `fixed` when the congruences are consistent and the
-//! margin is positive; `failed` otherwise (n and range are still given, for diagnosis).
-//! A positive margin is necessary, not sufficient: errors that wrap by whole steps can
-//! look consistent, as with any residue-only check.
+//! every error inside it. Status `fixed` when the congruences are consistent, the
+//! margin is positive and D̂ lies in [0, D̃]; `failed` otherwise (n and range are still
+//! given, for diagnosis). A positive margin is necessary, not sufficient: errors that
+//! wrap by whole steps can look consistent, as with any residue-only check.
+//!
+//! **Construction rules.** [`CrtResolver::new`] refuses (an error that gives the numbers)
+//! a bound D̃ at or past the unambiguous range of the half-wavelengths
+//! ([`super::first_alias`]: equal or near-equal moduli, or D̃ past their lcm) and
+//! half-wavelengths without integer ratios whose lcm·M exceeds D̃; answers modulo a
+//! shorter lcm would be wrong ranges marked good. [`CrtResolver::with_ratios`] applies the
+//! same rules to the ratios given.
+//!
+//! **Tolerance of a `fixed` answer.** D̂ is the mean of the reconstructions D̂_i =
+//! n_i·L_i + B_i, whose spread is 2·(τ_eff − margin) < 2·τ_eff: so D̂ is within that
+//! spread of a range congruent to B_i modulo L_i, for every i, and lies in [0, D̃].
 
 use crate::fastmath::{rint_small, rint_to_int};
 
 use super::{
-    check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
-    Resolution, Resolver, Status, MAX_FREQS,
+    check_half_wavelengths, check_max_range, check_observation, check_unambiguous, AmbiguityError,
+    Observation, Resolution, Resolver, Status, MAX_FREQS,
 };
 
 /// The largest integer ratio searched for the first half-wavelength.
@@ -144,14 +155,13 @@ impl Ratios {
 
     /// Find small-integer ratios of `l_m` covering `max_range_m` (see the module docs):
     /// among Γ_1 = 1..=[`MAX_RATIO`] with μ < τ/2, the one with the largest τ − μ whose
-    /// unambiguous range lcm·M reaches `max_range_m`; when none reaches it, the one with
-    /// the largest lcm·M among exact ratios (μ ≈ 0; the answers are then modulo that lcm,
-    /// see [`Ratios::lcm_m`]); otherwise an error.
+    /// unambiguous range lcm·M exceeds `max_range_m`. None of them: an error that says
+    /// why — with the widest ratios found, their unambiguous range and the bound (ranges
+    /// past lcm·M would be answered modulo lcm·M, a wrong range marked good).
     pub fn find(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
         let mut best: Option<Ratios> = None;
-        // When no ratios cover D̃ but the moduli are exact integer multiples of a step
-        // (μ ≈ 0), their lcm is the unambiguous range no method can exceed: use the widest
-        // such ratios; results are then modulo that lcm.
+        // The ratios with the widest unambiguous range among those that do not cover D̃,
+        // for the error message.
         let mut widest: Option<Ratios> = None;
         for g1 in 1..=MAX_RATIO {
             let m = l_m[0] / g1 as f64;
@@ -165,12 +175,8 @@ impl Ratios {
             if r.mismatch_m >= r.tau_m / 2.0 {
                 continue;
             }
-            if r.lcm_m < max_range_m {
-                if r.mismatch_m <= 1e-9 * r.tau_m
-                    && widest
-                        .as_ref()
-                        .map_or(true, |w| r.lcm_m > w.lcm_m * (1.0 + 1e-9))
-                {
+            if r.lcm_m <= max_range_m {
+                if widest.as_ref().map_or(true, |w| r.lcm_m > w.lcm_m) {
                     widest = Some(r);
                 }
                 continue;
@@ -182,14 +188,22 @@ impl Ratios {
                 best = Some(r);
             }
         }
-        best.or(widest)
-            .ok_or_else(|| AmbiguityError::InvalidParameter {
-                param: "half_wavelengths_m",
-                reason: format!(
-                    "no integer ratios (first ≤ {MAX_RATIO}) with a mismatch below half the \
-                 robustness bound were found for {l_m:?}"
+        best.ok_or_else(|| AmbiguityError::InvalidParameter {
+            param: "half_wavelengths_m",
+            reason: match widest {
+                Some(w) => format!(
+                    "the integer ratios {:?} of {l_m:?} m (step {:.3} m) have the unambiguous \
+                     range lcm·M = {:.1} m, not above the range bound max_range_m = \
+                     {max_range_m} m, and no ratios with a first term ≤ {MAX_RATIO} and a \
+                     mismatch below half the robustness bound cover it",
+                    w.gamma, w.step_m, w.lcm_m
                 ),
-            })
+                None => format!(
+                    "no integer ratios (first ≤ {MAX_RATIO}) with a mismatch below half the \
+                     robustness bound were found for {l_m:?}"
+                ),
+            },
+        })
     }
 }
 
@@ -263,6 +277,8 @@ pub struct CrtResolver {
     period: i64,
     /// τ − μ, m.
     tau_eff_m: f64,
+    /// The range bound D̃, m: a decision whose range lies outside [0, D̃] is not `fixed`.
+    max_range_m: f64,
     /// Combined table: index Σ_j a_j·stride_j → n_r, or −1 when inconsistent. Empty when
     /// too large (then the congruences are merged arithmetically).
     table: Vec<i64>,
@@ -306,29 +322,55 @@ pub struct CrtFix<const N: usize> {
     pub n: [i64; N],
     /// τ_eff − (max D̂_i − min D̂_i)/2, m.
     pub margin: f64,
+    /// Whether D̂ lies in [0, D̃].
+    pub in_bound: bool,
 }
 
 impl<const N: usize> CrtFix<N> {
-    /// Whether the decision lay inside the guaranteed region (status `fixed`).
+    /// Whether the decision lay inside the guaranteed region (status `fixed`): a positive
+    /// margin and a range in [0, D̃].
     #[inline]
     pub fn inside(&self) -> bool {
-        self.margin > 0.0
+        self.margin > 0.0 && self.in_bound
     }
 }
 
 impl CrtResolver {
     /// A resolver for half-wavelengths `l_m` with ratios found from the values (see
     /// [`Ratios::find`]) covering the range bound `max_range_m`.
+    ///
+    /// Construction rules (errors that name the numbers): the bound lies below the
+    /// unambiguous range of the half-wavelengths ([`super::first_alias`]: equal or
+    /// near-equal moduli, or a bound past their lcm, are refused), and integer ratios
+    /// whose lcm·M exceeds the bound exist ([`Ratios::find`]).
     pub fn new(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
         check_half_wavelengths(l_m, "half_wavelengths_m")?;
         check_max_range(max_range_m)?;
+        check_unambiguous(l_m, max_range_m)?;
         let ratios = Ratios::find(l_m, max_range_m)?;
-        Self::with_ratios(l_m, ratios)
+        Self::with_ratios(l_m, ratios, max_range_m)
     }
 
-    /// A resolver with the ratios given.
-    pub fn with_ratios(l_m: &[f64], ratios: Ratios) -> Result<Self, AmbiguityError> {
+    /// A resolver with the ratios given, for ranges up to `max_range_m`: the rules of
+    /// [`Self::new`], with the given ratios' lcm·M in place of the found ones'.
+    pub fn with_ratios(
+        l_m: &[f64],
+        ratios: Ratios,
+        max_range_m: f64,
+    ) -> Result<Self, AmbiguityError> {
         check_half_wavelengths(l_m, "half_wavelengths_m")?;
+        check_max_range(max_range_m)?;
+        check_unambiguous(l_m, max_range_m)?;
+        if ratios.lcm_m <= max_range_m {
+            return Err(AmbiguityError::InvalidParameter {
+                param: "ratios",
+                reason: format!(
+                    "the ratios {:?} (step {:.3} m) have the unambiguous range lcm·M = {:.1} m, \
+                     not above the range bound max_range_m = {max_range_m} m",
+                    ratios.gamma, ratios.step_m, ratios.lcm_m
+                ),
+            });
+        }
         if ratios.gamma.len() != l_m.len() {
             return Err(AmbiguityError::InvalidParameter {
                 param: "ratios",
@@ -371,6 +413,7 @@ impl CrtResolver {
             l,
             len,
             tau_eff_m: ratios.tau_m - ratios.mismatch_m,
+            max_range_m,
             ratios,
             gamma,
             reference,
@@ -646,10 +689,12 @@ impl CrtResolver {
         if d_hat.is_nan() {
             return None; // an inconsistent cell
         }
+        let range_m = d_hat * self.inv_len;
         Some(CrtFix {
-            range_m: d_hat * self.inv_len,
+            range_m,
             n,
             margin: self.tau_eff_m - 0.5 * (hi - lo),
+            in_bound: range_m >= 0.0 && range_m <= self.max_range_m,
         })
     }
 
@@ -730,7 +775,7 @@ impl CrtResolver {
             }
         }
         let margin = self.tau_eff_m - 0.5 * (hi - lo);
-        let inside = margin > 0.0;
+        let inside = margin > 0.0 && d_hat >= 0.0 && d_hat <= self.max_range_m;
         Some((
             Resolution {
                 range_m: d_hat,
@@ -784,9 +829,15 @@ mod tests {
         ];
         let mut fixed_used = 0;
         for l in &sets {
-            let r = CrtResolver::new(l, 7300.0).unwrap();
+            // (500, 400) repeats at 2000 m: its bound lies below that
+            let bound = if l.len() == 2 && l[0] == 500.0 {
+                1999.0
+            } else {
+                7300.0
+            };
+            let r = CrtResolver::new(l, bound).unwrap();
             for _ in 0..20_000 {
-                let d: f64 = rng.random_range(0.0..7300.0);
+                let d: f64 = rng.random_range(0.0..bound);
                 let s = rng.random_range(0.0..0.05) * d;
                 let b: Vec<f64> = l
                     .iter()
@@ -865,8 +916,6 @@ mod tests {
             (vec![2438.0, 1829.0], vec![4, 3]),
             (vec![1829.0, 1463.0], vec![5, 4]),
             (vec![1463.0, 2438.0], vec![3, 5]),
-            // exact ratios whose lcm (2000 m) is below D̃: the widest ratios
-            (vec![500.0, 400.0], vec![5, 4]),
             (vec![700.0, 500.0, 300.0], vec![7, 5, 3]),
             (exact[..2].to_vec(), vec![4, 3]),
         ] {
@@ -874,14 +923,23 @@ mod tests {
             assert_eq!(r.gamma, gamma, "{l:?}");
             assert!(r.mismatch_m < 2.0, "{l:?}: {r:?}");
         }
+        // exact ratios whose lcm (2000 m) lies below D̃: no ratios, an error that says so
+        let e = Ratios::find(&[500.0, 400.0], 7300.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("2000.0 m") && e.contains("7300"), "{e}");
+        assert_eq!(
+            Ratios::find(&[500.0, 400.0], 1999.0).unwrap().gamma,
+            vec![5, 4]
+        );
         let r = Ratios::find(&[2438.0, 1829.0, 1463.0], 7300.0).unwrap();
         assert!((r.tau_m - 121.9).abs() < 0.1, "{r:?}");
         let r = Ratios::find(&[2438.0, 1829.0], 7300.0).unwrap();
         assert!((r.tau_m - 609.6 / 4.0).abs() < 0.1, "{r:?}");
     }
 
-    /// Exact-ratio moduli, errors uniformly inside the bound: every n exact modulo the
-    /// lcm and the range within max|ε|.
+    /// Exact-ratio moduli, errors uniformly inside the bound, ranges (with their errors)
+    /// inside [0, D̃]: every n exact and the range within max|ε|.
     #[test]
     fn exact_inside_the_bound() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
@@ -901,7 +959,7 @@ mod tests {
             let tau = res.guaranteed_bound_m();
             assert!(tau > 0.0);
             for _ in 0..20_000 {
-                let d: f64 = rng.random_range(0.0..lcm);
+                let d: f64 = rng.random_range(tau..lcm * 0.999 - tau);
                 let eps: Vec<f64> = (0..l.len())
                     .map(|_| rng.random_range(-0.999..0.999) * tau)
                     .collect();

@@ -74,6 +74,25 @@
 //! When the test fails: status `held` and the prior's range when a prior is given,
 //! otherwise `failed` (the range and n are then the best candidate's, for diagnosis only).
 //!
+//! **Accepted inputs.** [`MlResolver::new`] refuses a bound D̃ at or past the unambiguous
+//! range of the half-wavelengths ([`super::first_alias`], an error with both numbers) and
+//! D̃ + L_max above [`MAX_ML_RANGE_M`]. Every sigma — `sigmas_m`, the prior's, and the
+//! relative σ_rel·D over [D_min, D̃] — must lie in [[`MIN_ML_SIGMA_M`], [`MAX_ML_SIGMA_M`]]
+//! = [1e-6, 1e9] m and |prior range| ≤ [`MAX_ML_RANGE_M`]; otherwise `resolve` returns an
+//! error naming the field (`sigmas_m[i]`, `prior_sigma_m`, `prior_m`). In that domain
+//! every cost is finite (1/σ² overflows near σ = 1e-154 and made the costs NaN); as a
+//! backstop a non-finite cost or range is never `fixed`.
+//!
+//! **Tolerance of a `fixed` answer.** D ∈ [0, D̃] and finite. Without a prior the fit test
+//! holds: every reconstruction n_i·L_i + B_i lies within √χ²_best·σ_i ≤ √χ²_max·σ_i of the
+//! range (χ²_max the quantile of N − 1 degrees of freedom at α); with a prior within
+//! √c_best·σ_i (sigmas given; the range is pulled toward the prior). The ratio test
+//! guarantees, under the model (prior included), a posterior probability of a wrong n of
+//! at most α; a prior that contradicts the data beyond its sigma is part of that model,
+//! so noise-free residues give their true n when there is no prior or the prior lies
+//! within its sigma of the truth. `margin` is c_second − c_best, +∞ when no other vector
+//! exists in the walk.
+//!
 //! **Residue sigmas.** When the observation gives `sigmas_m` they are used as they are
 //! (absolute noise, known). Otherwise the relative noise model of SPEC A.3 is assumed:
 //! σ_i = σ_rel·max(D̄, D_min) for every frequency, D̄ the candidate's mean range (clipped
@@ -150,8 +169,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::{
-    check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
-    Resolution, Resolver, Status, MAX_FREQS,
+    check_half_wavelengths, check_max_range, check_observation, check_unambiguous, AmbiguityError,
+    Observation, Resolution, Resolver, Status, MAX_FREQS,
 };
 use crate::fastmath::{rint_small, rint_to_int};
 use radnav_core::stats::normal_sf;
@@ -169,6 +188,19 @@ pub const DEFAULT_FAILURE_RATE: f64 = 1e-6;
 pub const DEFAULT_SIGMA_REL: f64 = 0.02;
 /// The default lower bound on the range used for relative sigmas, m.
 pub const DEFAULT_MIN_SIGMA_RANGE_M: f64 = 50.0;
+
+/// The smallest sigma (residue, prior, or relative σ_rel·D) the resolver accepts, m.
+/// With every weight 1/σ² ≤ 1e12 m⁻² and every range below [`MAX_ML_RANGE_M`] the costs
+/// are below 1e31 and finite; the walk's running sums round to about 5e-6·w_max (m²
+/// terms of 1e8 m²), far below the cost gap of any two vectors whose residue patterns
+/// differ by more than a millimetre, which the construction rule guarantees
+/// ([`super::first_alias`]).
+pub const MIN_ML_SIGMA_M: f64 = 1e-6;
+/// The largest sigma the resolver accepts, m (weights stay normal numbers; a sigma
+/// this large carries no information on a range below [`MAX_ML_RANGE_M`]).
+pub const MAX_ML_SIGMA_M: f64 = 1e9;
+/// The largest D̃ + L_max, and the largest |prior range|, the resolver accepts, m.
+pub const MAX_ML_RANGE_M: f64 = 1e9;
 
 /// Walk vectors kept inside the decision window (more: the epoch is not fixed).
 const NEAR_CAP: usize = 16;
@@ -917,6 +949,15 @@ impl MlResolver {
         check_half_wavelengths(l_m, "half_wavelengths_m")?;
         check_max_range(max_range_m)?;
         let l_max = l_m.iter().fold(0.0f64, |a, &x| a.max(x));
+        if max_range_m + l_max > MAX_ML_RANGE_M {
+            return Err(AmbiguityError::InvalidParameter {
+                param: "max_range_m",
+                reason: format!(
+                    "the range bound {max_range_m} m plus the largest half-wavelength {l_max} m \
+                     must not exceed {MAX_ML_RANGE_M:e} m"
+                ),
+            });
+        }
         let count: f64 = l_m
             .iter()
             .map(|x| ((max_range_m + l_max) / x).ceil())
@@ -930,6 +971,7 @@ impl MlResolver {
                 ),
             });
         }
+        check_unambiguous(l_m, max_range_m)?;
         let mut l = [0.0; MAX_FREQS];
         l[..l_m.len()].copy_from_slice(l_m);
         let r = Self {
@@ -996,6 +1038,21 @@ impl MlResolver {
                 reason: format!("must be finite and positive, got {min_range_m}"),
             });
         }
+        // σ = σ_rel·clamp(D̄, D_min, max(D̃, D_min)) must stay in the accepted sigma range.
+        let (s_lo, s_hi) = (
+            sigma_rel * min_range_m,
+            sigma_rel * self.max_range_m.max(min_range_m),
+        );
+        if !(s_lo >= MIN_ML_SIGMA_M && s_hi <= MAX_ML_SIGMA_M) {
+            return Err(AmbiguityError::InvalidParameter {
+                param: "sigma_rel",
+                reason: format!(
+                    "the relative sigmas σ_rel·D = {s_lo:e} … {s_hi:e} m (σ_rel = {sigma_rel}, \
+                     D from {min_range_m} m to the bound) must lie in \
+                     [{MIN_ML_SIGMA_M:e}, {MAX_ML_SIGMA_M:e}] m"
+                ),
+            });
+        }
         self.sigma_rel = sigma_rel;
         self.min_sigma_range_m = min_range_m;
         Ok(self)
@@ -1035,6 +1092,7 @@ impl MlResolver {
         fast: bool,
     ) -> Result<MlResolution, AmbiguityError> {
         check_observation(&self.l[..self.len], obs, true)?;
+        check_ml_ranges(obs)?;
         Ok(match self.len {
             2 => self.dispatch::<2>(obs, fast),
             3 => self.dispatch::<3>(obs, fast),
@@ -1054,6 +1112,7 @@ impl MlResolver {
         obs: &Observation<'_>,
     ) -> Result<(f64, f64, f64), AmbiguityError> {
         check_observation(&self.l[..self.len], obs, true)?;
+        check_ml_ranges(obs)?;
         if n.len() != self.len {
             return Err(AmbiguityError::InvalidObservation(format!(
                 "{} integers given for {} half-wavelengths",
@@ -1233,7 +1292,10 @@ impl MlResolver {
         let mut ok = true;
         let mut sum = 0.0;
         for i in 0..N {
-            ok &= (b[i] >= 0.0) & (b[i] < self.l[i]) & (sig[i] > 0.0);
+            ok &= (b[i] >= 0.0)
+                & (b[i] < self.l[i])
+                & (sig[i] >= MIN_ML_SIGMA_M)
+                & (sig[i] <= MAX_ML_SIGMA_M);
             sum += sig[i];
         }
         (ok & (sum < f64::INFINITY)).then_some((b, sig))
@@ -1281,7 +1343,8 @@ impl MlResolver {
             }
             model.data_chi2(&yb) <= self.chi2_max
         };
-        let status = if fit_ok && s <= self.s_max {
+        let finite = best.cost.is_finite() && best.range_m.is_finite() && !second.is_nan();
+        let status = if fit_ok && s <= self.s_max && finite {
             Status::Fixed
         } else {
             Status::Failed
@@ -1725,7 +1788,10 @@ impl MlResolver {
         // independent check (and a caller that feeds held ranges back into its geometry,
         // as a descent does, must not be locked out by a model error it can correct).
         let fit_ok = obs.prior.is_some() || chi2_data <= self.chi2_max;
-        let fixed = complete && fit_ok && s <= self.s_max;
+        // (a backstop: with the accepted sigmas and ranges every cost is finite; a
+        // non-finite one never makes a claim)
+        let finite = best.cost.is_finite() && best.range_m.is_finite() && !second.is_nan();
+        let fixed = complete && fit_ok && s <= self.s_max && finite;
         let (status, range_m) = if fixed {
             (Status::Fixed, best.range_m)
         } else if let Some(p) = obs.prior {
@@ -1893,6 +1959,37 @@ fn rank<const N: usize>(
         }
     }
     (best, second, s)
+}
+
+/// The accepted ranges of an observation's sigmas and prior ([`MIN_ML_SIGMA_M`],
+/// [`MAX_ML_SIGMA_M`], [`MAX_ML_RANGE_M`]), after [`check_observation`]: an error naming
+/// the field otherwise.
+fn check_ml_ranges(obs: &Observation<'_>) -> Result<(), AmbiguityError> {
+    let ok = |s: f64| (MIN_ML_SIGMA_M..=MAX_ML_SIGMA_M).contains(&s);
+    if let Some(s) = obs.sigmas_m {
+        if let Some((i, &x)) = s.iter().enumerate().find(|(_, &x)| !ok(x)) {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "sigmas_m[{i}] is {x:e} m, outside the accepted [{MIN_ML_SIGMA_M:e}, \
+                 {MAX_ML_SIGMA_M:e}] m"
+            )));
+        }
+    }
+    if let Some(p) = obs.prior {
+        if !ok(p.sigma_m) {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "prior_sigma_m is {:e} m, outside the accepted [{MIN_ML_SIGMA_M:e}, \
+                 {MAX_ML_SIGMA_M:e}] m",
+                p.sigma_m
+            )));
+        }
+        if p.range_m.abs() > MAX_ML_RANGE_M {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "prior_m is {:e} m, outside the accepted ±{MAX_ML_RANGE_M:e} m",
+                p.range_m
+            )));
+        }
+    }
+    Ok(())
 }
 
 impl Resolver for MlResolver {

@@ -22,6 +22,17 @@
 //!
 //! `margin`: seed |δ_best − δ_second| (+∞ for a single candidate); crt the distance (m of
 //! residue error) from the edge of the guaranteed region; ml c_second − c_best.
+//!
+//! **Integrity.** A configuration no resolver can answer — a range bound D̃ at or past
+//! the unambiguous range of the half-wavelengths ([`first_alias`]: equal or near-equal
+//! moduli, or D̃ past their lcm) — is refused by every constructor with an error that
+//! gives both numbers; `crt` also needs integer ratios covering D̃. For every accepted
+//! configuration and any input, `resolve` either returns an error or an answer where
+//! `fixed` carries a finite range in [0, D̃] whose residues agree with the input within
+//! the method's stated tolerance (see each module), `prior` and `held` a finite range,
+//! and noise-free residues of a range inside D̃ are `fixed` only at that range. The
+//! property tests in `tests/resolver_integrity.rs` check this on every route (bucket
+//! table, fast scan, fixed-size CRT, ml fast path and walk) with adversarial inputs.
 
 use thiserror::Error;
 
@@ -135,6 +146,101 @@ pub(crate) fn check_max_range(max_range_m: f64) -> Result<(), AmbiguityError> {
             param: "max_range_m",
             reason: format!("must be finite and positive, got {max_range_m}"),
         })
+    }
+}
+
+/// The residue patterns of two ranges count as the same when they differ by at most this
+/// fraction of the smallest half-wavelength on every frequency ([`first_alias`]).
+pub const REPEAT_TOLERANCE_FRACTION: f64 = 1.0 / 64.0;
+
+/// A repeat of the residue pattern: a range Δ > 0 within `tol` (m) of a whole multiple
+/// a_i·L_i of every half-wavelength. Ranges D and D + Δ then give residues that differ by
+/// at most `half_spread_m` ≤ `tol` on every frequency: no resolver can tell them apart
+/// once the residue errors reach that, and with equal moduli not even without noise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alias {
+    /// Δ, the midpoint of the a_i·L_i, m.
+    pub range_m: f64,
+    /// The multiples a_i (≥ 1), one per frequency.
+    pub multiples: Vec<i64>,
+    /// Half the spread of the a_i·L_i, m.
+    pub half_spread_m: f64,
+}
+
+/// The first repeat of the residue pattern of `l_m` (finite, positive half-wavelengths)
+/// at a range Δ ≤ `up_to_m`, with tolerance [`REPEAT_TOLERANCE_FRACTION`]·min L_i; None
+/// when there is none up to `up_to_m`. Δ is the unambiguous range of the set: below it
+/// every range has its own residue pattern (to that tolerance).
+///
+/// Every repeat has Δ within the tolerance of a multiple of the largest half-wavelength,
+/// and each other multiple is then the nearest one to it (the tolerance is below L_i/4),
+/// so one pass over the multiples of L_max finds it: ⌈up_to/L_max⌉ + 1 steps.
+pub fn first_alias(l_m: &[f64], up_to_m: f64) -> Option<Alias> {
+    let l_min = l_m.iter().fold(f64::INFINITY, |a, &x| a.min(x));
+    let l_max = l_m.iter().fold(0.0f64, |a, &x| a.max(x));
+    if l_m.len() < 2 || !(l_min > 0.0 && l_max.is_finite() && up_to_m.is_finite()) {
+        return None;
+    }
+    let tol = REPEAT_TOLERANCE_FRACTION * l_min;
+    let steps = ((up_to_m + tol) / l_max).floor();
+    if steps < 1.0 {
+        return None;
+    }
+    let mut a = 1.0;
+    while a <= steps {
+        let x = a * l_max;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &li in l_m {
+            let v = (x / li).round().max(1.0) * li;
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        if half <= tol && mid <= up_to_m {
+            return Some(Alias {
+                range_m: mid,
+                multiples: l_m
+                    .iter()
+                    .map(|&li| (x / li).round().max(1.0) as i64)
+                    .collect(),
+                half_spread_m: half,
+            });
+        }
+        a += 1.0;
+    }
+    None
+}
+
+/// The construction rule every resolver applies: the range bound D̃ must lie below the
+/// unambiguous range of the half-wavelengths ([`first_alias`]). Otherwise two ranges
+/// inside [0, D̃] share (to the tolerance) one residue pattern, and any answer would be
+/// a guess: an error naming both numbers. Run after [`check_half_wavelengths`] and
+/// [`check_max_range`].
+pub(crate) fn check_unambiguous(l_m: &[f64], max_range_m: f64) -> Result<(), AmbiguityError> {
+    match first_alias(l_m, max_range_m) {
+        None => Ok(()),
+        Some(a) => {
+            let terms: Vec<String> = a
+                .multiples
+                .iter()
+                .zip(l_m)
+                .map(|(m, l)| format!("{m}·{l} m"))
+                .collect();
+            Err(AmbiguityError::InvalidParameter {
+                param: "max_range_m",
+                reason: format!(
+                    "the unambiguous range of the half-wavelengths {l_m:?} m is {:.1} m \
+                     (their residues repeat within {:.3} m at {}), not above the range \
+                     bound {max_range_m} m: two ranges in [0, {max_range_m}] m would give \
+                     the same residues; lower the bound below {:.1} m or choose other \
+                     half-wavelengths",
+                    a.range_m,
+                    a.half_spread_m,
+                    terms.join(" ≈ "),
+                    a.range_m,
+                ),
+            })
+        }
     }
 }
 

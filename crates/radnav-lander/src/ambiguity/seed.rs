@@ -68,12 +68,25 @@
 //! - the Δ test fails and there is no prior: status `failed`; the range and `n` are those
 //!   of the best candidate (shown for diagnosis, not a claim), margin as usual;
 //! - D_last exactly halfway between D_best and D_second: the best candidate is kept.
+//!
+//! **Construction rule.** [`SeedResolver::new`] refuses a bound D̃ at or past the pair's
+//! unambiguous range ([`super::first_alias`]; an error with both numbers): with equal or
+//! near-equal half-wavelengths, or D̃ past their lcm, several candidates inside D̃ share
+//! one δ, the best two by x need not contain the truth and D_last cannot repair it. The
+//! seed's pairs at 7300 m (lcm 7314–7316 m, 7309–7310 m with the exact c) are accepted.
+//!
+//! **Tolerance of an answer** (`fixed` or `prior`): D = n1·L1 + B1 reproduces residue 1
+//! exactly; residue 2 is n2·L2 + B2 = D + δ·(L1 + k·L2) for the chosen candidate, so it
+//! agrees within |δ_best|·|L1 + k·L2| when `fixed` (within |L1 + k·L2|/2 when `prior`
+//! took the second); D ∈ [0, D̃] (the scan drops candidates outside). With noise-free
+//! residues of a range inside D̃ the true candidate has δ = 0 (to rounding), so a `fixed`
+//! answer is that range. The margin is finite, or +∞ for a single candidate.
 
 use crate::fastmath::{floor_exact, floor_small, rint_small, rint_to_int};
 
 use super::{
-    check_half_wavelengths, check_max_range, check_observation, AmbiguityError, Observation,
-    Resolution, Resolver, Status, MAX_FREQS,
+    check_half_wavelengths, check_max_range, check_observation, check_unambiguous, AmbiguityError,
+    Observation, Resolution, Resolver, Status, MAX_FREQS,
 };
 
 /// The largest number of candidates x one scan may visit (a guard against absurd
@@ -339,6 +352,7 @@ impl SeedResolver {
             });
         }
         check_max_range(max_range_m)?;
+        check_unambiguous(&[l1_m, l2_m], max_range_m)?;
         if !(delta > 0.0 && delta < 1.0) {
             return Err(AmbiguityError::InvalidParameter {
                 param: "delta",
@@ -1363,7 +1377,8 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let small: [(f64, f64); 3] = [(4.0, 3.0), (5.0, 4.0), (3.0, 5.0)];
         for &(l1, l2) in small.iter().chain(PAIRS.iter().take(3)) {
-            let dt = if l1 < 10.0 { 12.0 } else { 7300.0 };
+            // (below the lcm 12 m of (4, 3): the unambiguous range)
+            let dt = if l1 < 10.0 { 11.875 } else { 7300.0 };
             for k in [-1, 0, 1, 4] {
                 for big_delta in [0.05, 0.25, 0.5] {
                     let r = SeedResolver::new(l1, l2, k, dt, big_delta).unwrap();
@@ -1462,7 +1477,8 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
         let small: [(f64, f64); 3] = [(4.0, 3.0), (5.0, 4.0), (3.0, 5.0)];
         for &(l1, l2) in small.iter().chain(PAIRS.iter().take(3)) {
-            let dt = if l1 < 10.0 { 12.0 } else { 7300.0 };
+            // (below the lcm 12 m of (4, 3): the unambiguous range)
+            let dt = if l1 < 10.0 { 11.875 } else { 7300.0 };
             for k in [0, 1, 2, 4] {
                 for (big_delta, table) in [(0.05, false), (0.5, false), (0.05, true), (0.5, true)] {
                     let mut r = SeedResolver::new(l1, l2, k, dt, big_delta).unwrap();
