@@ -320,6 +320,9 @@ enum Residues {
     Any(Vec<f64>),
     /// Residues at 0 or just below L (per frequency: true = just below L).
     Edges(Vec<bool>),
+    /// Residues of this fraction of the bound with errors e_i·scale, the scale picked
+    /// from 1e-6 m and L_min/64, /8, /4 (near ties between neighbouring candidates).
+    Noisy(f64, Vec<f64>, usize),
 }
 
 fn residue_case(n: usize) -> impl Strategy<Value = Residues> {
@@ -327,6 +330,12 @@ fn residue_case(n: usize) -> impl Strategy<Value = Residues> {
         (0.0f64..=1.0).prop_map(Residues::Truth),
         proptest::collection::vec(0.0f64..1.0, n).prop_map(Residues::Any),
         proptest::collection::vec(any::<bool>(), n).prop_map(Residues::Edges),
+        (
+            0.0f64..=1.0,
+            proptest::collection::vec(-1.0f64..1.0, n),
+            0usize..4
+        )
+            .prop_map(|(f, e, k)| Residues::Noisy(f, e, k)),
     ]
 }
 
@@ -351,6 +360,18 @@ fn make_residues(case: &Residues, l: &[f64], bound: f64) -> (Vec<f64>, Option<f6
                 .collect(),
             None,
         ),
+        Residues::Noisy(f, e, k) => {
+            let l_min = l.iter().fold(f64::INFINITY, |a, &x| a.min(x));
+            let scale = [1e-6, l_min / 64.0, l_min / 8.0, l_min / 4.0][*k];
+            let d = f * bound;
+            (
+                l.iter()
+                    .zip(e)
+                    .map(|(&li, &ei)| (d + ei * scale).rem_euclid(li).min(below(li)))
+                    .collect(),
+                None,
+            )
+        }
     }
 }
 
@@ -636,6 +657,40 @@ proptest! {
             let (b, truth) = make_residues(case, &l, bound);
             let b = b[..l.len()].to_vec();
             check_crt(&r, &b, bound, truth)?;
+        }
+    }
+
+    /// The crt's guarantee on adversarial accepted configurations, checked against the
+    /// brute-force integers: every |ε_i| < τ_eff and D + ε inside [0, D̃] ⇒ `fixed`, every
+    /// n_i = ⌊(D + ε_i)/L_i⌋, |D̂ − D| ≤ max|ε_i|.
+    #[test]
+    fn crt_guarantee_against_brute_force(
+        l in half_wavelengths(2).prop_union(half_wavelengths(3)),
+        pick in 0usize..5,
+        f in 0.05f64..1.0,
+        cases in proptest::collection::vec((0.0f64..1.0, proptest::collection::vec(-0.999f64..0.999, 3)), 40),
+    ) {
+        let bound = bound_for(&l, pick, f);
+        let Ok(r) = CrtResolver::new(&l, bound) else {
+            return Ok(());
+        };
+        let tau = r.guaranteed_bound_m();
+        if tau <= 0.0 || bound <= 2.0 * tau {
+            return Ok(());
+        }
+        for (u, e) in &cases {
+            let d = tau + u * (bound - 2.0 * tau);
+            let eps: Vec<f64> = e[..l.len()].iter().map(|x| x * tau).collect();
+            let b: Vec<f64> = l.iter().zip(&eps).map(|(&li, &ei)| (d + ei).rem_euclid(li)).collect();
+            if b.iter().zip(&l).any(|(x, li)| x >= li) {
+                continue;
+            }
+            let res = r.resolve(&obs(&b, None, None)).unwrap();
+            prop_assert_eq!(res.status, Status::Fixed, "{:?} D={} ε={:?}: {:?}", l, d, eps, res);
+            let want: Vec<i64> = l.iter().zip(&eps).map(|(&li, &ei)| ((d + ei) / li).floor() as i64).collect();
+            prop_assert_eq!(res.n(), want.as_slice(), "{:?} D={} ε={:?}", l, d, eps);
+            let emax = eps.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            prop_assert!((res.range_m - d).abs() <= emax + 1e-6 * (1.0 + d));
         }
     }
 

@@ -15,7 +15,8 @@
 //! 58(11), 2010); for general ratios the single-stage robust CRT of Li, Liang & Xia (TSP
 //! 57(11), 2009) / Xiao, Xia & Wang (TSP 62(18), 2014). The bound is
 //! τ = M·max_r min_{j≠r} g_j/4: 609.6/4 m for (f1, f2), 121.9 m for the triple.
-//! Guarantee: every |ε_i| < τ and D below the lcm ⇒ every n_i exact, |D̂ − D| ≤ max|ε_i|.
+//! Guarantee: every |ε_i| < τ_eff (below) and every D + ε_i in [0, D̃] (D̃ below the lcm)
+//! ⇒ every n_i exact, |D̂ − D| ≤ max|ε_i|.
 //!
 //! **Real half-wavelengths.** The seed's 2438/1829/1463 m are only close to 20 : 15 : 12.
 //! The ratios are found from the values: for each candidate Γ_1 ≤ [`MAX_RATIO`] the other
@@ -23,8 +24,9 @@
 //! Σ Γ_i L_i/Σ Γ_i², e_i = L_i − Γ_i·M the mismatch; the ratios with gcd 1, lcm·M ≥ D̃
 //! and the largest guaranteed bound (below) are used. Relative to the ideal moduli Γ_i·M
 //! the residue B_i carries the extra error −n_i·e_i, so the guaranteed region shrinks to
-//! τ_eff = τ − μ, μ = max_i (lcm/Γ_i − 1)·|e_i| (1.0 m for (2438, 1829), 1.5 m for the
-//! printed triple, 1.8 m for the exact-c triple). The reconstruction D̂_i = n_i·L_i + B_i
+//! τ_eff = τ − μ, μ = max_i n_i,max·|e_i|, n_i,max the largest integer a measurement can
+//! have: max(lcm/Γ_i − 1, ⌊D̃/L_i⌋) (1.0 m for (2438, 1829), 1.5 m for the printed
+//! triple, 1.8 m for the exact-c triple, where the two agree at D̃ = 7300 m). The reconstruction D̂_i = n_i·L_i + B_i
 //! uses the real L_i, so the mismatch never biases the range itself.
 //!
 //! **Margin.** The spread of the per-frequency reconstructions, max D̂_i − min D̂_i, is
@@ -97,7 +99,8 @@ pub struct Ratios {
     pub gamma: Vec<i64>,
     /// The least-squares common step M, m.
     pub step_m: f64,
-    /// The largest mismatch effect μ = max_i (lcm/Γ_i − 1)·|L_i − Γ_i·M|, m.
+    /// The largest mismatch effect μ = max_i n_i,max·|L_i − Γ_i·M|, m, with n_i,max =
+    /// lcm/Γ_i − 1 (ranges below the lcm), raised to ⌊D̃/L_i⌋ by [`Ratios::for_bound`].
     pub mismatch_m: f64,
     /// The bound τ = M·max_r min_{j≠r} gcd(Γ_r, Γ_j)/4, m (ideal moduli).
     pub tau_m: f64,
@@ -153,6 +156,23 @@ impl Ratios {
         })
     }
 
+    /// The same ratios for ranges (with their errors) up to `max_range_m`: μ takes the
+    /// largest integer n_i = ⌊D̃/L_i⌋ a measurement inside [0, D̃] can have, when that is
+    /// above lcm/Γ_i − 1 (as it is when a mismatch |e_i| is a sizeable part of the step:
+    /// 100, 50, 50 m read as 1 : 1 : 1 with M = 66.7 m).
+    pub fn for_bound(mut self, l_m: &[f64], max_range_m: f64) -> Self {
+        let bounded = self
+            .gamma
+            .iter()
+            .zip(l_m)
+            .map(|(&g, &l)| (max_range_m / l).floor() * (l - g as f64 * self.step_m).abs())
+            .fold(0.0, f64::max);
+        if bounded > self.mismatch_m {
+            self.mismatch_m = bounded;
+        }
+        self
+    }
+
     /// Find small-integer ratios of `l_m` covering `max_range_m` (see the module docs):
     /// among Γ_1 = 1..=[`MAX_RATIO`] with μ < τ/2, the one with the largest τ − μ whose
     /// unambiguous range lcm·M exceeds `max_range_m`. None of them: an error that says
@@ -172,6 +192,7 @@ impl Ratios {
             let Ok(r) = Self::from_gamma(l_m, &gamma) else {
                 continue;
             };
+            let r = r.for_bound(l_m, max_range_m);
             if r.mismatch_m >= r.tau_m / 2.0 {
                 continue;
             }
@@ -381,6 +402,7 @@ impl CrtResolver {
                 ),
             });
         }
+        let ratios = ratios.for_bound(l_m, max_range_m);
         let len = l_m.len();
         let mut l = [0.0; MAX_FREQS];
         l[..len].copy_from_slice(l_m);
