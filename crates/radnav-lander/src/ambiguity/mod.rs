@@ -227,7 +227,7 @@ pub(crate) fn check_unambiguous(l_m: &[f64], max_range_m: f64) -> Result<(), Amb
                 .map(|(m, l)| format!("{m}·{l} m"))
                 .collect();
             Err(AmbiguityError::InvalidParameter {
-                param: "max_range_m",
+                param: "half_wavelengths_m with max_range_m",
                 reason: format!(
                     "the unambiguous range of the half-wavelengths {l_m:?} m is {:.1} m \
                      (their residues repeat within {:.3} m at {}), not above the range \
