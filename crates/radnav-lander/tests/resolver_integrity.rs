@@ -198,6 +198,28 @@ fn crt_fixed_lies_inside_the_bound() {
     assert!(!fix.inside() && !fix.in_bound);
 }
 
+/// A residue at L (outside [0, L)), NaN or infinite is an error on every route, never
+/// an answer.
+#[test]
+fn residues_outside_zero_to_l_are_errors() {
+    let l = PRINTED;
+    let seed = SeedResolver::new(l[0], l[1], 4, 7300.0, 0.05).unwrap();
+    let tabled = seed.clone().with_bucket_table(1024);
+    let crt = CrtResolver::new(&l, 7300.0).unwrap();
+    let ml = MlResolver::new(&l, 7300.0).unwrap();
+    for bad in [l[0], l[0] * 2.0, -1e-300, f64::NAN, f64::INFINITY] {
+        let b = [bad, 3.0, 4.0];
+        assert!(seed.resolve(&obs(&b[..2], None, None)).is_err());
+        assert!(tabled.resolve(&obs(&b[..2], None, None)).is_err());
+        assert!(crt.resolve(&obs(&b, None, None)).is_err());
+        for s in [None, Some(&[5.0; 3][..])] {
+            assert!(ml.resolve(&obs(&b, s, None)).is_err());
+            assert!(ml.resolve_detailed(&obs(&b, s, None)).is_err());
+            assert!(ml.resolve_reference(&obs(&b, s, None)).is_err());
+        }
+    }
+}
+
 /// The paper scenario (level plane, axis beams) with the rotation half-wavelengths `l`
 /// and the resolver `resolver`.
 fn paper_with(l: &[f64], resolver: ResolverParams) -> DescentParams {
