@@ -17,7 +17,7 @@
 //! | method | `fixed` | `prior` | `held` | `failed` |
 //! |---|---|---|---|---|
 //! | [`SeedResolver`] | the Δ test decided (or a single candidate) | D_last chose between the two best | — | no candidate, or the Δ test failed without D_last (best candidate shown) |
-//! | [`CrtResolver`] | congruences consistent and the decision inside the guaranteed region | — | — | inconsistent congruences (no n) or outside the region (n shown) |
+//! | [`CrtResolver`] | congruences consistent, the decision inside the guaranteed region and the range in [0, D̃] | — | — | inconsistent congruences (no n), outside the region or the bound (n shown) |
 //! | [`MlResolver`] | posterior probability of a wrong n ≤ the failure rate | — | test failed, range = the prior | test failed without a prior (best candidate shown) |
 //!
 //! `margin`: seed |δ_best − δ_second| (+∞ for a single candidate); crt the distance (m of
