@@ -361,7 +361,9 @@ pub fn standard_resolver(p: &ResolverParams, l_m: &[f64]) -> Result<BoxedResolve
             failure_rate,
             ..
         } => Ok(Box::new(
-            MlResolver::new(l_m, max_range_m)?.with_failure_rate(failure_rate)?,
+            MlResolver::new(l_m, max_range_m)?
+                .with_failure_rate(failure_rate)?
+                .with_prior_fit_test(false),
         )),
     }
 }

@@ -626,9 +626,11 @@ fn check_ml(
                     "{what} reconstruction {i}: {x:?}"
                 );
             }
-            if prior.is_none() {
-                prop_assert!(x.fit_ok);
-            }
+            // with or without a prior: a fixed vector's reconstructions agree
+            prop_assert!(
+                x.fit_ok,
+                "{what}: fixed without passing the fit test: {x:?}"
+            );
         }
     }
     Ok(())
@@ -740,6 +742,35 @@ proptest! {
                 sigma_m: s,
             });
             check_ml(&r, b, sig, prior, bound, truth)?;
+        }
+    }
+}
+
+/// A confident prior that contradicts noise-free residues (3000 m measured, 5000 ± 1 m
+/// predicted) does not buy a wrong `fixed`: the prior-aided best vector fails the fit
+/// test and the residues alone decide.
+#[test]
+fn a_confident_wrong_prior_does_not_fix_a_wrong_range() {
+    let l = [2438.0, 1829.0, 1463.0];
+    let r = MlResolver::new(&l, 7300.0).unwrap();
+    let b: Vec<f64> = l.iter().map(|li| 3000.0 % li).collect();
+    for sig in [None, Some(&[30.0, 30.0, 30.0][..])] {
+        for (p, ps) in [(5000.0, 1.0), (5000.0, 30.0), (3500.0, 5.0), (100.0, 1.0)] {
+            let prior = Some(Prior {
+                range_m: p,
+                sigma_m: ps,
+            });
+            let det = r.resolve_detailed(&obs(&b, sig, prior)).unwrap();
+            let res = det.resolution;
+            assert!(
+                res.status != Status::Fixed || res.n() == [1, 1, 2],
+                "prior {p} ± {ps}, sigmas {sig:?}: wrong fix {det:?}"
+            );
+            if p == 5000.0 && ps == 1.0 {
+                // the prior fails the fit test outright: the residues alone decide
+                assert_eq!(res.status, Status::Fixed, "{det:?}");
+                assert!((res.range_m - 3000.0).abs() < 1e-6, "{det:?}");
+            }
         }
     }
 }

@@ -62,11 +62,17 @@
 //! c_best)/2). The epoch is `fixed` when P_wrong ≤ α (the failure rate, default 1e-6), the
 //! candidate search was complete, and the best vector fits: the χ² of its residues about
 //! their own weighted mean (prior left out) is below the χ² quantile of N − 1 degrees of
-//! freedom at probability α — without a prior, a residue set that no candidate explains
-//! (noise far above the stated sigma, or a measured D + ε < 0 that the SPEC's n ≥ 0
-//! excludes) is never fixed. (With a prior the χ² is reported but does not block: the
-//! prior is the independent check, and a descent that feeds held ranges back into its
-//! geometry would otherwise lock itself out after one inconsistent epoch.) Under the model the rate of wrong fixes is E[P_wrong; fixed] ≤ α; the
+//! freedom at probability α — a residue set that no candidate explains (noise far above
+//! the stated sigma, or a measured D + ε < 0 that the SPEC's n ≥ 0 excludes) is never
+//! fixed. With a prior the same test applies to the prior-aided best vector: a prior that
+//! pulls the answer away from what the residues say (a wrong prediction with a small
+//! sigma) fails it, and the epoch is then resolved from the residues alone, fixed only if
+//! they decide by themselves, else `held`. So a descent that feeds held ranges back into
+//! its prediction is not locked out by a prior gone wrong: the first epoch whose residues
+//! decide alone re-acquires. (The descent engine turns this off,
+//! [`MlResolver::with_prior_fit_test`]: its paired residues come from different slots and
+//! disagree beyond their nominal sigmas by model error, so there the prior is the
+//! independent check and every decision is counted against the truth.) Under the model the rate of wrong fixes is E[P_wrong; fixed] ≤ α; the
 //! Monte Carlo tests measure it far below α (see the table). Candidates with
 //! c_a − c_best ≥ W = 2·ln(1000·K/s), s = α/(1 − α), K the largest candidate count, add
 //! less than s/1000 to S and are not looked at. The reported `margin` is the likelihood
@@ -85,12 +91,11 @@
 //!
 //! **Tolerance of a `fixed` answer.** D ∈ [0, D̃] and finite. Without a prior the fit test
 //! holds: every reconstruction n_i·L_i + B_i lies within √χ²_best·σ_i ≤ √χ²_max·σ_i of the
-//! range (χ²_max the quantile of N − 1 degrees of freedom at α); with a prior within
-//! √c_best·σ_i (sigmas given; the range is pulled toward the prior). The ratio test
-//! guarantees, under the model (prior included), a posterior probability of a wrong n of
-//! at most α; a prior that contradicts the data beyond its sigma is part of that model,
-//! so noise-free residues give their true n when there is no prior or the prior lies
-//! within its sigma of the truth. `margin` is c_second − c_best, +∞ when no other vector
+//! range (χ²_max the quantile of N − 1 degrees of freedom at α), with or without a prior
+//! (the χ² is taken about the residues' own weighted mean; a fixed range with a prior is
+//! pulled toward it by at most √c_best·σ_i). The ratio test guarantees, under the model
+//! (prior included), a posterior probability of a wrong n of at most α; noise-free
+//! residues give their true n or no claim, whatever the prior. `margin` is c_second − c_best, +∞ when no other vector
 //! exists in the walk.
 //!
 //! **Residue sigmas.** When the observation gives `sigmas_m` they are used as they are
@@ -227,7 +232,9 @@ pub struct MlResolution {
     /// χ² statistic of the best vector's residues about their own weighted mean (prior
     /// left out, N − 1 degrees of freedom): the fit test's statistic.
     pub chi2_best: f64,
-    /// Whether the best vector passed the χ² fit test (always true with a prior).
+    /// Whether the best vector passed the χ² fit test (with a prior: the prior-aided best
+    /// vector, unless the residues alone then decided, in which case theirs; always true
+    /// with a prior when [`MlResolver::with_prior_fit_test`] is off).
     pub fit_ok: bool,
     /// Whether the candidate search was provably complete inside the decision window.
     pub complete: bool,
@@ -267,6 +274,9 @@ pub struct MlResolver {
     chi2_max: f64,
     sigma_rel: f64,
     min_sigma_range_m: f64,
+    /// Whether the fit test also blocks a prior-aided decision (see
+    /// [`MlResolver::with_prior_fit_test`]).
+    prior_fit_test: bool,
     /// The fast path's tables (sigmas given, 2 to [`FAST_MAX_FREQS`] frequencies).
     fast: Option<Arc<FastTable>>,
     /// The walk cannot visit more than NEAR_CAP vectors while its reach D̃ + e is at
@@ -980,6 +990,7 @@ impl MlResolver {
             l_max,
             max_range_m,
             failure_rate: DEFAULT_FAILURE_RATE,
+            prior_fit_test: true,
             s_max: 0.0,
             window: 0.0,
             chi2_max: 0.0,
@@ -1017,6 +1028,20 @@ impl MlResolver {
             });
         }
         Ok(self.with_rate(rate))
+    }
+
+    /// Whether the χ² fit test also blocks a decision aided by a prior (default true).
+    ///
+    /// With the test, a prior that pulls the answer away from what the residues say (a
+    /// wrong prediction with a small sigma) makes no claim, and the epoch is resolved from
+    /// the residues alone (module docs). A caller whose residues are not the model's — the
+    /// descent engine pairs residues measured in different slots, and its noise-free and
+    /// pattern-mean residues disagree with each other beyond their nominal sigmas — turns
+    /// it off and takes the prior as the independent check, as the ratio test's model
+    /// does; the descent then counts every decision against the truth.
+    pub fn with_prior_fit_test(mut self, on: bool) -> Self {
+        self.prior_fit_test = on;
+        self
     }
 
     /// Set the relative sigma σ_rel used when an observation gives no sigmas, and the
@@ -1093,7 +1118,31 @@ impl MlResolver {
     ) -> Result<MlResolution, AmbiguityError> {
         check_observation(&self.l[..self.len], obs, true)?;
         check_ml_ranges(obs)?;
-        Ok(match self.len {
+        let aided = self.dispatch_len(obs, fast);
+        if obs.prior.is_none() || aided.fit_ok || !self.prior_fit_test {
+            return Ok(aided);
+        }
+        // The best vector with the prior does not fit the residues: the prior contradicts
+        // the data (or the data their sigmas). The prior-aided answer makes no claim; the
+        // residues alone may still decide, so that a caller whose prior went wrong (a
+        // descent feeding its held ranges back) recovers at the first epoch that does.
+        let alone = self.dispatch_len(
+            &Observation {
+                prior: None,
+                ..*obs
+            },
+            fast,
+        );
+        Ok(if alone.resolution.status == Status::Fixed {
+            alone
+        } else {
+            aided
+        })
+    }
+
+    /// Dispatch on the frequency count.
+    fn dispatch_len(&self, obs: &Observation<'_>, fast: bool) -> MlResolution {
+        match self.len {
             2 => self.dispatch::<2>(obs, fast),
             3 => self.dispatch::<3>(obs, fast),
             4 => self.dispatch::<4>(obs, fast),
@@ -1101,7 +1150,7 @@ impl MlResolver {
             6 => self.dispatch::<6>(obs, fast),
             7 => self.dispatch::<7>(obs, fast),
             _ => self.dispatch::<8>(obs, fast),
-        })
+        }
     }
 
     /// Cost, χ² and range of the integer vector `n` for an observation (the exact cost
@@ -1784,10 +1833,10 @@ impl MlResolver {
             yb[i] = best.n[i] as f64 * l[i] + b[i];
         }
         let chi2_data = model.data_chi2(&yb);
-        // The fit test guards the prior-free decision; with a prior the prior is the
-        // independent check (and a caller that feeds held ranges back into its geometry,
-        // as a descent does, must not be locked out by a model error it can correct).
-        let fit_ok = obs.prior.is_some() || chi2_data <= self.chi2_max;
+        // The fit test guards every decision: with a prior too (unless the caller turned
+        // that off), a best vector whose reconstructions disagree beyond their sigmas is
+        // no claim (`resolve_with` then asks the residues alone).
+        let fit_ok = chi2_data <= self.chi2_max || (obs.prior.is_some() && !self.prior_fit_test);
         // (a backstop: with the accepted sigmas and ranges every cost is finite; a
         // non-finite one never makes a claim)
         let finite = best.cost.is_finite() && best.range_m.is_finite() && !second.is_nan();
