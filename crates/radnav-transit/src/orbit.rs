@@ -234,14 +234,130 @@ pub fn ecef_to_teme(s: StateVector, gmst_rad: f64) -> StateVector {
     }
 }
 
+/// One element SGP4 is given: its TLE field (line 2 columns), its OMM keyword, its value
+/// and the interval it must lie in.
+struct ElementCheck {
+    tle_field: &'static str,
+    omm_key: &'static str,
+    value: f64,
+    domain: &'static str,
+    ok: bool,
+}
+
+/// The mean elements' domains: inclination in [0°, 180°], eccentricity in [0, 1), mean
+/// motion > 0, the angles (right ascension of the ascending node, argument of perigee,
+/// mean anomaly) in [0°, 360°), and every number finite. SGP4 propagates values outside
+/// them without complaint (an inclination of 251.6° is an orbit of 108.4° with the node
+/// turned round), so a set holding one is a typing or transcription error, refused with
+/// the field named rather than silently flown.
+fn element_checks(e: &sgp4::Elements) -> [ElementCheck; 9] {
+    let angle = |v: f64| (0.0..360.0).contains(&v);
+    [
+        ElementCheck {
+            tle_field: "inclination (line 2, columns 9-16)",
+            omm_key: "INCLINATION",
+            value: e.inclination,
+            domain: "[0, 180] deg",
+            ok: (0.0..=180.0).contains(&e.inclination),
+        },
+        ElementCheck {
+            tle_field: "right ascension of the ascending node (line 2, columns 18-25)",
+            omm_key: "RA_OF_ASC_NODE",
+            value: e.right_ascension,
+            domain: "[0, 360) deg",
+            ok: angle(e.right_ascension),
+        },
+        ElementCheck {
+            tle_field: "eccentricity (line 2, columns 27-33)",
+            omm_key: "ECCENTRICITY",
+            value: e.eccentricity,
+            domain: "[0, 1)",
+            ok: (0.0..1.0).contains(&e.eccentricity),
+        },
+        ElementCheck {
+            tle_field: "argument of perigee (line 2, columns 35-42)",
+            omm_key: "ARG_OF_PERICENTER",
+            value: e.argument_of_perigee,
+            domain: "[0, 360) deg",
+            ok: angle(e.argument_of_perigee),
+        },
+        ElementCheck {
+            tle_field: "mean anomaly (line 2, columns 44-51)",
+            omm_key: "MEAN_ANOMALY",
+            value: e.mean_anomaly,
+            domain: "[0, 360) deg",
+            ok: angle(e.mean_anomaly),
+        },
+        ElementCheck {
+            tle_field: "mean motion (line 2, columns 53-63)",
+            omm_key: "MEAN_MOTION",
+            value: e.mean_motion,
+            domain: "(0, inf) rev/day",
+            ok: e.mean_motion.is_finite() && e.mean_motion > 0.0,
+        },
+        ElementCheck {
+            tle_field: "B* drag term (line 1, columns 54-61)",
+            omm_key: "BSTAR",
+            value: e.drag_term,
+            domain: "finite numbers",
+            ok: e.drag_term.is_finite(),
+        },
+        ElementCheck {
+            tle_field: "first derivative of the mean motion (line 1, columns 34-43)",
+            omm_key: "MEAN_MOTION_DOT",
+            value: e.mean_motion_dot,
+            domain: "finite numbers",
+            ok: e.mean_motion_dot.is_finite(),
+        },
+        ElementCheck {
+            tle_field: "second derivative of the mean motion (line 1, columns 45-52)",
+            omm_key: "MEAN_MOTION_DDOT",
+            value: e.mean_motion_ddot,
+            domain: "finite numbers",
+            ok: e.mean_motion_ddot.is_finite(),
+        },
+    ]
+}
+
+/// The 1-based line of the `k`-th (0-based) occurrence of the JSON key `"key"` in `text`
+/// (OMM records are flat objects, each with its keys once, in file order).
+fn json_key_line(text: &str, key: &str, k: usize) -> Option<usize> {
+    let pat = format!("\"{key}\"");
+    let mut seen = 0;
+    let mut from = 0;
+    while let Some(i) = text[from..].find(&pat) {
+        let at = from + i;
+        from = at + pat.len();
+        let escaped = text[..at].ends_with('\\');
+        let is_key = text[from..].trim_start().starts_with(':');
+        if escaped || !is_key {
+            continue;
+        }
+        if seen == k {
+            return Some(text[..at].matches('\n').count() + 1);
+        }
+        seen += 1;
+    }
+    None
+}
+
 /// Parse every element set of a file: TLEs (two-line, or three-line with a title line,
 /// a leading `0 ` of the title dropped; blank lines and `#` comments skipped) or OMM
 /// JSON (one object or an array, as CelesTrak's `FORMAT=json`). Errors name the file and
-/// the line.
+/// the line; checksums, the NORAD number of both lines (the `sgp4` parser) and the
+/// elements' domains (inclination in [0°, 180°], eccentricity in [0, 1), mean motion > 0,
+/// node, perigee and mean anomaly in [0°, 360°)) are checked, an element out of its domain
+/// named by its field (TLE) or keyword (OMM).
 pub fn parse_element_sets(text: &str, source_name: &str) -> Result<Vec<ElementSet>, OrbitError> {
     let head = text.trim_start();
     if head.starts_with('[') || head.starts_with('{') {
         return parse_omm(text, source_name);
+    }
+    if head.starts_with('<') || head.starts_with("CCSDS_OMM_VERS") {
+        return Err(OrbitError::File {
+            source_name: source_name.to_string(),
+            message: "an OMM in XML or KVN; element sets are read as TLEs or OMM JSON (CelesTrak's FORMAT=json)".into(),
+        });
     }
     let lines: Vec<(usize, &str)> = text
         .lines()
@@ -280,6 +396,17 @@ pub fn parse_element_sets(text: &str, source_name: &str) -> Result<Vec<ElementSe
                 let at = if msg.contains("line 2") { n2 } else { n1 };
                 line_err(at, msg)
             })?;
+            if let Some(c) = element_checks(&e).into_iter().find(|c| !c.ok) {
+                let at = if c.tle_field.contains("line 1") {
+                    n1
+                } else {
+                    n2
+                };
+                return Err(line_err(
+                    at,
+                    format!("{} {} is outside {}", c.tle_field, c.value, c.domain),
+                ));
+            }
             out.push(ElementSet::new(e, format!("{source_name}:{n1}"))?);
             i += 2;
         } else if l1.starts_with("2 ") {
@@ -329,6 +456,26 @@ fn parse_omm(text: &str, source_name: &str) -> Result<Vec<ElementSet>, OrbitErro
             source_name: source_name.to_string(),
             message: format!("OMM record {}: {e}", k + 1),
         })?;
+        if let Some(c) = element_checks(&e).into_iter().find(|c| !c.ok) {
+            let message = format!(
+                "OMM record {}: {} {} is outside {}",
+                k + 1,
+                c.omm_key,
+                c.value,
+                c.domain
+            );
+            return Err(match json_key_line(text, c.omm_key, k) {
+                Some(line) => OrbitError::Line {
+                    source_name: source_name.to_string(),
+                    line,
+                    message,
+                },
+                None => OrbitError::File {
+                    source_name: source_name.to_string(),
+                    message,
+                },
+            });
+        }
         out.push(ElementSet::new(e, format!("{source_name}#{}", k + 1))?);
     }
     if out.is_empty() {
@@ -482,12 +629,43 @@ pub struct PassWindow {
     pub rise_min: f64,
     /// Set, minutes after the epoch (the search end if still up).
     pub set_min: f64,
-    /// Closest approach, minutes after the epoch.
+    /// Culmination: the instant of the greatest elevation between rise and set, minutes
+    /// after the epoch.
+    pub culmination_min: f64,
+    /// The greatest elevation, degrees (what `min_peak_elevation_deg` is compared with).
+    pub culmination_elevation_deg: f64,
+    /// Closest approach (least range between rise and set), minutes after the epoch.
     pub closest_min: f64,
     /// Elevation at the closest approach, degrees.
     pub closest_elevation_deg: f64,
     /// Range at the closest approach, m.
     pub closest_range_m: f64,
+}
+
+/// The step of the pass search's scan, minutes (15 s).
+///
+/// Elevation and range are smooth on this scale for every orbit SGP4 models (a LEO pass
+/// above the horizon lasts minutes; a pass shorter than a step culminates below ~0.1°), so
+/// each of their extrema lies within one step of a sampled local extremum.
+pub const PASS_SCAN_STEP_MIN: f64 = 0.25;
+
+/// The pass search stops refining an instant when its bracket is below this, minutes
+/// (6 µs); elevation and range are then limited by their own rounding noise (see
+/// [`Observer::find_pass`]).
+const REFINE_TOLERANCE_MIN: f64 = 1e-7;
+
+/// The longest pass search, minutes (one year of 15 s samples: 2.1 million SGP4
+/// evaluations, a few seconds; SGP4 element sets are not meant to be used so far from
+/// their epoch).
+pub const PASS_SEARCH_MAX_SPAN_MIN: f64 = 527_040.0;
+
+/// One sample of the pass search: time (minutes after the epoch), elevation (degrees) and
+/// range (m).
+#[derive(Debug, Clone, Copy)]
+struct PassSample {
+    t: f64,
+    el: f64,
+    r: f64,
 }
 
 /// The look of the object from a site over time.
@@ -510,10 +688,32 @@ impl Observer {
     fn range(&self, minutes: f64) -> Result<f64, OrbitError> {
         Ok(norm(self.enu(minutes)?.position_m))
     }
+    fn sample(&self, minutes: f64) -> Result<PassSample, OrbitError> {
+        let (_, el, r) = look_angles(self.enu(minutes)?.position_m);
+        Ok(PassSample { t: minutes, el, r })
+    }
 
-    /// The first pass in `search` whose closest approach is above
-    /// `min_peak_elevation_deg`: scanned at 15 s, the closest approach refined by
-    /// golden-section search, rise and set by bisection.
+    /// The first pass in `search` whose culmination (greatest elevation) is at or above
+    /// `min_peak_elevation_deg`.
+    ///
+    /// The search window is scanned every [`PASS_SCAN_STEP_MIN`]; rise and set are refined
+    /// by bisection on the elevation. Within a pass, every local maximum of the sampled
+    /// elevation is refined by golden-section search over its two neighbouring steps and
+    /// the highest is the culmination (a Molniya pass can have two), and likewise every
+    /// local minimum of the sampled range for the closest approach. Both use the
+    /// positions only: the least range is the minimum of the range itself, not a root of
+    /// r·v with SGP4's velocity (which is not the derivative of SGP4's position to the
+    /// precision a range rate near zero needs: on eccentric sets that root is up to
+    /// 0.2 s from the least range). Each search stops at a bracket of 1e-7 min; what
+    /// limits the instant is then the rounding noise δ of the range (~1e-5 m), at
+    /// δt ≈ √(2δ/r̈): below 1 ms for LEO passes and for Molniya passes near perigee
+    /// (checked against a least-squares fit of the range in the tests), more on the
+    /// flat minima of high orbits, where the least range is ill-defined in time but its
+    /// value is not. The culmination's elevation is good to ~1e-9° for the same reason.
+    ///
+    /// A pass already up at the search start, or still up at its end, is cut there
+    /// (rise or set at the window's edge), and its culmination and closest approach are
+    /// those within the window.
     pub fn find_pass(&self, search: &PassSearch) -> Result<PassWindow, OrbitError> {
         let PassSearch {
             start_min,
@@ -526,64 +726,57 @@ impl Observer {
                 format!("start {start_min} min, span {span_min} min"),
             ));
         }
-        let step = 0.25;
+        if span_min > PASS_SEARCH_MAX_SPAN_MIN {
+            return Err(invalid(
+                "pass search",
+                format!(
+                    "span {span_min} min is longer than {PASS_SEARCH_MAX_SPAN_MIN} min (one year)"
+                ),
+            ));
+        }
+        if !min_peak_elevation_deg.is_finite() {
+            return Err(invalid(
+                "min_peak_elevation_deg",
+                format!("must be finite, got {min_peak_elevation_deg}"),
+            ));
+        }
+        let step = PASS_SCAN_STEP_MIN;
         let n = (span_min / step).ceil() as usize;
         let end = start_min + span_min;
-        let mut best: Option<(f64, f64)> = None; // (range, t) of the current above-horizon run
-        let mut rise = start_min;
-        let mut prev_up = false;
+        // The samples of the current above-horizon run, its rise first.
+        let mut run: Vec<PassSample> = Vec::new();
+        let mut prev: Option<PassSample> = None;
         let mut tried = Vec::new();
         for k in 0..=n {
             let t = (start_min + k as f64 * step).min(end);
-            let p = self.enu(t)?.position_m;
-            let (_, el, r) = look_angles(p);
-            let up = el > 0.0;
+            let s = self.sample(t)?;
+            let up = s.el > 0.0;
+            let prev_up = prev.is_some_and(|p| p.el > 0.0);
             if up && !prev_up {
-                rise = if k == 0 {
-                    t
-                } else {
-                    bisect(|x| self.elevation(x), t - step, t)?
-                };
-                best = None;
+                run.clear();
+                if let Some(p) = prev {
+                    let rise = bisect(|x| self.elevation(x), p.t, t)?;
+                    run.push(self.sample(rise)?);
+                }
             }
-            if up && best.is_none_or(|(br, _)| r < br) {
-                best = Some((r, t));
+            if up {
+                run.push(s);
             }
             let last = k == n;
             if (prev_up && !up) || (up && last) {
-                let set = if up {
-                    t
-                } else {
-                    bisect(|x| self.elevation(x), t - step, t)?
-                };
-                if let Some((_, tb)) = best {
-                    let lo = (tb - step).max(rise);
-                    let hi = (tb + step).min(set);
-                    // Closest approach: the root of the range rate r·v (exact), else
-                    // (no sign change at a window edge) the golden-section minimum.
-                    let rdot = |x: f64| -> Result<f64, OrbitError> {
-                        let s = self.enu(x)?;
-                        Ok(dot(s.position_m, s.velocity_mps))
-                    };
-                    let tc = if rdot(lo)? < 0.0 && rdot(hi)? > 0.0 {
-                        bisect(rdot, lo, hi)?
-                    } else {
-                        golden_min(|x| self.range(x), lo, hi)?
-                    };
-                    let (_, elc, rc) = look_angles(self.enu(tc)?.position_m);
-                    if elc >= min_peak_elevation_deg {
-                        return Ok(PassWindow {
-                            rise_min: rise,
-                            set_min: set,
-                            closest_min: tc,
-                            closest_elevation_deg: elc,
-                            closest_range_m: rc,
-                        });
+                if !up {
+                    if let Some(p) = prev {
+                        let set = bisect(|x| self.elevation(x), p.t, t)?;
+                        run.push(self.sample(set)?);
                     }
-                    tried.push(format!("{elc:.1}"));
                 }
+                let w = self.window(&run)?;
+                if w.culmination_elevation_deg >= min_peak_elevation_deg {
+                    return Ok(w);
+                }
+                tried.push(format!("{:.1}", w.culmination_elevation_deg));
             }
-            prev_up = up;
+            prev = Some(s);
         }
         Err(OrbitError::NoPass(format!(
             "{} over ({}, {}) between {start_min} and {end} min after the epoch: no pass culminates at or above {min_peak_elevation_deg} deg (culminations found: [{}] deg)",
@@ -593,6 +786,65 @@ impl Observer {
             tried.join(", ")
         )))
     }
+
+    /// The pass of one above-horizon run of samples (rise first, set last).
+    fn window(&self, run: &[PassSample]) -> Result<PassWindow, OrbitError> {
+        let (first, last) = match (run.first(), run.last()) {
+            (Some(a), Some(b)) => (*a, *b),
+            _ => return Err(invalid("pass search", "an empty pass")),
+        };
+        let (culmination_min, culmination_elevation_deg) =
+            best_extremum(run, |s| s.el, |x| Ok(-self.elevation(x)?), Extremum::Max)?;
+        let (closest_min, closest_range_m) =
+            best_extremum(run, |s| s.r, |x| self.range(x), Extremum::Min)?;
+        Ok(PassWindow {
+            rise_min: first.t,
+            set_min: last.t,
+            culmination_min,
+            culmination_elevation_deg,
+            closest_min,
+            closest_elevation_deg: self.elevation(closest_min)?,
+            closest_range_m,
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Extremum {
+    Max,
+    Min,
+}
+
+/// The best extremum of a sampled smooth function over a run of samples: every sampled
+/// local extremum (the run's ends included, compared with their one neighbour) refined
+/// by golden-section search of `cost` (the function, negated for a maximum) over the
+/// neighbouring steps, then to its stationary point ([`stationary_point`]); the instant
+/// and the function's value there.
+fn best_extremum(
+    run: &[PassSample],
+    value: impl Fn(&PassSample) -> f64,
+    cost: impl Fn(f64) -> Result<f64, OrbitError>,
+    kind: Extremum,
+) -> Result<(f64, f64), OrbitError> {
+    let sign = if kind == Extremum::Max { -1.0 } else { 1.0 };
+    let c = |i: usize| sign * value(&run[i]);
+    let mut best: Option<(f64, f64)> = None; // (cost, t)
+    for i in 0..run.len() {
+        let left_ok = i == 0 || c(i) <= c(i - 1);
+        let right_ok = i + 1 == run.len() || c(i) <= c(i + 1);
+        if !(left_ok && right_ok) {
+            continue;
+        }
+        let lo = run[i.saturating_sub(1)].t;
+        let hi = run[(i + 1).min(run.len() - 1)].t;
+        let (t, f) = golden_min(&cost, lo, hi, (run[i].t, c(i)))?;
+        let (t, f) = stationary_point(&cost, t, run[0].t, run[run.len() - 1].t)?.unwrap_or((t, f));
+        if best.is_none_or(|(bf, _)| f < bf) {
+            best = Some((f, t));
+        }
+    }
+    let (f, t) = best.ok_or_else(|| invalid("pass search", "no extremum in a pass"))?;
+    Ok((t, sign * f))
 }
 
 /// The radar looking at a pass: the radio axis pointed at one point of it, and the
@@ -638,17 +890,28 @@ impl OrbitTrack {
                     ));
                 }
                 let p = observer.find_pass(search)?;
-                if p.closest_elevation_deg < elevation_deg {
+                if p.culmination_elevation_deg < elevation_deg {
                     return Err(OrbitError::NoPass(format!(
                         "the pass culminates at {:.2} deg, below the pointing elevation {elevation_deg} deg",
-                        p.closest_elevation_deg
+                        p.culmination_elevation_deg
                     )));
                 }
-                let t = bisect(
-                    |x| Ok(observer.elevation(x)? - elevation_deg),
-                    p.rise_min,
-                    p.closest_min,
-                )?;
+                // The first crossing after the rise: scanned up to the culmination (where
+                // the elevation is at least the target), then bisected.
+                let step = PASS_SCAN_STEP_MIN;
+                let mut lo = p.rise_min;
+                if observer.elevation(lo)? >= elevation_deg {
+                    return Err(OrbitError::NoPass(format!(
+                        "{} is already above the pointing elevation {elevation_deg} deg at the search start ({lo} min): it does not rise through it in this window",
+                        observer.set.name()
+                    )));
+                }
+                let mut hi = (lo + step).min(p.culmination_min);
+                while observer.elevation(hi)? < elevation_deg && hi < p.culmination_min {
+                    lo = hi;
+                    hi = (hi + step).min(p.culmination_min);
+                }
+                let t = bisect(|x| Ok(observer.elevation(x)? - elevation_deg), lo, hi)?;
                 (t, Some(p))
             }
         };
@@ -784,23 +1047,99 @@ fn bisect(
     Ok(0.5 * (lo + hi))
 }
 
-/// The minimiser of a unimodal `f` on [lo, hi] by golden-section search (100 steps).
+/// Central-difference step of [`stationary_point`], minutes (0.1 s).
+const STATIONARY_STEP_MIN: f64 = 0.1 / 60.0;
+/// The step of its curvature estimate, minutes (1 s).
+const CURVATURE_STEP_MIN: f64 = 1.0 / 60.0;
+
+/// The stationary point of `f` near `t` (a golden-section minimum) by Newton steps on the
+/// central difference of `f` itself, (f(t + h) − f(t − h))/2h with h = 0.1 s, and its
+/// curvature over 1 s, all evaluated inside [lo, hi] (the pass); None within 1 s of an
+/// end, where the curvature is not positive or where the steps do not settle within 1 s
+/// of `t`.
+///
+/// The golden-section search alone is limited by the rounding noise δ of `f`
+/// (δt ≈ √(2δ/f̈)); the difference's root by δ/(2h·f̈) and by its truncation,
+/// h²·|f⃛|/(6 f̈), both below a microsecond on LEO and Molniya passes.
+fn stationary_point(
+    f: impl Fn(f64) -> Result<f64, OrbitError>,
+    t: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<Option<(f64, f64)>, OrbitError> {
+    let (h, big) = (STATIONARY_STEP_MIN, CURVATURE_STEP_MIN);
+    let inside = |x: f64| x - big >= lo && x + big <= hi;
+    let mut x = t;
+    for _ in 0..8 {
+        if !inside(x) {
+            return Ok(None);
+        }
+        let f0 = f(x)?;
+        let slope = (f(x + h)? - f(x - h)?) / (2.0 * h);
+        let curvature = (f(x + big)? + f(x - big)? - 2.0 * f0) / (big * big);
+        if !(curvature > 0.0 && slope.is_finite()) {
+            return Ok(None);
+        }
+        let dx = -slope / curvature;
+        x += dx;
+        if (x - t).abs() > big || !x.is_finite() {
+            return Ok(None);
+        }
+        if dx.abs() < REFINE_TOLERANCE_MIN {
+            return Ok(if inside(x) { Some((x, f(x)?)) } else { None });
+        }
+    }
+    Ok(None)
+}
+
+/// The minimum of `f` on [lo, hi] by golden-section search, started from a known point
+/// `inside` = (t, f(t)) of the bracket (a sample), to a bracket of
+/// [`REFINE_TOLERANCE_MIN`]: the instant and f there. `f` is taken to be unimodal on the
+/// bracket; the result is never worse than `inside` (nor than the ends, which a minimum at
+/// an end converges to).
 fn golden_min(
     f: impl Fn(f64) -> Result<f64, OrbitError>,
     mut lo: f64,
     mut hi: f64,
-) -> Result<f64, OrbitError> {
+    inside: (f64, f64),
+) -> Result<(f64, f64), OrbitError> {
     let g = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..100 {
-        let a = hi - g * (hi - lo);
-        let b = lo + g * (hi - lo);
-        if f(a)? < f(b)? {
+    let mut best = inside;
+    let mut keep = |t: f64, v: f64| {
+        if v < best.1 {
+            best = (t, v);
+        }
+    };
+    let mut a = hi - g * (hi - lo);
+    let mut b = lo + g * (hi - lo);
+    let (mut fa, mut fb) = (f(a)?, f(b)?);
+    keep(a, fa);
+    keep(b, fb);
+    for _ in 0..200 {
+        if hi - lo <= REFINE_TOLERANCE_MIN {
+            break;
+        }
+        if fa < fb {
             hi = b;
+            b = a;
+            fb = fa;
+            a = hi - g * (hi - lo);
+            fa = f(a)?;
+            keep(a, fa);
         } else {
             lo = a;
+            a = b;
+            fa = fb;
+            b = lo + g * (hi - lo);
+            fb = f(b)?;
+            keep(b, fb);
         }
     }
-    Ok(0.5 * (lo + hi))
+    for t in [lo, hi] {
+        let v = f(t)?;
+        keep(t, v);
+    }
+    Ok(best)
 }
 
 #[cfg(test)]
@@ -968,6 +1307,130 @@ mod tests {
         assert!(select(sets, Some("hubble"), "v.tle").is_err());
     }
 
+    /// `line` with its checksum (column 69) recomputed: the digits' sum plus one per
+    /// minus sign, modulo 10.
+    fn with_checksum(line: &str) -> String {
+        let body = &line[..68];
+        let sum: u32 = body
+            .chars()
+            .map(|c| c.to_digit(10).unwrap_or(u32::from(c == '-')))
+            .sum();
+        format!("{body}{}", sum % 10)
+    }
+
+    #[test]
+    fn out_of_range_elements_are_refused_naming_line_and_field() {
+        let l2 = "2 25544  51.6416 247.4627 0006703 130.5360 325.0288 15.72125391563537";
+        let cases = [
+            (
+                "  51.6416",
+                " 251.6416",
+                "inclination (line 2, columns 9-16) 251.6416",
+            ),
+            (
+                "247.4627",
+                "360.0000",
+                "right ascension of the ascending node",
+            ),
+            (
+                "130.5360",
+                "365.0000",
+                "argument of perigee (line 2, columns 35-42) 365",
+            ),
+            (
+                "325.0288",
+                "400.0000",
+                "mean anomaly (line 2, columns 44-51) 400",
+            ),
+            (
+                "15.72125391",
+                "00.00000000",
+                "mean motion (line 2, columns 53-63) 0",
+            ),
+        ];
+        for (from, to, want) in cases {
+            let bad = with_checksum(&l2.replacen(from, to, 1));
+            assert_eq!(bad.len(), 69, "{bad}");
+            let text = ISS.replace(l2, &bad);
+            let e = parse_element_sets(&text, "iss.tle")
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("iss.tle: line 3: "), "{e}");
+            assert!(e.contains(want) && e.contains("is outside"), "{e}");
+        }
+        // Negative ones, which the fixed-width fields also hold.
+        let bad = with_checksum(&l2.replacen("  51.6416", " -51.6416", 1));
+        let e = parse_element_sets(&ISS.replace(l2, &bad), "iss.tle")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 3") && e.contains("inclination") && e.contains("[0, 180]"),
+            "{e}"
+        );
+        // A wrong checksum on line 1 too (the sgp4 parser's check).
+        let bad = ISS.replace("0  2927", "0  2928");
+        let e = parse_element_sets(&bad, "iss.tle").unwrap_err().to_string();
+        assert!(
+            e.starts_with("iss.tle: line 2:") && e.contains("checksum"),
+            "{e}"
+        );
+        // OMM: the line of the keyword.
+        for (from, to, line, key) in [
+            (
+                "\"INCLINATION\": 51.6416",
+                "\"INCLINATION\": 251.6",
+                7,
+                "INCLINATION 251.6",
+            ),
+            (
+                "\"ECCENTRICITY\": 0.0006703",
+                "\"ECCENTRICITY\": 1.2",
+                6,
+                "ECCENTRICITY 1.2",
+            ),
+            (
+                "\"MEAN_MOTION\": 15.72125391",
+                "\"MEAN_MOTION\": -15.7",
+                5,
+                "MEAN_MOTION -15.7",
+            ),
+            (
+                "\"RA_OF_ASC_NODE\": 247.4627",
+                "\"RA_OF_ASC_NODE\": \"-1\"",
+                8,
+                "RA_OF_ASC_NODE -1",
+            ),
+        ] {
+            let text = ISS_OMM.replace(from, to);
+            assert_ne!(text, ISS_OMM);
+            let e = parse_element_sets(&text, "iss.json")
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with(&format!("iss.json: line {line}: OMM record 1: {key}")),
+                "{e}"
+            );
+        }
+        // The second record of an array is named as such, at its own line.
+        let one = ISS_OMM.trim().trim_start_matches('[').trim_end_matches(']');
+        let two = format!("[{one},\n{}]", one.replace("51.6416", "190.0"));
+        let e = parse_element_sets(&two, "two.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("two.json: line 26: OMM record 2: INCLINATION 190"),
+            "{e}"
+        );
+        // XML and KVN OMMs are named as such.
+        for text in ["<?xml version=\"1.0\"?>\n<omm/>", "CCSDS_OMM_VERS = 2.0\n"] {
+            let e = parse_element_sets(text, "x.omm").unwrap_err().to_string();
+            assert!(e.contains("x.omm") && e.contains("XML or KVN"), "{e}");
+        }
+        // In range at the edges.
+        let edge = with_checksum(&l2.replacen("  51.6416", " 180.0000", 1));
+        assert!(parse_element_sets(&ISS.replace(l2, &edge), "iss.tle").is_ok());
+    }
+
     #[test]
     fn site_enu_matches_the_textbook_rotation() {
         // ENU = R(lat, lon)·(r − r_site), r_site from the WGS84 ellipsoid formula.
@@ -1054,11 +1517,16 @@ mod tests {
         let s = tr.enu(0.0).unwrap();
         let (_, el, r) = look_angles(s.position_m);
         assert!(el > 0.0 && (el - p.closest_elevation_deg).abs() < 1e-9);
-        // On the axis at t = 0, and at closest approach the range rate vanishes.
+        // On the axis at t = 0, and at closest approach the range's own rate vanishes
+        // (its central difference over ±0.1 s; SGP4's velocity, not quite the derivative
+        // of its position, leaves a few mm/s of range rate there).
         let a = tr.antenna(0.0).unwrap();
         assert!(a.position_m[0].abs() < 1e-6 && a.position_m[1].abs() < 1e-6);
         assert!((a.position_m[2] - r).abs() < 1e-6);
-        assert!(a.velocity_mps[2].abs() < 1e-3, "{:?}", a.velocity_mps);
+        let range = |t: f64| norm(tr.enu(t).unwrap().position_m);
+        let rate = (range(0.1) - range(-0.1)) / 0.2;
+        assert!(rate.abs() < 1e-3, "{rate} m/s");
+        assert!(a.velocity_mps[2].abs() < 1e-2, "{:?}", a.velocity_mps);
         // Rising through 30°: elevation 30° there, range decreasing.
         let tr = OrbitTrack::new(
             set(ISS, None),
@@ -1100,5 +1568,189 @@ mod tests {
         let e =
             OrbitTrack::new(set(ISS, None), site, Pointing::Closest, &high, [0.0; 2]).unwrap_err();
         assert!(e.to_string().contains("no pass"), "{e}");
+    }
+
+    const HIGH: &str = include_str!("../../../scenarios/elements/vallado-high.tle");
+
+    fn observer(text: &str, object: &str, latitude_deg: f64, longitude_deg: f64) -> Observer {
+        Observer {
+            set: set(text, Some(object)),
+            frame: SiteFrame::new(Site {
+                latitude_deg,
+                longitude_deg,
+                height_m: 0.0,
+            })
+            .unwrap(),
+        }
+    }
+
+    /// The least-range instant found independently: a least-squares cubic through the
+    /// range (from SGP4 positions only) sampled every 10 ms over ±`w_s` around `t_min`,
+    /// and the root of its derivative nearest `t_min` (minutes).
+    fn least_range_by_fit(obs: &Observer, t_min: f64, w_s: f64) -> f64 {
+        let n = 401;
+        let mut ata = [[0.0f64; 4]; 4];
+        let mut atb = [0.0f64; 4];
+        for i in 0..n {
+            let u = -w_s + 2.0 * w_s * i as f64 / (n - 1) as f64;
+            let r = obs.range(t_min + u / 60.0).unwrap();
+            let row = [1.0, u, u * u, u * u * u];
+            for a in 0..4 {
+                for b in 0..4 {
+                    ata[a][b] += row[a] * row[b];
+                }
+                atb[a] += row[a] * r;
+            }
+        }
+        for c in 0..4 {
+            for r in c + 1..4 {
+                let f = ata[r][c] / ata[c][c];
+                for k in 0..4 {
+                    ata[r][k] -= f * ata[c][k];
+                }
+                atb[r] -= f * atb[c];
+            }
+        }
+        let mut x = [0.0; 4];
+        for c in (0..4).rev() {
+            let s: f64 = (c + 1..4).map(|k| ata[c][k] * x[k]).sum();
+            x[c] = (atb[c] - s) / ata[c][c];
+        }
+        // x1 + 2·x2·u + 3·x3·u² = 0.
+        let (a, b, c) = (3.0 * x[3], 2.0 * x[2], x[1]);
+        let d = (b * b - 4.0 * a * c).sqrt();
+        let u = [(-b + d) / (2.0 * a), (-b - d) / (2.0 * a), -c / b]
+            .into_iter()
+            .filter(|u| u.is_finite())
+            .fold(
+                f64::INFINITY,
+                |m: f64, u| if u.abs() < m.abs() { u } else { m },
+            );
+        t_min + u / 60.0
+    }
+
+    #[test]
+    fn a_molniya_pass_culminating_above_the_limit_is_found() {
+        // MOLNIYA 2-14 from 50° N, 30.5° E: the pass from 713.4 to 1360.3 min climbs to
+        // 65.5° near apogee (python skyfield `find_events`: culmination 939.4 min, 65.5°),
+        // but its least range is at the rise, on the horizon. The elevation limit is a
+        // limit on the culmination.
+        let obs = observer(HIGH, "MOLNIYA 2-14", 50.0, 30.5);
+        let search = PassSearch {
+            start_min: 600.0,
+            span_min: 840.0,
+            min_peak_elevation_deg: 30.0,
+        };
+        let p = obs
+            .find_pass(&search)
+            .expect("the pass culminating at 65.5 deg");
+        assert!((p.rise_min - 713.38).abs() < 0.01, "{p:?}");
+        assert!((p.set_min - 1360.3).abs() < 0.05, "{p:?}");
+        assert!((p.culmination_min - 939.4).abs() < 0.1, "{p:?}");
+        assert!((p.culmination_elevation_deg - 65.5).abs() < 0.05, "{p:?}");
+        assert!(p.closest_elevation_deg < 1e-6, "{p:?}");
+        assert_is_the_greatest_elevation(&obs, &p);
+        // Pointing at the closest approach of that pass looks at the horizon; pointing at
+        // a rising elevation finds it on the way up to the culmination.
+        let tr = OrbitTrack::new(
+            obs.set.clone(),
+            obs.frame.site(),
+            Pointing::Elevation {
+                elevation_deg: 60.0,
+            },
+            &search,
+            [0.0; 2],
+        )
+        .unwrap();
+        assert!(tr.pointing_min > p.rise_min && tr.pointing_min < p.culmination_min);
+        assert!((obs.elevation(tr.pointing_min).unwrap() - 60.0).abs() < 1e-9);
+    }
+
+    /// The culmination is the greatest elevation of the pass: no instant of a 1 s scan
+    /// of the whole pass is higher, and the elevation falls on both sides of it.
+    fn assert_is_the_greatest_elevation(obs: &Observer, p: &PassWindow) {
+        let el = |t: f64| obs.elevation(t).unwrap();
+        let top = p.culmination_elevation_deg;
+        assert!((el(p.culmination_min) - top).abs() < 1e-12, "{p:?}");
+        let n = ((p.set_min - p.rise_min) * 60.0) as usize;
+        for i in 0..=n {
+            let t = p.rise_min + i as f64 / 60.0;
+            assert!(el(t) <= top + 1e-9, "{t}: {} above {top}", el(t));
+        }
+        for dt_s in [0.01, 1.0, 10.0] {
+            for t in [
+                p.culmination_min - dt_s / 60.0,
+                p.culmination_min + dt_s / 60.0,
+            ] {
+                if t > p.rise_min && t < p.set_min {
+                    assert!(el(t) < top + 1e-10, "{t}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_culmination_is_the_higher_of_two_peaks() {
+        // MOLNIYA 1-36 from 50° N, 30.5° E: one pass (713.0 to 1369.6 min) with two
+        // maxima (skyfield `find_events`: 68.0° at 874.1 min, 64.7° at 1213.8 min).
+        let obs = observer(HIGH, "MOLNIYA 1-36", 50.0, 30.5);
+        let search = PassSearch {
+            start_min: 600.0,
+            span_min: 840.0,
+            min_peak_elevation_deg: 66.0,
+        };
+        let p = obs.find_pass(&search).unwrap();
+        assert!((p.culmination_min - 874.1).abs() < 0.1, "{p:?}");
+        assert!((p.culmination_elevation_deg - 68.0).abs() < 0.05, "{p:?}");
+        assert_is_the_greatest_elevation(&obs, &p);
+        // A LEO pass: culmination and closest approach within a second of each other.
+        let obs = observer(ISS, "ISS (ZARYA)", 50.0, 30.5);
+        let p = obs
+            .find_pass(&PassSearch {
+                start_min: 0.0,
+                span_min: 1440.0,
+                min_peak_elevation_deg: 20.0,
+            })
+            .unwrap();
+        assert!(
+            (p.culmination_min - p.closest_min).abs() * 60.0 < 1.0,
+            "{p:?}"
+        );
+        assert!(p.culmination_elevation_deg >= p.closest_elevation_deg);
+        assert_is_the_greatest_elevation(&obs, &p);
+    }
+
+    #[test]
+    fn closest_approach_is_the_least_range_of_the_positions() {
+        // (file, set, site, search start): eccentric passes, where SGP4's velocity is not
+        // the derivative of its position to the precision a range rate near zero needs,
+        // and LEO ones.
+        let cases = [
+            (HIGH, "MOLNIYA 1-83", 0.0, 60.0, 680.0),
+            (HIGH, "MOLNIYA 2-14", 40.0, -75.0, 600.0),
+            (HIGH, "MOLNIYA 1-83", 60.0, 90.0, 700.0),
+            (HIGH, "MOLNIYA 2-14", -30.0, -70.0, 580.0),
+            (HIGH, "MOLNIYA 1-36", -30.0, -70.0, 600.0),
+            (ISS, "ISS (ZARYA)", 50.0, 30.5, 300.0),
+            (VALLADO, "DELTA 1 DEB", 40.0, -75.0, 1200.0),
+        ];
+        for (text, name, lat, lon, start) in cases {
+            let obs = observer(text, name, lat, lon);
+            let search = PassSearch {
+                start_min: start,
+                span_min: 1440.0 - start,
+                min_peak_elevation_deg: 0.0,
+            };
+            let p = obs.find_pass(&search).unwrap();
+            assert!(p.closest_min > p.rise_min + 0.1 && p.closest_min < p.set_min - 0.1);
+            let want = least_range_by_fit(&obs, p.closest_min, 2.0);
+            let err_s = (p.closest_min - want) * 60.0;
+            // Found to ~1 µs (the fit agrees to 5e-6 s); r·v = 0 with SGP4's velocity was
+            // 0.02–0.16 s off on these passes.
+            assert!(
+                err_s.abs() < 1e-4,
+                "{name} ({lat}, {lon}): {err_s} s from the least range"
+            );
+        }
     }
 }

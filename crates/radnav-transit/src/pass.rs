@@ -400,7 +400,12 @@ pub struct PassTruth {
     pub rise_min: f64,
     /// Set, min.
     pub set_min: f64,
-    /// Closest approach, min.
+    /// Culmination (the greatest elevation of the pass, which `min_peak_elevation_deg`
+    /// is compared with), min.
+    pub culmination_min: f64,
+    /// Elevation at the culmination, degrees.
+    pub culmination_elevation_deg: f64,
+    /// Closest approach (least range), min.
     pub closest_min: f64,
     /// Elevation at the closest approach, degrees.
     pub closest_elevation_deg: f64,
@@ -743,6 +748,8 @@ impl OrbitPass {
             pass: tr.pass.map(|w| PassTruth {
                 rise_min: w.rise_min,
                 set_min: w.set_min,
+                culmination_min: w.culmination_min,
+                culmination_elevation_deg: w.culmination_elevation_deg,
                 closest_min: w.closest_min,
                 closest_elevation_deg: w.closest_elevation_deg,
                 closest_range_m: w.closest_range_m,
