@@ -114,3 +114,99 @@ fn orbit_presets_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A copy of `scenarios/transit-iss.toml` and its elements in a fresh directory, with
+/// `edit` applied to the scenario and `tle` to the element file.
+fn iss_copy(
+    tag: &str,
+    edit: impl Fn(&str) -> String,
+    tle: impl Fn(&str) -> String,
+) -> std::path::PathBuf {
+    let dir = tmpdir(tag);
+    std::fs::create_dir_all(dir.join("elements")).unwrap();
+    let t = std::fs::read_to_string(repo().join("scenarios/elements/iss-2008.tle")).unwrap();
+    std::fs::write(dir.join("elements/iss-2008.tle"), tle(&t)).unwrap();
+    let scen = std::fs::read_to_string(repo().join("scenarios/transit-iss.toml")).unwrap();
+    std::fs::write(dir.join("s.toml"), edit(&scen)).unwrap();
+    dir
+}
+
+fn simulate(dir: &std::path::Path) -> std::process::Output {
+    radnav()
+        .args(["transit", "simulate", "--scenario"])
+        .arg(dir.join("s.toml"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn ut1_minus_utc_is_a_scenario_key_recorded_in_the_truth() {
+    let with = |v: &'static str| {
+        move |s: &str| {
+            s.replace(
+                "min_peak_elevation_deg = 20.0",
+                &format!("min_peak_elevation_deg = 20.0\nut1_minus_utc_s = {v}"),
+            )
+        }
+    };
+    let same = |t: &str| t.to_string();
+    let truth = |dir: &std::path::Path| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/truth.json")).unwrap()).unwrap()
+    };
+    let a = iss_copy("ut1a", with("0"), same);
+    let b = iss_copy("ut1b", with("-0.5"), same);
+    for d in [&a, &b] {
+        let out = simulate(d);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (ta, tb) = (truth(&a), truth(&b));
+    assert_eq!(ta["orbit"]["ut1_minus_utc_s"], 0.0);
+    assert_eq!(tb["orbit"]["ut1_minus_utc_s"], -0.5);
+    // The pass is the same object seen a little further west: its culmination is
+    // reported, and the pointing instant moves by a fraction of a second.
+    let p = &tb["orbit"]["pass"];
+    assert!(p["culmination_elevation_deg"].as_f64().unwrap() >= 20.0);
+    let dt_s = (tb["orbit"]["pointing_min"].as_f64().unwrap()
+        - ta["orbit"]["pointing_min"].as_f64().unwrap())
+        * 60.0;
+    assert!(dt_s != 0.0 && dt_s.abs() < 1.0, "{dt_s} s");
+    // Out of range: refused naming the key.
+    let c = iss_copy("ut1c", with("2.0"), same);
+    let out = simulate(&c);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("orbit.ut1_minus_utc_s") && err.contains("0.9"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn an_inclination_of_251_degrees_is_refused_naming_file_line_and_field() {
+    let l2 = "2 25544  51.6416 247.4627 0006703 130.5360 325.0288 15.72125391563537";
+    // Inclination 251.6416 with the line's checksum kept right (the digits' sum + 2).
+    let bad = "2 25544 251.6416 247.4627 0006703 130.5360 325.0288 15.72125391563539";
+    let d = iss_copy("incl", |s| s.to_string(), |t| t.replace(l2, bad));
+    let out = simulate(&d);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("iss-2008.tle: line 3")
+            && err.contains("inclination")
+            && err.contains("251.6416")
+            && err.contains("[0, 180]"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}

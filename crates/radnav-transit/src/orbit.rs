@@ -10,9 +10,9 @@
 //!    Mean Equinox (TEME) position and velocity.
 //! 2. **TEME → ECEF.** Convention (Vallado, *Fundamentals of Astrodynamics*, §3.7; the
 //!    "pseudo-Earth-fixed" frame): a rotation about z by the IAU-82 Greenwich mean sidereal
-//!    time θ of the UTC instant (UT1 = UTC and polar motion neglected: together below
-//!    ~0.5 km at the worst |UT1 − UTC| = 0.9 s, a common shift of the whole pass that
-//!    does not change its shape):
+//!    time θ of the instant's UT1, UTC + ΔUT1 with ΔUT1 = UT1 − UTC given
+//!    ([`ElementSet::with_ut1_minus_utc`], the scenario key `ut1_minus_utc_s`) or 0;
+//!    polar motion is neglected:
 //!
 //!    ```text
 //!    r_ecef = R3(θ)·r_teme,      v_ecef = R3(θ)·v_teme − ω⊕ × r_ecef,
@@ -22,6 +22,19 @@
 //!    θ is `sgp4::iau_epoch_to_sidereal_time` of the instant's Julian years since J2000
 //!    (θ = 67310.54841 s + (876600 h + 8640184.812866 s)·T + 0.093104 s·T² − 6.2e-6 s·T³,
 //!    T in Julian centuries, converted at 240 s per degree).
+//!
+//!    *What a wrong ΔUT1 costs.* An error ε in ΔUT1 turns the object's ECEF position about
+//!    the Earth's axis by δθ = ω⊕·ε, and the site does not move: the site-relative position
+//!    is off by δθ·ρ, ρ = √(x² + y²) the object's distance from the Earth's axis — not
+//!    the site's, and not bounded by a LEO figure. At the largest |ε| = 0.9 s
+//!    (δθ = 6.6e-5 rad = 13.5″) that is up to 0.45 km in LEO (ρ ≤ 6 800 km), 2.8 km at
+//!    GEO (ρ = 42 164 km) and ~3 km near a Molniya apogee (|r| ≈ 46 000 km; MOLNIYA
+//!    2-14 at its culmination over 50° N with its epoch's ε = 0.196 s: 314 m, ρ =
+//!    22 000 km). Seen from the site, ΔUT1 = ε is exactly the site moved east by ω⊕·ε in
+//!    longitude with its ENU frame (ω⊕·ε·ρ_site ≤ 0.42 km along its parallel), so look
+//!    angles are off by up to δθ·ρ/range (0.06° at a LEO range of 400 km, 0.004° at GEO)
+//!    and a pass's times by up to ~ε. Polar motion (≤ 0.6″ = 3e-6 rad) adds at most
+//!    3e-6·|r|: 20 m in LEO, 130 m at GEO.
 //! 3. **ECEF → the site's ENU.** The WGS84 geodetic site and the ECEF → ENU rigid-body
 //!    transform are `sguaba`'s (as in [`crate::topocentric`]); velocities are rotated only
 //!    (the site is fixed in ECEF).
@@ -126,9 +139,14 @@ pub struct StateVector {
 pub struct ElementSet {
     elements: sgp4::Elements,
     constants: sgp4::Constants,
+    /// UT1 − UTC for the Earth-rotation angle, s (0 unless set).
+    ut1_minus_utc_s: f64,
     /// Where it came from, `file:line`.
     pub source: String,
 }
+
+/// The largest |UT1 − UTC| accepted, s: the IERS keeps it below 0.9 s by leap seconds.
+pub const UT1_MINUS_UTC_MAX_S: f64 = 0.9;
 
 impl ElementSet {
     fn new(elements: sgp4::Elements, source: String) -> Result<Self, OrbitError> {
@@ -140,8 +158,31 @@ impl ElementSet {
         Ok(Self {
             elements,
             constants,
+            ut1_minus_utc_s: 0.0,
             source,
         })
+    }
+
+    /// The same set with UT1 − UTC = `seconds` for the sidereal time (IERS Bulletin A's
+    /// DUT1 of the day; |DUT1| ≤ [`UT1_MINUS_UTC_MAX_S`]).
+    pub fn with_ut1_minus_utc(self, seconds: f64) -> Result<Self, OrbitError> {
+        if !(seconds.is_finite() && seconds.abs() <= UT1_MINUS_UTC_MAX_S) {
+            return Err(invalid(
+                "ut1_minus_utc_s",
+                format!(
+                    "must be finite and within ±{UT1_MINUS_UTC_MAX_S} s (IERS keeps |UT1 - UTC| below that), got {seconds}"
+                ),
+            ));
+        }
+        Ok(Self {
+            ut1_minus_utc_s: seconds,
+            ..self
+        })
+    }
+
+    /// UT1 − UTC used for the sidereal time, s.
+    pub fn ut1_minus_utc_s(&self) -> f64 {
+        self.ut1_minus_utc_s
     }
 
     /// The object's name (the 3LE title or OMM OBJECT_NAME), else `NORAD <id>`.
@@ -192,9 +233,11 @@ impl ElementSet {
         })
     }
 
-    /// IAU-82 GMST of the UTC instant `minutes` after the epoch, radians in [0, 2π).
+    /// IAU-82 GMST of the UTC instant `minutes` after the epoch, radians in [0, 2π): of its
+    /// UT1 instant, UTC + [`ElementSet::ut1_minus_utc_s`].
     pub fn gmst_rad(&self, minutes: f64) -> f64 {
-        sgp4::iau_epoch_to_sidereal_time(self.elements.epoch() + minutes / MINUTES_PER_JULIAN_YEAR)
+        let ut1_min = minutes + self.ut1_minus_utc_s / 60.0;
+        sgp4::iau_epoch_to_sidereal_time(self.elements.epoch() + ut1_min / MINUTES_PER_JULIAN_YEAR)
     }
 
     /// ECEF (pseudo-Earth-fixed) state `minutes` after the epoch (steps 1–2).
@@ -654,6 +697,10 @@ pub const PASS_SCAN_STEP_MIN: f64 = 0.25;
 /// [`Observer::find_pass`]).
 const REFINE_TOLERANCE_MIN: f64 = 1e-7;
 
+/// An elevation this close to 0 is on the horizon (a rise or set found by bisection),
+/// degrees.
+const HORIZON_DEG: f64 = 1e-6;
+
 /// The longest pass search, minutes (one year of 15 s samples: 2.1 million SGP4
 /// evaluations, a few seconds; SGP4 element sets are not meant to be used so far from
 /// their epoch).
@@ -880,6 +927,17 @@ impl OrbitTrack {
             Pointing::Time { minutes } => (minutes, None),
             Pointing::Closest => {
                 let p = observer.find_pass(search)?;
+                // At a rise or set the bisected elevation is 0 to ~1e-13°.
+                if p.closest_elevation_deg < HORIZON_DEG {
+                    return Err(OrbitError::NoPass(format!(
+                        "the least range of {}'s pass ({:.2} to {:.2} min, culminating at {:.2} deg at {:.2} min) is on the horizon, at its rise or set: point at an elevation or a time instead",
+                        observer.set.name(),
+                        p.rise_min,
+                        p.set_min,
+                        p.culmination_elevation_deg,
+                        p.culmination_min
+                    )));
+                }
                 (p.closest_min, Some(p))
             }
             Pointing::Elevation { elevation_deg } => {
@@ -1432,6 +1490,142 @@ mod tests {
     }
 
     #[test]
+    fn ut1_minus_utc_turns_the_object_by_the_earth_rotation_angle() {
+        // A DUT1 error ε turns the object's ECEF position about the axis by ω⊕·ε: the
+        // site-relative position moves by ω⊕·ε·ρ, ρ the object's distance from the axis.
+        let w = EARTH_ROTATION_RAD_S;
+        for (name, lat, lon, t, eps, at_least_m) in [
+            // Near apogee (the pass's culmination, 939.45 min, ρ = 22 000 km): 314 m at
+            // the DUT1 of its epoch, 0.196 s.
+            ("MOLNIYA 2-14", 50.0, 30.5, 939.45, 0.196, 300.0),
+            // Geosynchronous at the largest |DUT1|: 2.8 km, not "~0.5 km".
+            ("NORAD 24208", -33.9, 151.2, 1072.1, 0.9, 2700.0),
+        ] {
+            let a = observer(HIGH, name, lat, lon);
+            let b = Observer {
+                set: a.set.clone().with_ut1_minus_utc(eps).unwrap(),
+                frame: a.frame.clone(),
+            };
+            let (pa, pb) = (a.enu(t).unwrap().position_m, b.enu(t).unwrap().position_m);
+            let moved = norm([0, 1, 2].map(|i| pb[i] - pa[i]));
+            let e = a.set.ecef(t).unwrap().position_m;
+            let want = w * eps * e[0].hypot(e[1]);
+            assert!(
+                (moved / want - 1.0).abs() < 1e-4,
+                "{name}: {moved} vs {want}"
+            );
+            assert!(moved > at_least_m, "{name}: {moved} m");
+            // Exactly the pass seen from the site moved east by ω⊕·ε in longitude.
+            let east = Observer {
+                set: a.set.clone(),
+                frame: SiteFrame::new(Site {
+                    latitude_deg: lat,
+                    longitude_deg: lon + (w * eps).to_degrees(),
+                    height_m: 0.0,
+                })
+                .unwrap(),
+            };
+            for dt in [-30.0, 0.0, 30.0] {
+                let (pb, pe) = (
+                    b.enu(t + dt).unwrap().position_m,
+                    east.enu(t + dt).unwrap().position_m,
+                );
+                let d = norm([0, 1, 2].map(|i| pb[i] - pe[i]));
+                assert!(d < 1e-2, "{name} {dt}: {d} m");
+            }
+        }
+        // Zero leaves the sidereal time as it was; outside ±0.9 s, or not finite, refused.
+        let s = set(ISS, None);
+        let z = s.clone().with_ut1_minus_utc(0.0).unwrap();
+        assert_eq!(z.gmst_rad(123.4).to_bits(), s.gmst_rad(123.4).to_bits());
+        for bad in [0.95, -1.0, f64::NAN, f64::INFINITY] {
+            let e = s.clone().with_ut1_minus_utc(bad).unwrap_err().to_string();
+            assert!(e.contains("ut1_minus_utc_s") && e.contains("0.9"), "{e}");
+        }
+    }
+
+    #[test]
+    fn pass_selection_matches_skyfield() {
+        // tests/python/check_orbit_sgp4.py --write-passes: skyfield's `find_events` and
+        // its own altitude and distance (TEME -> ITRS -> a WGS84 topocentre), refined;
+        // the same UT1 - UTC given to both.
+        const SKYFIELD: &str =
+            include_str!("../../../scenarios/elements/oracle-skyfield-passes.json");
+        let o: serde_json::Value = serde_json::from_str(SKYFIELD).unwrap();
+        let f = |v: &serde_json::Value| v.as_f64().unwrap();
+        let mut n = 0;
+        for c in o["cases"].as_array().unwrap() {
+            let file = c["file"].as_str().unwrap();
+            let text = match file.rsplit('/').next().unwrap() {
+                "iss-2008.tle" => ISS,
+                "vallado-leo.tle" => VALLADO,
+                "vallado-high.tle" => HIGH,
+                other => panic!("{other}"),
+            };
+            let sky = &c["skyfield"];
+            let es = set(text, c["object"].as_str())
+                .with_ut1_minus_utc(f(&sky["ut1_minus_utc_s"]))
+                .unwrap();
+            let name = es.name();
+            let obs = Observer {
+                set: es,
+                frame: SiteFrame::new(Site {
+                    latitude_deg: f(&c["site"]["latitude_deg"]),
+                    longitude_deg: f(&c["site"]["longitude_deg"]),
+                    height_m: f(&c["site"]["height_m"]),
+                })
+                .unwrap(),
+            };
+            let p = obs
+                .find_pass(&PassSearch {
+                    start_min: f(&c["search_start_min"]),
+                    span_min: f(&c["search_span_min"]),
+                    min_peak_elevation_deg: f(&c["min_peak_elevation_deg"]),
+                })
+                .unwrap();
+            let d_el = p.culmination_elevation_deg - f(&sky["culmination_elevation_deg"]);
+            let d_tc = (p.culmination_min - f(&sky["culmination_min"])) * 60.0;
+            let d_fe = (p.culmination_min - f(&sky["find_events"]["culmination_min"])) * 60.0;
+            let d_rise = (p.rise_min - f(&sky["rise_min"])) * 60.0;
+            let d_set = (p.set_min - f(&sky["set_min"])) * 60.0;
+            let curv = f(&sky["elevation_second_derivative_degps2"]).abs();
+            let why = format!("{name} ({}): {p:?}", c["why"]);
+            // The two chains agree to ~1e-10° (measured 4e-10°); two maximisers of
+            // functions that agree to δ = 1e-9° may differ by √(2δ/|ë|) in time: 0.3 ms
+            // on a LEO pass, 0.1 s on the flat top of a Molniya apogee (measured 0.02 s).
+            assert!(d_el.abs() < 1e-8, "culmination elevation {d_el} deg: {why}");
+            let tol_tc = (2.0 * 1e-9 / curv).sqrt().max(1e-4);
+            assert!(
+                d_tc.abs() < tol_tc,
+                "culmination {d_tc} s (tol {tol_tc}): {why}"
+            );
+            // find_events itself stops at half a second.
+            assert!(d_fe.abs() < 0.5, "find_events culmination {d_fe} s: {why}");
+            // Rise and set are steep: 2e-5 s measured.
+            assert!(
+                d_rise.abs() < 1e-4 && d_set.abs() < 1e-4,
+                "rise {d_rise} s, set {d_set} s: {why}"
+            );
+            match sky["closest"].as_object() {
+                Some(cl) => {
+                    let d_t = (p.closest_min - f(&cl["closest_min"])) * 60.0;
+                    let d_r = p.closest_range_m - f(&cl["closest_range_m"]);
+                    // Ranges agree to ~1e-5 m, the noise δ of either: √(2δ/r̈) in time
+                    // (0.6 ms in LEO, 0.06 s at the 5 mm/s² of an inclined GEO orbit).
+                    let rdd = f(&cl["range_second_derivative_mps2"]);
+                    let tol_t = (2.0 * 1e-5 / rdd).sqrt().max(1e-4);
+                    assert!(d_t.abs() < tol_t, "closest {d_t} s (tol {tol_t}): {why}");
+                    assert!(d_r.abs() < 1e-3, "least range {d_r} m: {why}");
+                }
+                // The least range at the rise or set, on the horizon.
+                None => assert!(p.closest_elevation_deg.abs() < HORIZON_DEG, "{why}"),
+            }
+            n += 1;
+        }
+        assert_eq!(n, 10);
+    }
+
+    #[test]
     fn site_enu_matches_the_textbook_rotation() {
         // ENU = R(lat, lon)·(r − r_site), r_site from the WGS84 ellipsoid formula.
         let site = Site {
@@ -1648,10 +1842,21 @@ mod tests {
         assert!((p.set_min - 1360.3).abs() < 0.05, "{p:?}");
         assert!((p.culmination_min - 939.4).abs() < 0.1, "{p:?}");
         assert!((p.culmination_elevation_deg - 65.5).abs() < 0.05, "{p:?}");
-        assert!(p.closest_elevation_deg < 1e-6, "{p:?}");
+        assert!(p.closest_elevation_deg < HORIZON_DEG, "{p:?}");
         assert_is_the_greatest_elevation(&obs, &p);
-        // Pointing at the closest approach of that pass looks at the horizon; pointing at
-        // a rising elevation finds it on the way up to the culmination.
+        // Pointing at the closest approach of that pass would look at the horizon: refused
+        // with the reason; pointing at a rising elevation finds it on the way up to the
+        // culmination.
+        let e = OrbitTrack::new(
+            obs.set.clone(),
+            obs.frame.site(),
+            Pointing::Closest,
+            &search,
+            [0.0; 2],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("on the horizon") && e.contains("65.5"), "{e}");
         let tr = OrbitTrack::new(
             obs.set.clone(),
             obs.frame.site(),

@@ -470,6 +470,8 @@ pub struct OrbitTruth {
     pub pointing_min: f64,
     /// Pointing instant, UTC.
     pub pointing_utc: String,
+    /// UT1 − UTC used for the Earth's rotation angle, s.
+    pub ut1_minus_utc_s: f64,
     /// The site.
     pub site: SiteTruth,
     /// Radio-axis azimuth, degrees from north toward east.
@@ -731,6 +733,7 @@ impl OrbitPass {
             epoch_utc: set.epoch_utc(),
             pointing_min: tr.pointing_min,
             pointing_utc: set.utc_at(tr.pointing_min).unwrap_or_default(),
+            ut1_minus_utc_s: set.ut1_minus_utc_s(),
             site: SiteTruth {
                 latitude_deg: site.latitude_deg,
                 longitude_deg: site.longitude_deg,

@@ -172,6 +172,10 @@ pub struct OrbitSection {
     /// Least culmination elevation of an accepted pass, degrees.
     #[serde(default = "ten")]
     pub min_peak_elevation_deg: f64,
+    /// UT1 − UTC for the Earth's rotation angle, s (IERS Bulletin A's DUT1; 0 takes
+    /// UT1 = UTC).
+    #[serde(default)]
+    pub ut1_minus_utc_s: f64,
     /// Picture-plane point (X0, Y0) of the object at the pointing time, m.
     #[serde(default)]
     pub offset_x_m: f64,
@@ -284,7 +288,15 @@ impl OrbitScenario {
             message: format!("orbit: {e}"),
         };
         let sets = parse_element_sets(&text, &file_name).map_err(scen_err)?;
-        let set = select(sets, o.object.as_deref(), &file_name).map_err(scen_err)?;
+        let set = select(sets, o.object.as_deref(), &file_name)
+            .map_err(scen_err)?
+            .with_ut1_minus_utc(o.ut1_minus_utc_s)
+            .map_err(|e| match e {
+                crate::orbit::OrbitError::Invalid { reason, .. } => {
+                    invalid("orbit.ut1_minus_utc_s", reason)
+                }
+                e => scen_err(e),
+            })?;
         let site = Site {
             latitude_deg: o.latitude_deg,
             longitude_deg: o.longitude_deg,
