@@ -28,7 +28,7 @@ Usage:
   radnav transit simulate --scenario scenarios/transit-iss.toml --out /tmp/iss
   python3 tests/python/check_orbit_sgp4.py --truth /tmp/iss/truth.json \
       --elements scenarios/elements/iss-2008.tle
-  # list passes over a site (used to choose the scenarios):
+  # list passes over a site, 15 s samples (used to choose the scenarios):
   python3 tests/python/check_orbit_sgp4.py --passes scenarios/elements/iss-2008.tle \
       --site 50.0,30.5,180
 """
@@ -163,16 +163,21 @@ def passes(path, site, span_min=1440.0, step=0.25):
         t = 0.0
         best = None
         up = False
+        top = None
         while t <= span_min:
             s = state(sat, t, site)
             if s["elevation_deg"] > 0:
                 if not up:
-                    up, best = True, s
-                elif s["range_m"] < best["range_m"]:
-                    best = s
+                    up, best, top = True, s, s
+                else:
+                    if s["range_m"] < best["range_m"]:
+                        best = s
+                    if s["elevation_deg"] > top["elevation_deg"]:
+                        top = s
             elif up:
                 up = False
-                print(f"{name}: closest at {best['minutes']:.2f} min, el {best['elevation_deg']:.1f} deg, "
+                print(f"{name}: culmination sample at {top['minutes']:.2f} min, el {top['elevation_deg']:.1f} deg; "
+                      f"closest sample at {best['minutes']:.2f} min, el {best['elevation_deg']:.1f} deg, "
                       f"az {best['azimuth_deg']:.1f}, range {best['range_m']/1e3:.1f} km")
             t += step
 

@@ -775,9 +775,9 @@ impl Observer {
         }
         if span_min > PASS_SEARCH_MAX_SPAN_MIN {
             return Err(invalid(
-                "pass search",
+                "search_span_min",
                 format!(
-                    "span {span_min} min is longer than {PASS_SEARCH_MAX_SPAN_MIN} min (one year)"
+                    "{span_min} min is longer than {PASS_SEARCH_MAX_SPAN_MIN} min (one year of 15 s samples)"
                 ),
             ));
         }
