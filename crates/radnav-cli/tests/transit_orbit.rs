@@ -145,10 +145,8 @@ fn simulate(dir: &std::path::Path) -> std::process::Output {
 fn ut1_minus_utc_is_a_scenario_key_recorded_in_the_truth() {
     let with = |v: &'static str| {
         move |s: &str| {
-            s.replace(
-                "min_peak_elevation_deg = 20.0",
-                &format!("min_peak_elevation_deg = 20.0\nut1_minus_utc_s = {v}"),
-            )
+            assert!(s.contains("ut1_minus_utc_s = 0.0"));
+            s.replace("ut1_minus_utc_s = 0.0", &format!("ut1_minus_utc_s = {v}"))
         }
     };
     let same = |t: &str| t.to_string();
@@ -209,4 +207,44 @@ fn an_inclination_of_251_degrees_is_refused_naming_file_line_and_field() {
     );
     assert!(!err.contains("panicked"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_molniya_pass_is_selected_by_its_culmination() {
+    // MOLNIYA 2-14 from 50° N culminates at 65.5° but its least range is at its rise: with
+    // `min_peak_elevation_deg = 30` the pass is found (once skipped: the limit was tested
+    // at the least range, 0°), and pointing at that least range is refused with the
+    // reason rather than aimed at the horizon.
+    let dir = tmpdir("molniya");
+    std::fs::create_dir_all(dir.join("elements")).unwrap();
+    std::fs::copy(
+        repo().join("scenarios/elements/vallado-high.tle"),
+        dir.join("elements/vallado-high.tle"),
+    )
+    .unwrap();
+    let scen = std::fs::read_to_string(repo().join("scenarios/transit-iss.toml"))
+        .unwrap()
+        .replace(
+            "elements_file = \"elements/iss-2008.tle\"",
+            "elements_file = \"elements/vallado-high.tle\"\nobject = \"MOLNIYA 2-14\"",
+        )
+        .replace("search_start_min = 0.0", "search_start_min = 600.0")
+        .replace("search_span_min = 1440.0", "search_span_min = 840.0")
+        .replace(
+            "min_peak_elevation_deg = 20.0",
+            "min_peak_elevation_deg = 30.0",
+        );
+    std::fs::write(dir.join("s.toml"), scen).unwrap();
+    let out = simulate(&dir);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("MOLNIYA 2-14") && err.contains("on the horizon") && err.contains("65.54"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("no pass culminates"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
