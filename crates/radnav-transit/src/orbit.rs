@@ -702,8 +702,8 @@ const REFINE_TOLERANCE_MIN: f64 = 1e-7;
 const HORIZON_DEG: f64 = 1e-6;
 
 /// The longest pass search, minutes (one year of 15 s samples: 2.1 million SGP4
-/// evaluations, a few seconds; SGP4 element sets are not meant to be used so far from
-/// their epoch).
+/// evaluations, about 4 s in an unoptimised build, where 10 days take 0.1 s; an element
+/// set is not meant to be propagated further from its epoch).
 pub const PASS_SEARCH_MAX_SPAN_MIN: f64 = 527_040.0;
 
 /// One sample of the pass search: time (minutes after the epoch), elevation (degrees) and
