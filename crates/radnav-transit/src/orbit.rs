@@ -1626,6 +1626,34 @@ mod tests {
     }
 
     #[test]
+    fn a_pass_search_longer_than_a_year_is_refused() {
+        let obs = observer(ISS, "ISS (ZARYA)", 50.0, 30.5);
+        for (span, min) in [(1e9, 20.0), (f64::INFINITY, 20.0), (1440.0, f64::NAN)] {
+            let e = obs
+                .find_pass(&PassSearch {
+                    start_min: 0.0,
+                    span_min: span,
+                    min_peak_elevation_deg: min,
+                })
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("invalid "), "{e}");
+        }
+        let e = obs
+            .find_pass(&PassSearch {
+                start_min: 0.0,
+                span_min: 1e9,
+                min_peak_elevation_deg: 20.0,
+            })
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("search_span_min") && e.contains("one year"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn site_enu_matches_the_textbook_rotation() {
         // ENU = R(lat, lon)·(r − r_site), r_site from the WGS84 ellipsoid formula.
         let site = Site {
