@@ -262,7 +262,7 @@ PASS_CASES = [
     ("scenarios/elements/vallado-high.tle", "MOLNIYA 1-36", (50.0, 30.5, 0.0), 600.0, 840.0, 66.0, 0.0,
      "one pass with two maxima (68.0 and 64.7 deg): the culmination is the higher"),
     ("scenarios/elements/vallado-high.tle", "MOLNIYA 1-83", (0.0, 60.0, 0.0), 680.0, 760.0, 20.0, 0.0,
-     "eccentric pass whose least range r.v = 0 with SGP4's velocity put 0.16 s off"),
+     "eccentric pass whose least range r.v = 0 with SGP4's velocity puts 0.16 s off"),
     ("scenarios/elements/vallado-high.tle", "MOLNIYA 2-14", (-30.0, -70.0, 0.0), 580.0, 860.0, 20.0, "epoch",
      "Molniya perigee pass, 85 min long"),
     ("scenarios/elements/vallado-high.tle", "EUTELSAT 1-F1", (50.0, 30.5, 0.0), 0.0, 1440.0, 5.0, 0.0,

@@ -212,8 +212,8 @@ fn an_inclination_of_251_degrees_is_refused_naming_file_line_and_field() {
 #[test]
 fn a_molniya_pass_is_selected_by_its_culmination() {
     // MOLNIYA 2-14 from 50° N culminates at 65.5° but its least range is at its rise: with
-    // `min_peak_elevation_deg = 30` the pass is found (once skipped: the limit was tested
-    // at the least range, 0°), and pointing at that least range is refused with the
+    // `min_peak_elevation_deg = 30` the pass is found (a limit tested at the least range,
+    // 0°, would skip it), and pointing at that least range is refused with the
     // reason rather than aimed at the horizon.
     let dir = tmpdir("molniya");
     std::fs::create_dir_all(dir.join("elements")).unwrap();

@@ -1534,7 +1534,7 @@ mod tests {
                 assert!(d < 1e-2, "{name} {dt}: {d} m");
             }
         }
-        // Zero leaves the sidereal time as it was; outside ±0.9 s, or not finite, refused.
+        // Zero leaves the sidereal time of UT1 = UTC; outside ±0.9 s, or not finite, refused.
         let s = set(ISS, None);
         let z = s.clone().with_ut1_minus_utc(0.0).unwrap();
         assert_eq!(z.gmst_rad(123.4).to_bits(), s.gmst_rad(123.4).to_bits());
@@ -1978,7 +1978,7 @@ mod tests {
             assert!(p.closest_min > p.rise_min + 0.1 && p.closest_min < p.set_min - 0.1);
             let want = least_range_by_fit(&obs, p.closest_min, 2.0);
             let err_s = (p.closest_min - want) * 60.0;
-            // Found to ~1 µs (the fit agrees to 5e-6 s); r·v = 0 with SGP4's velocity was
+            // Found to ~1 µs (the fit agrees to 5e-6 s); r·v = 0 with SGP4's velocity is
             // 0.02–0.16 s off on these passes.
             assert!(
                 err_s.abs() < 1e-4,
