@@ -400,7 +400,12 @@ pub struct PassTruth {
     pub rise_min: f64,
     /// Set, min.
     pub set_min: f64,
-    /// Closest approach, min.
+    /// Culmination (the greatest elevation of the pass, which `min_peak_elevation_deg`
+    /// is compared with), min.
+    pub culmination_min: f64,
+    /// Elevation at the culmination, degrees.
+    pub culmination_elevation_deg: f64,
+    /// Closest approach (least range), min.
     pub closest_min: f64,
     /// Elevation at the closest approach, degrees.
     pub closest_elevation_deg: f64,
@@ -465,6 +470,8 @@ pub struct OrbitTruth {
     pub pointing_min: f64,
     /// Pointing instant, UTC.
     pub pointing_utc: String,
+    /// UT1 − UTC used for the Earth's rotation angle, s.
+    pub ut1_minus_utc_s: f64,
     /// The site.
     pub site: SiteTruth,
     /// Radio-axis azimuth, degrees from north toward east.
@@ -726,6 +733,7 @@ impl OrbitPass {
             epoch_utc: set.epoch_utc(),
             pointing_min: tr.pointing_min,
             pointing_utc: set.utc_at(tr.pointing_min).unwrap_or_default(),
+            ut1_minus_utc_s: set.ut1_minus_utc_s(),
             site: SiteTruth {
                 latitude_deg: site.latitude_deg,
                 longitude_deg: site.longitude_deg,
@@ -743,6 +751,8 @@ impl OrbitPass {
             pass: tr.pass.map(|w| PassTruth {
                 rise_min: w.rise_min,
                 set_min: w.set_min,
+                culmination_min: w.culmination_min,
+                culmination_elevation_deg: w.culmination_elevation_deg,
                 closest_min: w.closest_min,
                 closest_elevation_deg: w.closest_elevation_deg,
                 closest_range_m: w.closest_range_m,
