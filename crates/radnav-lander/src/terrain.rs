@@ -5,18 +5,20 @@
 //!   at p the range along a unit direction q is D = −(n·p)/(n·q) when n·q < 0 and n·p > 0;
 //!   otherwise the beam misses (no return).
 //! - [`Terrain::HeightMap`]: heights x = H(y, z) on a regular grid, bilinear between the
-//!   nodes, found by ray marching with a Lipschitz-safe step ("sphere tracing"): with
-//!   f(s) = x(s) − H(y(s), z(s)) along the ray and K ≥ |f′|, the step s ← s + f(s)/K never
-//!   jumps over the first crossing. Rays that leave the grid, or graze it without
-//!   converging, give no return. Boulders, craters and slopes are studied with it.
+//!   nodes. A ray is walked cell by cell through the grid (a 2-D digital differential
+//!   analyser) inside the slab h_min − 1 ≤ x ≤ h_max; within a cell the bilinear height
+//!   along the ray is a quadratic in the ray parameter s, so f(s) = x(s) − H(y(s), z(s))
+//!   is a quadratic whose first root in the cell is solved in closed form (cells whose
+//!   highest node is below the ray are skipped). A lookup visits at most ny + nz cells,
+//!   each in constant time, whatever the heights or slopes. Rays that leave the grid
+//!   give no return. Boulders, craters and slopes are studied with it.
 
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
 
-/// The ray-march stops when the ray is this close (m, vertically) to the surface.
+/// A ray that enters the height slab this close (m, vertically) to the surface hits it
+/// there.
 const MARCH_TOL_M: f64 = 1e-7;
-/// The ray-march gives up (no return) after this many steps (a grazing ray).
-const MARCH_MAX_STEPS: usize = 100_000;
 
 /// A plane terrain through the datum origin (SPEC A.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,14 +176,20 @@ impl HeightMap {
         Some((height, dy, dz))
     }
 
-    /// Range from `p` along unit `q` by ray marching, or `None` (miss, outside the grid,
-    /// instrument below the surface, or a grazing ray that does not converge).
+    /// Range from `p` along unit `q`, or `None` (miss, outside the grid, or instrument
+    /// below the surface). Cost: at most ny + nz cells, whatever the heights.
+    #[inline]
     pub fn range(&self, p: GroundVector, q: GroundVector) -> Option<f64> {
+        self.range_counted(p, q).0
+    }
+
+    /// [`Self::range`] and the number of grid cells the walk visited.
+    pub fn range_counted(&self, p: GroundVector, q: GroundVector) -> (Option<f64>, usize) {
         let (h0, _, _) = self
             .height_and_gradient(p.y(), p.z())
             .unwrap_or((f64::NAN, 0.0, 0.0));
         if h0.is_finite() && p.x() <= h0 {
-            return None;
+            return (None, 0);
         }
         // The s-interval in which the ray is inside the grid's bounding box.
         let mut s_lo = 0.0f64;
@@ -195,7 +203,7 @@ impl HeightMap {
         ] {
             if qc == 0.0 {
                 if pc < lo || pc > hi {
-                    return None;
+                    return (None, 0);
                 }
             } else {
                 let (a, b) = ((lo - pc) / qc, (hi - pc) / qc);
@@ -203,28 +211,121 @@ impl HeightMap {
                 s_hi = s_hi.min(a.max(b));
             }
         }
-        if s_lo.is_nan() || s_hi.is_nan() || s_lo > s_hi {
+        if s_lo.is_nan() || s_hi.is_nan() || s_lo > s_hi || !s_hi.is_finite() {
+            return (None, 0);
+        }
+        // Where the ray enters the slab: a hit there (level ground enters at its surface),
+        // or, below the surface, a wall at the grid edge (no return).
+        let Some((h, _, _)) = self.height_and_gradient(p.y() + s_lo * q.y(), p.z() + s_lo * q.z())
+        else {
+            return (None, 0);
+        };
+        let f = p.x() + s_lo * q.x() - h;
+        if f <= MARCH_TOL_M {
+            return ((f >= -MARCH_TOL_M).then_some(s_lo), 1);
+        }
+        // Grid coordinates along the ray: u(s) = u0 + du·s, v(s) = v0 + dv·s.
+        let d = self.spacing_m;
+        let (u0, du) = ((p.y() - self.origin_m[0]) / d, q.y() / d);
+        let (v0, dv) = ((p.z() - self.origin_m[1]) / d, q.z() / d);
+        let cell_of = |w: f64, n: usize| (w.floor().max(0.0) as usize).min(n - 2);
+        let mut i = cell_of(u0 + du * s_lo, self.ny);
+        let mut j = cell_of(v0 + dv * s_lo, self.nz);
+        // The s at which the ray leaves cell index k along an axis (∞ when parallel).
+        let exit = |k: usize, w0: f64, dw: f64| {
+            if dw > 0.0 {
+                ((k + 1) as f64 - w0) / dw
+            } else if dw < 0.0 {
+                (k as f64 - w0) / dw
+            } else {
+                f64::INFINITY
+            }
+        };
+        let mut s_a = s_lo;
+        let mut cells = 0;
+        let max_cells = self.ny + self.nz;
+        while cells < max_cells {
+            cells += 1;
+            let (su, sv) = (exit(i, u0, du), exit(j, v0, dv));
+            let s_b = su.min(sv).min(s_hi);
+            if let Some(s) = self.hit_in_cell(p, q, i, j, s_a, s_b, (u0, du), (v0, dv)) {
+                return (Some(s), cells);
+            }
+            if s_b >= s_hi {
+                return (None, cells);
+            }
+            // Step into the neighbouring cell(s) the ray crosses into at s_b.
+            let step = |k: usize, dw: f64, n: usize| -> Option<usize> {
+                if dw > 0.0 {
+                    (k + 2 < n).then_some(k + 1)
+                } else {
+                    k.checked_sub(1)
+                }
+            };
+            if su <= s_b {
+                match step(i, du, self.ny) {
+                    Some(k) => i = k,
+                    None => return (None, cells),
+                }
+            }
+            if sv <= s_b {
+                match step(j, dv, self.nz) {
+                    Some(k) => j = k,
+                    None => return (None, cells),
+                }
+            }
+            s_a = s_b;
+        }
+        (None, cells)
+    }
+
+    /// The first s in [s_a, s_b] at which the ray meets the bilinear patch of cell (i, j),
+    /// the ray being above it at s_a. Along the ray the patch height is a quadratic in
+    /// t = s − s_a, so f(t) = x − H = C + B·t + A·t² is solved in closed form.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn hit_in_cell(
+        &self,
+        p: GroundVector,
+        q: GroundVector,
+        i: usize,
+        j: usize,
+        s_a: f64,
+        s_b: f64,
+        (u0, du): (f64, f64),
+        (v0, dv): (f64, f64),
+    ) -> Option<f64> {
+        let h = |a: usize, b: usize| self.heights[a * self.nz + b];
+        let (h00, h01, h10, h11) = (h(i, j), h(i, j + 1), h(i + 1, j), h(i + 1, j + 1));
+        let (x_a, x_b) = (p.x() + s_a * q.x(), p.x() + s_b * q.x());
+        if x_a.min(x_b) > h00.max(h01).max(h10).max(h11) {
             return None;
         }
-        let qh = (q.y() * q.y() + q.z() * q.z()).sqrt();
-        let k = q.x().abs() + self.lipschitz * qh;
-        if k <= 0.0 {
-            return None;
+        let (e_a, e_b, e_ab) = (h10 - h00, h01 - h00, h00 - h10 - h01 + h11);
+        let (a_a, b_a) = (u0 + du * s_a - i as f64, v0 + dv * s_a - j as f64);
+        let c = x_a - (h00 + e_a * a_a + e_b * b_a + e_ab * a_a * b_a);
+        if c <= MARCH_TOL_M {
+            return Some(s_a);
         }
-        let mut s = s_lo;
-        for _ in 0..MARCH_MAX_STEPS {
-            if s > s_hi {
+        let b = q.x() - (e_a * du + e_b * dv + e_ab * (a_a * dv + b_a * du));
+        let a = -e_ab * du * dv;
+        let t_max = s_b - s_a;
+        // Smallest root in (0, t_max] of C + B·t + A·t² (C > 0).
+        let t = if a == 0.0 || (a * t_max * t_max).abs() <= 1e-12 * (c + (b * t_max).abs()) {
+            (b < 0.0).then(|| -c / b)?
+        } else {
+            let disc = b * b - 4.0 * a * c;
+            if disc < 0.0 {
                 return None;
             }
-            let (h, _, _) = self.height_and_gradient(p.y() + s * q.y(), p.z() + s * q.z())?;
-            let f = p.x() + s * q.x() - h;
-            if f <= MARCH_TOL_M {
-                // Entering the box below the surface (a wall at the grid edge): no return.
-                return (f >= -MARCH_TOL_M || s > s_lo).then_some(s);
-            }
-            s += f / k;
-        }
-        None
+            let qq = -0.5 * (b + b.signum() * disc.sqrt());
+            let (r1, r2) = (qq / a, if qq != 0.0 { c / qq } else { f64::NAN });
+            [r1, r2]
+                .into_iter()
+                .filter(|r| *r > 0.0)
+                .fold(f64::INFINITY, f64::min)
+        };
+        (t <= t_max).then_some(s_a + t)
     }
 
     /// Unit surface normal (toward the sky) and the height of `p` above the tangent plane
@@ -241,7 +342,7 @@ impl HeightMap {
 pub enum Terrain {
     /// A plane (fast path).
     Plane(Plane),
-    /// A bilinear height map, ray-marched.
+    /// A bilinear height map, walked cell by cell.
     HeightMap(HeightMap),
 }
 
@@ -334,6 +435,32 @@ mod tests {
             prop_assert!((n - pl.normal()).norm() < 1e-9);
             prop_assert!((h - pl.normal().dot(p)).abs() < 1e-6);
         }
+    }
+
+    /// A flat map, 1 m spacing, with one 9000 m node far from the beams: the slope bound
+    /// is 9000 per metre, which a Lipschitz-step march pays for on every ray. The ranges
+    /// over the flat part must still be found, and each lookup must cost a number of
+    /// cells bounded by the grid, whatever the heights.
+    #[test]
+    fn one_tall_node_leaves_lookups_exact_and_bounded() {
+        let (ny, nz) = (401, 401);
+        let mut h = vec![0.0; ny * nz];
+        h[10 * nz + 390] = 9000.0;
+        let hm = HeightMap::new(h, ny, nz, 1.0, [-200.0, -200.0]).unwrap();
+        for (qy, qz) in [(0.0, 0.0), (0.1, -0.05), (-0.3, 0.2), (0.34, 0.34)] {
+            let q = GroundVector::new(-1.0, qy, qz).normalize().unwrap();
+            let p = GroundVector::new(300.0, 20.0, 30.0);
+            let want = 300.0 / -q.x();
+            let d = hm.range(p, q).expect("the flat part returns");
+            assert_abs_diff_eq!(d, want, epsilon = 1e-6);
+        }
+        // A ray that skims the whole grid diagonally and lands on the far corner.
+        let p = GroundVector::new(500.0, -199.5, -199.5);
+        let q = GroundVector::new(-500.0, 399.0, 399.0).normalize().unwrap();
+        let (d, cells) = hm.range_counted(p, q);
+        let d = d.expect("lands inside the grid");
+        assert!(cells <= ny + nz, "{cells} cells visited");
+        assert!((p + q * d).x().abs() < 1e-6, "{d}");
     }
 
     #[test]
