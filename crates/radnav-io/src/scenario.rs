@@ -22,6 +22,13 @@ use thiserror::Error;
 /// The scenario-file format version this radnav reads and writes.
 pub const SCENARIO_VERSION: u32 = 1;
 
+/// The speed of light, m/s: the bound of every speed in a scenario.
+pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
+/// The largest start altitude, m (10 000 km).
+pub const MAX_ALTITUDE_M: f64 = 1e7;
+/// The largest deceleration of the fall, m/s².
+pub const MAX_DECELERATION_MPS2: f64 = 1e6;
+
 /// A scenario error: where (file, line, key) and what.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("{file}:{line}: {key}: {message}", line = .line.map_or("?".to_string(), |l| l.to_string()))]
@@ -488,12 +495,73 @@ impl Scenario {
                 }
             }
         }
+        // Equal rotation half-wavelengths: a pair of equal moduli carries no information
+        // beyond one half-wavelength, so every resolution with that pair would be a guess.
+        let l = &i.rotation_half_wavelengths_m;
+        for a in 0..l.len() {
+            for b in a + 1..l.len() {
+                let (x, y) = (l[a], l[b]);
+                if x.is_finite() && y.is_finite() && (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) {
+                    return fail(
+                        "instrument.rotation_half_wavelengths_m",
+                        format!(
+                            "half-wavelengths {} and {} are equal ({x} m): a pair of equal \
+                             moduli cannot tell ranges one half-wavelength apart, so every \
+                             resolution with that pair would be a guess; give distinct values",
+                            a + 1,
+                            b + 1
+                        ),
+                    );
+                }
+            }
+        }
+        // Speeds and altitudes with a physical bound (the Doppler model and the f64
+        // residues have no meaning beyond them).
+        let t = &self.trajectory;
+        for (key, v, limit, what) in [
+            (
+                "trajectory.descent_rate_mps",
+                t.descent_rate_mps,
+                SPEED_OF_LIGHT_MPS,
+                "below the speed of light",
+            ),
+            (
+                "trajectory.horizontal_velocity_mps",
+                t.horizontal_velocity_mps[0].hypot(t.horizontal_velocity_mps[1]),
+                SPEED_OF_LIGHT_MPS,
+                "below the speed of light (as a magnitude)",
+            ),
+            (
+                "trajectory.start_altitude_m",
+                t.start_altitude_m,
+                MAX_ALTITUDE_M,
+                "at most 1e7 m (10 000 km)",
+            ),
+            (
+                "trajectory.deceleration_mps2",
+                t.deceleration_mps2,
+                MAX_DECELERATION_MPS2,
+                "at most 1e6 m/s²",
+            ),
+        ] {
+            if v.is_finite() && v.abs() >= limit {
+                return fail(key, format!("must be {what}, got {v}"));
+            }
+        }
         if let PatternFile::FiveDirection {
             omega_min_deg,
             omega_max_deg,
             ..
         } = self.pattern
         {
+            for (key, w) in [
+                ("pattern.omega_min_deg", omega_min_deg),
+                ("pattern.omega_max_deg", omega_max_deg),
+            ] {
+                if !(w.is_finite() && (0.0..45.0).contains(&w)) {
+                    return fail(key, format!("must be in [0, 45)°, got {w}"));
+                }
+            }
             if omega_max_deg < omega_min_deg {
                 return fail(
                     "pattern.omega_max_deg",
@@ -648,8 +716,57 @@ impl Scenario {
             .map_err(from_sim)?;
         params.pattern.validate().map_err(from_sim)?;
         params.noise.validate().map_err(from_sim)?;
+        self.check_start_range(&params, text, file)?;
         Ok(params)
     }
+
+    /// The resolver's range bound must cover the ranges at the start of the descent: the
+    /// largest beam-axis range from the start position over the terrain (beams that miss
+    /// are left out).
+    fn check_start_range(
+        &self,
+        params: &DescentParams,
+        text: &str,
+        file: &str,
+    ) -> Result<(), ScenarioError> {
+        let max_range_m = match self.processing.resolver {
+            ResolverFile::Seed { max_range_m, .. } | ResolverFile::Ml { max_range_m, .. } => {
+                max_range_m
+            }
+        };
+        let start_range_m = start_range_m(params);
+        if let Some(d) = start_range_m {
+            if d > max_range_m {
+                let key = "processing.resolver.max_range_m";
+                return Err(ScenarioError {
+                    file: file.to_string(),
+                    line: locate_key(text, key),
+                    key: key.to_string(),
+                    message: format!(
+                        "{max_range_m} m is below the start range {d:.1} m (the longest beam \
+                         range at trajectory.start_altitude_m = {} m): the resolver could \
+                         not return the true range; raise {key} or lower \
+                         trajectory.start_altitude_m",
+                        self.trajectory.start_altitude_m
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The longest beam-axis range from the start position over the terrain, m (`None` when
+/// every beam misses).
+pub fn start_range_m(params: &DescentParams) -> Option<f64> {
+    let tr = radnav_lander::trajectory::Trajectory::new(params.trajectory).ok()?;
+    let p0 = tr.state(0.0).position_m;
+    (0..params.beams.len())
+        .filter_map(|b| {
+            let q = tr.attitude().to_ground(params.beams.u(b));
+            params.terrain.range(p0, q)
+        })
+        .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))))
 }
 
 /// The key named on a given line, if the line is `key = value`.
