@@ -32,6 +32,8 @@ pub struct SimulateArgs {
     /// Also write the summary as one compact JSON line, last on stdout.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    work: crate::work::WorkArgs,
 }
 
 /// Arguments of `radnav lander preset`.
@@ -106,6 +108,11 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         scenario.seed = seed;
     }
     let params = scenario.to_params(&text, &name, &base)?;
+    if let Some(code) =
+        crate::work::gate_simulate(&args.work, args.json, &scenario, &params, &text, &name)?
+    {
+        return Ok(code);
+    }
     let descent =
         Descent::new(params, &standard_resolver).with_context(|| format!("scenario {name}"))?;
     let out_dir = &args.out;

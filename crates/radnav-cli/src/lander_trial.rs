@@ -51,7 +51,8 @@ pub struct MontecarloArgs {
     /// The trial's seed: descent r draws from streams keyed by (seed, r, stream).
     #[arg(long)]
     seed: u64,
-    /// Worker threads (0: all cores). The result does not depend on it.
+    /// Worker threads (0: all cores; more than the machine's parallelism is capped to it,
+    /// with a note). The result does not depend on it.
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// Resolution method.
@@ -82,6 +83,8 @@ pub struct MontecarloArgs {
     /// run, as if killed.
     #[arg(long, hide = true)]
     stop_after_batches: Option<u64>,
+    #[command(flatten)]
+    work: crate::work::WorkArgs,
 }
 
 /// `radnav lander merge`.
@@ -253,6 +256,31 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
             a.beams
         );
     }
+    let threads = crate::work::cap_threads(a.threads);
+    let est_threads = match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        t => t,
+    };
+    let n_desc = match &a.shard {
+        Some(s) => {
+            let (i, n) = parse_shard(s)?;
+            let r = shard_runs(a.descents, i, n)?;
+            r.end - r.start
+        }
+        None => a.descents,
+    };
+    if let Some(code) = crate::work::gate_trial(
+        &a.work,
+        a.json,
+        &scenario,
+        &params,
+        &text,
+        &label,
+        n_desc,
+        est_threads,
+    )? {
+        return Ok(code);
+    }
     let trial = Trial::new(TrialSetup {
         params: params.clone(),
         method,
@@ -274,7 +302,7 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
         }
         None => 0..a.descents,
     };
-    let runner = TrialRunner::new(&trial, a.seed, a.threads)?;
+    let runner = TrialRunner::new(&trial, a.seed, threads)?;
     let mut part = Partial {
         format: FORMAT.into(),
         config: config.clone(),

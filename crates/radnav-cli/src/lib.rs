@@ -17,6 +17,7 @@ pub mod study;
 pub mod transit;
 pub mod transit_analyze;
 pub mod transit_sim;
+pub mod work;
 
 /// radnav: simulate and process radar navigation measurements.
 ///

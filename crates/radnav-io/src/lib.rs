@@ -2,6 +2,8 @@
 //!
 //! - [`scenario`]: versioned TOML scenario files, every key checked, errors with file,
 //!   line and key;
+//! - [`bounds`]: the work a scenario asks for (slots, output bytes, time), checked
+//!   against stated limits before it runs;
 //! - [`presets`]: the built-in scenarios (`scenarios/*.toml`, embedded);
 //! - [`heightmap`]: height-map CSV files for the terrain;
 //! - [`csv`]: the descent's CSV writers;
@@ -10,6 +12,7 @@
 //! - [`simulate`]: the descent's output sink (CSV, statistics by altitude band, figures,
 //!   summary).
 
+pub mod bounds;
 pub mod csv;
 pub mod heightmap;
 pub mod presets;
