@@ -52,6 +52,24 @@ pub const EMBEDDED_ELEMENTS: [(&str, &str); 3] = [
     ),
 ];
 
+/// The speed of light, m/s: the bound of every speed in a scenario.
+pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
+/// The largest slant range, m (1e9 m, beyond the Moon).
+pub const MAX_SLANT_RANGE_M: f64 = 1e9;
+/// The largest full half-power beam width, degrees (the picture plane is a small-angle
+/// model).
+pub const MAX_BEAM_WIDTH_DEG: f64 = 90.0;
+/// The largest SNR (amplitude over noise σ: 120 dB).
+pub const MAX_SNR: f64 = 1e6;
+/// The noise σ lies in [1e-100, 1e100], so that squared amplitudes stay finite.
+pub const NOISE_SIGMA_RANGE: (f64, f64) = (1e-100, 1e100);
+/// The largest process-noise density q, in σ²/s³.
+pub const MAX_Q: f64 = 1e12;
+/// The longest pass search, minutes (30 days).
+pub const MAX_SEARCH_SPAN_MIN: f64 = 43_200.0;
+/// The site height lies in [−11 km, 100 km].
+pub const SITE_HEIGHT_RANGE_M: (f64, f64) = (-11_000.0, 100_000.0);
+
 /// Names of the built-in presets.
 pub const PRESETS: [&str; 3] = ["paper", "iss", "debris"];
 
@@ -252,6 +270,36 @@ impl OrbitScenario {
             finite(k, v)?;
         }
         positive("orbit.search_span_min", o.search_span_min)?;
+        if o.search_span_min > MAX_SEARCH_SPAN_MIN {
+            return Err(invalid(
+                "orbit.search_span_min",
+                format!(
+                    "at most {MAX_SEARCH_SPAN_MIN} min (30 days; the search steps every 15 s), got {}",
+                    o.search_span_min
+                ),
+            ));
+        }
+        if !(-360.0..=360.0).contains(&o.longitude_deg) {
+            return Err(invalid(
+                "orbit.longitude_deg",
+                format!("must lie in [-360, 360], got {}", o.longitude_deg),
+            ));
+        }
+        if !(SITE_HEIGHT_RANGE_M.0..=SITE_HEIGHT_RANGE_M.1).contains(&o.height_m) {
+            return Err(invalid(
+                "orbit.height_m",
+                format!(
+                    "must lie in [{}, {}] m, got {}",
+                    SITE_HEIGHT_RANGE_M.0, SITE_HEIGHT_RANGE_M.1, o.height_m
+                ),
+            ));
+        }
+        if !(-90.0..=90.0).contains(&o.min_peak_elevation_deg) {
+            return Err(invalid(
+                "orbit.min_peak_elevation_deg",
+                format!("must lie in [-90, 90], got {}", o.min_peak_elevation_deg),
+            ));
+        }
         if !(-90.0..=90.0).contains(&o.latitude_deg) {
             return Err(invalid(
                 "orbit.latitude_deg",
@@ -383,6 +431,45 @@ struct ScenarioFile {
     processing: ProcessingSection,
 }
 
+/// The 1-based line of the dotted key `path` (`pass.l_mps`) in a scenario's text.
+fn line_of_key(text: &str, path: &str) -> Option<usize> {
+    let mut table = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let l = raw.trim();
+        if l.starts_with('#') || l.is_empty() {
+            continue;
+        }
+        if l.starts_with('[') {
+            if let Some(end) = l.find(']') {
+                table = l[1..end].trim().to_string();
+            }
+            continue;
+        }
+        if let Some(eq) = l.find('=') {
+            let key = l[..eq].trim();
+            if !table.is_empty() && format!("{table}.{key}") == path {
+                return Some(i + 1);
+            }
+        }
+    }
+    None
+}
+
+/// A value error of a scenario file, with the file's name and the key's line (keys
+/// derived from an `[orbit]` have no line).
+fn locate(e: SignalError, text: &str, source_name: &str) -> SignalError {
+    match e {
+        SignalError::Invalid { what, reason } => SignalError::Scenario {
+            source_name: source_name.to_string(),
+            message: match line_of_key(text, &what) {
+                Some(n) => format!("line {n}: {what}: {reason}"),
+                None => format!("{what}: {reason}"),
+            },
+        },
+        other => other,
+    }
+}
+
 impl Scenario {
     /// Parse and check a scenario; `source_name` names it in errors. An `[orbit]`'s
     /// element file is read relative to the current directory (see [`Self::from_file`]).
@@ -415,7 +502,8 @@ impl Scenario {
         let (pass, orbit) = match (f.pass, f.orbit) {
             (Some(p), None) => (p, None),
             (None, Some(o)) => {
-                let (o, track) = OrbitScenario::resolve(o, source_name, read)?;
+                let (o, track) = OrbitScenario::resolve(o, source_name, read)
+                    .map_err(|e| locate(e, text, source_name))?;
                 let (point, vel, d, vd) = tangent_track(&track)?;
                 let sec = &o.section;
                 let p = PassSection {
@@ -453,7 +541,7 @@ impl Scenario {
             signal: f.signal,
             processing: f.processing,
         };
-        s.validate()?;
+        s.validate().map_err(|e| locate(e, text, source_name))?;
         Ok(s)
     }
 
@@ -481,6 +569,17 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), SignalError> {
         let b = &self.beams;
         positive("beams.theta_3db_deg", b.theta_3db_deg)?;
+        for (k, w) in [
+            ("beams.theta_3db_deg", Some(b.theta_3db_deg)),
+            ("beams.transmit_theta_3db_deg", b.transmit_theta_3db_deg),
+        ] {
+            if let Some(w) = w.filter(|w| *w > MAX_BEAM_WIDTH_DEG) {
+                return Err(invalid(
+                    k,
+                    format!("at most {MAX_BEAM_WIDTH_DEG}° (the picture plane is a small-angle model), got {w}"),
+                ));
+            }
+        }
         positive("beams.a_m", b.a_m)?;
         positive("beams.b_m", b.b_m)?;
         if let Some(t) = b.transmit_theta_3db_deg {
@@ -501,6 +600,55 @@ impl Scenario {
         }
         if p.l_mps == 0.0 && p.m_mps == 0.0 {
             return Err(invalid("pass.l_mps", "l and m are both zero: no track"));
+        }
+        if p.slant_range_m > MAX_SLANT_RANGE_M {
+            return Err(invalid(
+                "pass.slant_range_m",
+                format!("at most {MAX_SLANT_RANGE_M:e} m, got {:e}", p.slant_range_m),
+            ));
+        }
+        // Speeds below the speed of light: the picture-plane speed, each component and
+        // the radial velocity.
+        for (k, v) in [
+            ("pass.l_mps", p.l_mps),
+            ("pass.m_mps", p.m_mps),
+            ("pass.radial_velocity_mps", p.radial_velocity_mps),
+            (
+                "pass.sigma_radial_velocity_mps",
+                p.sigma_radial_velocity_mps,
+            ),
+        ] {
+            if v.abs() >= SPEED_OF_LIGHT_MPS {
+                return Err(invalid(
+                    k,
+                    format!("must be below the speed of light ({SPEED_OF_LIGHT_MPS} m/s) in magnitude, got {v:e}"),
+                ));
+            }
+        }
+        let speed = p.l_mps.hypot(p.m_mps);
+        if speed >= SPEED_OF_LIGHT_MPS {
+            return Err(invalid(
+                "pass.l_mps",
+                format!("the picture-plane speed hypot(l_mps, m_mps) = {speed:e} m/s must be below the speed of light"),
+            ));
+        }
+        // Picture-plane offsets are small angles: at most the slant range.
+        for (k, v) in [
+            ("pass.x0_m", p.x0_m),
+            ("pass.y0_m", p.y0_m),
+            ("beams.a_m", b.a_m),
+            ("beams.b_m", b.b_m),
+            ("pass.sigma_range_m", p.sigma_range_m),
+        ] {
+            if v.abs() > p.slant_range_m {
+                return Err(invalid(
+                    k,
+                    format!(
+                        "{v:e} m exceeds the slant range pass.slant_range_m = {:e} m (picture-plane offsets are small angles)",
+                        p.slant_range_m
+                    ),
+                ));
+            }
         }
         if p.t_end_s <= p.t_start_s {
             return Err(invalid(
@@ -526,6 +674,21 @@ impl Scenario {
         positive("signal.snr", s.snr)?;
         positive("signal.sample_rate_hz", s.sample_rate_hz)?;
         positive("signal.noise_sigma", s.noise_sigma)?;
+        if s.snr > MAX_SNR {
+            return Err(invalid(
+                "signal.snr",
+                format!("at most {MAX_SNR:e} (120 dB), got {:e}", s.snr),
+            ));
+        }
+        if !(NOISE_SIGMA_RANGE.0..=NOISE_SIGMA_RANGE.1).contains(&s.noise_sigma) {
+            return Err(invalid(
+                "signal.noise_sigma",
+                format!(
+                    "must lie in [{:e}, {:e}] (squared amplitudes stay finite), got {:e}",
+                    NOISE_SIGMA_RANGE.0, NOISE_SIGMA_RANGE.1, s.noise_sigma
+                ),
+            ));
+        }
         let n = (p.t_end_s - p.t_start_s) * s.sample_rate_hz;
         if !(2.0..=5.0e7).contains(&n) {
             return Err(invalid(
@@ -548,6 +711,21 @@ impl Scenario {
         }
         positive("processing.q_narrow", q.q_narrow)?;
         positive("processing.q_wide", q.q_wide)?;
+        if q.q_wide > MAX_Q {
+            return Err(invalid(
+                "processing.q_wide",
+                format!("at most {MAX_Q:e} σ²/s³, got {:e}", q.q_wide),
+            ));
+        }
+        if q.q_narrow >= q.q_wide {
+            return Err(invalid(
+                "processing.q_narrow",
+                format!(
+                    "must be below processing.q_wide: the narrow filter has the smaller process noise (got q_narrow = {}, q_wide = {})",
+                    q.q_narrow, q.q_wide
+                ),
+            ));
+        }
         for (k, v) in [("processing.alpha", q.alpha), ("processing.beta", q.beta)] {
             if !(v > 0.0 && v < 0.5) {
                 return Err(invalid(k, format!("must lie in (0, 0.5), got {v}")));
@@ -611,6 +789,82 @@ mod tests {
         s.signal.snr = -1.0;
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("signal.snr"), "{e}");
+    }
+
+    /// Absurd velocities and geometry, an inverted filter pair and an unbounded pass
+    /// search are refused with the file, the key's line and the key.
+    #[test]
+    fn degenerate_values_are_refused_naming_the_key() {
+        for (from, to, want) in [
+            (
+                "l_mps = 6000.0",
+                "l_mps = 1e300",
+                "line 24: pass.l_mps: must be below the speed of light",
+            ),
+            (
+                "m_mps = 2000.0",
+                "m_mps = 3e8",
+                "line 25: pass.m_mps: must be below",
+            ),
+            (
+                "radial_velocity_mps = 0.0",
+                "radial_velocity_mps = -3e8",
+                "line 23: pass.radial_velocity_mps: must be below",
+            ),
+            (
+                "slant_range_m = 1.0e6",
+                "slant_range_m = 1e300",
+                "line 22: pass.slant_range_m: at most 1e9 m",
+            ),
+            (
+                "y0_m = 1000.0",
+                "y0_m = 1e300",
+                "line 27: pass.y0_m: 1e300 m exceeds the slant range",
+            ),
+            (
+                "\nq_narrow = 0.3",
+                "\nq_narrow = 2000.0",
+                "line 54: processing.q_narrow: must be below processing.q_wide",
+            ),
+            (
+                "q_wide = 1000.0",
+                "q_wide = 0.3",
+                "processing.q_narrow: must be below processing.q_wide",
+            ),
+            (
+                "q_wide = 1000.0",
+                "q_wide = 1e300",
+                "line 55: processing.q_wide: at most 1e12",
+            ),
+            ("snr = 14.0", "snr = 1e300", "signal.snr: at most 1e6"),
+            (
+                "noise_sigma = 1.0",
+                "noise_sigma = 1e300",
+                "signal.noise_sigma: must lie in",
+            ),
+            (
+                "theta_3db_deg = 1.0",
+                "theta_3db_deg = 1e300",
+                "line 10: beams.theta_3db_deg: at most 90",
+            ),
+        ] {
+            assert!(PAPER_TOML.contains(from), "{from}");
+            let bad = PAPER_TOML.replacen(from, to, 1);
+            let e = Scenario::from_toml(&bad, "x.toml").expect_err(to).to_string();
+            assert!(e.starts_with("scenario x.toml: "), "{e}");
+            assert!(e.contains(want), "{to}: {e}");
+        }
+        let mut s = Scenario::preset("paper").unwrap();
+        (s.pass.l_mps, s.pass.m_mps) = (2.2e8, 2.2e8);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("pass.l_mps: the picture-plane speed"), "{e}");
+        let tle = EMBEDDED_ELEMENTS[0].1;
+        let ok = |_: &str| Ok((tle.to_string(), "iss.tle".to_string()));
+        let bad = ISS_TOML.replace("search_span_min = 1440.0", "search_span_min = 1e300");
+        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("orbit.search_span_min: at most 43200"), "{e}");
     }
 
     #[test]
