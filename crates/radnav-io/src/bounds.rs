@@ -12,7 +12,7 @@
 //! row widths and costs (within about 10 % for the presets); they scale linearly with the
 //! slots.
 
-use crate::scenario::{locate_key, Scenario, ScenarioError};
+use crate::scenario::{fmt_num, locate_key, Scenario, ScenarioError};
 use radnav_lander::descent::{DescentParams, ResolverParams};
 use radnav_lander::schedule::Schedule;
 use radnav_lander::terrain::Terrain;
@@ -114,7 +114,9 @@ fn culprit(sc: &Scenario) -> (&'static str, String) {
     let how = format!(
         "{} m drop (trajectory.start_altitude_m − end_altitude_m) at {} m/s \
          (trajectory.descent_rate_mps) in {} ms slots (instrument.slot_ms)",
-        drop, t.descent_rate_mps, sc.instrument.slot_ms
+        fmt_num(drop),
+        fmt_num(t.descent_rate_mps),
+        fmt_num(sc.instrument.slot_ms)
     );
     (key, how)
 }

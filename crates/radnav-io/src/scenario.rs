@@ -545,7 +545,7 @@ impl Scenario {
             ),
         ] {
             if v.is_finite() && v.abs() >= limit {
-                return fail(key, format!("must be {what}, got {v}"));
+                return fail(key, format!("must be {what}, got {}", fmt_num(v)));
             }
         }
         if let PatternFile::FiveDirection {
@@ -559,7 +559,7 @@ impl Scenario {
                 ("pattern.omega_max_deg", omega_max_deg),
             ] {
                 if !(w.is_finite() && (0.0..45.0).contains(&w)) {
-                    return fail(key, format!("must be in [0, 45)°, got {w}"));
+                    return fail(key, format!("must be in [0, 45)°, got {}", fmt_num(w)));
                 }
             }
             if omega_max_deg < omega_min_deg {
@@ -767,6 +767,17 @@ pub fn start_range_m(params: &DescentParams) -> Option<f64> {
             params.terrain.range(p0, q)
         })
         .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))))
+}
+
+/// A number for a message: plain for ordinary magnitudes, in exponent form (`1e300`,
+/// `1e-9`) for very large or very small ones.
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// The key named on a given line, if the line is `key = value`.

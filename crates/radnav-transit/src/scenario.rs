@@ -850,7 +850,9 @@ mod tests {
         ] {
             assert!(PAPER_TOML.contains(from), "{from}");
             let bad = PAPER_TOML.replacen(from, to, 1);
-            let e = Scenario::from_toml(&bad, "x.toml").expect_err(to).to_string();
+            let e = Scenario::from_toml(&bad, "x.toml")
+                .expect_err(to)
+                .to_string();
             assert!(e.starts_with("scenario x.toml: "), "{e}");
             assert!(e.contains(want), "{to}: {e}");
         }
