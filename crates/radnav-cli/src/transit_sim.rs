@@ -27,6 +27,15 @@ pub struct ScenarioArgs {
 }
 
 impl ScenarioArgs {
+    /// The scenario file's path, or `preset NAME`, for messages.
+    fn label(&self) -> String {
+        match (&self.preset, &self.scenario) {
+            (_, Some(path)) => path.display().to_string(),
+            (Some(name), None) => format!("preset {name}"),
+            (None, None) => "preset paper".into(),
+        }
+    }
+
     fn load(&self) -> anyhow::Result<Scenario> {
         match (&self.preset, &self.scenario) {
             // An [orbit]'s element file is relative to the scenario file.
@@ -53,6 +62,8 @@ pub struct SimulateArgs {
     /// Print the summary as one compact JSON line.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    work: crate::work::TransitWorkArgs,
 }
 
 #[derive(Args, Debug)]
@@ -105,6 +116,11 @@ pub struct MonteCarloArgs {
 
 pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let s = args.scenario.load()?;
+    if let Some(code) =
+        crate::work::gate_transit_simulate(&args.work, args.json, &s, &args.scenario.label())?
+    {
+        return Ok(code);
+    }
     let p = simulate_scenario(&s, args.seed, args.pass)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

@@ -177,3 +177,79 @@ pub fn cap_threads(requested: usize) -> usize {
         requested
     }
 }
+
+/// The work-bound flags of `transit simulate`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct TransitWorkArgs {
+    /// Check the scenario and print the samples per channel, the output bytes and the
+    /// estimated time (one JSON object with --json), then exit 0 without writing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Write echoes.csv even when it would exceed 2 GB.
+    #[arg(long)]
+    pub allow_large: bool,
+}
+
+/// Bytes per sample of `echoes.csv` (the paper preset: 67.9).
+const ECHO_BYTES_PER_SAMPLE: f64 = 72.0;
+/// Wall time per sample of `transit simulate` (three channels, with the writing), s.
+const ECHO_S_PER_SAMPLE: f64 = 2e-6;
+
+/// `transit simulate`: refuse an echoes.csv above 2 GB unless allowed; with `--dry-run`
+/// print the estimate and return the exit code.
+pub fn gate_transit_simulate(
+    w: &TransitWorkArgs,
+    as_json: bool,
+    scenario: &radnav_transit::scenario::Scenario,
+    label: &str,
+) -> anyhow::Result<Option<ExitCode>> {
+    let p = &scenario.pass;
+    let samples = ((p.t_end_s - p.t_start_s) * scenario.signal.sample_rate_hz).floor() + 1.0;
+    let bytes = samples * ECHO_BYTES_PER_SAMPLE + 1000.0;
+    let est_s = samples * ECHO_S_PER_SAMPLE;
+    let refusal = (bytes > MAX_OUTPUT_BYTES as f64 && !w.allow_large).then(|| {
+        format!(
+            "scenario {label}: signal.sample_rate_hz: echoes.csv would be about {} ({samples} \
+             samples per channel from (pass.t_end_s − pass.t_start_s) × signal.sample_rate_hz), \
+             more than the limit of {}; lower signal.sample_rate_hz or shorten the window, or \
+             give --allow-large",
+            human_bytes(bytes),
+            human_bytes(MAX_OUTPUT_BYTES as f64)
+        )
+    });
+    if !w.dry_run {
+        if let Some(r) = refusal {
+            anyhow::bail!(r);
+        }
+        return Ok(None);
+    }
+    if as_json {
+        println!(
+            "{}",
+            json!({
+                "dry_run": true,
+                "command": "transit simulate",
+                "scenario": label,
+                "samples_per_channel": samples,
+                "output_bytes": bytes,
+                "estimated_s": est_s,
+                "limits": {"max_output_bytes": MAX_OUTPUT_BYTES},
+                "allow_large": w.allow_large,
+                "within_limits": refusal.is_none(),
+                "refusal": refusal,
+            })
+        );
+    } else {
+        println!(
+            "{label}: {samples} samples per channel; echoes.csv about {} ({bytes} bytes); \
+             estimated time {} (release build)",
+            human_bytes(bytes),
+            human_s(est_s)
+        );
+        match refusal {
+            None => println!("within the limits; dry run, nothing written"),
+            Some(r) => println!("would be refused: {r}"),
+        }
+    }
+    Ok(Some(ExitCode::SUCCESS))
+}
