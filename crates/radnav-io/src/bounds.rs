@@ -153,7 +153,7 @@ pub fn check(
             message,
         })
     };
-    if !(est.slots <= HARD_MAX_SLOTS as f64) {
+    if est.slots.is_nan() || est.slots > HARD_MAX_SLOTS as f64 {
         return fail(format!(
             "the descent needs {:.3e} slots ({how}), beyond 2^53 = {HARD_MAX_SLOTS}, where \
              slot time stamps are no longer exact; no descent this long can run",
