@@ -26,6 +26,10 @@ pub const SCENARIO_VERSION: u32 = 1;
 pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
 /// The largest start altitude, m (10 000 km).
 pub const MAX_ALTITUDE_M: f64 = 1e7;
+/// The largest carrier frequency, MHz (1 THz).
+pub const MAX_CARRIER_MHZ: f64 = 1e6;
+/// The largest SNR magnitude at the reference range, dB.
+pub const MAX_SNR_DB: f64 = 300.0;
 /// The largest deceleration of the fall, m/s².
 pub const MAX_DECELERATION_MPS2: f64 = 1e6;
 
@@ -448,6 +452,39 @@ impl Scenario {
                 format!("must be finite and > 0, got {}", i.carrier_mhz),
             );
         }
+        if i.carrier_mhz > MAX_CARRIER_MHZ {
+            return fail(
+                "instrument.carrier_mhz",
+                format!(
+                    "at most {MAX_CARRIER_MHZ:e} MHz (1 THz), got {}",
+                    fmt_num(i.carrier_mhz)
+                ),
+            );
+        }
+        if self.noise.range_rate_sigma_mps.abs() >= SPEED_OF_LIGHT_MPS {
+            return fail(
+                "noise.range_rate_sigma_mps",
+                format!(
+                    "must be below the speed of light, got {}",
+                    fmt_num(self.noise.range_rate_sigma_mps)
+                ),
+            );
+        }
+        if let RangeNoiseFile::Snr {
+            snr_db_at_reference,
+            ..
+        } = self.noise.range
+        {
+            if snr_db_at_reference.abs() > MAX_SNR_DB {
+                return fail(
+                    "noise.range.snr_db_at_reference",
+                    format!(
+                        "must lie in [−{MAX_SNR_DB}, {MAX_SNR_DB}] dB, got {}",
+                        fmt_num(snr_db_at_reference)
+                    ),
+                );
+            }
+        }
         match self.processing.resolver {
             ResolverFile::Seed {
                 k,
@@ -588,6 +625,7 @@ impl Scenario {
         };
         let from_sim = |e: SimError| match e {
             SimError::InvalidParameter { param, reason } => at(param, reason),
+            SimError::InvalidHeightMap(m) => at("terrain.file", format!("height map: {m}")),
             other => at("(file)", other.to_string()),
         };
         let i = &self.instrument;

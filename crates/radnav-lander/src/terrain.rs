@@ -20,6 +20,9 @@ use crate::trajectory::GroundVector;
 /// there.
 const MARCH_TOL_M: f64 = 1e-7;
 
+/// The largest height magnitude of a height-map node, m (10 000 km).
+pub const MAX_HEIGHT_M: f64 = 1e7;
+
 /// A plane terrain through the datum origin (SPEC A.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plane {
@@ -82,8 +85,6 @@ pub struct HeightMap {
     origin_m: [f64; 2],
     h_min: f64,
     h_max: f64,
-    /// Bound on |∇H| of the bilinear surface.
-    lipschitz: f64,
 }
 
 impl HeightMap {
@@ -123,21 +124,19 @@ impl HeightMap {
                 k % nz + 1
             )));
         }
+        if let Some((k, h)) = heights
+            .iter()
+            .enumerate()
+            .find(|(_, h)| h.abs() > MAX_HEIGHT_M)
+        {
+            return Err(SimError::InvalidHeightMap(format!(
+                "height at row {}, column {} is {h:e} m, beyond ±{MAX_HEIGHT_M:e} m",
+                k / nz + 1,
+                k % nz + 1
+            )));
+        }
         let h_min = heights.iter().copied().fold(f64::INFINITY, f64::min);
         let h_max = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (mut gy, mut gz) = (0.0f64, 0.0f64);
-        for i in 0..ny {
-            for j in 0..nz {
-                let h = heights[i * nz + j];
-                if i + 1 < ny {
-                    gy = gy.max((heights[(i + 1) * nz + j] - h).abs());
-                }
-                if j + 1 < nz {
-                    gz = gz.max((heights[i * nz + j + 1] - h).abs());
-                }
-            }
-        }
-        let lipschitz = (gy * gy + gz * gz).sqrt() / spacing_m;
         Ok(Self {
             heights,
             ny,
@@ -146,7 +145,6 @@ impl HeightMap {
             origin_m,
             h_min,
             h_max,
-            lipschitz,
         })
     }
 
@@ -391,6 +389,8 @@ mod tests {
         assert!(HeightMap::new(vec![0.0; 4], 2, 2, 0.0, [0.0, 0.0]).is_err());
         let e = HeightMap::new(vec![0.0, f64::NAN, 0.0, 0.0], 2, 2, 1.0, [0.0, 0.0]).unwrap_err();
         assert!(e.to_string().contains("row 1, column 2"), "{e}");
+        let e = HeightMap::new(vec![0.0, 0.0, 1e300, 0.0], 2, 2, 1.0, [0.0, 0.0]).unwrap_err();
+        assert!(e.to_string().contains("row 2, column 1 is 1e300 m"), "{e}");
     }
 
     /// A sloped plane sampled on a grid is reproduced exactly by bilinear interpolation,
