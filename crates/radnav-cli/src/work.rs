@@ -119,6 +119,13 @@ pub fn gate_trial(
     let est = estimate(params, label)?;
     let verdict = check(&est, Work::Trial, scenario, text, label, w.allow_large);
     let total = est.slots * descents as f64;
+    if total >= u64::MAX as f64 {
+        anyhow::bail!(
+            "--descents: {descents} descents × {} slots = {total:e} slots overflows the slot \
+             counter; run fewer descents (or shard the trial)",
+            est.slots
+        );
+    }
     let cpu_s = est.trial_cpu_s_per_descent * descents as f64;
     let wall_s = cpu_s / threads.max(1) as f64;
     let line = format!(

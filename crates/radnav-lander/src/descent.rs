@@ -369,6 +369,9 @@ pub fn standard_resolver(p: &ResolverParams, l_m: &[f64]) -> Result<BoxedResolve
 /// frequency it was paired with, status, margin).
 type Resolved = (f64, i64, usize, SlotStatus, f64);
 
+/// The most slots a descent can have (2^53: slot time stamps k·T stay exact).
+pub const MAX_DESCENT_SLOTS: u64 = 1 << 53;
+
 /// The most beams a descent handles (fixed-size per-beam state).
 pub const MAX_BEAMS: usize = 16;
 
@@ -490,6 +493,18 @@ impl Descent {
                 });
             }
             resolvers.push(row);
+        }
+        // Slot time stamps k·T are exact up to 2^53 slots; a longer descent cannot run.
+        let slots = (trajectory.end_time_s() / schedule.slot_s()).ceil();
+        if slots.is_nan() || slots > MAX_DESCENT_SLOTS as f64 {
+            return Err(SimError::param(
+                "trajectory.descent_rate_mps",
+                format!(
+                    "the descent needs {slots:e} slots ({:e} s in {} ms slots), beyond 2^53",
+                    trajectory.end_time_s(),
+                    schedule.slot_s() * 1e3
+                ),
+            ));
         }
         let n_slots = schedule.slot_count(trajectory.end_time_s());
         Ok(Self {
@@ -1444,6 +1459,17 @@ mod tests {
         let d = Descent::new(p, &factory).unwrap();
         let out = d.run(3, 0, &mut ()).unwrap();
         assert!(out.status_counts[SlotStatus::Miss.index()] > 0);
+    }
+
+    #[test]
+    fn endless_descent_is_refused() {
+        let mut p = paper(NoiseParams::none(), PatternParams::Axis);
+        p.trajectory.descent_rate_mps = 1e-300;
+        let e = Descent::new(p, &factory).unwrap_err().to_string();
+        assert!(
+            e.contains("trajectory.descent_rate_mps") && e.contains("2^53"),
+            "{e}"
+        );
     }
 
     #[test]
