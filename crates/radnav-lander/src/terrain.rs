@@ -463,6 +463,66 @@ mod tests {
         assert!((p + q * d).x().abs() < 1e-6, "{d}");
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Against a brute-force scan of f(s) = x(s) − H(y(s), z(s)) in 1 cm steps: the
+        /// walk's hit lies on the surface, no sampled point before it is below the
+        /// surface, and it is no later than the first sampled crossing (every ray here
+        /// crosses the surface inside the grid).
+        #[test]
+        fn walk_matches_a_brute_force_scan(
+            heights in proptest::collection::vec(-40.0..40.0f64, 36),
+            tall in proptest::option::of((0usize..36, 100.0..9000.0f64)),
+            y in -24.0..24.0f64, z in -24.0..24.0f64, alt in 1.0..400.0f64,
+            ty in -24.0..24.0f64, tz in -24.0..24.0f64,
+        ) {
+            let mut h = heights;
+            if let Some((k, v)) = tall {
+                h[k] = v;
+            }
+            let top = h.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let bottom = h.iter().copied().fold(f64::INFINITY, f64::min);
+            let hm = HeightMap::new(h, 6, 6, 10.0, [-25.0, -25.0]).unwrap();
+            // From above the highest node toward a point below the lowest one, both inside
+            // the grid: the ray must cross the surface.
+            let p = GroundVector::new(top + alt, y, z);
+            let q = GroundVector::new(bottom - 1.0 - p.x(), ty - y, tz - z)
+                .normalize()
+                .unwrap();
+            let f = |s: f64| {
+                hm.height_and_gradient(p.y() + s * q.y(), p.z() + s * q.z())
+                    .map(|(hh, _, _)| p.x() + s * q.x() - hh)
+            };
+            let ds = 0.01;
+            let mut first = None;
+            let mut k = 0u32;
+            while let Some(v) = f(k as f64 * ds) {
+                if v <= 0.0 {
+                    first = Some(k as f64 * ds);
+                    break;
+                }
+                k += 1;
+            }
+            let (got, cells) = hm.range_counted(p, q);
+            prop_assert!(cells <= 12, "{cells} cells");
+            match got {
+                Some(d) => {
+                    let fd = f(d).unwrap();
+                    prop_assert!(fd.abs() < 1e-6, "f(d) = {fd}");
+                    if let Some(b) = first {
+                        prop_assert!(d <= b + 1e-9, "hit {d} after the scan's {b}");
+                    }
+                    let mut s = 0.0;
+                    while s < d - 1e-6 {
+                        prop_assert!(f(s).unwrap() > -1e-6, "below the surface at {s} < {d}");
+                        s += ds;
+                    }
+                }
+                None => prop_assert!(false, "missed the crossing at {first:?}"),
+            }
+        }
+    }
+
     #[test]
     fn boulder_is_seen_and_outside_misses() {
         // A flat map with one 20 m high node at the centre.
