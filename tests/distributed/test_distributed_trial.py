@@ -91,7 +91,7 @@ def reference(radnav):
 def trial_dir(root, radnav_path):
     """A trial directory as docs/TRIALS.md sets one up (shard-task.sh copied into it), and
     the environment of its tasks: the trial's parameters and `radnav` first on PATH."""
-    d = root / "trial"
+    d = (root / "trial").resolve()
     (d / "logs").mkdir(parents=True)
     shutil.copy(SHARD_TASK, d / "shard-task.sh")
     shutil.copy(SBATCH, d / "trial.sbatch")
@@ -224,6 +224,7 @@ def test_sigkill_one_task_then_resubmit_it_through_the_engine(tmp_path, radnav, 
     at, lo, hi = point
     assert (lo, hi) == (start, end)
     assert start < at < end, f"resumed at descent {at}, not strictly inside {start}..{end}"
+    print(f"shard {victim} killed by SIGKILL, resubmitted, resumed at descent {at} of {start}..{end}")
     for i in range(SHARDS):
         assert resume_point(d / "logs" / f"first-{i}.err") is None
     assert comparable(merged(radnav, d)) == comparable(reference)
@@ -256,6 +257,7 @@ def test_stop_the_cluster_then_resubmit_every_unfinished_task_on_a_new_one(tmp_p
             assert (lo, hi) == (start, end)
             assert start < at <= end, f"shard {i} resumed at {at}, outside {start}..{end}"
             midway += at < end
+            print(f"shard {i} stopped with the cluster, resubmitted, resumed at descent {at} of {start}..{end}")
         else:
             assert point is None, f"shard {i} had no checkpoint but says it resumed"
     assert midway >= 1, "no interrupted shard resumed strictly mid-slice"
