@@ -137,6 +137,7 @@ impl TrialMethod {
 
 /// Counters of one frequency pair (or of the f4 / other resolutions).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PairCounts {
     /// Resolutions made.
     pub measurements: u64,
@@ -160,6 +161,7 @@ impl PairCounts {
 
 /// Counters of one altitude band.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BandCounts {
     /// Measurements (slots with a return) in the band.
     pub measurements: u64,
@@ -190,6 +192,7 @@ impl BandCounts {
 
 /// Counters of one beam.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BeamCounts {
     /// Slots with a return.
     pub measurements: u64,
@@ -231,6 +234,33 @@ impl BeamCounts {
         );
     }
 
+    /// Add `o` by checked arithmetic (same shape); `ctx` names the beam in an error.
+    fn checked_add(&mut self, o: &Self, ctx: &str) -> Result<(), TrialError> {
+        self.measurements = add_u64(self.measurements, o.measurements, ctx)?;
+        self.resolution_errors = add_u64(self.resolution_errors, o.resolution_errors, ctx)?;
+        self.first = add_u64(self.first, o.first, ctx)?;
+        self.failed = add_u64(self.failed, o.failed, ctx)?;
+        self.held = add_u64(self.held, o.held, ctx)?;
+        for (a, b) in self.pairs.iter_mut().zip(&o.pairs) {
+            a.measurements = add_u64(a.measurements, b.measurements, ctx)?;
+            a.errors = add_u64(a.errors, b.errors, ctx)?;
+            a.predicted_fx = a
+                .predicted_fx
+                .checked_add(b.predicted_fx)
+                .ok_or_else(|| overflow(ctx))?;
+        }
+        for (a, b) in self.bands.iter_mut().zip(&o.bands) {
+            a.measurements = add_u64(a.measurements, b.measurements, ctx)?;
+            a.errors = add_u64(a.errors, b.errors, ctx)?;
+            a.resolved_ok = add_u64(a.resolved_ok, b.resolved_ok, ctx)?;
+            a.sq_error_fx = a
+                .sq_error_fx
+                .checked_add(b.sq_error_fx)
+                .ok_or_else(|| overflow(ctx))?;
+        }
+        Ok(())
+    }
+
     /// Add counters given by parts: [measurements, resolution_errors, first, failed,
     /// held], the pairs and the bands (also the lanes' fixed-size per-beam counters).
     fn add_parts(&mut self, scalars: [u64; 5], pairs: &[PairCounts], bands: &[BandCounts]) {
@@ -249,8 +279,25 @@ impl BeamCounts {
     }
 }
 
+fn overflow(ctx: &str) -> TrialError {
+    TrialError::Merge(format!(
+        "counter overflow ({ctx}): the sum exceeds the counter's range"
+    ))
+}
+
+/// The sum of `it` by checked arithmetic (an overflow error names `ctx`).
+fn sum_u64(it: impl Iterator<Item = u64>, ctx: &str) -> Result<u64, TrialError> {
+    it.into_iter().try_fold(0u64, |acc, x| add_u64(acc, x, ctx))
+}
+
+/// `a + b`, or an overflow error naming `ctx`.
+fn add_u64(a: u64, b: u64, ctx: &str) -> Result<u64, TrialError> {
+    a.checked_add(b).ok_or_else(|| overflow(ctx))
+}
+
 /// The counters of a set of descents (mergeable, integer-only).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrialCounts {
     /// Descents flown.
     pub descents: u64,
@@ -273,7 +320,8 @@ impl TrialCounts {
         }
     }
 
-    /// Add `o` (same shape) to `self`.
+    /// Add `o` (same shape) to `self`, every counter by checked arithmetic: on a shape
+    /// mismatch or an overflow `self` is left as it was and the error names the counter.
     pub fn merge(&mut self, o: &TrialCounts) -> Result<(), TrialError> {
         if self.beams.len() != o.beams.len()
             || self
@@ -286,13 +334,119 @@ impl TrialCounts {
                 "the partial results count different beams or frequencies".into(),
             ));
         }
-        self.descents += o.descents;
-        self.switches += o.switches;
-        self.premature_f4_switches += o.premature_f4_switches;
-        for (a, b) in self.beams.iter_mut().zip(&o.beams) {
-            a.add(b);
+        let mut m = self.clone();
+        m.descents = add_u64(m.descents, o.descents, "descents")?;
+        m.switches = add_u64(m.switches, o.switches, "switches")?;
+        m.premature_f4_switches = add_u64(
+            m.premature_f4_switches,
+            o.premature_f4_switches,
+            "premature_f4_switches",
+        )?;
+        for (i, (a, b)) in m.beams.iter_mut().zip(&o.beams).enumerate() {
+            a.checked_add(b, &format!("beam {}", i + 1))?;
+        }
+        *self = m;
+        Ok(())
+    }
+
+    /// Check that the counters are consistent with each other: every beam counts the
+    /// rotation pairs plus "other" and "final" and [`N_BANDS`] bands; a beam's
+    /// measurements are partitioned by `first + failed + held + Σ pairs` and by the
+    /// bands; its resolution errors equal the pairs' and the bands' errors; the bands'
+    /// errors and right resolutions sum to the pairs' resolutions; no pair has more
+    /// errors than resolutions or a prediction above one per resolution; premature
+    /// switches ≤ switches ≤ descents. The error names the first counter that fails.
+    pub fn check_consistency(&self) -> Result<(), TrialError> {
+        let bad = |what: String| Err(TrialError::Merge(format!("inconsistent counters: {what}")));
+        if self.switches > self.descents {
+            return bad(format!(
+                "switches {} > descents {}",
+                self.switches, self.descents
+            ));
+        }
+        if self.premature_f4_switches > self.switches {
+            return bad(format!(
+                "premature_f4_switches {} > switches {}",
+                self.premature_f4_switches, self.switches
+            ));
+        }
+        let n_pairs = self.beams.first().map_or(2, |b| b.pairs.len());
+        for (i, b) in self.beams.iter().enumerate() {
+            let beam = i + 1;
+            if b.pairs.len() != n_pairs || n_pairs < 2 || b.bands.len() != N_BANDS {
+                return bad(format!(
+                    "beam {beam} has {} pair and {} band counters (expected {n_pairs} ≥ 2 and {N_BANDS})",
+                    b.pairs.len(),
+                    b.bands.len()
+                ));
+            }
+            let ctx = format!("beam {beam}");
+            let pair_m = sum_u64(b.pairs.iter().map(|p| p.measurements), &ctx)?;
+            let pair_e = sum_u64(b.pairs.iter().map(|p| p.errors), &ctx)?;
+            let parts = sum_u64([b.first, b.failed, b.held, pair_m].into_iter(), &ctx)?;
+            if parts != b.measurements {
+                return bad(format!(
+                    "beam {beam}: first + failed + held + Σ pairs = {parts}, measurements {}",
+                    b.measurements
+                ));
+            }
+            let band_m = sum_u64(b.bands.iter().map(|x| x.measurements), &ctx)?;
+            if band_m != b.measurements {
+                return bad(format!(
+                    "beam {beam}: Σ bands measurements = {band_m}, measurements {}",
+                    b.measurements
+                ));
+            }
+            let band_e = sum_u64(b.bands.iter().map(|x| x.errors), &ctx)?;
+            if pair_e != b.resolution_errors || band_e != b.resolution_errors {
+                return bad(format!(
+                    "beam {beam}: resolution_errors {}, Σ pairs errors {pair_e}, Σ bands errors {band_e}",
+                    b.resolution_errors
+                ));
+            }
+            let band_ok = sum_u64(b.bands.iter().map(|x| x.resolved_ok), &ctx)?;
+            if add_u64(band_e, band_ok, &ctx)? != pair_m {
+                return bad(format!(
+                    "beam {beam}: Σ bands (errors + resolved_ok) = {}, Σ pairs measurements {pair_m}",
+                    band_e as u128 + band_ok as u128
+                ));
+            }
+            for (j, p) in b.pairs.iter().enumerate() {
+                if p.errors > p.measurements {
+                    return bad(format!(
+                        "beam {beam} pair {j}: errors {} > measurements {}",
+                        p.errors, p.measurements
+                    ));
+                }
+                if p.predicted_fx > p.measurements as u128 * (1u128 << 62) {
+                    return bad(format!(
+                        "beam {beam} pair {j}: predicted errors above one per resolution"
+                    ));
+                }
+            }
+            for (j, x) in b.bands.iter().enumerate() {
+                if x.errors as u128 + x.resolved_ok as u128 > x.measurements as u128 {
+                    return bad(format!(
+                        "beam {beam} band {j}: errors + resolved_ok > measurements {}",
+                        x.measurements
+                    ));
+                }
+            }
         }
         Ok(())
+    }
+
+    /// [`Self::sum_beams`] by checked arithmetic (an overflow names the counter).
+    pub fn try_sum_beams(&self, beams: Range<usize>) -> Result<BeamCounts, TrialError> {
+        let n_rot = self
+            .beams
+            .first()
+            .map_or(0, |b| b.pairs.len().saturating_sub(2));
+        let mut s = BeamCounts::new(n_rot);
+        for b in self.beams.iter().take(beams.end).skip(beams.start) {
+            s.checked_add(b, "the summed beams")?;
+        }
+        Ok(s)
     }
 
     /// The counters of the beams `beams` (0-based) summed into one.
@@ -1717,5 +1871,72 @@ mod tests {
         let (lo, hi) = clopper_pearson(10, 1_000_000_000, 0.05);
         assert!((lo / 4.795_4e-9 - 1.0).abs() < 1e-3, "{lo}");
         assert!((hi / 1.839_0e-8 - 1.0).abs() < 1e-3, "{hi}");
+    }
+
+    #[test]
+    fn flown_counters_are_consistent_for_every_method() {
+        for method in [TrialMethod::Seed, TrialMethod::Crt, TrialMethod::Ml] {
+            let t = Trial::new(TrialSetup {
+                params: paper(0.05, 50.0),
+                method,
+            })
+            .unwrap();
+            let mut c = t.empty_counts();
+            c.check_consistency().unwrap();
+            let n = if method == TrialMethod::Ml { 1 } else { 9 };
+            TrialRunner::new(&t, 5, 1)
+                .unwrap()
+                .run(0..n, &mut c, &mut |_, _| ControlFlow::Continue(()))
+                .unwrap();
+            assert!(c.beams[0].measurements > 0);
+            c.check_consistency()
+                .unwrap_or_else(|e| panic!("{}: {e}", method.as_str()));
+        }
+    }
+
+    #[test]
+    fn edited_counters_are_inconsistent() {
+        let t = Trial::new(TrialSetup {
+            params: paper(0.05, 50.0),
+            method: TrialMethod::Seed,
+        })
+        .unwrap();
+        let mut c = t.empty_counts();
+        t.fly(3, 0, &mut c).unwrap();
+        let edits: [fn(&mut TrialCounts); 6] = [
+            |c| c.beams[1].measurements += 1,
+            |c| c.beams[2].pairs[0].errors += 1,
+            |c| c.beams[0].bands[3].measurements += 1,
+            |c| c.beams[3].resolution_errors += 1,
+            |c| c.switches = c.descents + 1,
+            |c| c.beams[0].bands.pop().map_or((), drop),
+        ];
+        for (i, edit) in edits.iter().enumerate() {
+            let mut e = c.clone();
+            edit(&mut e);
+            let err = e.check_consistency().expect_err(&format!("edit {i}"));
+            assert!(err.to_string().contains("inconsistent counters"), "{err}");
+        }
+    }
+
+    #[test]
+    fn merge_refuses_overflow_and_leaves_the_counters_as_they_were() {
+        let mut a = TrialCounts::new(4, 3);
+        a.beams[2].pairs[1].measurements = u64::MAX - 5;
+        let before = a.clone();
+        let mut b = TrialCounts::new(4, 3);
+        b.beams[2].pairs[1].measurements = 6;
+        let err = a.merge(&b).unwrap_err();
+        assert!(err.to_string().contains("overflow (beam 3)"), "{err}");
+        assert_eq!(a, before);
+        let mut d = TrialCounts::new(4, 3);
+        d.descents = u64::MAX;
+        let mut one = TrialCounts::new(4, 3);
+        one.descents = 1;
+        assert!(d.merge(&one).unwrap_err().to_string().contains("descents"));
+        let mut s = TrialCounts::new(4, 3);
+        s.beams[0].measurements = u64::MAX;
+        s.beams[1].measurements = 1;
+        assert!(s.try_sum_beams(0..4).is_err());
     }
 }
