@@ -114,7 +114,7 @@ struct RunConfig {
 
 /// A (partial) result: the counters of descents `runs[0]..next_run`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Partial {
+pub struct Partial {
     format: String,
     config: RunConfig,
     /// This part's slice of descents [start, end).
@@ -188,14 +188,16 @@ fn parse_shard(s: &str) -> anyhow::Result<(u64, u64)> {
 fn read_partial(path: &Path) -> anyhow::Result<Partial> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let p: Partial = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a radnav montecarlo result", path.display()))?;
+    parse_partial(&text, &path.display().to_string())
+}
+
+/// Parse a partial result or checkpoint (`--out`/`--checkpoint` of `montecarlo`, the
+/// input of `merge`); errors name `name`.
+pub fn parse_partial(text: &str, name: &str) -> anyhow::Result<Partial> {
+    let p: Partial = serde_json::from_str(text)
+        .with_context(|| format!("{name}: not a radnav montecarlo result"))?;
     if p.format != FORMAT {
-        bail!(
-            "{}: format {:?}, expected {FORMAT:?}",
-            path.display(),
-            p.format
-        );
+        bail!("{name}: format {:?}, expected {FORMAT:?}", p.format);
     }
     Ok(p)
 }

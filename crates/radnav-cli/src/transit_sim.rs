@@ -151,13 +151,19 @@ pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
 fn read_echoes(path: &Path) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    parse_echoes(&text, &path.display().to_string())
+}
+
+/// Parse an echoes CSV (`t_s,ch1,ch2,ch3`, uniform sampling): the first time, the
+/// sampling interval and the three channels. Errors name `name` and the line.
+pub fn parse_echoes(text: &str, name: &str) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
     let mut lines = text.lines().enumerate();
     let header = lines.next().map(|(_, l)| l.trim()).unwrap_or("");
     let cols: Vec<&str> = header.split(',').map(str::trim).collect();
     if cols != ["t_s", "ch1", "ch2", "ch3"] {
         bail!(
             "{}: line 1: header must be `t_s,ch1,ch2,ch3`, got `{header}`",
-            path.display()
+            name
         );
     }
     let mut t = Vec::new();
@@ -170,7 +176,7 @@ fn read_echoes(path: &Path) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
         if vals.len() != 4 {
             bail!(
                 "{}: line {}: expected 4 values, got {}",
-                path.display(),
+                name,
                 i + 1,
                 vals.len()
             );
@@ -184,7 +190,7 @@ fn read_echoes(path: &Path) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
                 .with_context(|| {
                     format!(
                         "{}: line {}: `{}` in column {} is not a finite number",
-                        path.display(),
+                        name,
                         i + 1,
                         v,
                         cols[j]
@@ -197,18 +203,18 @@ fn read_echoes(path: &Path) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
         }
     }
     if t.len() < 3 {
-        bail!("{}: fewer than 3 samples", path.display());
+        bail!("{}: fewer than 3 samples", name);
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     if dt.is_nan() || dt <= 0.0 {
-        bail!("{}: times must increase", path.display());
+        bail!("{}: times must increase", name);
     }
     for (k, &tk) in t.iter().enumerate() {
         let want = t[0] + k as f64 * dt;
         if (tk - want).abs() > 1e-3 * dt {
             bail!(
                 "{}: line {}: time {tk} is off the uniform grid (expected {want}; sampling must be uniform)",
-                path.display(),
+                name,
                 k + 2
             );
         }
