@@ -274,6 +274,19 @@ pub fn parse_element_sets(text: &str, source_name: &str) -> Result<Vec<ElementSe
                     ),
                 ));
             }
+            // Column 69 is the checksum digit; the sgp4 crate subtracts b'0' from it
+            // unchecked, so anything else is refused here.
+            for (n, l) in [(n1, l1), (n2, l2)] {
+                if let Some(&c) = l.as_bytes().get(68).filter(|c| !c.is_ascii_digit()) {
+                    return Err(line_err(
+                        n,
+                        format!(
+                            "column 69 (the checksum) must be a digit, got `{}`",
+                            c.escape_ascii()
+                        ),
+                    ));
+                }
+            }
             let name = title.take().map(|(_, t)| t);
             let e = sgp4::Elements::from_tle(name, l1.as_bytes(), l2.as_bytes()).map_err(|e| {
                 let msg = e.to_string();
@@ -1100,5 +1113,24 @@ mod tests {
         let e =
             OrbitTrack::new(set(ISS, None), site, Pointing::Closest, &high, [0.0; 2]).unwrap_err();
         assert!(e.to_string().contains("no pass"), "{e}");
+    }
+
+    #[test]
+    fn a_checksum_column_that_is_not_a_digit_is_an_error_naming_the_line() {
+        // Found by the `elements` fuzz target: the sgp4 crate computes `byte − b'0'` on
+        // column 69 and overflows (a panic wherever overflow checks are on).
+        let mut lines: Vec<String> = ISS.lines().map(str::to_string).collect();
+        for (line, c) in [(2usize, '('), (2, '"'), (1, '/')] {
+            let mut bad = lines.clone();
+            bad[line].replace_range(68..69, &c.to_string());
+            let text = bad.join("\n");
+            let e = parse_element_sets(&text, "t.tle").unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("t.tle: line {}:", line + 1)) && e.contains("checksum"),
+                "{e}"
+            );
+        }
+        lines.truncate(3);
+        parse_element_sets(&lines.join("\n"), "t.tle").unwrap();
     }
 }
