@@ -4,7 +4,7 @@
 # generated lines through every JSON-lines command of a radnav binary. Prints the number
 # of inputs run per target; exits non-zero on any finding.
 #
-#   fuzz/run.sh                                 # the CI budget
+#   fuzz/run.sh                                 # 100 000 inputs per parser target (CI: 20 000)
 #   FUZZ_RUNS=0 FUZZ_TIME=1800 fuzz/run.sh      # the longer local run: 30 min per target
 #
 # Environment (defaults in brackets):
