@@ -61,18 +61,18 @@ if [ "$skip" != "parsers" ]; then
       -artifact_prefix="artifacts/$t-" >"$log" 2>&1
     rc=$?
     set -e
-    n=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-    secs=$(sed -n 's/^Done [0-9]* runs in \([0-9]*\) second.*/\1/p' "$log" | tail -1)
-    cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
+    n=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1 || true)
+    secs=$(sed -n 's/^Done [0-9]* runs in \([0-9]*\) second.*/\1/p' "$log" | tail -1 || true)
+    cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2 || true)
     n=${n:-0}
     total=$((total + n))
     if [ $rc -eq 0 ]; then
       line="fuzz $t: $n inputs in ${secs:-?} s, coverage ${cov:-?} edges, nothing found"
     else
       status=1
-      art=$(grep -o "artifacts/$t-[a-z]*-[0-9a-f]*" "$log" | tail -1)
+      art=$(grep -o "artifacts/$t-[a-z]*-[0-9a-f]*" "$log" | tail -1 || true)
       line="fuzz $t: FOUND after $n inputs (exit $rc): ${art:-see $log}; replay: $here/$bin ${art:-FILE}"
-      grep -m1 -B2 -A12 "panicked at\|ERROR: libFuzzer" "$log" || tail -20 "$log"
+      grep -m1 -B2 -A12 "panicked at\|ERROR: libFuzzer" "$log" || tail -20 "$log" || true
     fi
     echo "$line"
     summary+="$line"$'\n'
