@@ -14,8 +14,11 @@
 
 use std::path::Path;
 
+/// A fuzz target: arbitrary bytes in, a panic when a property fails.
+pub type Target = fn(&[u8]);
+
 /// The targets by name, as the runner and `replay` know them.
-pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+pub const TARGETS: &[(&str, Target)] = &[
     ("lander_scenario", lander_scenario),
     ("transit_scenario", transit_scenario),
     ("heightmap", heightmap),
@@ -25,7 +28,7 @@ pub const TARGETS: &[(&str, fn(&[u8]))] = &[
 ];
 
 /// The target called `name`.
-pub fn target(name: &str) -> Option<fn(&[u8])> {
+pub fn target(name: &str) -> Option<Target> {
     TARGETS.iter().find(|(n, _)| *n == name).map(|(_, f)| *f)
 }
 
