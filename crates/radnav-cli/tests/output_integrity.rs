@@ -66,7 +66,8 @@ fn run_broken(args: &[String], stdin: Option<&Path>, how: Broken) -> Output {
     child.wait_with_output().unwrap()
 }
 
-/// Exit 1, exactly one line on stderr, an error, no panic.
+/// Exit 1, exactly one error line on stderr and it is the last (notes printed before the
+/// run started, such as montecarlo's work total, may precede it), no panic.
 fn assert_failed_cleanly(out: &Output, what: &str) {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(
@@ -77,8 +78,23 @@ fn assert_failed_cleanly(out: &Output, what: &str) {
     );
     assert!(!err.contains("panicked"), "{what}: {err}");
     let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert_eq!(lines.len(), 1, "{what}: stderr should be one line: {err}");
-    assert!(lines[0].starts_with("radnav: error: "), "{what}: {err}");
+    let errors = lines.iter().filter(|l| l.contains("error")).count();
+    assert_eq!(
+        errors, 1,
+        "{what}: stderr should hold one error line: {err}"
+    );
+    assert!(
+        lines
+            .last()
+            .is_some_and(|l| l.starts_with("radnav: error: ")),
+        "{what}: {err}"
+    );
+    assert!(
+        lines[..lines.len() - 1]
+            .iter()
+            .all(|l| l.starts_with("radnav: montecarlo: ")),
+        "{what}: only the work note may precede the error: {err}"
+    );
 }
 
 fn strings(v: &[&str]) -> Vec<String> {

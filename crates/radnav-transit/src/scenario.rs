@@ -749,6 +749,10 @@ impl Scenario {
                 format!("must lie in (0, 1), got {}", q.imm_switch_prob),
             ));
         }
+        // What the run builds from the values must exist too: an accepted scenario always
+        // has its beam offsets and echo model.
+        self.offsets()?;
+        self.echo_model()?;
         Ok(())
     }
 
