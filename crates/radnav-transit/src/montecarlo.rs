@@ -6,13 +6,22 @@
 //! (t_meas − t_true)/t_true against the noise-free durations at the same threshold
 //! fraction; the RMS relative errors of V_f and R; the RMS error of μ (degrees); the
 //! passes that failed (no pulse, no track); for `dual` the switches of the sequential test.
+//!
+//! Calibration (whether the reported σ describe the real errors): per filter the RMS and
+//! mean of z = (estimate − truth)/σ over passes for the six crossing times (pooled), V_f,
+//! μ and R, and the NEES of the track, ε = eᵀ C⁻¹ e with e = (l̂ − l, m̂ − m, R̂ − R) and C
+//! the (l, m, R) block of the least-squares covariance, as the fractions of passes with ε
+//! below the χ²₃ quantiles of probability 68.27 %, 95.45 % and 99.73 % (the 1σ, 2σ, 3σ
+//! coverages of a Gaussian). Calibrated σ give RMS z ≈ 1, mean z ≈ 0 and fractions near
+//! those probabilities. An estimate without a σ (no lsq fit, or a σ that is not positive
+//! and finite) contributes no z; a filter with no σ at all reports none (`null`), not 0.
 
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use crate::chain::{process, ChainConfig, FilterKind};
-use crate::pass::ScenarioPass;
+use crate::chain::{process, ChainConfig, ChainOutput, FilterKind};
+use crate::pass::{ScenarioPass, Truth};
 use crate::scenario::Scenario;
 use crate::signal_error::SignalError;
 
@@ -42,6 +51,272 @@ pub struct FilterStats {
     pub switches: usize,
     /// Switches per pass (dual only).
     pub switches_per_pass: f64,
+    /// z-scores and NEES of the reported σ against the truth.
+    pub calibration: Calibration,
+}
+
+/// RMS and mean of the z-scores of one quantity.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct ZStats {
+    /// Number of z-scores (estimates that had a σ).
+    pub n: usize,
+    /// RMS z (`None` when no estimate had a σ).
+    pub rms: Option<f64>,
+    /// Mean z (`None` when no estimate had a σ).
+    pub mean: Option<f64>,
+}
+
+/// The NEES of the (l, m, R) error against the χ²₃ quantiles.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct NeesStats {
+    /// Dimension of the error vector (l, m, R).
+    pub dim: usize,
+    /// Passes with a NEES (an lsq covariance that is positive definite).
+    pub n: usize,
+    /// Mean NEES (≈ dim when calibrated).
+    pub mean: Option<f64>,
+    /// Fraction of passes with NEES ≤ the χ²₃ quantile of probability 0.6827.
+    pub within_1sigma: Option<f64>,
+    /// Fraction with NEES ≤ the χ²₃ quantile of probability 0.9545.
+    pub within_2sigma: Option<f64>,
+    /// Fraction with NEES ≤ the χ²₃ quantile of probability 0.9973.
+    pub within_3sigma: Option<f64>,
+}
+
+/// Calibration of one filter choice over the passes.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct Calibration {
+    /// z of the six crossing times, pooled over times and passes.
+    pub times: ZStats,
+    /// z of V_f.
+    pub v_f: ZStats,
+    /// z of μ (error wrapped to (−180°, 180°]).
+    pub mu: ZStats,
+    /// z of R.
+    pub r: ZStats,
+    /// NEES of (l, m, R).
+    pub nees: NeesStats,
+}
+
+/// χ²₃ quantiles at the Gaussian 1σ, 2σ, 3σ probabilities (0.682689, 0.954500,
+/// 0.997300); the test `chi2_3_quantiles_have_the_gaussian_probabilities` checks them
+/// against the closed-form χ²₃ CDF.
+pub const CHI2_3_QUANTILES: [f64; 3] = [3.526_741, 8.024_882, 14.156_413];
+
+/// z = (estimate − truth)/σ, or `None` when σ is absent, not finite or not positive.
+pub fn z_score(estimate: f64, truth: f64, sigma: Option<f64>) -> Option<f64> {
+    let s = sigma.filter(|s| s.is_finite() && *s > 0.0)?;
+    let z = (estimate - truth) / s;
+    z.is_finite().then_some(z)
+}
+
+/// An angle difference in degrees wrapped to [−180, 180).
+pub fn wrap_deg(d: f64) -> f64 {
+    (d + 180.0).rem_euclid(360.0) - 180.0
+}
+
+/// eᵀ C⁻¹ e by Cholesky, or `None` when C is not symmetric positive definite or the
+/// result is not finite.
+pub fn nees3(e: [f64; 3], c: [[f64; 3]; 3]) -> Option<f64> {
+    let mut l = [[0.0f64; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let mut sum = c[i][j];
+            for k in 0..j {
+                sum -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                if !(sum > 0.0) || !sum.is_finite() {
+                    return None;
+                }
+                l[i][i] = sum.sqrt();
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    }
+    // Solve L y = e; then eᵀ C⁻¹ e = |y|².
+    let mut y = [0.0f64; 3];
+    for i in 0..3 {
+        let mut sum = e[i];
+        for k in 0..i {
+            sum -= l[i][k] * y[k];
+        }
+        y[i] = sum / l[i][i];
+    }
+    let q = y.iter().map(|v| v * v).sum::<f64>();
+    q.is_finite().then_some(q)
+}
+
+/// The true values a processed pass is compared with.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrackTruth {
+    /// Noise-free crossing times t_A … t_F at the processing threshold fraction, s.
+    pub times_s: [f64; 6],
+    /// l, m/s.
+    pub l_mps: f64,
+    /// m, m/s.
+    pub m_mps: f64,
+    /// V_f, m/s.
+    pub v_f_mps: f64,
+    /// μ, degrees.
+    pub mu_deg: f64,
+    /// R at the threshold, m.
+    pub r_m: f64,
+}
+
+impl From<&Truth> for TrackTruth {
+    fn from(t: &Truth) -> Self {
+        Self {
+            times_s: t.times_s,
+            l_mps: t.l_mps,
+            m_mps: t.m_mps,
+            v_f_mps: t.v_f_mps,
+            mu_deg: t.mu_deg,
+            r_m: t.r_m,
+        }
+    }
+}
+
+/// Errors and z-scores of one processed pass against its truth (`None` z: no σ).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PassZ {
+    /// Estimate − truth of t_A … t_F, s.
+    pub times_err_s: [f64; 6],
+    /// z of t_A … t_F.
+    pub times_z: [Option<f64>; 6],
+    /// l error, m/s, and z.
+    pub l_err_mps: f64,
+    /// z of l.
+    pub l_z: Option<f64>,
+    /// m error, m/s.
+    pub m_err_mps: f64,
+    /// z of m.
+    pub m_z: Option<f64>,
+    /// V_f error, m/s.
+    pub v_f_err_mps: f64,
+    /// z of V_f.
+    pub v_f_z: Option<f64>,
+    /// μ error (wrapped), degrees.
+    pub mu_err_deg: f64,
+    /// z of μ.
+    pub mu_z: Option<f64>,
+    /// R error, m.
+    pub r_err_m: f64,
+    /// z of R.
+    pub r_z: Option<f64>,
+    /// NEES of (l, m, R) with the lsq covariance block.
+    pub nees: Option<f64>,
+}
+
+/// Compare the reported track and crossing times of `out` with `truth`.
+pub fn pass_z(out: &ChainOutput, truth: &TrackTruth) -> PassZ {
+    let tr = &out.track;
+    let times_err_s: [f64; 6] = core::array::from_fn(|k| out.times_s[k] - truth.times_s[k]);
+    let times_z = core::array::from_fn(|k| {
+        z_score(out.times_s[k], truth.times_s[k], Some(out.sigmas_t_s[k]))
+    });
+    let mu_err_deg = wrap_deg(tr.mu_deg - truth.mu_deg);
+    let e = [
+        tr.l_mps - truth.l_mps,
+        tr.m_mps - truth.m_mps,
+        tr.r_m - truth.r_m,
+    ];
+    // θ = (l, m, p, R, t_ca): the (l, m, R) block.
+    let nees = out.lsq.as_ref().and_then(|l| {
+        let idx = [0usize, 1, 3];
+        let c = core::array::from_fn(|i| core::array::from_fn(|j| l.covariance[idx[i]][idx[j]]));
+        nees3(e, c)
+    });
+    PassZ {
+        times_err_s,
+        times_z,
+        l_err_mps: e[0],
+        l_z: z_score(tr.l_mps, truth.l_mps, tr.sigma_l_mps),
+        m_err_mps: e[1],
+        m_z: z_score(tr.m_mps, truth.m_mps, tr.sigma_m_mps),
+        v_f_err_mps: tr.v_f_mps - truth.v_f_mps,
+        v_f_z: z_score(tr.v_f_mps, truth.v_f_mps, tr.sigma_v_f_mps),
+        mu_err_deg,
+        mu_z: z_score(mu_err_deg, 0.0, tr.sigma_mu_deg),
+        r_err_m: e[2],
+        r_z: z_score(tr.r_m, truth.r_m, tr.sigma_r_m),
+        nees,
+    }
+}
+
+#[derive(Default)]
+struct ZAcc {
+    s2: f64,
+    s1: f64,
+    n: usize,
+}
+
+impl ZAcc {
+    fn push(&mut self, z: Option<f64>) {
+        if let Some(z) = z {
+            self.s2 += z * z;
+            self.s1 += z;
+            self.n += 1;
+        }
+    }
+    fn stats(&self) -> ZStats {
+        let n = self.n;
+        ZStats {
+            n,
+            rms: (n > 0).then(|| (self.s2 / n as f64).sqrt()),
+            mean: (n > 0).then(|| self.s1 / n as f64),
+        }
+    }
+}
+
+#[derive(Default)]
+struct CalAcc {
+    times: ZAcc,
+    v_f: ZAcc,
+    mu: ZAcc,
+    r: ZAcc,
+    nees_sum: f64,
+    nees_in: [usize; 3],
+    nees_n: usize,
+}
+
+impl CalAcc {
+    fn push(&mut self, z: &PassZ) {
+        for t in z.times_z {
+            self.times.push(t);
+        }
+        self.v_f.push(z.v_f_z);
+        self.mu.push(z.mu_z);
+        self.r.push(z.r_z);
+        if let Some(q) = z.nees {
+            self.nees_n += 1;
+            self.nees_sum += q;
+            for (c, lim) in self.nees_in.iter_mut().zip(CHI2_3_QUANTILES) {
+                if q <= lim {
+                    *c += 1;
+                }
+            }
+        }
+    }
+    fn stats(&self) -> Calibration {
+        let n = self.nees_n;
+        let frac = |c: usize| (n > 0).then(|| c as f64 / n as f64);
+        Calibration {
+            times: self.times.stats(),
+            v_f: self.v_f.stats(),
+            mu: self.mu.stats(),
+            r: self.r.stats(),
+            nees: NeesStats {
+                dim: 3,
+                n,
+                mean: (n > 0).then(|| self.nees_sum / n as f64),
+                within_1sigma: frac(self.nees_in[0]),
+                within_2sigma: frac(self.nees_in[1]),
+                within_3sigma: frac(self.nees_in[2]),
+            },
+        }
+    }
 }
 
 /// The Monte Carlo summary.
@@ -81,6 +356,7 @@ struct Acc {
     fail: usize,
     first: Option<String>,
     switches: usize,
+    cal: CalAcc,
 }
 
 /// Run `passes` passes of `scenario` with `seed` through `filters`; `progress` is called
@@ -111,6 +387,7 @@ pub fn run(
         let mean_dur = tr.durations_s.iter().sum::<f64>() / 3.0;
         let t = tr.times_s;
         let true_off = [t[0] - t[2], t[4] - t[2]];
+        let track_truth = TrackTruth::from(tr);
         for (k, a) in filters.iter().zip(acc.iter_mut()) {
             samples += ch.iter().map(|c| c.len() as u64).sum::<u64>();
             match process(ch, p.t0_s, p.dt_s, offsets, *k, &cfg) {
@@ -135,6 +412,7 @@ pub fn run(
                     a.mu2 += emu * emu;
                     a.r2 += er * er;
                     a.switches += out.switches();
+                    a.cal.push(&pass_z(&out, &track_truth));
                 }
                 Err(e) => {
                     a.fail += 1;
@@ -178,6 +456,7 @@ pub fn run(
                 } else {
                     0.0
                 },
+                calibration: a.cal.stats(),
             },
         );
     }
@@ -197,6 +476,80 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn z_score_by_hand() {
+        // (10.3 − 10.0)/0.1 = 3; (4 − 5)/0.5 = −2.
+        assert!((z_score(10.3, 10.0, Some(0.1)).unwrap() - 3.0).abs() < 1e-12);
+        assert!((z_score(4.0, 5.0, Some(0.5)).unwrap() + 2.0).abs() < 1e-12);
+        assert_eq!(z_score(1.0, 0.0, None), None);
+        assert_eq!(z_score(1.0, 0.0, Some(0.0)), None);
+        assert_eq!(z_score(1.0, 0.0, Some(f64::NAN)), None);
+        assert!((wrap_deg(359.0) + 1.0).abs() < 1e-12);
+        assert!((wrap_deg(-181.0) - 179.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn nees_by_hand() {
+        // Diagonal C = diag(4, 9, 1), e = (2, 3, −1): 4/4 + 9/9 + 1/1 = 3.
+        let c = [[4.0, 0.0, 0.0], [0.0, 9.0, 0.0], [0.0, 0.0, 1.0]];
+        assert!((nees3([2.0, 3.0, -1.0], c).unwrap() - 3.0).abs() < 1e-12);
+        // Correlated 2×2 block [[2, 1], [1, 2]] (inverse [[2, −1], [−1, 2]]/3), unit third
+        // axis, e = (1, 1, 2): (2 − 1 − 1 + 2)/3 + 4 = 2/3 + 4.
+        let c = [[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 1.0]];
+        assert!((nees3([1.0, 1.0, 2.0], c).unwrap() - (2.0 / 3.0 + 4.0)).abs() < 1e-12);
+        // Not positive definite.
+        let c = [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert_eq!(nees3([1.0, 0.0, 0.0], c), None);
+    }
+
+    /// P(χ²₃ ≤ x) = erf(√(x/2)) − √(2x/π)·e^(−x/2) and the Gaussian P(|N| ≤ k) =
+    /// erf(k/√2); erf is integrated numerically (Simpson) so the check is independent.
+    #[test]
+    fn chi2_3_quantiles_have_the_gaussian_probabilities() {
+        fn erf(x: f64) -> f64 {
+            let n = 20_000;
+            let h = x / n as f64;
+            let f = |t: f64| (-t * t).exp();
+            let mut s = f(0.0) + f(x);
+            for i in 1..n {
+                s += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
+            }
+            s * h / 3.0 * 2.0 / std::f64::consts::PI.sqrt()
+        }
+        for (k, q) in CHI2_3_QUANTILES.iter().enumerate() {
+            let sig = (k + 1) as f64;
+            let want = erf(sig / 2f64.sqrt());
+            let cdf =
+                erf((q / 2.0).sqrt()) - (2.0 * q / std::f64::consts::PI).sqrt() * (-q / 2.0).exp();
+            assert!((cdf - want).abs() < 2e-7, "{k}: {cdf} vs {want}");
+        }
+    }
+
+    #[test]
+    fn pass_z_against_the_chain_output() {
+        let s = Scenario::preset("paper").unwrap();
+        let p = crate::pass::simulate_scenario(&s, 3, 0).unwrap();
+        let cfg = ChainConfig::from_scenario(&s);
+        let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
+        let out = process(
+            ch,
+            p.t0_s,
+            p.dt_s,
+            s.offsets().unwrap(),
+            FilterKind::Dual,
+            &cfg,
+        )
+        .unwrap();
+        let z = pass_z(&out, &TrackTruth::from(&p.truth));
+        for k in 0..6 {
+            let want = (out.times_s[k] - p.truth.times_s[k]) / out.sigmas_t_s[k];
+            assert_eq!(z.times_z[k], Some(want));
+        }
+        let want = (out.track.v_f_mps - p.truth.v_f_mps) / out.track.sigma_v_f_mps.unwrap();
+        assert_eq!(z.v_f_z, Some(want));
+        assert!(z.nees.unwrap() > 0.0);
+    }
 
     #[test]
     fn deterministic_and_filters_help() {
