@@ -100,6 +100,12 @@ pub struct ProcessArgs {
     #[arg(long, num_args = 0..=1)]
     #[allow(clippy::option_option)]
     plot: Option<Option<PathBuf>>,
+    /// A truth.json of this pass (from `transit simulate`): print each estimate's error
+    /// and z = (estimate − truth)/σ. The file must match the processing: its `threshold`,
+    /// `a_m`, `b_m`, `sample_rate_hz` and, with --preset/--scenario, `scenario`, and its
+    /// crossing times must lie within a pulse duration of the measured ones.
+    #[arg(long)]
+    truth: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -112,9 +118,126 @@ pub struct MonteCarloArgs {
     /// Seed.
     #[arg(long, default_value = "1")]
     seed: u64,
+    /// Threshold as a fraction of the largest peak (default: the scenario's); the truth's
+    /// crossing times are taken at the same fraction.
+    #[arg(long)]
+    threshold: Option<f64>,
     /// Print the summary as one compact JSON line (last on stdout).
     #[arg(long)]
     json: bool,
+}
+
+/// The true values of a truth.json checked against the processing (see
+/// `ProcessArgs::truth`); every error names the file and the field.
+fn read_truth(
+    path: &Path,
+    args: &ProcessArgs,
+    scenario_name: &str,
+    threshold: f64,
+    t0: f64,
+    dt: f64,
+    samples: usize,
+) -> anyhow::Result<montecarlo::TrackTruth> {
+    let p = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {p}"))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{p}: not JSON"))?;
+    let num = |key: &str| -> anyhow::Result<f64> {
+        match v.get(key) {
+            None => bail!("{p}: field `{key}` is missing"),
+            Some(x) => x
+                .as_f64()
+                .filter(|x| x.is_finite())
+                .with_context(|| format!("{p}: field `{key}` is not a finite number: {x}")),
+        }
+    };
+    let times = v
+        .get("times_s")
+        .with_context(|| format!("{p}: field `times_s` is missing"))?
+        .as_array()
+        .filter(|a| a.len() == 6)
+        .with_context(|| format!("{p}: field `times_s` must be an array of 6 numbers"))?;
+    let mut times_s = [0.0; 6];
+    for (k, x) in times.iter().enumerate() {
+        times_s[k] = x
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .with_context(|| format!("{p}: field `times_s[{k}]` is not a finite number: {x}"))?;
+    }
+    let close = |a: f64, b: f64, rel: f64| (a - b).abs() <= rel * a.abs().max(b.abs());
+    let th = num("threshold")?;
+    if !close(th, threshold, 1e-9) {
+        bail!(
+            "{p}: field `threshold` is {th} but the echoes are processed at threshold {threshold}: its crossing times are of another threshold (pass --threshold {th})"
+        );
+    }
+    let a = num("a_m")?;
+    if !close(a, args.a_m, 1e-9) {
+        bail!("{p}: field `a_m` is {a} but --a-m is {}", args.a_m);
+    }
+    let b = num("b_m")?;
+    if !close(b, args.b_m, 1e-9) {
+        bail!("{p}: field `b_m` is {b} but --b-m is {}", args.b_m);
+    }
+    let fs = num("sample_rate_hz")?;
+    if !close(fs, 1.0 / dt, 1e-6) {
+        bail!(
+            "{p}: field `sample_rate_hz` is {fs} but {} is sampled at {} Hz",
+            args.file.display(),
+            1.0 / dt
+        );
+    }
+    if args.scenario.preset.is_some() || args.scenario.scenario.is_some() {
+        if let Some(name) = v.get("scenario") {
+            if name.as_str() != Some(scenario_name) {
+                bail!("{p}: field `scenario` is {name} but the processing scenario is `{scenario_name}`");
+            }
+        }
+    }
+    let t_end = t0 + (samples.saturating_sub(1)) as f64 * dt;
+    for (k, &t) in times_s.iter().enumerate() {
+        if !(t0..=t_end).contains(&t) {
+            bail!(
+                "{p}: field `times_s[{k}]` = {t} s lies outside the record of {} ({t0} … {t_end} s)",
+                args.file.display()
+            );
+        }
+    }
+    let truth = montecarlo::TrackTruth {
+        times_s,
+        l_mps: num("l_mps")?,
+        m_mps: num("m_mps")?,
+        v_f_mps: num("v_f_mps")?,
+        mu_deg: num("mu_deg")?,
+        r_m: num("r_m")?,
+    };
+    Ok(truth)
+}
+
+/// Refuses a truth whose crossing times are further than the shortest true pulse
+/// duration from the measured ones: it is the truth of another pass.
+fn check_truth_times(
+    path: &Path,
+    truth: &montecarlo::TrackTruth,
+    measured: &[f64; 6],
+) -> anyhow::Result<()> {
+    let t = truth.times_s;
+    let shortest = [t[1] - t[0], t[3] - t[2], t[5] - t[4]]
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
+        .abs();
+    for k in 0..6 {
+        if (measured[k] - t[k]).abs() > shortest {
+            bail!(
+                "{}: field `times_s[{k}]` = {} s is {:.3} s from the measured crossing {} s, more than a pulse duration ({shortest:.3} s): the truth is of another pass",
+                path.display(),
+                t[k],
+                (measured[k] - t[k]).abs(),
+                measured[k]
+            );
+        }
+    }
+    Ok(())
 }
 
 pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
@@ -259,7 +382,21 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
     }
     let (t0, dt, ch) = read_echoes(&args.file)?;
     let refs = [&ch[0][..], &ch[1][..], &ch[2][..]];
+    let truth = match &args.truth {
+        Some(path) => Some((
+            path,
+            read_truth(path, &args, &s.name, cfg.threshold, t0, dt, ch[0].len())?,
+        )),
+        None => None,
+    };
     let out = process(refs, t0, dt, offsets, kind, &cfg)?;
+    let pz = match &truth {
+        Some((path, t)) => {
+            check_truth_times(path, t, &out.times_s)?;
+            Some((path, t, montecarlo::pass_z(&out, t)))
+        }
+        None => None,
+    };
     let mut plot_path = None;
     if let Some(p) = &args.plot {
         let path = match p {
@@ -317,6 +454,23 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
     if let Some(p) = &plot_path {
         v["plot"] = json!(p);
     }
+    if let Some((path, t, z)) = &pz {
+        let mut tv = serde_json::to_value(t)?;
+        tv["file"] = json!(path.display().to_string());
+        v["truth"] = tv;
+        v["error"] = json!({
+            "times_s": z.times_err_s, "l_mps": z.l_err_mps, "m_mps": z.m_err_mps,
+            "v_f_mps": z.v_f_err_mps, "mu_deg": z.mu_err_deg, "r_m": z.r_err_m,
+        });
+        v["z"] = json!({
+            "times": z.times_z, "l": z.l_z, "m": z.m_z, "v_f": z.v_f_z, "mu": z.mu_z,
+            "r": z.r_z, "nees_l_m_r": z.nees,
+        });
+    }
+    let zs = |z: Option<f64>| match z {
+        Some(z) => format!("z {z:+.2}"),
+        None => "z none (no σ)".to_string(),
+    };
     if args.json {
         outln!("{}", serde_json::to_string(&v)?)?;
     } else {
@@ -374,6 +528,34 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
         if let Some(p) = &plot_path {
             outln!("plot: {p}")?;
         }
+        if let Some((path, t, z)) = &pz {
+            outln!("against the truth {}:", path.display())?;
+            for (i, name) in ["A", "B", "C", "D", "E", "F"].iter().enumerate() {
+                outln!(
+                    "  t_{name}: true {:.6} s, error {:+.3e} s, {}",
+                    t.times_s[i],
+                    z.times_err_s[i],
+                    zs(z.times_z[i])
+                )?;
+            }
+            for (name, tv, e, unit, zz) in [
+                ("l", t.l_mps, z.l_err_mps, "m/s", z.l_z),
+                ("m", t.m_mps, z.m_err_mps, "m/s", z.m_z),
+                ("V_f", t.v_f_mps, z.v_f_err_mps, "m/s", z.v_f_z),
+                ("mu", t.mu_deg, z.mu_err_deg, "deg", z.mu_z),
+                ("R", t.r_m, z.r_err_m, "m", z.r_z),
+            ] {
+                outln!(
+                    "  {name}: true {tv:.3} {unit}, error {e:+.3} {unit}, {}",
+                    zs(zz)
+                )?;
+            }
+            match z.nees {
+                Some(q) => outln!("  NEES of (l, m, R): {q:.2} (chi2 with 3 degrees of freedom; 1σ/2σ/3σ at {:.2}/{:.2}/{:.2})",
+                    montecarlo::CHI2_3_QUANTILES[0], montecarlo::CHI2_3_QUANTILES[1], montecarlo::CHI2_3_QUANTILES[2])?,
+                None => outln!("  NEES of (l, m, R): none (no lsq covariance)")?,
+            }
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -382,7 +564,13 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
     if args.passes == 0 {
         bail!("--passes must be at least 1");
     }
-    let s = args.scenario.load()?;
+    let mut s = args.scenario.load()?;
+    if let Some(th) = args.threshold {
+        if !(th > 0.0 && th < 1.0) {
+            bail!("--threshold must lie in (0, 1), got {th}");
+        }
+        s.processing.threshold = th;
+    }
     let n = args.passes;
     // A pass counter for a person watching, not for logs (as the progress bars).
     let show = std::io::stderr().is_terminal();
@@ -427,6 +615,47 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
                     f.r_rel_err_rms,
                     f.failures,
                     f.switches_per_pass
+                )?;
+            }
+        }
+        outln!("calibration: z = (estimate - truth)/sigma, RMS (mean); NEES of (l, m, R) against chi2_3, fraction within 1/2/3 sigma (calibrated: 0.683/0.954/0.997)")?;
+        outln!(
+            "{:>10} {:>17} {:>17} {:>17} {:>17} {:>8} {:>17}",
+            "filter",
+            "times",
+            "V_f",
+            "mu",
+            "R",
+            "NEES",
+            "in 1/2/3 sigma"
+        )?;
+        let zc = |z: &montecarlo::ZStats| match (z.rms, z.mean) {
+            (Some(r), Some(m)) => format!("{r:.2} ({m:+.2})"),
+            _ => "no sigma".to_string(),
+        };
+        for k in FilterKind::ALL {
+            if let Some(f) = summary.filters.get(k.name()) {
+                let c = &f.calibration;
+                let (nees, within) = match (
+                    c.nees.mean,
+                    c.nees.within_1sigma,
+                    c.nees.within_2sigma,
+                    c.nees.within_3sigma,
+                ) {
+                    (Some(m), Some(a), Some(b), Some(d)) => {
+                        (format!("{m:.1}"), format!("{a:.2}/{b:.2}/{d:.2}"))
+                    }
+                    _ => ("none".to_string(), "no covariance".to_string()),
+                };
+                outln!(
+                    "{:>10} {:>17} {:>17} {:>17} {:>17} {:>8} {:>17}",
+                    k.name(),
+                    zc(&c.times),
+                    zc(&c.v_f),
+                    zc(&c.mu),
+                    zc(&c.r),
+                    nees,
+                    within
                 )?;
             }
         }
