@@ -115,8 +115,9 @@ pub fn wrap_deg(d: f64) -> f64 {
     (d + 180.0).rem_euclid(360.0) - 180.0
 }
 
-/// eᵀ C⁻¹ e by Cholesky, or `None` when C is not symmetric positive definite or the
-/// result is not finite.
+/// eᵀ C⁻¹ e by Cholesky of the lower triangle of the symmetric C, or `None` when C is
+/// not positive definite or the result is not finite.
+#[allow(clippy::needless_range_loop)]
 pub fn nees3(e: [f64; 3], c: [[f64; 3]; 3]) -> Option<f64> {
     let mut l = [[0.0f64; 3]; 3];
     for i in 0..3 {
@@ -126,7 +127,7 @@ pub fn nees3(e: [f64; 3], c: [[f64; 3]; 3]) -> Option<f64> {
                 sum -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(sum > 0.0) || !sum.is_finite() {
+                if !sum.is_finite() || sum <= 0.0 {
                     return None;
                 }
                 l[i][i] = sum.sqrt();
