@@ -636,6 +636,37 @@ struct Expect {
     id: Option<Value>,
     /// Beams given (velocity): 3 means no error velocity.
     beams: Option<usize>,
+    /// Ranges given (normal): 3 means no planarity.
+    ranges: Option<usize>,
+}
+
+/// The keys of a JSON object in the order written, repeats kept (serde_json's `Value`
+/// keeps only the last of a repeated key).
+fn object_keys(text: &str) -> Option<Vec<String>> {
+    struct Keys(Vec<String>);
+    impl<'de> serde::Deserialize<'de> for Keys {
+        fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V;
+            impl<'de> serde::de::Visitor<'de> for V {
+                type Value = Keys;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    f.write_str("an object")
+                }
+                fn visit_map<A: serde::de::MapAccess<'de>>(
+                    self,
+                    mut m: A,
+                ) -> Result<Keys, A::Error> {
+                    let mut k = Vec::new();
+                    while let Some((key, _)) = m.next_entry::<String, serde::de::IgnoredAny>()? {
+                        k.push(key);
+                    }
+                    Ok(Keys(k))
+                }
+            }
+            d.deserialize_map(V)
+        }
+    }
+    serde_json::from_str::<Keys>(text).ok().map(|k| k.0)
 }
 
 /// Invalid UTF-8 byte sequences.
@@ -775,12 +806,20 @@ fn expect_of(t: &Target, bytes: &[u8]) -> Expect {
         e.error = Some("not an object".into());
         return e;
     };
+    let keys = object_keys(text).unwrap_or_default();
+    let repeated = keys.iter().enumerate().any(|(i, k)| keys[..i].contains(k));
     if let Some(id) = obj.get("id") {
         if id.is_string() || id.is_number() {
             e.id = Some(id.clone());
         } else {
             e.error = Some("an id that is not a string or a number".into());
         }
+    }
+    if repeated {
+        // SPEC: a repeated key is an error; which of a repeated id would be echoed is not
+        // defined, so none is required.
+        e.error = Some("a repeated key".into());
+        e.id = None;
     }
     if let Some(k) = obj
         .keys()
@@ -790,6 +829,9 @@ fn expect_of(t: &Target, bytes: &[u8]) -> Expect {
     }
     if let Some(Value::Array(a)) = obj.get("beam_range_rates_mps") {
         e.beams = Some(a.iter().filter(|x| !x.is_null()).count());
+    }
+    if let Some(Value::Array(a)) = obj.get("ranges_m") {
+        e.ranges = Some(a.iter().filter(|x| !x.is_null()).count());
     }
     e
 }
@@ -822,10 +864,14 @@ fn null_allowed(t: &Target, path: &str, out: &Value, e: &Expect) -> bool {
         }
         // No decision yet.
         Kind::Dual => path == "/decision",
-        // A failed resolution has no range.
+        // Three ranges: no planarity (no redundancy).
+        Kind::Normal => path == "/planarity" && e.ranges == Some(3),
+        // A failed resolution without a candidate has no range; without a second
+        // candidate there is no margin (docs/SPEC.md section 6).
         Kind::Resolve => {
-            out.get("status").and_then(Value::as_str) == Some("failed")
-                && matches!(path, "/range_m" | "/margin")
+            let failed = out.get("status").and_then(Value::as_str) == Some("failed");
+            matches!(path, "/margin" | "/cost_second")
+                || (failed && matches!(path, "/range_m" | "/cost_best"))
         }
         _ => false,
     }
