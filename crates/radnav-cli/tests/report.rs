@@ -2,9 +2,11 @@
 //! headless browser — every figure decodes and the tables are there.
 //!
 //! The browser is Debian's `chromium` (installed by `.ci/run`; `apt-get install chromium`
-//! on a workstation), or the one named by `RADNAV_BROWSER`. Without a browser the test
-//! fails and says how to get one: a browser check that silently passes when no browser
-//! is present would check nothing.
+//! on a workstation), or the one named by `RADNAV_BROWSER`. Without a browser the page is
+//! still written and checked, and the test says loudly on the terminal that the browser
+//! part did not run, so that a newcomer's first `cargo test` passes; with
+//! `RADNAV_REQUIRE_BROWSER` set (as `.ci/run` sets it) a missing browser is a failure, so
+//! CI never passes without opening the page.
 
 mod common;
 use common::radnav;
@@ -77,10 +79,19 @@ fn report_opens_in_a_headless_browser_with_every_figure_loaded() {
     }
 
     let Some(browser) = browser() else {
-        panic!(
-            "no headless browser found: install Debian's chromium (apt-get install chromium) \
-             or set RADNAV_BROWSER to a Chromium-compatible binary"
+        let how = "install Debian's chromium (apt-get install chromium) \
+                   or set RADNAV_BROWSER to a Chromium-compatible binary";
+        if std::env::var_os("RADNAV_REQUIRE_BROWSER").is_some() {
+            panic!("no headless browser found (RADNAV_REQUIRE_BROWSER is set): {how}");
+        }
+        // Written to the terminal directly: libtest captures only the print macros.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "\n*** report test: NOT opened in a browser (none found); the page was written \
+             and checked, the browser check did not run: {how} ***\n"
         );
+        return;
     };
     let out = std::process::Command::new(&browser)
         .args([
