@@ -110,7 +110,12 @@ pub fn run_analyze(args: &AnalyzeArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if args.json {
-        outln!("{}", serde_json::to_string(&s.to_json())?)?;
+        let mut summary = s.to_json();
+        if args.out.is_none() {
+            // Nothing was written: `files` lists only files that exist.
+            summary["files"] = serde_json::json!([]);
+        }
+        outln!("{}", serde_json::to_string(&summary)?)?;
     } else {
         out!("{}", human_table(&s))?;
     }

@@ -1087,12 +1087,19 @@ fn print_summary(s: &Value, as_json: bool) -> anyhow::Result<()> {
         g("seed")
     )?;
     outln!(
-        "resolution errors {}  (rate {:.3e}, 95 % CI [{:.3e}, {:.3e}]); predicted by the pair formula {:.2}",
+        "resolution errors {}  (rate {:.3e}, 95 % CI [{:.3e}, {:.3e}]); predicted by the pair formula {:.2}{}",
         g("resolution_errors"),
         g("failure_rate").as_f64().unwrap_or(f64::NAN),
         s["failure_rate_ci95"][0].as_f64().unwrap_or(f64::NAN),
         s["failure_rate_ci95"][1].as_f64().unwrap_or(f64::NAN),
-        g("predicted_errors").as_f64().unwrap_or(f64::NAN)
+        g("predicted_errors").as_f64().unwrap_or(f64::NAN),
+        // SPEC A.4: the formula is exact where rounding decides (crt, the seed's (f1, f2));
+        // the seed's other pairs fall back on D_last, which the formula does not model.
+        if g("method").as_str() == Some("seed") {
+            " (an upper bound: exact for pairs decided by δ, not for those decided by D_last)"
+        } else {
+            ""
+        }
     )?;
     if let Some(m) = s["by_pair"].as_object() {
         for (k, v) in m {

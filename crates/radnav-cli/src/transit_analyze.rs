@@ -882,7 +882,12 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if args.json {
-        outln!("{}", serde_json::to_string(&st.to_json())?)?;
+        let mut summary = st.to_json();
+        if args.out.is_none() {
+            // Nothing was written: `files` lists only files that exist.
+            summary["files"] = serde_json::json!([]);
+        }
+        outln!("{}", serde_json::to_string(&summary)?)?;
         return Ok(ExitCode::SUCCESS);
     }
     outln!("{}", st.title)?;

@@ -297,3 +297,29 @@ fn unknown_study_is_refused_with_the_valid_names() {
         .failure()
         .stderr(predicates::str::contains("--trials"));
 }
+
+/// `--json` lists the files written: none without `--out`, each one (and it exists) with.
+#[test]
+fn json_files_are_only_the_files_written() {
+    let out = common::output(&["lander", "analyze", "unambiguous-range", "--json"]);
+    assert!(out.status.success());
+    let j = common::last_json(&out.stdout);
+    assert_eq!(j["files"], serde_json::json!([]), "{j}");
+    let dir = std::env::temp_dir().join(format!("radnav-analyze-files-{}", std::process::id()));
+    let out = common::output(&[
+        "lander",
+        "analyze",
+        "unambiguous-range",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let j = common::last_json(&out.stdout);
+    let files = j["files"].as_array().unwrap();
+    assert!(!files.is_empty(), "{j}");
+    for f in files {
+        assert!(dir.join(f.as_str().unwrap()).is_file(), "{f} not written");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
