@@ -189,7 +189,8 @@ fn success_rows_are_probabilities_and_crt_matches_the_pair_formula() {
 
 #[test]
 fn descent_rows_for_both_descents() {
-    let j = analyze_json(&["descent", "--seed", "2"]);
+    let dir = temp_dir("descent-rows");
+    let j = analyze_json(&["descent", "--seed", "2", "--out", dir.to_str().unwrap()]);
     let rows = j["rows"].as_array().unwrap();
     for d in ["2mps", "50mps"] {
         let mine: Vec<&Value> = rows.iter().filter(|r| r["descent"] == d).collect();
@@ -224,6 +225,10 @@ fn descent_rows_for_both_descents() {
         .collect();
     assert!(files.iter().any(|f| f.contains("fig4")));
     assert!(files.iter().any(|f| f.contains("fig7")));
+    for f in &files {
+        assert!(dir.join(f).is_file(), "{f} listed but not written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
