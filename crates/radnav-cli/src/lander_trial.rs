@@ -290,52 +290,7 @@ pub fn parse_partial(text: &str, name: &str) -> anyhow::Result<Partial> {
     p.counts
         .check_consistency()
         .with_context(|| format!("{name}: counter consistency check failed"))?;
-    check_partial(&p).map_err(|m| anyhow::anyhow!("{name}: shape check failed: {m}"))?;
     Ok(p)
-}
-
-/// What resuming and `merge` rely on: the slice lies in the trial, the counters are of
-/// the descents flown and have one shape, the wall time is a time.
-fn check_partial(p: &Partial) -> Result<(), String> {
-    let [start, end] = p.runs;
-    if start > end || end > p.config.descents {
-        return Err(format!(
-            "runs {start}..{end} is not a slice of the trial's {} descents",
-            p.config.descents
-        ));
-    }
-    if !(start..=end).contains(&p.next_run) {
-        return Err(format!(
-            "next_run {} lies outside runs {start}..{end}",
-            p.next_run
-        ));
-    }
-    if p.counts.descents != p.next_run - start {
-        return Err(format!(
-            "counts.descents is {}, but descents {start}..{} were flown",
-            p.counts.descents, p.next_run
-        ));
-    }
-    if !(p.wall_s.is_finite() && p.wall_s >= 0.0) {
-        return Err(format!("wall_s must be finite and ≥ 0, got {}", p.wall_s));
-    }
-    let beams = &p.counts.beams;
-    let Some(first) = beams.first() else {
-        return Err("counts.beams is empty".into());
-    };
-    if first.pairs.len() < 2 || beams.iter().any(|b| b.pairs.len() != first.pairs.len()) {
-        return Err(
-            "counts.beams[].pairs: every beam needs the same pair counters, \
-             the rotation pairs then \"other\" and \"final\""
-                .into(),
-        );
-    }
-    if beams.iter().any(|b| b.bands.len() != N_BANDS) {
-        return Err(format!(
-            "counts.beams[].bands: every beam needs {N_BANDS} altitude bands"
-        ));
-    }
-    Ok(())
 }
 
 impl Partial {

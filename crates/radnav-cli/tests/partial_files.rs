@@ -6,10 +6,9 @@
 
 use radnav_cli::lander_trial::{parse_partial, Partial};
 use serde_json::{json, Value};
-use sha2::{Digest, Sha256};
 
 mod common;
-use common::radnav;
+use common::{radnav, reseal};
 
 const PART: &str = include_str!("../../../fuzz/corpus/partial/part-shard0.json");
 const CHECKPOINT: &str = include_str!("../../../fuzz/corpus/partial/checkpoint.json");
@@ -25,19 +24,6 @@ fn changed(f: impl FnOnce(&mut Value)) -> String {
         Ok(p) => reseal(&serde_json::to_string(&p).unwrap()),
         Err(_) => text,
     }
-}
-
-/// Set the checksum of a compact file written in the struct's field order to that of its
-/// content (SHA-256 of the text with the checksum empty; docs/TRIALS.md).
-fn reseal(text: &str) -> String {
-    let at = text.find("\"checksum\":\"").expect("a checksum field") + "\"checksum\":\"".len();
-    let end = at + text[at..].find('"').unwrap();
-    let bare = format!("{}{}", &text[..at], &text[end..]);
-    let sum: String = Sha256::digest(bare.as_bytes())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
-    format!("{}sha256:{sum}{}", &text[..at], &text[end..])
 }
 
 /// Refused, with a message naming the file, the check that failed and `what` it found.

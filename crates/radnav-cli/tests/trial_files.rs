@@ -5,11 +5,10 @@
 //! `merge --status` lists the slices of a sharded run.
 
 use serde_json::Value;
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::radnav;
+use common::{radnav, reseal};
 
 const BASE: &[&str] = &[
     "lander",
@@ -104,19 +103,6 @@ fn assert_refused(files: &[&Path], file: &Path, check: &str) {
     let name = file.display().to_string();
     assert!(err.contains(&name), "error does not name {name}: {err}");
     assert!(err.contains(check), "error does not name {check:?}: {err}");
-}
-
-/// What someone who edits a compact file and recomputes its checksum writes: the
-/// SHA-256 of the text with the checksum's value emptied (docs/TRIALS.md).
-fn reseal(text: &str) -> String {
-    let at = text.find("\"checksum\":\"").expect("a checksum field") + "\"checksum\":\"".len();
-    let end = at + text[at..].find('"').unwrap();
-    let bare = format!("{}{}", &text[..at], &text[end..]);
-    let sum: String = Sha256::digest(bare.as_bytes())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
-    format!("{}sha256:{sum}{}", &text[..at], &text[end..])
 }
 
 /// Replace the number of the first `"key":N` after `anchor` by `f(N)`.

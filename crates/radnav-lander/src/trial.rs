@@ -370,7 +370,10 @@ impl TrialCounts {
                 self.premature_f4_switches, self.switches
             ));
         }
-        let n_pairs = self.beams.first().map_or(2, |b| b.pairs.len());
+        let Some(first) = self.beams.first() else {
+            return bad("no beam counters (a trial counts at least one beam)".into());
+        };
+        let n_pairs = first.pairs.len();
         for (i, b) in self.beams.iter().enumerate() {
             let beam = i + 1;
             if b.pairs.len() != n_pairs || n_pairs < 2 || b.bands.len() != N_BANDS {

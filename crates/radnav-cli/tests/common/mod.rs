@@ -53,3 +53,18 @@ pub fn tmpdir(tag: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Set the checksum of a compact trial file (partial result or checkpoint) written in the
+/// struct's field order to that of its content: SHA-256 of the text with the checksum
+/// empty (docs/TRIALS.md, "File format").
+pub fn reseal(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let at = text.find("\"checksum\":\"").expect("a checksum field") + "\"checksum\":\"".len();
+    let end = at + text[at..].find('"').unwrap();
+    let bare = format!("{}{}", &text[..at], &text[end..]);
+    let sum: String = Sha256::digest(bare.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    format!("{}sha256:{sum}{}", &text[..at], &text[end..])
+}
