@@ -2,29 +2,10 @@
 //! each estimate, mismatched truth refused) and `transit montecarlo`'s z and NEES fields.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
-use common::{last_json, output, tmpdir};
-
-fn simulate(dir: &Path, seed: &str) -> PathBuf {
-    let out = output(&[
-        "transit",
-        "simulate",
-        "--preset",
-        "paper",
-        "--seed",
-        seed,
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    dir.join("truth.json")
-}
+use common::{last_json, output, simulate_paper_pass as simulate, tmpdir};
 
 fn process(echoes: &Path, truth: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![

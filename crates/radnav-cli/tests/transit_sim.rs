@@ -7,24 +7,8 @@ mod common;
 use common::{last_json, output, tmpdir};
 
 fn simulate(dir: &Path, seed: &str) -> Value {
-    let out = output(&[
-        "transit",
-        "simulate",
-        "--preset",
-        "paper",
-        "--seed",
-        seed,
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let truth: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
-    truth
+    let truth = common::simulate_paper_pass(dir, seed);
+    serde_json::from_str(&std::fs::read_to_string(truth).unwrap()).unwrap()
 }
 
 #[test]

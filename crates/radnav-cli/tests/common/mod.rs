@@ -68,3 +68,24 @@ pub fn reseal(text: &str) -> String {
         .collect();
     format!("{}sha256:{sum}{}", &text[..at], &text[end..])
 }
+
+/// `radnav transit simulate --preset paper --seed SEED --out DIR` (asserting success);
+/// the path of the pass's truth.json.
+pub fn simulate_paper_pass(dir: &Path, seed: &str) -> PathBuf {
+    let out = output(&[
+        "transit",
+        "simulate",
+        "--preset",
+        "paper",
+        "--seed",
+        seed,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir.join("truth.json")
+}
