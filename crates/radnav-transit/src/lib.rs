@@ -16,6 +16,8 @@
 //!   antenna frame) for the echo model, so the straight-line error is measured (SPEC B.4–B.5);
 //! - [`chain`]: from echoes to the track (threshold, filters, crossings; SPEC B.6–B.7);
 //! - [`montecarlo`]: many passes, errors per filter choice;
+//! - [`crb`]: the Cramér–Rao bound of a pass from its sampled echoes, and a maximum-
+//!   likelihood reference estimator that attains it;
 //! - [`analysis`]: the seed's error analysis (SPEC B.4, B.7, B.8) as row-returning studies;
 //!
 //! # Conventions
@@ -58,6 +60,7 @@ pub mod topocentric;
 
 // Signal chain (SPEC B.5–B.7).
 pub mod chain;
+pub mod crb;
 pub mod echo;
 pub mod montecarlo;
 pub mod orbit;
