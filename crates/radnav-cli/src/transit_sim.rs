@@ -665,8 +665,52 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
                 )?;
             }
         }
+        print_efficiency(&summary)?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The Cramér–Rao bound of the run's pass and each filter's RMS error over it.
+fn print_efficiency(summary: &montecarlo::Summary) -> anyhow::Result<()> {
+    let Some(b) = &summary.crb else {
+        outln!(
+            "Cramer-Rao bound: not computed ({})",
+            summary.crb_error.as_deref().unwrap_or("no reason given")
+        )?;
+        return Ok(());
+    };
+    outln!(
+        "Cramer-Rao bound (docs/transit-crb.md; any unbiased estimator from these samples): times {:.3} ms (RMS of the six), durations {:.2e} relative, V_f {:.3} m/s, mu {:.4} deg, R {:.2} m",
+        1e3 * b.times_sigma_rms_s,
+        b.duration_rel_sigma_rms,
+        b.sigma_v_f_mps,
+        b.sigma_mu_deg,
+        b.sigma_r_m
+    )?;
+    outln!("efficiency: RMS error / bound (1 = the best possible; bias counts in the RMS)")?;
+    outln!(
+        "{:>10} {:>9} {:>9} {:>9} {:>9}",
+        "filter",
+        "times",
+        "V_f",
+        "mu",
+        "R"
+    )?;
+    let r = |v: Option<f64>| v.map_or("none".to_string(), |v| format!("{v:.1}"));
+    for k in FilterKind::ALL {
+        if let Some(f) = summary.filters.get(k.name()) {
+            let e = &f.efficiency;
+            outln!(
+                "{:>10} {:>9} {:>9} {:>9} {:>9}",
+                k.name(),
+                r(e.times),
+                r(e.v_f),
+                r(e.mu),
+                r(e.r)
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// A hand-written SVG: per channel a panel with the raw samples (grey), the processed

@@ -1055,6 +1055,53 @@ mod tests {
         }
     }
 
+    #[test]
+    fn efficiency_by_hand_and_in_the_monte_carlo() {
+        let (s, _) = paper();
+        let b = scenario_bound(&s).unwrap();
+        let mut acc = EfficiencyAcc::default();
+        // Times 2σ on one pass, 0 on the other: √(24σ²/12)/σ = √2; V_f 3σ and σ: √5;
+        // μ ±σ: 1; R exact: 0.
+        acc.push(
+            &[2.0 * b.times_sigma_rms_s; 6],
+            3.0 * b.sigma_v_f_mps,
+            -b.sigma_mu_deg,
+            0.0,
+        );
+        acc.push(&[0.0; 6], b.sigma_v_f_mps, b.sigma_mu_deg, 0.0);
+        let e = acc.stats(Some(&b));
+        assert_eq!(e.n, 2);
+        assert!((e.times.unwrap() - 2f64.sqrt()).abs() < 1e-12);
+        assert!((e.v_f.unwrap() - 5f64.sqrt()).abs() < 1e-12);
+        assert!((e.mu.unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(e.r, Some(0.0));
+        let none = acc.stats(None);
+        assert_eq!((none.n, none.times, none.v_f), (2, None, None));
+        assert_eq!(EfficiencyAcc::default().stats(Some(&b)).times, None);
+        // The Monte Carlo carries the scenario's bound and each filter's ratios.
+        let sum = crate::montecarlo::run(&s, 2, 3, &[crate::chain::FilterKind::NarrowRts], |_| {})
+            .unwrap();
+        assert_eq!(sum.crb.as_ref(), Some(&b));
+        assert_eq!(sum.crb_error, None);
+        let f = &sum.filters["narrow-rts"];
+        assert_eq!(f.efficiency.n, 2);
+        for v in [
+            f.efficiency.times,
+            f.efficiency.v_f,
+            f.efficiency.mu,
+            f.efficiency.r,
+        ] {
+            assert!(
+                v.is_some_and(|v| v.is_finite() && v > 0.0),
+                "{:?}",
+                f.efficiency
+            );
+        }
+        // V_f's ratio is its relative RMS error over the relative bound.
+        let want = f.v_f_rel_err_rms * b.v_f_mps / b.sigma_v_f_mps;
+        assert!((f.efficiency.v_f.unwrap() - want).abs() < 1e-9 * want);
+    }
+
     fn sigmas(b: &PassBound) -> Vec<f64> {
         let mut v = b.times_sigma_s.to_vec();
         v.extend([b.sigma_v_f_mps, b.sigma_mu_deg, b.sigma_r_m]);

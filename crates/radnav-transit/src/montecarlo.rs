@@ -15,12 +15,16 @@
 //! coverages of a Gaussian). Calibrated σ give RMS z ≈ 1, mean z ≈ 0 and fractions near
 //! those probabilities. An estimate without a σ (no lsq fit, or a σ that is not positive
 //! and finite) contributes no z; a filter with no σ at all reports none (`null`), not 0.
+//!
+//! Efficiency: per filter the RMS errors of the crossing times (pooled), V_f, μ and R over
+//! their Cramér–Rao bound σ ([`crate::crb`]), computed once for the scenario's pass.
 
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crate::chain::{process, ChainConfig, ChainOutput, FilterKind};
+use crate::crb::{scenario_bound, Efficiency, EfficiencyAcc, PassBound};
 use crate::pass::{ScenarioPass, Truth};
 use crate::scenario::Scenario;
 use crate::signal_error::SignalError;
@@ -53,6 +57,8 @@ pub struct FilterStats {
     pub switches_per_pass: f64,
     /// z-scores and NEES of the reported σ against the truth.
     pub calibration: Calibration,
+    /// RMS errors over the Cramér–Rao bound ([`Summary::crb`]).
+    pub efficiency: Efficiency,
 }
 
 /// RMS and mean of the z-scores of one quantity.
@@ -341,6 +347,12 @@ pub struct Summary {
     pub threshold: f64,
     /// Per filter choice.
     pub filters: BTreeMap<&'static str, FilterStats>,
+    /// The Cramér–Rao bound of the scenario's (straight or tangent) pass
+    /// ([`crate::crb::scenario_bound`]); `None` with `crb_error` when it cannot be computed.
+    pub crb: Option<PassBound>,
+    /// Why the bound could not be computed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crb_error: Option<String>,
 }
 
 #[derive(Default)]
@@ -358,6 +370,7 @@ struct Acc {
     first: Option<String>,
     switches: usize,
     cal: CalAcc,
+    eff: EfficiencyAcc,
 }
 
 /// Run `passes` passes of `scenario` with `seed` through `filters`; `progress` is called
@@ -413,7 +426,10 @@ pub fn run(
                     a.mu2 += emu * emu;
                     a.r2 += er * er;
                     a.switches += out.switches();
-                    a.cal.push(&pass_z(&out, &track_truth));
+                    let z = pass_z(&out, &track_truth);
+                    a.eff
+                        .push(&z.times_err_s, z.v_f_err_mps, z.mu_err_deg, z.r_err_m);
+                    a.cal.push(&z);
                 }
                 Err(e) => {
                     a.fail += 1;
@@ -426,6 +442,7 @@ pub fn run(
         progress(i);
     }
     let wall_s = start.elapsed().as_secs_f64();
+    let bound = scenario_bound(scenario);
     let rms = |s: f64, n: usize| {
         if n > 0 {
             (s / n as f64).sqrt()
@@ -458,6 +475,7 @@ pub fn run(
                     0.0
                 },
                 calibration: a.cal.stats(),
+                efficiency: a.eff.stats(bound.as_ref().ok()),
             },
         );
     }
@@ -471,6 +489,8 @@ pub fn run(
         snr: scenario.signal.snr,
         threshold: scenario.processing.threshold,
         filters: map,
+        crb_error: bound.as_ref().err().map(|e| e.to_string()),
+        crb: bound.ok(),
     })
 }
 
