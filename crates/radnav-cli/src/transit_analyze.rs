@@ -12,6 +12,7 @@ use clap::Args;
 use radnav_io::svg::{Plot, Series, Style};
 use radnav_transit::analysis::{self, SEED_FILTER_TABLE};
 use radnav_transit::chain::FilterKind;
+use radnav_transit::crb::{threshold_curve, PassBound};
 use radnav_transit::scenario::Scenario;
 use serde::Serialize;
 use serde_json::{json, Value};
@@ -160,6 +161,37 @@ const GREEN: &str = "#2ca02c";
 const PURPLE: &str = "#9467bd";
 const ORANGE: &str = "#ff7f0e";
 const GREY: &str = "#555555";
+
+/// A bound figure of a [`PassBound`] for a plot: its value, already in the plot's units.
+type BoundField = fn(&PassBound) -> f64;
+
+/// Dotted Cramér–Rao lines (docs/transit-crb.md) over `thresholds` at each SNR: one
+/// series per (label, field, colour) and SNR; a threshold without a bound (no crossing)
+/// breaks the line.
+fn crb_lines(
+    s: &Scenario,
+    snrs: &[f64],
+    thresholds: &[f64],
+    fields: &[(&str, BoundField, &str)],
+) -> Vec<Series> {
+    let mut out = Vec::new();
+    for &snr in snrs {
+        let curve = threshold_curve(&with_snr(s, snr), thresholds);
+        for &(name, f, c) in fields {
+            let pts = curve
+                .iter()
+                .map(|(th, b)| (*th, b.as_ref().map_or(f64::NAN, f)))
+                .collect();
+            out.push(Series::new(
+                format!("{name} Cramér–Rao bound, SNR {snr}"),
+                pts,
+                Style::Dots,
+                c,
+            ));
+        }
+    }
+    out
+}
 
 fn to_rows<T: Serialize>(rows: &[T]) -> anyhow::Result<Vec<Value>> {
     rows.iter()
@@ -467,7 +499,7 @@ fn threshold(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "relative error (RMS), %",
     );
     plot.subtitle = format!(
-        "seed 001 Fig. 3 — {}, {} filter, {} passes per point; solid: SNR {}, dashed: SNR {}; Y0 relative to its true {:.0} m",
+        "seed 001 Fig. 3 — {}, {} filter, {} passes per point; solid: SNR {}, dashed: SNR {}, dots: the Cramér–Rao bound; Y0 relative to its true {:.0} m",
         s.name,
         filter.name(),
         opts.passes,
@@ -497,6 +529,20 @@ fn threshold(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             plot.series.push(Series::new("", pts, Style::Markers, c));
         }
     }
+    plot.series.extend(crb_lines(
+        s,
+        &snrs,
+        &ths,
+        &[
+            ("V_f", |b| 100.0 * b.sigma_v_f_mps / b.v_f_mps, BLUE),
+            (
+                "Y0",
+                |b| 100.0 * b.sigma_y0_at_x0_m / b.y0_at_x0_m.abs(),
+                RED,
+            ),
+            ("R", |b| 100.0 * b.sigma_r_m / b.r_m, GREEN),
+        ],
+    ));
     let fmt_row = |r: &analysis::ThresholdRow| {
         if r.passes == 0 {
             format!(
@@ -598,7 +644,7 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "log10 of the RMS relative duration error",
         );
         plot.subtitle = format!(
-            "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; solid: radnav, dashed: the seed",
+            "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; solid: radnav, dashed: the seed, dots: the Cramér–Rao bound",
             s.name,
             20.0 * snr.log10(),
             opts.passes
@@ -634,6 +680,12 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 ));
             }
         }
+        plot.series.extend(crb_lines(
+            s,
+            &[snr],
+            &ths,
+            &[("duration", |b| b.duration_rel_sigma_rms.log10(), ORANGE)],
+        ));
         plot.to_svg()
     };
     let row = |snr: f64, t: f64, f: &str| {

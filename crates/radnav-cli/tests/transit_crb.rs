@@ -73,3 +73,33 @@ fn montecarlo_reports_the_bound_and_each_filters_efficiency() {
         );
     }
 }
+
+#[test]
+fn analyze_error_plots_draw_the_bound() {
+    let dir = std::env::temp_dir().join(format!("radnav-tcrb-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    for (study, files, label) in [
+        (
+            "threshold",
+            &["threshold.svg"][..],
+            "V_f Cramér–Rao bound, SNR 14",
+        ),
+        (
+            "filters",
+            &["filters.svg", "filters-snr-low.svg"][..],
+            "duration Cramér–Rao bound, SNR",
+        ),
+    ] {
+        let out = output(&["transit", "analyze", study, "--passes", "1", "--out", d]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        for f in files {
+            let svg = std::fs::read_to_string(dir.join(f)).unwrap();
+            assert!(svg.contains(label), "{f} has no {label:?}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -152,6 +152,10 @@ pub struct PassBound {
     pub sigma_mu_deg: f64,
     /// Bound σ of R, m.
     pub sigma_r_m: f64,
+    /// True ordinate of the track at X = 0, m (NaN for a track parallel to OY).
+    pub y0_at_x0_m: f64,
+    /// Its bound σ, m.
+    pub sigma_y0_at_x0_m: f64,
 }
 
 // ------------------------------------------------------------------------------------
@@ -571,6 +575,14 @@ pub fn pass_bound(
         yg[(2, a)] = rg[a];
     }
     let yc = quad(&yg, &cov);
+    // Y0 at X = 0: Y0 − X0·m/l.
+    let (x0, y0, l, m) = (th[0], th[1], th[2], th[3]);
+    let mut g0 = DMatrix::<f64>::zeros(1, n);
+    g0[(0, 0)] = -m / l;
+    g0[(0, 1)] = 1.0;
+    g0[(0, 2)] = x0 * m / (l * l);
+    g0[(0, 3)] = -x0 / l;
+    let y0_var = quad(&g0, &cov)[(0, 0)];
     let times_covariance_s2: [[f64; 6]; 6] =
         core::array::from_fn(|i| core::array::from_fn(|j| tc[(i, j)]));
     let times_sigma_s: [f64; 6] = core::array::from_fn(|i| tc[(i, i)].max(0.0).sqrt());
@@ -581,7 +593,6 @@ pub fn pass_bound(
     });
     let track_covariance: [[f64; 3]; 3] =
         core::array::from_fn(|i| core::array::from_fn(|j| yc[(i, j)]));
-    let (l, m) = (th[2], th[3]);
     Ok(PassBound {
         options,
         param_names: options.param_names(),
@@ -607,6 +618,8 @@ pub fn pass_bound(
         sigma_v_f_mps: yc[(0, 0)].max(0.0).sqrt(),
         sigma_mu_deg: yc[(1, 1)].max(0.0).sqrt(),
         sigma_r_m: yc[(2, 2)].max(0.0).sqrt(),
+        y0_at_x0_m: y0 - x0 * m / l,
+        sigma_y0_at_x0_m: y0_var.max(0.0).sqrt(),
     })
 }
 
@@ -616,6 +629,22 @@ pub fn pass_bound(
 pub fn scenario_bound(s: &Scenario) -> Result<PassBound, SignalError> {
     let pass = StraightPass::from_scenario(s)?;
     pass_bound(&pass, s.processing.threshold, CrbOptions::default())
+}
+
+/// The bound of scenario `s` at each of `thresholds`, its window widened as the threshold
+/// studies widen it ([`crate::analysis::with_window_for`]); an error per threshold where
+/// a channel is not crossed.
+pub fn threshold_curve(
+    s: &Scenario,
+    thresholds: &[f64],
+) -> Vec<(f64, Result<PassBound, SignalError>)> {
+    thresholds
+        .iter()
+        .map(|&th| {
+            let b = crate::analysis::with_window_for(s, th).and_then(|w| scenario_bound(&w));
+            (th, b)
+        })
+        .collect()
 }
 
 // ------------------------------------------------------------------------------------
@@ -1102,10 +1131,23 @@ mod tests {
         assert!((f.efficiency.v_f.unwrap() - want).abs() < 1e-9 * want);
     }
 
+    #[test]
+    fn threshold_curve_is_the_bound_of_the_widened_scenario() {
+        let (s, _) = paper();
+        let c = threshold_curve(&s, &[0.5, 0.3, 0.95]);
+        assert_eq!(c[0].1.as_ref().unwrap(), &scenario_bound(&s).unwrap());
+        let w = crate::analysis::with_window_for(&s, 0.3).unwrap();
+        assert!(w.pass.t_end_s > s.pass.t_end_s);
+        assert_eq!(c[1].1.as_ref().unwrap(), &scenario_bound(&w).unwrap());
+        // At 0.95 the contour no longer reaches the track on some channel.
+        assert!(c[2].1.is_err());
+    }
+
     fn sigmas(b: &PassBound) -> Vec<f64> {
         let mut v = b.times_sigma_s.to_vec();
         v.extend([b.sigma_v_f_mps, b.sigma_mu_deg, b.sigma_r_m]);
         v.extend(b.durations_rel_sigma);
+        v.push(b.sigma_y0_at_x0_m);
         v
     }
 
@@ -1185,20 +1227,20 @@ mod efficiency_tests {
     /// 1/√(2N) = 5 % at N = 200, so 15 % is three standard errors; the ML's own excess
     /// at this SNR (the Rician envelope's information loss, second-order bias) is far
     /// smaller. An estimator 20 % worse than the bound, or a bound 20 % off, fails it.
-    #[test]
-    fn ml_fit_attains_the_bound_at_high_snr() {
+    /// Per quantity (t_A … t_F, V_f, μ, R): (name, RMS error, mean error, bound σ) of the
+    /// ML fit over `n` passes of `paper` at `snr_factor` × its SNR, seed `seed`.
+    fn ml_errors(snr_factor: f64, n: u64, seed: u64) -> Vec<(String, f64, f64, f64)> {
         let mut s = Scenario::preset("paper").unwrap();
-        s.signal.snr *= 10.0;
+        s.signal.snr *= snr_factor;
         let p = StraightPass::from_scenario(&s).unwrap();
         let f = s.processing.threshold;
         let opts = CrbOptions::default();
         let b = pass_bound(&p, f, opts).unwrap();
         let model = SignalModel::new(&p, opts);
-        let n = 200;
         let (mut t2, mut t1) = ([0.0; 6], [0.0; 6]);
         let (mut y2, mut y1) = ([0.0; 3], [0.0; 3]);
         for i in 0..n {
-            let sim = p.simulate(41, i, f, 0.0, 0.0).unwrap();
+            let sim = p.simulate(seed, i, f, 0.0, 0.0).unwrap();
             let ch = [
                 &sim.channels[0][..],
                 &sim.channels[1][..],
@@ -1223,26 +1265,16 @@ mod efficiency_tests {
             }
         }
         let nf = n as f64;
-        let mut report = Vec::new();
-        let mut check = |name: String, s2: f64, s1: f64, sigma: f64| {
-            let rms = (s2 / nf).sqrt();
-            let mean = s1 / nf;
-            report.push(format!(
-                "{name}: RMS/CRB {:.3}, mean/CRB {:+.3}",
-                rms / sigma,
-                mean / sigma
-            ));
-            (rms / sigma - 1.0).abs() <= 0.15 && mean.abs() <= 3.0 * rms / nf.sqrt()
-        };
-        let mut ok = true;
-        for k in 0..6 {
-            ok &= check(
-                format!("t_{}", crate::geometry::letter(k)),
-                t2[k],
-                t1[k],
-                b.times_sigma_s[k],
-            );
-        }
+        let mut out: Vec<(String, f64, f64, f64)> = (0..6)
+            .map(|k| {
+                (
+                    format!("t_{}", crate::geometry::letter(k)),
+                    (t2[k] / nf).sqrt(),
+                    t1[k] / nf,
+                    b.times_sigma_s[k],
+                )
+            })
+            .collect();
         for (j, (name, sigma)) in [
             ("V_f", b.sigma_v_f_mps),
             ("mu", b.sigma_mu_deg),
@@ -1251,10 +1283,47 @@ mod efficiency_tests {
         .into_iter()
         .enumerate()
         {
-            ok &= check(name.to_string(), y2[j], y1[j], sigma);
+            out.push((name.to_string(), (y2[j] / nf).sqrt(), y1[j] / nf, sigma));
+        }
+        out
+    }
+
+    /// The ML fit's RMS errors over 200 passes at SNR 140 (ten times `paper`'s) against
+    /// the bound: within 15 % for each crossing time, V_f, μ and R, and each mean error
+    /// within three standard errors of zero. The tolerance is statistical: a sample RMS of
+    /// N Gaussian errors has a relative standard error of 1/√(2N) = 5 % at N = 200, so
+    /// 15 % is three standard errors; the ML's own excess at this SNR (the Rician
+    /// envelope's information loss, second-order bias) is far smaller. An estimator 20 %
+    /// worse than the bound, or a bound 20 % off, fails it.
+    #[test]
+    fn ml_fit_attains_the_bound_at_high_snr() {
+        let n = 200;
+        let mut ok = true;
+        let mut report = Vec::new();
+        for (name, rms, mean, sigma) in ml_errors(10.0, n, 41) {
+            report.push(format!(
+                "{name}: RMS/CRB {:.3}, mean/CRB {:+.3}",
+                rms / sigma,
+                mean / sigma
+            ));
+            ok &= (rms / sigma - 1.0).abs() <= 0.15 && mean.abs() <= 3.0 * rms / (n as f64).sqrt();
         }
         eprintln!("{}", report.join("\n"));
         assert!(ok, "{}", report.join("; "));
+    }
+
+    /// The same at `paper`'s own SNR (figures of docs/transit-crb.md): `cargo test -p
+    /// radnav-transit --lib ml_fit_at_paper_snr -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn ml_fit_at_paper_snr() {
+        for (name, rms, mean, sigma) in ml_errors(1.0, 200, 41) {
+            println!(
+                "{name}: RMS/CRB {:.3}, mean/CRB {:+.3}",
+                rms / sigma,
+                mean / sigma
+            );
+        }
     }
 }
 
