@@ -66,7 +66,9 @@ pub enum TransitCmd {
         after_help = "Example:\n  radnav transit process /tmp/pass/echoes.csv --a-m 4000 --b-m 4000 --threshold 0.5 --filter dual --json --plot"
     )]
     Process(crate::transit_sim::ProcessArgs),
-    /// Simulate and process N passes with every filter choice; error statistics.
+    /// Simulate and process N passes with every filter choice; error statistics, the
+    /// calibration of the reported σ, and each filter's RMS error over the Cramér–Rao
+    /// bound of the pass (docs/transit-crb.md).
     #[command(
         after_help = "Example:\n  radnav transit montecarlo --preset paper --passes 100 --seed 1 --json"
     )]

@@ -695,7 +695,7 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
     let cell =
         |snr: f64, t: f64, f: &str| row(snr, t, f).map_or(f64::NAN, |r| r.duration_rel_err_rms);
     let line = |snr: f64, t: f64| {
-        ["raw", "narrow", "wide", "dual", "imm"]
+        let cells = ["raw", "narrow", "wide", "dual", "imm"]
             .iter()
             .map(|f| {
                 let fails = row(snr, t, f).map_or(0, |r| r.failures);
@@ -706,7 +706,24 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 c
             })
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", ");
+        // The Cramér–Rao bound of the durations and each filter's RMS over it.
+        let bound = threshold_curve(&with_snr(s, snr), &[t])
+            .pop()
+            .and_then(|(_, b)| b.ok())
+            .map(|b| b.duration_rel_sigma_rms);
+        match bound {
+            Some(b) => {
+                let eff = ["raw", "narrow", "wide", "dual", "imm"]
+                    .iter()
+                    .filter(|f| cell(snr, t, f).is_finite())
+                    .map(|f| format!("{f} {:.1}", cell(snr, t, f) / b))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                format!("{cells}; Cramér–Rao bound {} (RMS over it: {eff})", pct(b))
+            }
+            None => format!("{cells}; no Cramér–Rao bound at this threshold"),
+        }
     };
     let ratio =
         |snr: f64, t: f64| cell(snr, t, "dual") / cell(snr, t, "narrow").min(cell(snr, t, "wide"));

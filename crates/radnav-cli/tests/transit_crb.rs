@@ -96,6 +96,14 @@ fn analyze_error_plots_draw_the_bound() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        if study == "filters" {
+            // The study's text gives the bound and each filter's RMS over it.
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                text.contains("Cramér–Rao bound") && text.contains("RMS over it: "),
+                "{text}"
+            );
+        }
         for f in files {
             let svg = std::fs::read_to_string(dir.join(f)).unwrap();
             assert!(svg.contains(label), "{f} has no {label:?}");
