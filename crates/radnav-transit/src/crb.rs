@@ -1143,6 +1143,26 @@ mod tests {
         assert!(c[2].1.is_err());
     }
 
+    #[test]
+    fn bad_inputs_are_errors_naming_them() {
+        let (_, p) = paper();
+        let opts = CrbOptions::default();
+        let th = SignalModel::new(&p, opts).truth();
+        let ch = vec![0.0; p.samples];
+        let short = vec![0.0; p.samples - 1];
+        let e = ml_fit(&p, [&ch, &short, &ch], 0.5, opts, &th).unwrap_err();
+        assert!(e.to_string().contains("channel 2"), "{e}");
+        let e = ml_fit(&p, [&ch, &ch, &ch], 0.5, opts, &th[..4]).unwrap_err();
+        assert!(e.to_string().contains("expected 5 parameters"), "{e}");
+        let e = pass_bound(&p, 0.0, opts).unwrap_err();
+        assert!(e.to_string().contains("threshold"), "{e}");
+        // A window that misses the pulses: no crossing, an error naming the channel.
+        let mut q = p;
+        q.t_start_s = 10.0;
+        let e = pass_bound(&q, 0.5, opts).unwrap_err();
+        assert!(e.to_string().contains("channel"), "{e}");
+    }
+
     fn sigmas(b: &PassBound) -> Vec<f64> {
         let mut v = b.times_sigma_s.to_vec();
         v.extend([b.sigma_v_f_mps, b.sigma_mu_deg, b.sigma_r_m]);
