@@ -165,14 +165,15 @@ const GREY: &str = "#555555";
 /// A bound figure of a [`PassBound`] for a plot: its value, already in the plot's units.
 type BoundField = fn(&PassBound) -> f64;
 
-/// Dotted Cramér–Rao lines (docs/transit-crb.md) over `thresholds` at each SNR: one
-/// series per (label, field, colour) and SNR; a threshold without a bound (no crossing)
-/// breaks the line.
+/// Cramér–Rao lines (docs/transit-crb.md) drawn in `style` over `thresholds` at each SNR:
+/// one series per (label, field, colour) and SNR; a threshold without a bound (no
+/// crossing) breaks the line.
 fn crb_lines(
     s: &Scenario,
     snrs: &[f64],
     thresholds: &[f64],
     fields: &[(&str, BoundField, &str)],
+    style: Style,
 ) -> Vec<Series> {
     let mut out = Vec::new();
     for &snr in snrs {
@@ -185,7 +186,7 @@ fn crb_lines(
             out.push(Series::new(
                 format!("{name} Cramér–Rao bound, SNR {snr}"),
                 pts,
-                Style::Dots,
+                style,
                 c,
             ));
         }
@@ -542,6 +543,7 @@ fn threshold(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             ),
             ("R", |b| 100.0 * b.sigma_r_m / b.r_m, GREEN),
         ],
+        Style::Dots,
     ));
     let fmt_row = |r: &analysis::ThresholdRow| {
         if r.passes == 0 {
@@ -644,7 +646,7 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "log10 of the RMS relative duration error",
         );
         plot.subtitle = format!(
-            "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; solid: radnav, dashed: the seed, dots: the Cramér–Rao bound",
+            "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; solid: radnav, dashed: the seed, orange: the Cramér–Rao bound",
             s.name,
             20.0 * snr.log10(),
             opts.passes
@@ -685,6 +687,7 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             &[snr],
             &ths,
             &[("duration", |b| b.duration_rel_sigma_rms.log10(), ORANGE)],
+            Style::Line,
         ));
         plot.to_svg()
     };
