@@ -1320,7 +1320,8 @@ mod efficiency_tests {
         let n = 200;
         let mut ok = true;
         let mut report = Vec::new();
-        for (name, rms, mean, sigma) in ml_errors(10.0, n, 41) {
+        let errors = ml_errors(10.0, n, 41);
+        for (name, rms, mean, sigma) in &errors {
             report.push(format!(
                 "{name}: RMS/CRB {:.3}, mean/CRB {:+.3}",
                 rms / sigma,
@@ -1330,6 +1331,19 @@ mod efficiency_tests {
         }
         eprintln!("{}", report.join("\n"));
         assert!(ok, "{}", report.join("; "));
+        // The criterion discriminates: against the bound of a model with the beam width
+        // unknown (V_f's 2.8× larger) the same errors are far outside it.
+        let mut s = Scenario::preset("paper").unwrap();
+        s.signal.snr *= 10.0;
+        let p = StraightPass::from_scenario(&s).unwrap();
+        let wide = CrbOptions {
+            amplitudes: Amplitudes::Common,
+            estimate_beam_width: true,
+        };
+        let loose = pass_bound(&p, s.processing.threshold, wide).unwrap();
+        let v_f_rms = errors.iter().find(|e| e.0 == "V_f").unwrap().1;
+        let r = v_f_rms / loose.sigma_v_f_mps;
+        assert!(r < 0.5, "{r}");
     }
 
     /// The same at `paper`'s own SNR (figures of docs/transit-crb.md): `cargo test -p
