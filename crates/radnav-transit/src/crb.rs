@@ -144,7 +144,7 @@ pub struct PassBound {
     pub mu_deg: f64,
     /// True R at the threshold, m.
     pub r_m: f64,
-    /// CRB of (V_f [m/s], μ [deg], R [m]).
+    /// CRB of (V_f, μ, R) in m/s, degrees and m.
     pub track_covariance: [[f64; 3]; 3],
     /// Bound σ of V_f, m/s.
     pub sigma_v_f_mps: f64,
@@ -534,7 +534,7 @@ fn invert(info: &DMatrix<f64>) -> Result<DMatrix<f64>, SignalError> {
     Ok(DMatrix::from_fn(n, n, |i, j| inv[(i, j)] * d[i] * d[j]))
 }
 
-/// Gradient rows of (V_f, μ [deg]) with respect to θ.
+/// Gradient rows of V_f (m/s) and μ (degrees) with respect to θ.
 fn speed_heading_gradient(th: &[f64], n: usize) -> DMatrix<f64> {
     let (l, m) = (th[2], th[3]);
     let s = l * l + m * m;
