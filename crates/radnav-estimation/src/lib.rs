@@ -12,7 +12,6 @@
 //! * [`imm`]: the interacting multiple model estimator (Blom & Bar-Shalom) over the same
 //!   models;
 //! * [`smoother`]: the Rauch–Tung–Striebel smoother;
-//! * [`channel`]: one call to filter a whole channel raw / narrow / wide / dual / IMM;
 //! * [`crossing`]: threshold crossing times (step, linear, Lagrange) with hysteresis and a
 //!   variance per crossing.
 //!
@@ -25,7 +24,6 @@
 //! assert_eq!(inn.z[0], 1.0); // first innovation from x0 = 0
 //! ```
 
-pub mod channel;
 pub mod crossing;
 pub mod error;
 pub mod imm;

@@ -53,20 +53,14 @@
 //! straight model leaves out, and [`crate::pass::OrbitPass`] measures what it costs.
 
 use sguaba::math::RigidBodyTransform;
-use sguaba::systems::{Ecef as SgEcef, Wgs84};
+use sguaba::systems::Ecef as SgEcef;
 use sguaba::Coordinate;
 use thiserror::Error;
-use uom::si::angle::degree;
-use uom::si::f64::{Angle, Length, Velocity};
+use uom::si::f64::{Length, Velocity};
 use uom::si::length::meter;
 use uom::si::velocity::meter_per_second;
 
-use crate::topocentric::{Site, Station};
-
-sguaba::system!(
-    /// The site's local east-north-up frame (sguaba's type, internal).
-    struct SiteEnu using ENU
-);
+use crate::topocentric::{ecef_to_site_enu, Site, SiteEnu, Station};
 
 /// Earth's rotation rate ω⊕ for the TEME → ECEF velocity, rad/s (Vallado).
 pub const EARTH_ROTATION_RAD_S: f64 = 7.292_115_146_706_979e-5;
@@ -588,7 +582,8 @@ pub fn select(
     }
 }
 
-/// The site's frame: WGS84 site and the ECEF → ENU transform (sguaba; step 3).
+/// The site's frame (step 3): the WGS84 site and its ECEF → ENU transform (the ENU system of
+/// [`Station`], built by the topocentric module).
 #[derive(Debug, Clone)]
 pub struct SiteFrame {
     site: Site,
@@ -607,20 +602,12 @@ impl SiteFrame {
                 return Err(invalid(k, format!("must be finite, got {v}")));
             }
         }
-        let wgs = Wgs84::builder()
-            .latitude(Angle::new::<degree>(site.latitude_deg))
-            .ok_or_else(|| {
-                invalid(
-                    "site latitude_deg",
-                    format!("{} is outside [-90, 90]", site.latitude_deg),
-                )
-            })?
-            .longitude(Angle::new::<degree>(site.longitude_deg))
-            .altitude(Length::new::<meter>(site.height_m))
-            .build();
-        // SAFETY (sguaba's sense: frame typing, not memory): SiteEnu is by construction
-        // the ENU frame at this site.
-        let ecef_to_enu = unsafe { RigidBodyTransform::<SgEcef, SiteEnu>::ecef_to_enu_at(&wgs) };
+        let ecef_to_enu = ecef_to_site_enu(site).ok_or_else(|| {
+            invalid(
+                "site latitude_deg",
+                format!("{} is outside [-90, 90]", site.latitude_deg),
+            )
+        })?;
         Ok(Self { site, ecef_to_enu })
     }
 

@@ -58,9 +58,25 @@ use uom::si::length::meter;
 use uom::si::velocity::meter_per_second;
 
 sguaba::system!(
-    /// The station's local east-north-up frame (sguaba's type, internal).
-    struct StationEnu using ENU
+    /// The site's local east-north-up frame (sguaba's type, internal). It is the one ENU
+    /// system of the crate: the station geometry and the orbit pass (`orbit::SiteFrame`)
+    /// both transform through [`ecef_to_site_enu`].
+    pub(crate) struct SiteEnu using ENU
 );
+
+/// The ECEF → ENU transform of `site` (WGS84 geodetic latitude, longitude, height), or
+/// `None` when the latitude is outside [−90, 90]. Callers check the inputs are finite and
+/// name the failing field in their own error.
+pub(crate) fn ecef_to_site_enu(site: Site) -> Option<RigidBodyTransform<SgEcef, SiteEnu>> {
+    let wgs = Wgs84::builder()
+        .latitude(Angle::new::<degree>(site.latitude_deg))?
+        .longitude(Angle::new::<degree>(site.longitude_deg))
+        .altitude(Length::new::<meter>(site.height_m))
+        .build();
+    // SAFETY (sguaba's sense: frame typing, not memory): `SiteEnu` is by construction the
+    // ENU frame whose origin is this site, which is what `ecef_to_enu_at` asserts.
+    Some(unsafe { RigidBodyTransform::<SgEcef, SiteEnu>::ecef_to_enu_at(&wgs) })
+}
 
 /// The station's local east-north-up frame (SPEC B.3): x east, y north, z up, origin at
 /// the site.
@@ -103,7 +119,7 @@ pub struct Station {
     e_r: EnuVector,
     e_x: EnuVector,
     e_y: EnuVector,
-    ecef_to_enu: RigidBodyTransform<SgEcef, StationEnu>,
+    ecef_to_enu: RigidBodyTransform<SgEcef, SiteEnu>,
 }
 
 /// The object's state in the station's frames.
@@ -125,7 +141,7 @@ pub struct TopocentricState {
     pub velocity_ecef_mps: EcefVector,
 }
 
-fn enu_of(v: Vector<StationEnu>) -> EnuVector {
+fn enu_of(v: Vector<SiteEnu>) -> EnuVector {
     let c = v.to_cartesian();
     EnuVector::new(
         c[0].get::<meter>(),
@@ -134,8 +150,8 @@ fn enu_of(v: Vector<StationEnu>) -> EnuVector {
     )
 }
 
-fn bearing(az_rad: f64, el_rad: f64) -> Result<Bearing<StationEnu>, TransitError> {
-    Bearing::<StationEnu>::builder()
+fn bearing(az_rad: f64, el_rad: f64) -> Result<Bearing<SiteEnu>, TransitError> {
+    Bearing::<SiteEnu>::builder()
         .azimuth(Angle::new::<radian>(az_rad))
         .elevation(Angle::new::<radian>(el_rad))
         .map(|b| b.build())
@@ -177,15 +193,8 @@ impl Station {
         } else {
             enu_of(bearing(az + core::f64::consts::PI, half_pi - el)?.to_unit_vector())
         };
-        let wgs = Wgs84::builder()
-            .latitude(Angle::new::<degree>(site.latitude_deg))
-            .ok_or_else(|| TransitError::Topocentric("latitude out of range".into()))?
-            .longitude(Angle::new::<degree>(site.longitude_deg))
-            .altitude(Length::new::<meter>(site.height_m))
-            .build();
-        // SAFETY (sguaba's sense: frame typing, not memory): StationEnu is by
-        // construction the ENU frame whose origin is this site.
-        let ecef_to_enu = unsafe { RigidBodyTransform::<SgEcef, StationEnu>::ecef_to_enu_at(&wgs) };
+        let ecef_to_enu = ecef_to_site_enu(site)
+            .ok_or_else(|| TransitError::Topocentric("latitude out of range".into()))?;
         Ok(Self {
             site,
             azimuth_rad: az,
@@ -212,8 +221,8 @@ impl Station {
 
     /// ENU position → ECEF position (sguaba).
     pub fn enu_to_ecef(&self, p: EnuVector) -> EcefVector {
-        let c = Coordinate::<StationEnu>::origin()
-            + sguaba::vector!(e = Length::new::<meter>(p.x()), n = Length::new::<meter>(p.y()), u = Length::new::<meter>(p.z()); in StationEnu);
+        let c = Coordinate::<SiteEnu>::origin()
+            + sguaba::vector!(e = Length::new::<meter>(p.x()), n = Length::new::<meter>(p.y()), u = Length::new::<meter>(p.z()); in SiteEnu);
         let e = self.ecef_to_enu.inverse_transform(c).to_cartesian();
         EcefVector::new(
             e[0].get::<meter>(),
@@ -228,7 +237,7 @@ impl Station {
             e = Velocity::new::<meter_per_second>(v.x()),
             n = Velocity::new::<meter_per_second>(v.y()),
             u = Velocity::new::<meter_per_second>(v.z());
-            in StationEnu
+            in SiteEnu
         );
         let e = self.ecef_to_enu.inverse_transform(sv).to_cartesian();
         EcefVector::new(
@@ -262,8 +271,8 @@ impl Station {
         let position = dir * d;
         let velocity =
             self.e_x * velocity_mps.x + self.e_y * velocity_mps.y + self.e_r * radial_velocity_mps;
-        let c = Coordinate::<StationEnu>::origin()
-            + sguaba::vector!(e = Length::new::<meter>(position.x()), n = Length::new::<meter>(position.y()), u = Length::new::<meter>(position.z()); in StationEnu);
+        let c = Coordinate::<SiteEnu>::origin()
+            + sguaba::vector!(e = Length::new::<meter>(position.x()), n = Length::new::<meter>(position.y()), u = Length::new::<meter>(position.z()); in SiteEnu);
         let b = c
             .bearing_from_origin()
             .ok_or_else(|| TransitError::Topocentric("object at the site".into()))?;
