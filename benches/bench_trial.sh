@@ -1,6 +1,6 @@
 #!/bin/bash
-# The statistical-trial benchmark of docs/BENCHMARKS.md: radnav (1 thread) and the numpy
-# trial (benches/numpy_trial.py, the same statistics), alternated ROUNDS times in one
+# The statistical-trial benchmark of docs/PERFORMANCE.md: radnav (1 thread) and the numpy
+# trial (benches/compare/numpy_trial.py, the same statistics), alternated ROUNDS times in one
 # shell, both in CPU time per measurement. radnav's figure is the whole process (start-up,
 # tables and output included) and, beside it, its own loop figure (ns_per_slot_per_core,
 # wall time of the loop); the ratio is numpy's over radnav's whole-process figure.
@@ -23,7 +23,7 @@ trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$ROUNDS"); do
     /usr/bin/time -f "%U %S" -o "$tmp/time" "$BIN" lander montecarlo --preset paper-2mps \
         --descents "$RD" --seed "$r" --threads 1 --json >"$tmp/radnav.json" 2>/dev/null
-    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python3 benches/numpy_trial.py \
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python3 benches/compare/numpy_trial.py \
         --descents "$ND" --sigma-rel 0.01 --seed "$r" >"$tmp/numpy.json"
     python3 - "$tmp" "$r" <<'EOF'
 import json, sys

@@ -1,10 +1,10 @@
 //! Throughput of the SPEC B.6 filters: one constant-velocity Kalman filter, the dual
 //! (narrow + wide + Wald's test) filter, and the two-model IMM, per sample.
 //!
-//! Run: `cargo bench -p radnav-estimation --bench kalman`. Criterion reports time per
+//! Run: `cargo bench -p radnav-bench --bench kalman`. Criterion reports time per
 //! iteration and elements (samples) per second; one iteration filters N_SAMPLES samples
 //! from a fresh filter (so the first few thousand steps of each run, before the covariance
-//! reaches its fixed point, are full steps). Record the figures in docs/BENCHMARKS.md.
+//! reaches its fixed point, are full steps). docs/PERFORMANCE.md records the figures.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::{Matrix2, Vector1, Vector2};

@@ -4,7 +4,7 @@
 //! resolution — what a statistical trial needs); "slots+estimates" adds the per-cycle
 //! velocity and surface solutions. Divide the time by 54 889 for the cost per slot.
 //!
-//! Run: `cargo bench -p radnav-lander --bench descent`
+//! Run: `cargo bench -p radnav-bench --bench descent`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use radnav_lander::beams::BeamSet;

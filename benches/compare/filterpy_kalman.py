@@ -2,13 +2,13 @@
 """Time FilterPy's KalmanFilter on the SPEC B.6 constant-velocity model and compare with
 radnav's criterion figure for one filter step.
 
-The model and signal match crates/radnav-estimation/benches/kalman.rs (h = 1e-4 s,
+The model and signal match benches/criterion/kalman.rs (h = 1e-4 s,
 q = 10, r = 0.01, a train of Gaussian pulses in white noise, x0 = 0, P0 = I); one step is
 predict() then update(y), as in `radnav filter kalman`.
 
 Usage (from the repository root, right after the Rust bench, so both come from one run):
-    cargo bench -p radnav-estimation --bench kalman
-    python3 benches/python/filterpy_kalman.py [--samples 20000] [--repeats 5]
+    cargo bench -p radnav-bench --bench kalman
+    python3 benches/compare/filterpy_kalman.py [--samples 20000] [--repeats 5]
 Reads target/criterion/kalman/single_cv_filter/new/estimates.json (median) when present
 and prints the ratio FilterPy ns/step ÷ radnav ns/step.
 """
@@ -25,7 +25,7 @@ except ImportError:
     from filterpy.kalman import KalmanFilter
 
 H, Q, SIGMA = 1e-4, 10.0, 0.1
-RUST_SAMPLES = 100_000  # samples per criterion iteration (benches/kalman.rs)
+RUST_SAMPLES = 100_000  # samples per criterion iteration (benches/criterion/kalman.rs)
 
 
 def signal(n):

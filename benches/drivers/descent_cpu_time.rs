@@ -1,9 +1,9 @@
 //! CPU time per slot of a simulated descent (the seed's 2 m/s descent, 54 889 slots),
 //! read from the thread's scheduler statistics (/proc/thread-self/schedstat, Linux) so
 //! that a loaded machine does not inflate the figure. Complements
-//! `cargo bench -p radnav-lander --bench descent`.
+//! `cargo bench -p radnav-bench --bench descent`.
 //!
-//! Run: `cargo run --release -p radnav-lander --example descent_cpu_time [0-3]`
+//! Run: `cargo run --release -p radnav-bench --bin descent_cpu_time [0-3]`
 
 use radnav_lander::beams::BeamSet;
 use radnav_lander::descent::{
@@ -16,11 +16,7 @@ use radnav_lander::terrain::{Plane, Terrain};
 use radnav_lander::trajectory::TrajectoryParams;
 use std::hint::black_box;
 
-mod common {
-    #[path = "cpu.rs"]
-    pub mod cpu;
-}
-use common::cpu::cpu_ns;
+use radnav_bench::cpu::cpu_ns;
 
 fn descent(estimate: bool, pattern: PatternParams, resolver: ResolverParams) -> Descent {
     let params = DescentParams {
@@ -75,7 +71,7 @@ fn main() {
     ]
     .into_iter()
     .enumerate()
-    .filter(|(i, _)| only.map_or(true, |o| o == *i))
+    .filter(|(i, _)| only.is_none_or(|o| o == *i))
     .map(|(_, x)| x)
     {
         // Best of 7 samples of 10 descents each: one descent can take less than the

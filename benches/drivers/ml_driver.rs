@@ -3,9 +3,9 @@
 //! machine's load:
 //!
 //! ```text
-//! cargo build --release -p radnav-lander --example ml_driver
-//! REPS=1     valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null target/release/examples/ml_driver fast
-//! REPS=20001 valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null target/release/examples/ml_driver fast
+//! cargo build --release -p radnav-bench --bin ml_driver
+//! REPS=1     valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null target/release/ml_driver fast
+//! REPS=20001 valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null target/release/ml_driver fast
 //! ```
 //!
 //! (instructions per resolution = difference of the two "I refs" / 20 000; `fast` is
@@ -17,14 +17,8 @@
 use radnav_lander::ambiguity::{MlResolver, Observation, Resolver};
 use std::hint::black_box;
 
-mod common {
-    #[path = "cpu.rs"]
-    pub mod cpu;
-    #[path = "epochs.rs"]
-    pub mod epochs;
-}
-use common::cpu::cpu_ns;
-use common::epochs::{epochs, L};
+use radnav_bench::cpu::cpu_ns;
+use radnav_bench::epochs::{epochs, L};
 
 fn env(name: &str, default: usize) -> usize {
     std::env::var(name)

@@ -1,5 +1,5 @@
 //! Benchmarks of the track solution (SPEC B.2): forward model, closed form, least squares.
-//! Run: cargo bench -p radnav-transit --bench track
+//! Run: `cargo bench -p radnav-bench --bench track`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use radnav_transit::geometry::{crossing_times, BeamOffsets, Beams, PlaneVector, Track};

@@ -1,21 +1,15 @@
 //! CPU time per resolution of each ambiguity resolver, read from the thread's scheduler
 //! statistics (/proc/thread-self/schedstat, Linux), so that a loaded machine does not
 //! inflate the figure the way wall-clock benches are inflated. Complements
-//! `cargo bench -p radnav-lander --bench ambiguity`.
+//! `cargo bench -p radnav-bench --bench ambiguity`.
 //!
-//! Run: `cargo run --release -p radnav-lander --example ambiguity_cpu_time`
+//! Run: `cargo run --release -p radnav-bench --bin ambiguity_cpu_time`
 
 use radnav_lander::ambiguity::{CrtResolver, MlResolver, Observation, Resolver, SeedResolver};
 use std::hint::black_box;
 
-mod common {
-    #[path = "cpu.rs"]
-    pub mod cpu;
-    #[path = "epochs.rs"]
-    pub mod epochs;
-}
-use common::cpu::cpu_ns;
-use common::epochs::{epochs, L};
+use radnav_bench::cpu::cpu_ns;
+use radnav_bench::epochs::{epochs, L};
 
 fn time<F: FnMut(usize)>(name: &str, reps: usize, mut f: F) {
     // best of 7 runs of `reps` calls (CPU time of this thread)

@@ -2,12 +2,13 @@
 //!
 //! On a shared machine criterion's wall-clock figures include time the thread spent
 //! waiting for a core; the thread's own CPU time (Linux `/proc/thread-self/schedstat`)
-//! measures samples per second per core. Same model and signal as `benches/kalman.rs`.
+//! measures samples per second per core. Same model and signal as `criterion/kalman.rs`.
 //!
-//! Run: `cargo run --release -p radnav-estimation --example throughput [SAMPLES]`
+//! Run: `cargo run --release -p radnav-bench --bin kalman_throughput [SAMPLES]`
 //! (default 20 000 000 samples per case).
 
 use nalgebra::{Matrix2, Vector1, Vector2};
+use radnav_bench::cpu::cpu_ns;
 use radnav_estimation::imm::Imm;
 use radnav_estimation::kalman::{constant_velocity, KalmanFilter};
 use radnav_estimation::sprt::{DualFilter, WaldThresholds};
@@ -22,9 +23,7 @@ const SIGMA: f64 = 0.1;
 
 /// This thread's CPU time in seconds, if the platform tells.
 fn thread_cpu_s() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
+    cpu_ns().map(|ns| ns as f64 * 1e-9)
 }
 
 fn measure(name: &str, n: usize, f: impl FnOnce() -> f64) {

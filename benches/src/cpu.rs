@@ -1,4 +1,4 @@
-//! This thread's CPU time for the timing examples (included with `#[path]`).
+//! This thread's CPU time, for the CPU-time drivers.
 
 /// This thread's CPU time, ns, from the scheduler's statistics
 /// (/proc/thread-self/schedstat, Linux; None elsewhere), so that a loaded machine does

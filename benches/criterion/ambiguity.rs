@@ -2,14 +2,12 @@
 //! frequencies. Each iteration resolves one epoch, cycling through 4096 pre-drawn noisy
 //! epochs (D uniform on [0, 7300] m, σ_rel = 1 %), so branch prediction sees realistic data.
 //!
-//! Run: `cargo bench -p radnav-lander --bench ambiguity`
+//! Run: `cargo bench -p radnav-bench --bench ambiguity`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use radnav_lander::ambiguity::{CrtResolver, MlResolver, Observation, Resolver, SeedResolver};
 
-#[path = "../examples/common/epochs.rs"]
-mod epochs;
-use epochs::{epochs, L, N};
+use radnav_bench::epochs::{epochs, L, N};
 
 fn bench(c: &mut Criterion) {
     let ep = epochs();

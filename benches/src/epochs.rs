@@ -1,5 +1,5 @@
-//! The ambiguity timing epochs shared by `benches/ambiguity.rs`, `examples/ambiguity_cpu_time.rs`
-//! and `examples/ml_driver.rs` (included with `#[path]`): 4096 noisy epochs on the seed's
+//! The ambiguity timing epochs shared by `criterion/ambiguity.rs`, `drivers/ambiguity_cpu_time.rs`
+//! and `drivers/ml_driver.rs`: 4096 noisy epochs on the seed's
 //! printed half-wavelengths, D uniform on [0, 7300] m, σ = 1 %·D + 1 m on every residue,
 //! and a prior D + 20 m·z (σ 20 m). The same seed (42) and draw order everywhere, so the
 //! three tools time the same epochs.
@@ -16,8 +16,11 @@ pub const N: usize = 4096;
 
 /// One epoch: residues, their sigmas, a prior.
 pub struct Epoch {
+    /// The residues b_i, m, one per half-wavelength of [`L`].
     pub b: [f64; 3],
+    /// Their sigmas, m.
     pub sigma: [f64; 3],
+    /// The prior on the range.
     pub prior: Prior,
 }
 

@@ -22,7 +22,7 @@ Vectorised the way one would: all descents of a block at once (arrays of shape
 candidates. It uses numpy's own random generator (so its counts are statistically, not
 bit-for-bit, comparable to radnav's). Prints one JSON line with the timing.
 
-    python3 benches/numpy_trial.py --descents 20 --sigma-rel 0.01
+    python3 benches/compare/numpy_trial.py --descents 20 --sigma-rel 0.01
 """
 import argparse
 import json

@@ -8,7 +8,7 @@
 //! descents in lock step) are alternated in one process, best of `passes` each, and their
 //! counts compared.
 //!
-//! Run: `cargo run --release -p radnav-lander --example trial_cpu_time
+//! Run: `cargo run --release -p radnav-bench --bin trial_cpu_time
 //! [descents] [seed|crt] [both|scalar|lanes] [passes]`
 
 use radnav_lander::beams::BeamSet;
@@ -20,11 +20,7 @@ use radnav_lander::terrain::{Plane, Terrain};
 use radnav_lander::trajectory::TrajectoryParams;
 use radnav_lander::trial::{Trial, TrialCounts, TrialMethod, TrialSetup};
 
-mod common {
-    #[path = "cpu.rs"]
-    pub mod cpu;
-}
-use common::cpu::cpu_ns;
+use radnav_bench::cpu::cpu_ns;
 
 fn main() {
     let descents: u64 = std::env::args()
