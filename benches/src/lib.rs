@@ -14,5 +14,7 @@
 //! docs/PERFORMANCE.md gives each command, the current figures and the targets. This
 //! library holds what the benches and drivers share.
 
+#![forbid(unsafe_code)]
+
 pub mod cpu;
 pub mod epochs;

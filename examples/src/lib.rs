@@ -12,3 +12,5 @@
 //!   signal chain into a track solution (SPEC B.5–B.7).
 //!
 //! This library itself is empty: the crate exists to hold the examples.
+
+#![forbid(unsafe_code)]

@@ -9,6 +9,8 @@
 //! any work starts ([`check_stdout`]); stdout is flushed explicitly at the end. Notes on
 //! stderr (`note!`) never fail the run: a closed or full stderr only loses them.
 
+#![forbid(unsafe_code)]
+
 use clap::{Parser, Subcommand};
 use std::io::Write as _;
 use std::process::ExitCode;

@@ -2,6 +2,10 @@
 //! the one observation that must be made before the Rust runtime starts: whether the
 //! parent left standard output closed.
 
+// Unsafe code is denied except for the one start-up constructor below (a `link_section`
+// static, which the compiler counts as unsafe code).
+#![deny(unsafe_code)]
+
 fn main() -> std::process::ExitCode {
     radnav_cli::main_entry()
 }
@@ -16,7 +20,12 @@ fn main() -> std::process::ExitCode {
 /// descriptors as the parent left them. It only asks `fcntl(1, F_GETFD)` (EBADF exactly
 /// when descriptor 1 is closed) and stores the answer in an atomic.
 #[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
 mod stdout_at_start {
+    // SAFETY: `.init_array` holds `extern "C" fn()` pointers that glibc calls once, with no
+    // arguments, before `main`; `record` has exactly that type, touches no Rust runtime
+    // state that needs initialising (a `fcntl` and an atomic store), and cannot unwind
+    // (neither call panics).
     #[used]
     #[link_section = ".init_array"]
     static RECORD: extern "C" fn() = record;

@@ -5,6 +5,8 @@
 //!
 //! Everything here is SI: metres, seconds, radians, metres per second.
 
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod frame;
 pub mod rng;
 pub mod stats;

@@ -24,6 +24,8 @@
 //! assert_eq!(inn.z[0], 1.0); // first innovation from x0 = 0
 //! ```
 
+#![forbid(unsafe_code)]
+
 pub mod crossing;
 pub mod error;
 pub mod imm;

@@ -12,6 +12,8 @@
 //! - [`simulate`]: the descent's output sink (CSV, statistics by altitude band, figures,
 //!   summary).
 
+#![forbid(unsafe_code)]
+
 pub mod bounds;
 pub mod csv;
 pub mod heightmap;

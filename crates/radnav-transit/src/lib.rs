@@ -47,6 +47,8 @@
 //! assert!((sol.r_m - 800.0).abs() < 1e-9);
 //! ```
 
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod analysis;
 pub mod error;
 pub mod errors;

@@ -73,9 +73,11 @@ pub(crate) fn ecef_to_site_enu(site: Site) -> Option<RigidBodyTransform<SgEcef, 
         .longitude(Angle::new::<degree>(site.longitude_deg))
         .altitude(Length::new::<meter>(site.height_m))
         .build();
-    // SAFETY (sguaba's sense: frame typing, not memory): `SiteEnu` is by construction the
-    // ENU frame whose origin is this site, which is what `ecef_to_enu_at` asserts.
-    Some(unsafe { RigidBodyTransform::<SgEcef, SiteEnu>::ecef_to_enu_at(&wgs) })
+    // SAFETY: sguaba marks frame assertions unsafe (a frame-typing contract, not memory
+    // safety); `SiteEnu` is by construction the ENU frame whose origin is this site, which
+    // is what `ecef_to_enu_at` asserts.
+    let ecef_to_enu = unsafe { RigidBodyTransform::<SgEcef, SiteEnu>::ecef_to_enu_at(&wgs) };
+    Some(ecef_to_enu)
 }
 
 /// The station's local east-north-up frame (SPEC B.3): x east, y north, z up, origin at
