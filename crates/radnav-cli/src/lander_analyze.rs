@@ -721,8 +721,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "crt on (f1, f2): the exact pair formula lies inside the 95 % interval at {crt_inside} \
          of {} points (about 95 % are expected to). seed on (f1, f2): the formula is a bound, \
          not exact as the SPEC says — the scan's 12 candidates occupy only 12 of the 16 δ \
-         lattice points, so some errors beyond M/2 still decide right (previously measured \
-         0.8587 success against P_s = 0.8492 at σ = 150/150 m). ml on (f1, f2, f3): 1 − P_IB \
+         lattice points, so some errors beyond M/2 still decide right. ml on (f1, f2, f3): 1 − P_IB \
          bounds its failures from above; counted here are wrong integers whether or not the \
          ratio test flagged them (`undetected_failures` are the unflagged ones). {} The \
          seed reports no failure curve; its trial (SPEC A.7.3) claims zero errors at \

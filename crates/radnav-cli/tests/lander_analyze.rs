@@ -1,4 +1,4 @@
-//! CLI tests of `radnav lander analyze <study>` (issue 8, SPEC A.2, A.4, A.7).
+//! CLI tests of `radnav lander analyze <study>` (SPEC A.2, A.4, A.7).
 
 use serde_json::Value;
 use std::path::PathBuf;

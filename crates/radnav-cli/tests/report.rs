@@ -1,4 +1,4 @@
-//! `radnav report` (issue 8): the page is written, self-contained, and — opened in a real
+//! `radnav report`: the page is written, self-contained, and — opened in a real
 //! headless browser — every figure decodes and the tables are there.
 //!
 //! The browser is Debian's `chromium` (installed by `.ci/run`; `apt-get install chromium`
@@ -70,7 +70,7 @@ fn report_opens_in_a_headless_browser_with_every_figure_loaded() {
         html.matches("src=\"data:image/svg+xml;base64,").count(),
         figures
     );
-    // The seed figures the issue names each have at least one figure on the page.
+    // Each of the seed's required figures has at least one figure on the page.
     for id in REQUIRED_FIGURES {
         assert!(
             html.contains(&format!("id=\"{id}")),

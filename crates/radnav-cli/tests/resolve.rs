@@ -264,9 +264,9 @@ fn crt_exact_ratios_below_the_default_bound_and_k_with_space() {
     assert!((out[0]["range_m"].as_f64().unwrap() - 3000.0).abs() < 1e-9);
 }
 
-/// A bound past the pair's lcm (7315 m) printed `866.5 m, fixed, inside: true` for a
-/// noise-free 3000 m; equal half-wavelengths were `fixed` too. Both are now errors at
-/// start-up that give the unambiguous range and the bound, for every method.
+/// A bound past the pair's lcm (7315 m) cannot be resolved (a noise-free 3000 m would
+/// alias to 866.5 m), and neither can equal half-wavelengths: both are errors at start-up
+/// that give the unambiguous range and the bound, for every method.
 #[test]
 fn unresolvable_configurations_are_refused_with_the_numbers() {
     let line = "{\"residues_m\": [562, 1171]}\n";

@@ -1,4 +1,4 @@
-//! `radnav lander simulate | presets | preset` (issue 4; SPEC A.2, A.3, A.7; section 6).
+//! `radnav lander simulate | presets | preset` (SPEC A.2, A.3, A.7; section 6).
 
 use serde_json::Value;
 use std::path::Path;

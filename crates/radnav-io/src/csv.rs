@@ -92,7 +92,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn headers_have_the_issue_columns() {
+    fn headers_have_the_spec_columns() {
         for col in [
             "t_s",
             "altitude_m",
