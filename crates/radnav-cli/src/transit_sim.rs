@@ -83,7 +83,13 @@ pub struct ProcessArgs {
     /// scenario's).
     #[arg(long)]
     threshold: Option<f64>,
-    /// raw | narrow | wide | dual | imm | narrow-rts.
+    /// raw | narrow | wide | dual | imm | narrow-rts. Every filter but `raw` reports
+    /// calibrated σ: the crossing bias (filter lag and curvature, the threshold from a
+    /// noise-raised peak) is removed and the full covariance of the six times, found by
+    /// processing replicas of the fitted pulses with the measured noise, weights the
+    /// generalised least squares that gives the track's σ. `raw` is uncalibrated (its
+    /// noise crosses the threshold many times near each edge): no σ is printed and the
+    /// JSON has an `uncalibrated` reason instead of the σ fields.
     #[arg(long, default_value = "dual")]
     filter: String,
     /// Noise σ of the raw samples (default: estimated from the data).
@@ -423,13 +429,8 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
         "l_mps": tr.l_mps, "m_mps": tr.m_mps, "v_f_mps": tr.v_f_mps, "mu_deg": tr.mu_deg,
         "r_m": tr.r_m, "x0_m": tr.x0_m, "y0_m": tr.y0_m, "t0_s": tr.t0_s,
         "method": tr.method,
-        "sigma": {
-            "l_mps": tr.sigma_l_mps, "m_mps": tr.sigma_m_mps, "v_f_mps": tr.sigma_v_f_mps,
-            "mu_deg": tr.sigma_mu_deg, "r_m": tr.sigma_r_m,
-        },
-        "chi2": tr.chi2,
         "times_s": out.times_s,
-        "sigmas_t_s": out.sigmas_t_s,
+        "measured_times_s": out.measured_times_s,
         "durations_s": out.durations_s,
         "offsets_s": {"t_ca_s": out.offsets_s[0], "t_ce_s": out.offsets_s[1]},
         "threshold": cfg.threshold,
@@ -439,6 +440,25 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
         "switches": out.switches(),
         "samples": out.samples,
     });
+    match (&out.sigmas_t_s, &out.calibration) {
+        (Some(st), Some(c)) => {
+            v["sigma"] = json!({
+                "l_mps": tr.sigma_l_mps, "m_mps": tr.sigma_m_mps, "v_f_mps": tr.sigma_v_f_mps,
+                "mu_deg": tr.sigma_mu_deg, "r_m": tr.sigma_r_m,
+            });
+            v["chi2"] = json!(tr.chi2);
+            v["sigmas_t_s"] = json!(st);
+            v["timing_bias_s"] = json!(c.bias_s);
+            v["timing_covariance_s2"] = json!(c.covariance_s2);
+            v["calibration_replicas"] = json!(c.replicas);
+        }
+        _ => {
+            v["uncalibrated"] = json!(out
+                .uncalibrated
+                .clone()
+                .unwrap_or_else(|| "uncalibrated".to_string()));
+        }
+    }
     for (k, name) in letters.iter().enumerate() {
         v[*name] = json!(out.times_s[k]);
     }
@@ -489,11 +509,13 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
             out.peak
         )?;
         for (i, name) in ["A", "B", "C", "D", "E", "F"].iter().enumerate() {
-            outln!(
-                "t_{name} = {:.6} s ± {:.2e}",
-                out.times_s[i],
-                out.sigmas_t_s[i]
-            )?;
+            match &out.sigmas_t_s {
+                Some(st) => outln!("t_{name} = {:.6} s ± {:.2e}", out.times_s[i], st[i])?,
+                None => outln!("t_{name} = {:.6} s (uncalibrated)", out.times_s[i])?,
+            }
+        }
+        if let Some(r) = &out.uncalibrated {
+            outln!("sigma: {r}")?;
         }
         outln!(
             "durations t_AB, t_CD, t_EF = {:.6}, {:.6}, {:.6} s",
@@ -642,6 +664,10 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
         for k in FilterKind::ALL {
             if let Some(f) = summary.filters.get(k.name()) {
                 let c = &f.calibration;
+                if f.uncalibrated.is_some() {
+                    outln!("{:>10} uncalibrated (no sigma is reported)", k.name())?;
+                    continue;
+                }
                 let (nees, within) = match (
                     c.nees.mean,
                     c.nees.within_1sigma,

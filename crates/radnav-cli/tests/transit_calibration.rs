@@ -152,6 +152,21 @@ fn montecarlo_json_has_finite_calibration_for_every_filter() {
     assert_eq!(filters.len(), 6);
     for (name, f) in filters {
         let c = &f["calibration"];
+        if name == "raw" {
+            // The raw signal has no error model: a reason, and no z from a σ.
+            assert!(
+                f["uncalibrated"]
+                    .as_str()
+                    .unwrap()
+                    .starts_with("uncalibrated"),
+                "{f}"
+            );
+            for q in ["times", "v_f", "mu", "r"] {
+                assert_eq!(num(&c[q]["n"]), 0.0, "raw {q}");
+            }
+            continue;
+        }
+        assert!(f.get("uncalibrated").is_none(), "{name}: {f}");
         for q in ["times", "v_f", "mu", "r"] {
             for s in ["rms", "mean"] {
                 let x = num(&c[q][s]);
@@ -184,4 +199,60 @@ fn montecarlo_json_has_finite_calibration_for_every_filter() {
         text.contains("calibration:") && text.contains("in 1/2/3 sigma"),
         "{text}"
     );
+    assert!(text.contains("raw uncalibrated"), "{text}");
+}
+
+#[test]
+fn raw_filter_says_uncalibrated_and_prints_no_sigma() {
+    let dir = tmpdir("calib-raw");
+    let truth = simulate(&dir, "5");
+    let echoes = dir.join("echoes.csv");
+    let mut args = vec![
+        "transit",
+        "process",
+        echoes.to_str().unwrap(),
+        "--a-m",
+        "4000",
+        "--b-m",
+        "4000",
+        "--filter",
+        "raw",
+        "--truth",
+        truth.to_str().unwrap(),
+    ];
+    let text_out = output(&args);
+    assert!(text_out.status.success());
+    let text = String::from_utf8_lossy(&text_out.stdout);
+    assert!(
+        text.contains("t_A = ") && text.contains("(uncalibrated)"),
+        "{text}"
+    );
+    assert!(!text.contains(" ± "), "a σ was printed: {text}");
+    assert!(text.contains("z none (no σ)"), "{text}");
+    args.push("--json");
+    let out = output(&args);
+    assert!(out.status.success());
+    let v = last_json(&out.stdout);
+    assert!(
+        v["uncalibrated"].as_str().unwrap().contains("uncalibrated"),
+        "{v}"
+    );
+    for key in ["sigma", "sigmas_t_s", "chi2", "timing_covariance_s2"] {
+        assert!(v.get(key).is_none(), "{key} present: {v}");
+    }
+    assert!(
+        v["z"]["v_f"].is_null() && v["z"]["times"][0].is_null(),
+        "{v}"
+    );
+    // A calibrated filter has the σ fields and no reason.
+    let pos = args.iter().position(|a| *a == "raw").unwrap();
+    args[pos] = "narrow";
+    let v = last_json(&output(&args).stdout);
+    assert!(v.get("uncalibrated").is_none(), "{v}");
+    assert_eq!(v["sigmas_t_s"].as_array().unwrap().len(), 6);
+    assert_eq!(v["timing_covariance_s2"].as_array().unwrap().len(), 6);
+    // The help says which filter is uncalibrated.
+    let help = output(&["transit", "process", "--help"]);
+    let h = String::from_utf8_lossy(&help.stdout);
+    assert!(h.contains("`raw` is uncalibrated"), "{h}");
 }

@@ -14,10 +14,49 @@
 //! 4. **Crossing times** by linear interpolation (SPEC B.7 eq. 23) with a Schmitt trigger
 //!    of half-band `hysteresis_sigmas` × the processed signal's noise σ; each channel's
 //!    longest pulse gives its entry and exit.
-//! 5. **Track** by the closed form of SPEC B.2 (reported) and the weighted least squares on
-//!    all six times with the crossings' variances (a guide for filtered signals, whose noise
-//!    is correlated), whose covariance gives the reported uncertainties, V_f's and μ's by
-//!    first-order propagation.
+//! 5. **Calibration** (every filter but `raw`, below): the bias of the six times is
+//!    removed and their full 6×6 covariance estimated.
+//! 6. **Track** by the generalised least squares on the six calibrated times with that
+//!    covariance (`lsq::solve_gls`), whose parameter covariance gives the reported
+//!    uncertainties (V_f's and μ's by first-order propagation); the closed form of SPEC
+//!    B.2 on the same times is reported beside it (and is the track, without σ, for `raw`).
+//!
+//! **The error of a crossing.** On the processed signal y(t) = s(t) + b(t) + e(t) (s the
+//! pulse, b the processing's deterministic error, e its noise) the crossing of the level
+//! c = f·M̂ (f the threshold fraction, M̂ the largest processed sample) differs from the
+//! true crossing of f·M by, to first order,
+//!
+//! ```text
+//! t̂ − t ≈ [ f·(M̂ − M) − b(t) − e(t) ] / s'(t)
+//! ```
+//!
+//! (a) f·(M̂ − M) is common to all six crossings: M̂ is the maximum of a noisy signal, so
+//! it reads high (by about 2σ_e on the preset), the level is high, entries come late and
+//! exits early together. (b) b is the filter's lag / curvature bias (below). (c) The
+//! detector's envelope |s + n| is Rician, its mean √(s² + 2σ²)-like, about s + σ²/s at the
+//! crossing: a level error that lengthens every pulse. (d) e is the random part, of
+//! variance P (the output error variance of the filter actually used) and correlated
+//! over the filter's memory, divided by the slope s'; the slope is that of the pulse, not
+//! of two noisy samples. Channels have independent noise, so apart from the common term
+//! (a) the times of different channels are uncorrelated; the entry and exit of a channel
+//! are seconds apart, beyond the filters' memory.
+//!
+//! **Calibration.** (a)–(c) depend on the pulse shape and on the filter (and for `dual`
+//! and `imm` on their data-driven switching, which has no closed form), so they are
+//! measured on the pass itself by a parametric bootstrap: each channel's pulse is fitted
+//! ([`fit_pulse`]: a Gaussian pulse in time, what a straight track through a Gaussian beam
+//! gives), K replicas of the three channels are simulated from the fitted pulses with
+//! Rician noise of the pass's noise σ (seeded from a digest of the data, so a pass's
+//! calibration is reproducible and independent of other passes'), and each replica goes
+//! through the same filter, threshold and crossing detector. The replicas' mean crossing
+//! times minus the fitted pulses' exact crossings at the same fraction of their largest
+//! peak is the bias (a)+(b)+(c), subtracted from the measured times; their sample
+//! covariance is the 6×6 covariance of the corrected times, the common term (a) included.
+//! This holds to first order in the difference between the fitted and the true pulse (the
+//! bias depends on the pulse's slope and curvature, which the fit gets to a few %). `raw`
+//! is not calibrated: there the noise crosses the threshold many times near each edge,
+//! and the crossing the trigger keeps has a heavy-tailed error no σ describes; its times
+//! are reported as found, without σ, with the reason.
 //!
 //! **Filter lag.** A causal filter is late on a changing signal. The constant-rate model
 //! follows a ramp without lag; what it cannot follow is curvature, and its error there is
@@ -37,10 +76,13 @@ use radnav_estimation::kalman::{constant_velocity, KalmanFilter, LinearModel};
 use radnav_estimation::nalgebra::{Matrix2, SVector, Vector2};
 use radnav_estimation::smoother::rts_smooth;
 use radnav_estimation::sprt::{DualFilter, WaldThresholds};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
 use crate::geometry::{BeamOffsets, CrossingTimes, PlaneVector};
-use crate::lsq::{solve_lsq, LsqOptions, LsqSolution};
+use crate::lsq::{solve_gls, LsqOptions, LsqSolution};
 use crate::scenario::Scenario;
 use crate::signal_error::{invalid, positive, SignalError};
 use crate::solve::{closed_form, ClosedForm};
@@ -75,6 +117,22 @@ impl FilterKind {
         Self::Imm,
         Self::NarrowRts,
     ];
+    /// Whether the crossing times of this filter get an error model (module docs,
+    /// "Calibration"). `raw` does not: on the unfiltered envelope the noise crosses the
+    /// threshold many times around each edge, the Schmitt trigger's choice among those
+    /// crossings has a heavy-tailed, far from Gaussian error, and no σ describes it.
+    pub fn calibrated(self) -> bool {
+        self != Self::Raw
+    }
+
+    /// Why [`Self::calibrated`] is false, for the output.
+    pub fn uncalibrated_reason(self) -> Option<&'static str> {
+        (!self.calibrated()).then_some(
+            "uncalibrated: on the unfiltered envelope the noise crosses the threshold many times \
+             near each edge; the crossing picked has a heavy-tailed error no σ describes",
+        )
+    }
+
     /// The name used on the command line and in JSON.
     pub fn name(self) -> &'static str {
         match self {
@@ -122,7 +180,17 @@ pub struct ChainConfig {
     pub imm_switch_prob: f64,
     /// Noise σ of the raw samples; `None`: estimate it (module docs).
     pub noise_sigma: Option<f64>,
+    /// Replicas of the timing calibration (module docs, step 5; at least
+    /// [`MIN_CALIBRATION_REPLICAS`]).
+    pub calibration_replicas: usize,
 }
+
+/// Replicas of the timing calibration unless configured: the relative error of a variance
+/// estimated from K replicas is √(2/(K − 1)), 20 % at 50 (10 % on a σ).
+pub const DEFAULT_CALIBRATION_REPLICAS: usize = 50;
+
+/// Fewest replicas accepted: the 6×6 sample covariance must be well conditioned.
+pub const MIN_CALIBRATION_REPLICAS: usize = 20;
 
 impl ChainConfig {
     /// The processing of a scenario (noise σ estimated).
@@ -137,6 +205,7 @@ impl ChainConfig {
             beta: p.beta,
             imm_switch_prob: p.imm_switch_prob,
             noise_sigma: None,
+            calibration_replicas: DEFAULT_CALIBRATION_REPLICAS,
         }
     }
 }
@@ -158,7 +227,8 @@ pub struct FilteredChannel {
 /// The track solution with its uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TrackEstimate {
-    /// "closed_form" (σ and χ² then from the lsq fit, when it succeeded) or "lsq".
+    /// "gls" (the generalised least squares on the calibrated times) or "closed_form"
+    /// (a filter without calibration: no σ).
     pub method: &'static str,
     /// l, m/s.
     pub l_mps: f64,
@@ -203,29 +273,35 @@ pub struct ChainOutput {
     pub peak: f64,
     /// The threshold level, signal units.
     pub threshold_level: f64,
-    /// t_A … t_F, s.
+    /// t_A … t_F, s: the crossings of the processed signal with the modelled bias
+    /// ([`TimingCalibration::bias_s`]) removed; without a calibration the crossings as
+    /// found.
     pub times_s: [f64; 6],
-    /// Their 1-σ, s.
-    pub sigmas_t_s: [f64; 6],
-    /// Durations t_AB, t_CD, t_EF, s.
+    /// The crossings as found on the processed signal, s.
+    pub measured_times_s: [f64; 6],
+    /// 1-σ of `times_s`, s (`None` without a calibration).
+    pub sigmas_t_s: Option<[f64; 6]>,
+    /// The timing calibration (bias and full covariance of the six times).
+    pub calibration: Option<TimingCalibration>,
+    /// Why there is no calibration (and so no σ), if there is none.
+    pub uncalibrated: Option<String>,
+    /// Durations t_AB, t_CD, t_EF of `times_s`, s.
     pub durations_s: [f64; 3],
-    /// Offsets t_CA = t_A − t_C and t_CE = t_E − t_C, s.
+    /// Offsets t_CA = t_A − t_C and t_CE = t_E − t_C of `times_s`, s.
     pub offsets_s: [f64; 2],
     /// The closed form (SPEC B.2) on the six times.
     pub closed_form: Option<ClosedForm>,
     /// Why the closed form failed, if it did.
     pub closed_form_error: Option<String>,
-    /// The weighted least-squares fit.
+    /// The generalised least-squares fit with the calibration's covariance.
     pub lsq: Option<LsqSolution>,
     /// The lsq fit as a track estimate.
     pub lsq_track: Option<TrackEstimate>,
-    /// Why the least squares failed, if it did.
+    /// Why the least squares failed or was not run, if so.
     pub lsq_error: Option<String>,
-    /// The reported track: the closed form when it succeeded (with the lsq fit's σ and χ²
-    /// as its uncertainty), else the lsq fit. The closed form is preferred because the lsq
-    /// weights (crossing variances from a single σ per signal) are only a guide for filtered
-    /// signals: on the preset `paper` with the dual filter the lsq V_f error was 3.3 % RMS
-    /// against 2.0 % for the closed form (40 passes).
+    /// The reported track: the generalised least squares (efficient for the calibrated
+    /// covariance; its σ are the reported ones) when it succeeded, else the closed form
+    /// without σ.
     pub track: TrackEstimate,
     /// Samples processed (all channels).
     pub samples: usize,
@@ -286,6 +362,23 @@ pub fn filter_channel(
     noise_sigma: f64,
     cfg: &ChainConfig,
 ) -> Result<FilteredChannel, SignalError> {
+    filter_channel_with(kind, samples, dt_s, noise_sigma, cfg, None)
+}
+
+/// [`filter_channel`], with the processed signal's σ given when already known (it depends
+/// on the models only, and its Riccati recursion costs more than filtering a channel).
+fn filter_channel_with(
+    kind: FilterKind,
+    samples: &[f64],
+    dt_s: f64,
+    noise_sigma: f64,
+    cfg: &ChainConfig,
+    known_sigma: Option<f64>,
+) -> Result<FilteredChannel, SignalError> {
+    let steady_sigma = |model, p0| match known_sigma {
+        Some(s) => Ok(s),
+        None => steady_sigma(model, p0),
+    };
     positive("sampling interval", dt_s)?;
     positive("noise sigma", noise_sigma)?;
     let Some(&first) = samples.first() else {
@@ -377,32 +470,22 @@ pub fn process(
         Ok(a) => a,
         Err(_) => return Err(invalid("channels", "expected three channels")),
     };
-    let refs = [
-        &filtered[0].samples[..],
-        &filtered[1].samples[..],
-        &filtered[2].samples[..],
-    ];
-    let level = threshold_from_peak(&refs, cfg.threshold)?;
+    let (level, measured_times_s) = crossing_times_of(&filtered, t0_s, dt_s, cfg)?;
     let peak = level / cfg.threshold;
-    let mut times_s = [0.0; 6];
-    let mut sigmas_t_s = [0.0; 6];
-    for (i, f) in filtered.iter().enumerate() {
-        let opts = CrossingOptions {
-            threshold: level,
-            hysteresis: cfg.hysteresis_sigmas * f.sigma,
-            method: Interpolation::Linear,
-            noise_sigma: f.sigma,
-        };
-        let cs = find_crossings(&f.samples, t0_s, dt_s, &opts)?;
-        let (entry, exit) = longest_pulse(&cs).ok_or(SignalError::NoPulse {
-            channel: i as u8 + 1,
-            threshold: level,
-        })?;
-        times_s[2 * i] = entry.time_s;
-        times_s[2 * i + 1] = exit.time_s;
-        sigmas_t_s[2 * i] = entry.variance_s2.max(0.0).sqrt();
-        sigmas_t_s[2 * i + 1] = exit.variance_s2.max(0.0).sqrt();
-    }
+    let (calibration, uncalibrated) = match kind.uncalibrated_reason() {
+        Some(r) => (None, Some(r.to_string())),
+        None => match calibrate(channels, t0_s, dt_s, noise_sigma, kind, cfg) {
+            Ok(c) => (Some(c), None),
+            Err(e) => (None, Some(format!("uncalibrated: {e}"))),
+        },
+    };
+    let times_s: [f64; 6] = match &calibration {
+        Some(c) => core::array::from_fn(|k| measured_times_s[k] - c.bias_s[k]),
+        None => measured_times_s,
+    };
+    let sigmas_t_s = calibration
+        .as_ref()
+        .map(|c| core::array::from_fn(|k| c.covariance_s2[k][k].max(0.0).sqrt()));
     let ct = CrossingTimes::new(times_s)?;
     let t = times_s;
     let durations_s = [t[1] - t[0], t[3] - t[2], t[5] - t[4]];
@@ -411,28 +494,16 @@ pub fn process(
         Ok(c) => (Some(c), None),
         Err(e) => (None, Some(e.to_string())),
     };
-    let (lsq, lsq_err) = if sigmas_t_s.iter().all(|&s| s > 0.0 && s.is_finite()) {
-        match solve_lsq(offsets, ct, sigmas_t_s, LsqOptions::default()) {
+    let (lsq, lsq_err) = match (&calibration, &uncalibrated) {
+        (Some(c), _) => match solve_gls(offsets, ct, c.covariance_s2, LsqOptions::default()) {
             Ok(l) => (Some(l), None),
             Err(e) => (None, Some(e.to_string())),
-        }
-    } else {
-        (None, Some("a crossing has no usable variance".to_string()))
+        },
+        (None, r) => (None, r.clone()),
     };
     let track = match (&cf, &lsq) {
-        (Some(c), Some(l)) => {
-            let mut t = closed_estimate(c);
-            let e = lsq_estimate(l);
-            t.sigma_l_mps = e.sigma_l_mps;
-            t.sigma_m_mps = e.sigma_m_mps;
-            t.sigma_r_m = e.sigma_r_m;
-            t.sigma_v_f_mps = e.sigma_v_f_mps;
-            t.sigma_mu_deg = e.sigma_mu_deg;
-            t.chi2 = e.chi2;
-            t
-        }
+        (_, Some(l)) => lsq_estimate(l),
         (Some(c), None) => closed_estimate(c),
-        (None, Some(l)) => lsq_estimate(l),
         (None, None) => {
             return Err(invalid(
                 "track",
@@ -452,7 +523,10 @@ pub fn process(
         peak,
         threshold_level: level,
         times_s,
+        measured_times_s,
         sigmas_t_s,
+        calibration,
+        uncalibrated,
         durations_s,
         offsets_s,
         closed_form: cf,
@@ -461,6 +535,321 @@ pub fn process(
         lsq,
         lsq_error: lsq_err,
         track,
+    })
+}
+
+/// The threshold level (the fraction × the largest processed sample) and the six crossing
+/// times (each channel's longest pulse) of three processed channels (module docs, 3–4).
+pub fn crossing_times_of(
+    filtered: &[FilteredChannel; 3],
+    t0_s: f64,
+    dt_s: f64,
+    cfg: &ChainConfig,
+) -> Result<(f64, [f64; 6]), SignalError> {
+    let refs = [
+        &filtered[0].samples[..],
+        &filtered[1].samples[..],
+        &filtered[2].samples[..],
+    ];
+    let level = threshold_from_peak(&refs, cfg.threshold)?;
+    Ok((level, times_at_level(filtered, level, t0_s, dt_s, cfg)?))
+}
+
+/// The six crossing times of `level` (each channel's longest pulse).
+pub fn times_at_level(
+    filtered: &[FilteredChannel; 3],
+    level: f64,
+    t0_s: f64,
+    dt_s: f64,
+    cfg: &ChainConfig,
+) -> Result<[f64; 6], SignalError> {
+    let mut times_s = [0.0; 6];
+    for (i, f) in filtered.iter().enumerate() {
+        let opts = CrossingOptions {
+            threshold: level,
+            hysteresis: cfg.hysteresis_sigmas * f.sigma,
+            method: Interpolation::Linear,
+            noise_sigma: f.sigma,
+        };
+        let cs = find_crossings(&f.samples, t0_s, dt_s, &opts)?;
+        let (entry, exit) = longest_pulse(&cs).ok_or(SignalError::NoPulse {
+            channel: i as u8 + 1,
+            threshold: level,
+        })?;
+        times_s[2 * i] = entry.time_s;
+        times_s[2 * i + 1] = exit.time_s;
+    }
+    Ok(times_s)
+}
+
+/// One channel's pulse model, the Gaussian A·exp(−(t − c)²/(2w²)) that a straight track
+/// through a Gaussian beam gives in the small-angle limit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PulseFit {
+    /// Peak amplitude A, signal units.
+    pub amplitude: f64,
+    /// Peak time c, s.
+    pub centre_s: f64,
+    /// Width w (the pulse's standard deviation in time), s.
+    pub width_s: f64,
+}
+
+impl PulseFit {
+    /// The model at `t_s`.
+    pub fn value(&self, t_s: f64) -> f64 {
+        let u = (t_s - self.centre_s) / self.width_s;
+        self.amplitude * (-0.5 * u * u).exp()
+    }
+
+    /// The rising and falling times of `level` (`None` when the peak is below it).
+    pub fn crossings(&self, level: f64) -> Option<(f64, f64)> {
+        if !(level > 0.0 && level < self.amplitude) {
+            return None;
+        }
+        let half = self.width_s * (2.0 * (self.amplitude / level).ln()).sqrt();
+        Some((self.centre_s - half, self.centre_s + half))
+    }
+}
+
+/// Fit [`PulseFit`] to one channel's raw envelope: the samples where a 51-sample moving
+/// average exceeds 0.35 of its maximum (the contiguous run around it) are corrected for
+/// the Rician mean (E y² = s² + 2σ², so s ≈ √(y² − 2σ²)) and fitted by the weighted
+/// log-quadratic least squares of Caruana and Guo (weights ŝ², the inverse variance of
+/// ln y; three passes, each weighting by the previous fit).
+pub fn fit_pulse(
+    samples: &[f64],
+    t0_s: f64,
+    dt_s: f64,
+    noise_sigma: f64,
+) -> Result<PulseFit, SignalError> {
+    const HALF: usize = 25;
+    let n = samples.len();
+    if n < 2 * HALF + 1 {
+        return Err(invalid(
+            "pulse fit",
+            format!("{n} samples: too few to fit a pulse"),
+        ));
+    }
+    let mut avg = vec![0.0; n];
+    let mut acc: f64 = samples[..2 * HALF + 1].iter().sum();
+    for k in HALF..n - HALF {
+        if k > HALF {
+            acc += samples[k + HALF] - samples[k - HALF - 1];
+        }
+        avg[k] = acc / (2 * HALF + 1) as f64;
+    }
+    let (kmax, &amax) = avg
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or_else(|| invalid("pulse fit", "no samples"))?;
+    let cut = 0.35 * amax;
+    let mut lo = kmax;
+    while lo > HALF && avg[lo - 1] > cut {
+        lo -= 1;
+    }
+    let mut hi = kmax;
+    while hi + 1 < n - HALF && avg[hi + 1] > cut {
+        hi += 1;
+    }
+    if hi - lo < 10 {
+        return Err(invalid(
+            "pulse fit",
+            format!("only {} samples above 0.35 of the pulse's top", hi - lo + 1),
+        ));
+    }
+    let s2 = 2.0 * noise_sigma * noise_sigma;
+    let mid = t0_s + 0.5 * (lo + hi) as f64 * dt_s;
+    let scale = 0.5 * (hi - lo) as f64 * dt_s;
+    let pts: Vec<(f64, f64, f64)> = (lo..=hi)
+        .map(|k| {
+            let y = samples[k];
+            let s = (y * y - s2).max(0.01 * y * y).sqrt().max(f64::MIN_POSITIVE);
+            ((t0_s + k as f64 * dt_s - mid) / scale, s, s.ln())
+        })
+        .collect();
+    let mut coef: Option<[f64; 3]> = None;
+    for _ in 0..3 {
+        let mut nm = [[0.0; 3]; 3];
+        let mut rhs = [0.0; 3];
+        for &(u, s, ln) in &pts {
+            let w = match coef {
+                None => s * s,
+                Some(c) => (2.0 * (c[0] + c[1] * u + c[2] * u * u)).exp(),
+            };
+            let b = [1.0, u, u * u];
+            for i in 0..3 {
+                rhs[i] += w * b[i] * ln;
+                for j in 0..3 {
+                    nm[i][j] += w * b[i] * b[j];
+                }
+            }
+        }
+        coef = Some(
+            crate::linalg::solve_general(&nm, &rhs)
+                .ok_or_else(|| invalid("pulse fit", "singular normal equations"))?,
+        );
+    }
+    let [a, b, c] = coef.unwrap_or([0.0; 3]);
+    if c.is_nan() || c >= 0.0 {
+        return Err(invalid(
+            "pulse fit",
+            "the envelope has no top (no negative curvature)",
+        ));
+    }
+    let centre_u = -b / (2.0 * c);
+    let fit = PulseFit {
+        amplitude: (a - b * b / (4.0 * c)).exp(),
+        centre_s: mid + centre_u * scale,
+        width_s: scale * (-1.0 / (2.0 * c)).sqrt(),
+    };
+    if !(fit.amplitude.is_finite() && fit.centre_s.is_finite() && fit.width_s > 0.0) {
+        return Err(invalid("pulse fit", format!("unusable fit {fit:?}")));
+    }
+    Ok(fit)
+}
+
+/// The error model of one pass's crossing times (module docs, "Calibration").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimingCalibration {
+    /// The fitted pulse of each channel (the replicas' noise-free signal).
+    pub pulses: [PulseFit; 3],
+    /// Replicas processed.
+    pub replicas: usize,
+    /// Replicas in which a channel gave no pulse (left out).
+    pub failed_replicas: usize,
+    /// Mean crossing time of the replicas minus the fitted pulses' exact crossings at the
+    /// same fraction of their largest peak, s: the processing's bias (filter lag and
+    /// curvature, the threshold from a noise-raised peak, the trigger), removed from the
+    /// reported times.
+    pub bias_s: [f64; 6],
+    /// Sample covariance of the replicas' six times, s² (the common term of the
+    /// threshold level included).
+    pub covariance_s2: [[f64; 6]; 6],
+}
+
+/// A 64-bit digest of the raw samples, so that each pass's replicas draw their own noise
+/// (and the same data always give the same calibration).
+fn digest(channels: [&[f64]; 3]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for ch in channels {
+        for v in ch {
+            h ^= v.to_bits();
+            h = h.wrapping_mul(0x0000_0100_0000_01b3).rotate_left(17);
+        }
+    }
+    h
+}
+
+/// The timing calibration of a pass (module docs, "Calibration").
+pub fn calibrate(
+    channels: [&[f64]; 3],
+    t0_s: f64,
+    dt_s: f64,
+    noise_sigma: f64,
+    kind: FilterKind,
+    cfg: &ChainConfig,
+) -> Result<TimingCalibration, SignalError> {
+    let k_rep = cfg.calibration_replicas;
+    if k_rep < MIN_CALIBRATION_REPLICAS {
+        return Err(invalid(
+            "calibration replicas",
+            format!("at least {MIN_CALIBRATION_REPLICAS}, got {k_rep}"),
+        ));
+    }
+    let pulses = [
+        fit_pulse(channels[0], t0_s, dt_s, noise_sigma)?,
+        fit_pulse(channels[1], t0_s, dt_s, noise_sigma)?,
+        fit_pulse(channels[2], t0_s, dt_s, noise_sigma)?,
+    ];
+    let top = pulses.iter().map(|p| p.amplitude).fold(0.0, f64::max);
+    let level = cfg.threshold * top;
+    let mut exact = [0.0; 6];
+    for (i, p) in pulses.iter().enumerate() {
+        let (a, b) = p.crossings(level).ok_or_else(|| {
+            invalid(
+                "calibration",
+                format!("channel {}'s fitted pulse stays below the threshold", i + 1),
+            )
+        })?;
+        exact[2 * i] = a;
+        exact[2 * i + 1] = b;
+    }
+    let clean: Vec<Vec<f64>> = (0..3)
+        .map(|i| {
+            (0..channels[i].len())
+                .map(|k| pulses[i].value(t0_s + k as f64 * dt_s))
+                .collect()
+        })
+        .collect();
+    let mut rcfg = *cfg;
+    rcfg.noise_sigma = Some(noise_sigma);
+    let base = digest(channels);
+    let mut sum = [0.0; 6];
+    let mut all: Vec<[f64; 6]> = Vec::with_capacity(k_rep);
+    let mut failed = 0;
+    let mut known_sigma = None;
+    for r in 0..k_rep {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(
+            base ^ (r as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+        );
+        let mut fc: Vec<FilteredChannel> = Vec::with_capacity(3);
+        for c in &clean {
+            let y: Vec<f64> = c
+                .iter()
+                .map(|&s| {
+                    let ni: f64 = rng.sample(StandardNormal);
+                    let nq: f64 = rng.sample(StandardNormal);
+                    let (i, q) = (s + noise_sigma * ni, noise_sigma * nq);
+                    (i * i + q * q).sqrt()
+                })
+                .collect();
+            let f = filter_channel_with(kind, &y, dt_s, noise_sigma, &rcfg, known_sigma)?;
+            known_sigma = Some(f.sigma);
+            fc.push(f);
+        }
+        let fc: [FilteredChannel; 3] = match fc.try_into() {
+            Ok(a) => a,
+            Err(_) => return Err(invalid("calibration", "expected three channels")),
+        };
+        match crossing_times_of(&fc, t0_s, dt_s, &rcfg) {
+            Ok((_, t)) => {
+                for k in 0..6 {
+                    sum[k] += t[k] - exact[k];
+                }
+                all.push(t);
+            }
+            Err(SignalError::NoPulse { .. }) => failed += 1,
+            Err(e) => return Err(e),
+        }
+    }
+    let n = all.len();
+    if n < MIN_CALIBRATION_REPLICAS || failed * 10 > k_rep {
+        return Err(invalid(
+            "calibration",
+            format!("{failed} of {k_rep} replicas lost a pulse"),
+        ));
+    }
+    let mean: [f64; 6] = core::array::from_fn(|k| exact[k] + sum[k] / n as f64);
+    let mut cov = [[0.0; 6]; 6];
+    for t in &all {
+        for i in 0..6 {
+            for j in 0..6 {
+                cov[i][j] += (t[i] - mean[i]) * (t[j] - mean[j]);
+            }
+        }
+    }
+    for row in cov.iter_mut() {
+        for v in row.iter_mut() {
+            *v /= (n - 1) as f64;
+        }
+    }
+    Ok(TimingCalibration {
+        pulses,
+        replicas: n,
+        failed_replicas: failed,
+        bias_s: core::array::from_fn(|k| mean[k] - exact[k]),
+        covariance_s2: cov,
     })
 }
 
@@ -501,7 +890,7 @@ fn lsq_estimate(l: &LsqSolution) -> TrackEstimate {
     .unwrap_or(PlaneVector::new(0.0, 0.0));
     let sig = l.sigmas();
     TrackEstimate {
-        method: "lsq",
+        method: "gls",
         l_mps: v.x,
         m_mps: v.y,
         x0_m: point.x,
@@ -620,6 +1009,232 @@ mod tests {
         let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
         let est = estimate_noise_sigma(ch).unwrap();
         assert!((est / s.signal.noise_sigma - 1.0).abs() < 0.1, "{est}");
+    }
+
+    /// Measurement aid (`cargo test -p radnav-transit --lib measure_error_parts --
+    /// --ignored --nocapture`; MEASURE_N passes, MEASURE_SNR, MEASURE_TH): splits each
+    /// filter's crossing error t̂ − t into (a) the common shift of the threshold set from
+    /// the noisy processed maximum, t̂(f·M̂) − t̂(f·M); (b) the filter's deterministic bias,
+    /// the crossing of f·M on the filtered noise-free signal minus the truth; (c) the rest,
+    /// the random part; and compares them with the per-crossing σ of the crossing
+    /// formula on the filter's steady-state σ and with the calibration.
+    #[test]
+    #[ignore]
+    fn measure_error_parts() {
+        use crate::geometry::Channel;
+        use crate::pass::StraightPass;
+        let env = |k: &str, d: f64| {
+            std::env::var(k)
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(d)
+        };
+        let n = env("MEASURE_N", 40.0) as u64;
+        let mut s = Scenario::preset("paper").unwrap();
+        s.signal.snr = env("MEASURE_SNR", s.signal.snr);
+        s.processing.threshold = env("MEASURE_TH", s.processing.threshold);
+        let sp = StraightPass::from_scenario(&s).unwrap();
+        let cfg = ChainConfig::from_scenario(&s);
+        let off = s.offsets().unwrap();
+        println!(
+            "snr {} threshold {} passes {n}; times in ms; entries | exits",
+            s.signal.snr, s.processing.threshold
+        );
+        println!("filter      a_mean(en|ex)   b_mean(en|ex)  c_mean(en|ex)   c_rms  err_rms  sig_formula  | cal: bias(en|ex) sig  z_rms z_mean | dur_err_mean raw->cal | passes");
+        for kind in FilterKind::ALL {
+            let mut a = [0.0; 2];
+            let mut b = [0.0; 2];
+            let mut cm = [0.0; 2];
+            let mut used = 0;
+            let (mut c2, mut e2, mut sf, mut cnt) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            let mut bias = [0.0; 2];
+            let (mut sc, mut z2, mut z1, mut nz) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            let (mut d_raw, mut d_cal, mut nd) = (0.0f64, 0.0f64, 0.0f64);
+            for pass in 0..n {
+                let p = sp
+                    .simulate(900, pass, s.processing.threshold, 0.0, 0.0)
+                    .unwrap();
+                let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
+                let Ok(out) = process(ch, p.t0_s, p.dt_s, off, kind, &cfg) else {
+                    continue;
+                };
+                let lt = s.processing.threshold * p.truth.peak;
+                let Ok(t_true_level) = times_at_level(&out.channels, lt, p.t0_s, p.dt_s, &cfg)
+                else {
+                    continue;
+                };
+                let nf: Vec<FilteredChannel> = [Channel::One, Channel::Two, Channel::Three]
+                    .iter()
+                    .map(|&c| {
+                        let y: Vec<f64> = (0..sp.samples)
+                            .map(|k| sp.noise_free(c, sp.time_s(k)))
+                            .collect();
+                        filter_channel(kind, &y, p.dt_s, out.noise_sigma, &cfg).unwrap()
+                    })
+                    .collect();
+                let nf: [FilteredChannel; 3] = nf.try_into().unwrap();
+                let Ok(t_nf) = times_at_level(&nf, lt, p.t0_s, p.dt_s, &cfg) else {
+                    continue;
+                };
+                let cal = calibrate(ch, p.t0_s, p.dt_s, out.noise_sigma, kind, &cfg).ok();
+                used += 1;
+                for k in 0..6 {
+                    let t = p.truth.times_s[k];
+                    let e = out.measured_times_s[k] - t;
+                    let ea = out.measured_times_s[k] - t_true_level[k];
+                    let eb = t_nf[k] - t;
+                    let ec = e - ea - eb;
+                    a[k % 2] += ea;
+                    b[k % 2] += eb;
+                    c2 += ec * ec;
+                    cm[k % 2] += ec;
+                    e2 += e * e;
+                    // The crossing formula's σ: the processed σ over the slope.
+                    let f = &out.channels[k / 2];
+                    let i = ((out.measured_times_s[k] - p.t0_s) / p.dt_s) as usize;
+                    let slope = (f.samples[i + 1] - f.samples[i]) / p.dt_s;
+                    sf += f.sigma / slope.abs();
+                    cnt += 1.0;
+                    if let Some(c) = &cal {
+                        bias[k % 2] += c.bias_s[k];
+                        let sg = c.covariance_s2[k][k].sqrt();
+                        sc += sg;
+                        let z = (e - c.bias_s[k]) / sg;
+                        z2 += z * z;
+                        z1 += z;
+                        nz += 1.0;
+                    }
+                }
+                for c in 0..3 {
+                    let td = p.truth.durations_s[c];
+                    d_raw +=
+                        (out.measured_times_s[2 * c + 1] - out.measured_times_s[2 * c]) / td - 1.0;
+                    if let Some(cl) = &cal {
+                        let t = |k: usize| out.measured_times_s[k] - cl.bias_s[k];
+                        d_cal += (t(2 * c + 1) - t(2 * c)) / td - 1.0;
+                    }
+                    nd += 1.0;
+                }
+            }
+            let h = cnt / 2.0;
+            let ms = 1e3;
+            println!(
+                "{:<10} {:+7.2}|{:+7.2}  {:+7.2}|{:+7.2}  {:+7.2}|{:+7.2}  {:6.2}  {:6.2}  {:7.3}      | {:+7.2}|{:+7.2} {:6.2}  {:5.2} {:+5.2} | {:+.4} -> {:+.4} | {used}",
+                kind.name(),
+                ms * a[0] / h,
+                ms * a[1] / h,
+                ms * b[0] / h,
+                ms * b[1] / h,
+                ms * cm[0] / h,
+                ms * cm[1] / h,
+                ms * (c2 / cnt).sqrt(),
+                ms * (e2 / cnt).sqrt(),
+                ms * sf / cnt,
+                ms * bias[0] / (nz / 2.0).max(1.0),
+                ms * bias[1] / (nz / 2.0).max(1.0),
+                ms * sc / nz.max(1.0),
+                (z2 / nz.max(1.0)).sqrt(),
+                z1 / nz.max(1.0),
+                d_raw / nd,
+                d_cal / nd
+            );
+        }
+    }
+
+    #[test]
+    fn fit_pulse_recovers_a_gaussian_pulse_in_rician_noise() {
+        let truth = PulseFit {
+            amplitude: 14.0,
+            centre_s: 0.3,
+            width_s: 1.5,
+        };
+        let (t0, dt) = (-4.0, 0.002);
+        // At SNR 14 within a few of its own standard errors (about 0.5 % and 5 ms), at SNR
+        // 140 ten times closer.
+        for (sigma, rel, dt_c) in [(1.0, 0.02, 0.02), (0.1, 0.002, 0.002)] {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+            let y: Vec<f64> = (0..4001)
+                .map(|k| {
+                    let s = truth.value(t0 + k as f64 * dt);
+                    let (i, q): (f64, f64) =
+                        (rng.sample(StandardNormal), rng.sample(StandardNormal));
+                    ((s + sigma * i).powi(2) + (sigma * q).powi(2)).sqrt()
+                })
+                .collect();
+            let f = fit_pulse(&y, t0, dt, sigma).unwrap();
+            assert!(
+                (f.amplitude / truth.amplitude - 1.0).abs() < rel / 2.0,
+                "{f:?}"
+            );
+            assert!((f.centre_s - truth.centre_s).abs() < dt_c, "{f:?}");
+            assert!((f.width_s / truth.width_s - 1.0).abs() < rel, "{f:?}");
+        }
+        let f = truth;
+        // Its crossings are the exact ones of the model.
+        let (a, b) = f.crossings(0.5 * f.amplitude).unwrap();
+        assert!((f.value(a) / f.amplitude - 0.5).abs() < 1e-12);
+        assert!((f.value(b) / f.amplitude - 0.5).abs() < 1e-12);
+        assert!(f.crossings(2.0 * f.amplitude).is_none());
+        // Noise only: no pulse to fit, or no top.
+        let flat: Vec<f64> = (0..4001).map(|k| 1.0 + 1e-3 * (k % 7) as f64).collect();
+        assert!(fit_pulse(&flat[..40], t0, dt, 1.0).is_err());
+    }
+
+    #[test]
+    fn calibration_removes_the_peak_bias_and_is_reproducible() {
+        // On the preset the threshold from the noisy maximum shortens every duration; the
+        // calibrated times must not be (mean over the three channels of one pass within
+        // a third of the σ of a duration), and the same data give the same calibration.
+        let s = Scenario::preset("paper").unwrap();
+        let p = simulate_scenario(&s, 4, 0).unwrap();
+        let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
+        let cfg = ChainConfig::from_scenario(&s);
+        let off = s.offsets().unwrap();
+        let a = process(ch, p.t0_s, p.dt_s, off, FilterKind::Wide, &cfg).unwrap();
+        let b = process(ch, p.t0_s, p.dt_s, off, FilterKind::Wide, &cfg).unwrap();
+        assert_eq!(a.calibration, b.calibration);
+        let c = a.calibration.as_ref().unwrap();
+        // Entries late and exits early before the correction: a positive bias on entries.
+        for k in 0..3 {
+            assert!(
+                c.bias_s[2 * k] > 0.0 && c.bias_s[2 * k + 1] < 0.0,
+                "{:?}",
+                c.bias_s
+            );
+        }
+        let err = |t: &[f64; 6]| -> f64 {
+            (0..3)
+                .map(|k| (t[2 * k + 1] - t[2 * k]) - p.truth.durations_s[k])
+                .sum::<f64>()
+                / 3.0
+        };
+        let st = a.sigmas_t_s.unwrap();
+        let sd = (st[0] * st[0] + st[1] * st[1]).sqrt();
+        assert!(
+            err(&a.measured_times_s) < -sd,
+            "{} {sd}",
+            err(&a.measured_times_s)
+        );
+        assert!(err(&a.times_s).abs() < err(&a.measured_times_s).abs() / 3.0);
+        // The covariance is symmetric positive definite, with the common term: the entry
+        // and exit of a channel are anticorrelated (the level moves them apart together).
+        for i in 0..6 {
+            for j in 0..6 {
+                assert_eq!(c.covariance_s2[i][j], c.covariance_s2[j][i]);
+            }
+        }
+        assert!(crate::linalg::ScaledCholesky::new(&c.covariance_s2, 1e-12).is_some());
+        assert_eq!(a.track.method, "gls");
+        assert!(a.track.sigma_v_f_mps.unwrap() > 0.0);
+        // Too few replicas is refused, naming the field; raw has no calibration.
+        let mut few = cfg;
+        few.calibration_replicas = 3;
+        let e = calibrate(ch, p.t0_s, p.dt_s, 1.0, FilterKind::Wide, &few).unwrap_err();
+        assert!(e.to_string().contains("calibration replicas"), "{e}");
+        let r = process(ch, p.t0_s, p.dt_s, off, FilterKind::Raw, &cfg).unwrap();
+        assert!(r.sigmas_t_s.is_none() && r.calibration.is_none());
+        assert!(r.uncalibrated.unwrap().starts_with("uncalibrated"));
+        assert!(r.track.sigma_v_f_mps.is_none());
     }
 
     #[test]

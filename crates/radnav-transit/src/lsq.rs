@@ -11,9 +11,13 @@
 //!
 //! with t_k(θ) the forward model of [`crate::geometry`] and its analytic Jacobian J; each
 //! step solves the normal equations (JᵀWJ) δ = JᵀW r (W = diag(1/σ_k²)) by a scaled
-//! Cholesky factor, halving the step while χ² would grow. At the minimum the covariance
+//! Cholesky factor, halving the step while χ² would grow. [`solve_gls`] is the generalised
+//! form for correlated times: with their full 6×6 covariance C, W = C⁻¹ and
+//! χ²(θ) = rᵀ C⁻¹ r (a common error of all six times, such as that of a threshold set
+//! from an estimated peak, is then weighted as what it is instead of as six independent
+//! ones). At the minimum the covariance
 //! of θ is (JᵀWJ)⁻¹ and χ² follows a χ² law with one degree of freedom when the times are
-//! unbiased with the stated σ: its upper-tail probability
+//! unbiased with the stated covariance: its upper-tail probability
 //! `p = P(χ²₁ ≥ χ²) = erfc(√(χ²/2))` is the consistency figure (a small p flags times
 //! that do not fit one straight track through three equal circles).
 
@@ -98,16 +102,24 @@ pub fn track_from_params(
     Ok((beams, track))
 }
 
+/// The weight matrix W = C⁻¹ of the six times.
+type Weights = [[f64; 6]; 6];
+
 fn chi2_of(
     offsets: BeamOffsets,
     th: &[f64; N_PARAMS],
     t: &[f64; 6],
-    w: &[f64; 6],
+    w: &Weights,
 ) -> Option<(f64, [f64; 6])> {
     let (beams, track) = track_from_params(offsets, th).ok()?;
     let pred = crossing_times(&beams, &track).ok()?.to_array();
     let r: [f64; 6] = core::array::from_fn(|k| t[k] - pred[k]);
-    let c = (0..6).map(|k| r[k] * r[k] * w[k]).sum::<f64>();
+    let mut c = 0.0;
+    for i in 0..6 {
+        for j in 0..6 {
+            c += r[i] * w[i][j] * r[j];
+        }
+    }
     c.is_finite().then_some((c, r))
 }
 
@@ -118,15 +130,20 @@ type Information = ([[f64; N_PARAMS]; N_PARAMS], [[f64; N_PARAMS]; 6]);
 fn information(
     offsets: BeamOffsets,
     th: &[f64; N_PARAMS],
-    w: &[f64; 6],
+    w: &Weights,
 ) -> Result<Information, TransitError> {
     let (beams, track) = track_from_params(offsets, th)?;
     let j = crossing_jacobian(&beams, &track)?;
     let mut n = [[0.0; N_PARAMS]; N_PARAMS];
-    for (k, row) in j.iter().enumerate() {
-        for a in 0..N_PARAMS {
-            for b in 0..N_PARAMS {
-                n[a][b] += row[a] * w[k] * row[b];
+    for k in 0..6 {
+        for q in 0..6 {
+            if w[k][q] == 0.0 {
+                continue;
+            }
+            for a in 0..N_PARAMS {
+                for b in 0..N_PARAMS {
+                    n[a][b] += j[k][a] * w[k][q] * j[q][b];
+                }
             }
         }
     }
@@ -147,24 +164,64 @@ pub fn solve_lsq(
     for &s in &sigma_t_s {
         crate::error::positive("timing sigma", s)?;
     }
-    let w: [f64; 6] = core::array::from_fn(|k| 1.0 / (sigma_t_s[k] * sigma_t_s[k]));
+    let mut w = [[0.0; 6]; 6];
+    for k in 0..6 {
+        w[k][k] = 1.0 / (sigma_t_s[k] * sigma_t_s[k]);
+    }
+    fit(offsets, times, &w, opts)
+}
+
+/// Generalised least-squares track from six times with the full covariance
+/// `covariance_s2` (s², symmetric positive definite), started from the closed form.
+///
+/// Errors: a covariance that is not symmetric positive definite (named as such); else as
+/// [`solve_lsq`].
+pub fn solve_gls(
+    offsets: BeamOffsets,
+    times: CrossingTimes,
+    covariance_s2: [[f64; 6]; 6],
+    opts: LsqOptions,
+) -> Result<LsqSolution, TransitError> {
+    for i in 0..6 {
+        for j in 0..6 {
+            let (a, b) = (covariance_s2[i][j], covariance_s2[j][i]);
+            if !a.is_finite() || (a - b).abs() > 1e-9 * (a.abs() + b.abs()) {
+                return Err(TransitError::LeastSquares(format!(
+                    "timing covariance is not a finite symmetric matrix at ({i}, {j}): {a} vs {b}"
+                )));
+            }
+        }
+    }
+    let ch = ScaledCholesky::new(&covariance_s2, 1e-12).ok_or_else(|| {
+        TransitError::LeastSquares("timing covariance is not positive definite".into())
+    })?;
+    fit(offsets, times, &ch.inverse(), opts)
+}
+
+fn fit(
+    offsets: BeamOffsets,
+    times: CrossingTimes,
+    w: &Weights,
+    opts: LsqOptions,
+) -> Result<LsqSolution, TransitError> {
     let t = times.to_array();
     let cf = closed_form(offsets, times, 0.0, 0.0)?;
     let v = cf.track.velocity_mps();
     let mut th = [v.x, v.y, cf.track.offset_m(), cf.r_m, cf.track.t_ca_s()];
-    let (mut chi2, _) = chi2_of(offsets, &th, &t, &w)
+    let (mut chi2, _) = chi2_of(offsets, &th, &t, w)
         .ok_or_else(|| TransitError::LeastSquares("the closed-form start misses a beam".into()))?;
     let mut iterations = 0;
     let mut converged = false;
     while iterations < opts.max_iterations {
         iterations += 1;
-        let (n, j) = information(offsets, &th, &w)?;
-        let (_, r) = chi2_of(offsets, &th, &t, &w)
+        let (n, j) = information(offsets, &th, w)?;
+        let (_, r) = chi2_of(offsets, &th, &t, w)
             .ok_or_else(|| TransitError::LeastSquares("lost the track".into()))?;
         let mut g = [0.0; N_PARAMS];
         for k in 0..6 {
+            let wr: f64 = (0..6).map(|q| w[k][q] * r[q]).sum();
             for a in 0..N_PARAMS {
-                g[a] += j[k][a] * w[k] * r[k];
+                g[a] += j[k][a] * wr;
             }
         }
         let ch = ScaledCholesky::new(&n, 1e-15).ok_or_else(|| {
@@ -185,7 +242,7 @@ pub fn solve_lsq(
         let mut accepted = false;
         for _ in 0..40 {
             let trial: [f64; N_PARAMS] = core::array::from_fn(|a| th[a] + step * delta[a]);
-            if let Some((c, _)) = chi2_of(offsets, &trial, &t, &w) {
+            if let Some((c, _)) = chi2_of(offsets, &trial, &t, w) {
                 if c <= chi2 * (1.0 + 1e-12) + 1e-300 {
                     th = trial;
                     chi2 = c;
@@ -210,11 +267,11 @@ pub fn solve_lsq(
             opts.max_iterations
         )));
     }
-    let (n, _) = information(offsets, &th, &w)?;
+    let (n, _) = information(offsets, &th, w)?;
     let ch = ScaledCholesky::new(&n, 1e-15).ok_or_else(|| {
         TransitError::LeastSquares("singular information matrix at the solution".into())
     })?;
-    let (chi2, residuals_s) = chi2_of(offsets, &th, &t, &w)
+    let (chi2, residuals_s) = chi2_of(offsets, &th, &t, w)
         .ok_or_else(|| TransitError::LeastSquares("solution misses a beam".into()))?;
     let (_, track) = track_from_params(offsets, &th)?;
     Ok(LsqSolution {
@@ -345,6 +402,66 @@ mod tests {
         let mut s = [1e-6; 6];
         s[2] = 0.0;
         assert!(solve_lsq(off, t, s, LsqOptions::default()).is_err());
+    }
+
+    #[test]
+    fn gls_with_a_diagonal_covariance_is_the_weighted_fit() {
+        let (off, beams, tr) = setup();
+        let mut t = crossing_times(&beams, &tr).unwrap().to_array();
+        t[1] += 2e-6;
+        t[4] -= 1e-6;
+        let t = CrossingTimes::new(t).unwrap();
+        let s = [1e-6, 2e-6, 1.5e-6, 1e-6, 3e-6, 1e-6];
+        let mut c = [[0.0; 6]; 6];
+        for k in 0..6 {
+            c[k][k] = s[k] * s[k];
+        }
+        let a = solve_lsq(off, t, s, LsqOptions::default()).unwrap();
+        let b = solve_gls(off, t, c, LsqOptions::default()).unwrap();
+        assert_relative_eq!(a.chi2, b.chi2, max_relative = 1e-9);
+        assert_relative_eq!(a.r_m, b.r_m, max_relative = 1e-12);
+        for i in 0..N_PARAMS {
+            assert_relative_eq!(a.covariance[i][i], b.covariance[i][i], max_relative = 1e-9);
+        }
+    }
+
+    #[test]
+    fn gls_removes_a_known_common_error() {
+        // C = σ²I + κ²ggᵀ with g an inward shift of every crossing (entries late, exits
+        // early): as κ grows the fit must allow for that common error, and R (which an
+        // inward shift changes) loses precision; at κ = 0 it is the diagonal fit.
+        let (off, beams, tr) = setup();
+        let t0 = crossing_times(&beams, &tr).unwrap().to_array();
+        let g = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0];
+        let sigma = 1e-6;
+        let mut t = t0;
+        t[2] += 2e-6;
+        let t = CrossingTimes::new(t).unwrap();
+        let diag = solve_lsq(off, t, [sigma; 6], LsqOptions::default()).unwrap();
+        let mk = |kappa: f64| {
+            let mut c = [[0.0; 6]; 6];
+            for i in 0..6 {
+                for j in 0..6 {
+                    c[i][j] =
+                        kappa * kappa * g[i] * g[j] + if i == j { sigma * sigma } else { 0.0 };
+                }
+            }
+            solve_gls(off, t, c, LsqOptions::default()).unwrap()
+        };
+        let zero = mk(0.0);
+        assert_relative_eq!(zero.chi2, diag.chi2, max_relative = 1e-9);
+        assert_relative_eq!(zero.r_m, diag.r_m, max_relative = 1e-12);
+        let big = mk(100.0 * sigma);
+        assert!(
+            big.sigmas()[3] > 5.0 * diag.sigmas()[3],
+            "{} {}",
+            big.sigmas()[3],
+            diag.sigmas()[3]
+        );
+        // Not positive definite: refused.
+        let mut bad = [[0.0; 6]; 6];
+        bad[0][0] = 1.0;
+        assert!(solve_gls(off, t, bad, LsqOptions::default()).is_err());
     }
 
     proptest::proptest! {

@@ -53,6 +53,9 @@ pub struct FilterStats {
     pub switches_per_pass: f64,
     /// z-scores and NEES of the reported σ against the truth.
     pub calibration: Calibration,
+    /// Why the filter reports no σ (its z and NEES are then empty), if it does not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uncalibrated: Option<&'static str>,
 }
 
 /// RMS and mean of the z-scores of one quantity.
@@ -215,7 +218,11 @@ pub fn pass_z(out: &ChainOutput, truth: &TrackTruth) -> PassZ {
     let tr = &out.track;
     let times_err_s: [f64; 6] = core::array::from_fn(|k| out.times_s[k] - truth.times_s[k]);
     let times_z = core::array::from_fn(|k| {
-        z_score(out.times_s[k], truth.times_s[k], Some(out.sigmas_t_s[k]))
+        z_score(
+            out.times_s[k],
+            truth.times_s[k],
+            out.sigmas_t_s.map(|s| s[k]),
+        )
     });
     let mu_err_deg = wrap_deg(tr.mu_deg - truth.mu_deg);
     let e = [
@@ -360,8 +367,72 @@ struct Acc {
     cal: CalAcc,
 }
 
+/// One filter's errors on one pass.
+struct PassRecord {
+    dur_rel_err: [f64; 3],
+    off_rel_err: [f64; 2],
+    v_f_rel_err: f64,
+    mu_err_deg: f64,
+    r_rel_err: f64,
+    switches: usize,
+    z: PassZ,
+}
+
+/// One pass through every filter.
+struct PassRecords {
+    samples: u64,
+    per_filter: Vec<Result<PassRecord, String>>,
+}
+
+fn one_pass(
+    sp: &ScenarioPass,
+    scenario: &Scenario,
+    offsets: crate::geometry::BeamOffsets,
+    cfg: &ChainConfig,
+    seed: u64,
+    i: usize,
+    filters: &[FilterKind],
+) -> Result<PassRecords, SignalError> {
+    let p = sp.simulate(
+        seed,
+        i as u64,
+        scenario.processing.threshold,
+        scenario.pass.sigma_range_m,
+        scenario.pass.sigma_radial_velocity_mps,
+    )?;
+    let tr = &p.truth;
+    let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
+    let mean_dur = tr.durations_s.iter().sum::<f64>() / 3.0;
+    let t = tr.times_s;
+    let true_off = [t[0] - t[2], t[4] - t[2]];
+    let track_truth = TrackTruth::from(tr);
+    let mut samples = 0;
+    let per_filter = filters
+        .iter()
+        .map(|k| {
+            samples += ch.iter().map(|c| c.len() as u64).sum::<u64>();
+            let out = process(ch, p.t0_s, p.dt_s, offsets, *k, cfg).map_err(|e| e.to_string())?;
+            let emu = out.track.mu_deg - tr.mu_deg;
+            Ok(PassRecord {
+                dur_rel_err: core::array::from_fn(|c| out.durations_s[c] / tr.durations_s[c] - 1.0),
+                off_rel_err: core::array::from_fn(|c| (out.offsets_s[c] - true_off[c]) / mean_dur),
+                v_f_rel_err: out.track.v_f_mps / tr.v_f_mps - 1.0,
+                mu_err_deg: (emu + 180.0).rem_euclid(360.0) - 180.0,
+                r_rel_err: out.track.r_m / tr.r_m - 1.0,
+                switches: out.switches(),
+                z: pass_z(&out, &track_truth),
+            })
+        })
+        .collect();
+    Ok(PassRecords {
+        samples,
+        per_filter,
+    })
+}
+
 /// Run `passes` passes of `scenario` with `seed` through `filters`; `progress` is called
-/// after each pass with its index.
+/// after each pass with the number of passes finished before it (0, 1, …; passes run on
+/// all cores, so they finish out of order).
 pub fn run(
     scenario: &Scenario,
     passes: usize,
@@ -375,45 +446,63 @@ pub fn run(
     let cfg = ChainConfig::from_scenario(scenario);
     let mut acc: Vec<Acc> = filters.iter().map(|_| Acc::default()).collect();
     let mut samples = 0u64;
-    for i in 0..passes {
-        let p = sp.simulate(
-            seed,
-            i as u64,
-            scenario.processing.threshold,
-            scenario.pass.sigma_range_m,
-            scenario.pass.sigma_radial_velocity_mps,
-        )?;
-        let tr = &p.truth;
-        let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
-        let mean_dur = tr.durations_s.iter().sum::<f64>() / 3.0;
-        let t = tr.times_s;
-        let true_off = [t[0] - t[2], t[4] - t[2]];
-        let track_truth = TrackTruth::from(tr);
-        for (k, a) in filters.iter().zip(acc.iter_mut()) {
-            samples += ch.iter().map(|c| c.len() as u64).sum::<u64>();
-            match process(ch, p.t0_s, p.dt_s, offsets, *k, &cfg) {
-                Ok(out) => {
+    // Passes are independent: simulate and process them on all cores, then accumulate in
+    // pass order, so the sums (and the summary) do not depend on the scheduling.
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(passes.max(1));
+    let mut records: Vec<Option<PassRecords>> = (0..passes).map(|_| None).collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|scope| -> Result<(), SignalError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        for _ in 0..workers {
+            let tx = tx.clone();
+            let (sp, cfg, next) = (&sp, &cfg, &next);
+            scope.spawn(move || loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if i >= passes {
+                    break;
+                }
+                let r = one_pass(sp, scenario, offsets, cfg, seed, i, filters);
+                let stop = r.is_err();
+                if tx.send((i, r)).is_err() || stop {
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        for (done, (i, r)) in rx.into_iter().enumerate() {
+            records[i] = Some(r?);
+            progress(done);
+        }
+        Ok(())
+    })?;
+    for (i, rec) in records.into_iter().enumerate() {
+        let Some(rec) = rec else {
+            return Err(crate::signal_error::invalid(
+                "montecarlo",
+                format!("pass {i} was not run"),
+            ));
+        };
+        samples += rec.samples;
+        for (r, a) in rec.per_filter.into_iter().zip(acc.iter_mut()) {
+            match r {
+                Ok(r) => {
                     a.ok += 1;
-                    for c in 0..3 {
-                        let e = out.durations_s[c] / tr.durations_s[c] - 1.0;
+                    for e in r.dur_rel_err {
                         a.d2 += e * e;
                         a.d1 += e;
                         a.nd += 1;
                     }
-                    for (o, t) in out.offsets_s.iter().zip(true_off) {
-                        let e = (o - t) / mean_dur;
+                    for e in r.off_rel_err {
                         a.o2 += e * e;
                         a.no += 1;
                     }
-                    let ev = out.track.v_f_mps / tr.v_f_mps - 1.0;
-                    let mut emu = out.track.mu_deg - tr.mu_deg;
-                    emu = (emu + 180.0).rem_euclid(360.0) - 180.0;
-                    let er = out.track.r_m / tr.r_m - 1.0;
-                    a.v2 += ev * ev;
-                    a.mu2 += emu * emu;
-                    a.r2 += er * er;
-                    a.switches += out.switches();
-                    a.cal.push(&pass_z(&out, &track_truth));
+                    a.v2 += r.v_f_rel_err * r.v_f_rel_err;
+                    a.mu2 += r.mu_err_deg * r.mu_err_deg;
+                    a.r2 += r.r_rel_err * r.r_rel_err;
+                    a.switches += r.switches;
+                    a.cal.push(&r.z);
                 }
                 Err(e) => {
                     a.fail += 1;
@@ -423,7 +512,6 @@ pub fn run(
                 }
             }
         }
-        progress(i);
     }
     let wall_s = start.elapsed().as_secs_f64();
     let rms = |s: f64, n: usize| {
@@ -458,6 +546,7 @@ pub fn run(
                     0.0
                 },
                 calibration: a.cal.stats(),
+                uncalibrated: k.uncalibrated_reason(),
             },
         );
     }
@@ -544,7 +633,7 @@ mod tests {
         .unwrap();
         let z = pass_z(&out, &TrackTruth::from(&p.truth));
         for k in 0..6 {
-            let want = (out.times_s[k] - p.truth.times_s[k]) / out.sigmas_t_s[k];
+            let want = (out.times_s[k] - p.truth.times_s[k]) / out.sigmas_t_s.unwrap()[k];
             assert_eq!(z.times_z[k], Some(want));
         }
         let want = (out.track.v_f_mps - p.truth.v_f_mps) / out.track.sigma_v_f_mps.unwrap();
