@@ -1,9 +1,10 @@
 //! Processing a pass (SPEC B.5–B.7): from three echo envelopes to the track.
 //!
-//! 1. **Noise σ.** Unless given, estimated from the raw samples where every sample of a
-//!    triple is above half the largest raw sample (there the Rician envelope is close to
-//!    A·g + n_I): σ̂ = MAD(Δ²y)/(0.6745·√6), Δ²y the second differences (the pulse's own
-//!    curvature is negligible at the sampling rates used).
+//! 1. **Noise σ.** Unless given, estimated from the raw samples where a 51-sample moving
+//!    average is above half its largest value over the channels (there the Rician
+//!    envelope is close to A·g + n_I; selecting on the average, not on the samples, keeps
+//!    the noise's tails): σ̂ = MAD(Δ²y)/(0.6745·√6), Δ²y the second differences (the
+//!    pulse's own curvature is negligible at the sampling rates used).
 //! 2. **Filtering** per channel with the constant-rate model of SPEC B.6 (R = σ̂²,
 //!    q = q_scenario·σ̂²): `raw` (none), `narrow`, `wide`, `dual` (both with Wald's test
 //!    choosing the output, radnav-estimation's `DualFilter`), `imm` (the IMM over the same
@@ -314,13 +315,40 @@ impl ChainOutput {
     }
 }
 
+/// Centred moving average over 2·`half` + 1 samples (0 within `half` of either end).
+fn moving_average(samples: &[f64], half: usize) -> Vec<f64> {
+    let n = samples.len();
+    let mut avg = vec![0.0; n];
+    if n < 2 * half + 1 {
+        return avg;
+    }
+    let mut acc: f64 = samples[..2 * half + 1].iter().sum();
+    for k in half..n - half {
+        if k > half {
+            acc += samples[k + half] - samples[k - half - 1];
+        }
+        avg[k] = acc / (2 * half + 1) as f64;
+    }
+    avg
+}
+
 /// Noise σ from the raw samples (module docs, step 1).
 pub fn estimate_noise_sigma(channels: [&[f64]; 3]) -> Result<f64, SignalError> {
-    let half = 0.5 * threshold_from_peak(&channels, 1.0)?;
+    // Select on a moving average, not on the samples themselves: a test of each sample
+    // against a level keeps those whose noise is high near that level and so cuts the
+    // tails of the differences (4.5 % low on the preset when the samples were tested).
+    const HALF: usize = 25;
+    let avgs: Vec<Vec<f64>> = channels.iter().map(|ch| moving_average(ch, HALF)).collect();
+    let top = avgs
+        .iter()
+        .flat_map(|a| a.iter())
+        .fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+    threshold_from_peak(&channels, 1.0)?;
+    let half = 0.5 * top;
     let mut d2: Vec<f64> = Vec::new();
-    for ch in channels {
-        for w in ch.windows(3) {
-            if w.iter().all(|&v| v > half) {
+    for (ch, avg) in channels.iter().zip(&avgs) {
+        for (k, w) in ch.windows(3).enumerate() {
+            if avg[k + 1] > half {
                 d2.push((w[2] - 2.0 * w[1] + w[0]).abs());
             }
         }
@@ -329,7 +357,7 @@ pub fn estimate_noise_sigma(channels: [&[f64]; 3]) -> Result<f64, SignalError> {
         return Err(invalid(
             "noise sigma",
             format!(
-                "only {} sample triples above half the peak: too few to estimate the noise; give it explicitly",
+                "only {} sample triples where the smoothed signal is above half its peak: too few to estimate the noise; give it explicitly",
                 d2.len()
             ),
         ));
@@ -630,14 +658,7 @@ pub fn fit_pulse(
             format!("{n} samples: too few to fit a pulse"),
         ));
     }
-    let mut avg = vec![0.0; n];
-    let mut acc: f64 = samples[..2 * HALF + 1].iter().sum();
-    for k in HALF..n - HALF {
-        if k > HALF {
-            acc += samples[k + HALF] - samples[k - HALF - 1];
-        }
-        avg[k] = acc / (2 * HALF + 1) as f64;
-    }
+    let avg = moving_average(samples, HALF);
     let (kmax, &amax) = avg
         .iter()
         .enumerate()
@@ -1235,6 +1256,24 @@ mod tests {
         assert!(r.sigmas_t_s.is_none() && r.calibration.is_none());
         assert!(r.uncalibrated.unwrap().starts_with("uncalibrated"));
         assert!(r.track.sigma_v_f_mps.is_none());
+    }
+
+    #[test]
+    fn noise_sigma_estimate_is_unbiased_over_passes() {
+        // One pass's estimate has a standard error near 1.5 %; the mean of 30 is good to
+        // 0.3 %, so a 1.5 % bias (a selection that cuts the noise's tails) shows.
+        let s = Scenario::preset("paper").unwrap();
+        let sp = crate::pass::StraightPass::from_scenario(&s).unwrap();
+        let n = 30;
+        let mean = (0..n)
+            .map(|i| {
+                let p = sp.simulate(31, i, 0.5, 0.0, 0.0).unwrap();
+                let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
+                estimate_noise_sigma(ch).unwrap() / s.signal.noise_sigma
+            })
+            .sum::<f64>()
+            / n as f64;
+        assert!((mean - 1.0).abs() < 0.015, "mean σ̂/σ = {mean}");
     }
 
     #[test]
