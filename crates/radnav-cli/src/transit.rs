@@ -67,6 +67,10 @@ pub enum TransitCmd {
     )]
     Process(crate::transit_sim::ProcessArgs),
     /// Simulate and process N passes with every filter choice; error statistics.
+    ///
+    /// Per filter also the calibration of the reported σ: the RMS and mean of
+    /// z = (estimate − truth)/σ for the crossing times, V_f, μ and R, and the NEES of
+    /// (l, m, R). `raw` is uncalibrated (no σ, so no z; JSON: an `uncalibrated` reason).
     #[command(
         after_help = "Example:\n  radnav transit montecarlo --preset paper --passes 100 --seed 1 --json"
     )]

@@ -756,8 +756,10 @@ pub(crate) fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -
             r#"<line x1="{margin}" y1="{yl:.1}" x2="{}" y2="{yl:.1}" stroke="black" stroke-dasharray="4 3" stroke-width="0.8"/>"#,
             w - margin
         );
+        // The crossings as found, where the trace meets the threshold (the reported times
+        // have the calibration's bias removed).
         for k in [2 * c, 2 * c + 1] {
-            let x = x_of(out.times_s[k]);
+            let x = x_of(out.measured_times_s[k]);
             let _ = writeln!(
                 s,
                 r#"<line x1="{x:.1}" y1="{top}" x2="{x:.1}" y2="{}" stroke="red" stroke-width="1"/>"#,

@@ -18,8 +18,9 @@
 //! calibrated chain fails on some seeds is therefore a few % — below 5 % — dominated by
 //! the mean checks; the fixed seeds make a given build pass or fail deterministically.
 //!
-//! Expensive (each pass is calibrated by 50 replicas per filter): about 2 minutes with
-//! `cargo test --release` on 2 cores.
+//! Expensive (each pass is calibrated by 50 replicas per filter; `transit montecarlo` runs
+//! its passes on all cores): 287 s in the test profile on 2 cores shared with a load of
+//! 8–13 other processes (on 2 free cores an estimated 2–3 minutes, not measured).
 
 use serde_json::Value;
 use std::path::Path;
