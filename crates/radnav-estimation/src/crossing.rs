@@ -24,7 +24,12 @@
 //! ```
 //!
 //! (linear: σ² h² ((1 − u)² + u²)/(p_{k+1} − p_k)², u = (t − t_k)/h). For a filtered signal
-//! pass the filtered signal's σ; its samples are correlated, so the figure is then a guide.
+//! pass the filtered signal's σ; its samples are correlated, so the figure is then a guide
+//! only, and a poor one on a noisy output: the slope p'(t) is that of the interpolant
+//! through the noisy samples, whose sample-to-sample noise can exceed the pulse's own
+//! change and make the variance far too small. It also leaves out every bias (a threshold
+//! set from a noisy peak, filter lag, the Rician envelope); radnav-transit's chain
+//! calibrates its crossing times instead (its module docs).
 //!
 //! **Hysteresis.** Noise around the threshold makes many crossings. With a band w ≥ 0 the
 //! detector is a Schmitt trigger: below the threshold it waits until a sample reaches
