@@ -4,22 +4,26 @@
 //!
 //! Each calibrated filter must have, for the pooled crossing times and for V_f, μ and R,
 //! an RMS z = (estimate − truth)/σ in [0.7, 1.4] and a |mean z| of at most 0.35; `raw`
-//! must say it is uncalibrated and report no z. The seeds (7301–7304) are used by no
+//! must say it is uncalibrated and report no z. The durations' mean relative error must
+//! lie within 0.35 of their RMS (the bias removed). The seeds (7301–7304) are used by no
 //! other test.
 //!
 //! **Probability of a spurious failure.** With exactly calibrated σ the mean of 100
-//! independent z has a standard error of 0.10 (its σ is estimated from 50 replicas, which
+//! independent z has a standard error of 0.10 (the σ are estimated from 50 replicas, which
 //! widens z's law to a Student t and adds a few %), so |mean z| > 0.35 has a probability
 //! of about 5e-4 per check; for the pooled times the six z of a pass share the common
 //! threshold term, which leaves their mean's standard error near 0.1 too. The RMS z of
-//! 100 values has a standard error of about 0.075 (0.1 with the heavier tails of t), so
-//! leaving [0.7, 1.4] is a 3σ-to-4σ event, below 1e-3 per check. Over the 80 mean checks
-//! and 80 RMS checks (5 filters × 4 quantities × 4 settings) the chance that a correctly
-//! calibrated chain fails on some seeds is therefore a few % — below 5 % — dominated by
-//! the mean checks; the fixed seeds make a given build pass or fail deterministically.
+//! 100 values has a standard error of 0.075 for Gaussian z (about 0.1 with t's heavier
+//! tails): below 0.7 is a 4σ (3σ) event, 3e-5 (1e-3) per check; above 1.4 is rarer. The
+//! durations' mean of 300 relative errors against their RMS has a standard error below
+//! 0.1, so exceeding 0.35 is a 3.5σ event. Over 80 mean checks, 80 RMS checks (5 filters
+//! × 4 quantities × 4 settings) and 20 duration checks the union bound is about 4 % + 0.3
+//! to 8 % + 0.5 %, i.e. 5 % to 12 %; the checks of one setting share its passes and move
+//! together, so the independent chances are fewer and about 5 % is the likelier figure.
+//! The fixed seeds make a given build pass or fail deterministically.
 //!
 //! Expensive (each pass is calibrated by 50 replicas per filter; `transit montecarlo` runs
-//! its passes on all cores): 287 s in the test profile on 2 cores shared with a load of
+//! its passes on all cores): 217–287 s in the test profile on 2 cores shared with a load of
 //! 8–13 other processes (on 2 free cores an estimated 2–3 minutes, not measured).
 
 use serde_json::Value;
@@ -96,6 +100,21 @@ fn sigmas_cover_the_errors_at_two_thresholds_and_two_snrs() {
             let s = &filters[f];
             assert!(s.get("uncalibrated").is_none(), "{f}: {s}");
             assert_eq!(num(&s["failures"]), 0.0, "{f}: {}", s["first_failure"]);
+            // The durations' bias is gone too: their mean relative error within 0.35 of
+            // their RMS (which is at least their σ, so this is |mean| ≤ 0.35σ or tighter).
+            let (dm, dr) = (
+                num(&s["duration_rel_err_mean"]),
+                num(&s["duration_rel_err_rms"]),
+            );
+            table.push_str(&format!(
+                "SNR {snr} th {threshold} {f:>10} durations: mean/RMS {:+.2}\n",
+                dm / dr
+            ));
+            if dm.abs() > 0.35 * dr {
+                bad.push(format!(
+                    "SNR {snr} threshold {threshold} {f} durations: mean {dm:+.5} against RMS {dr:.5}"
+                ));
+            }
             for q in ["times", "v_f", "mu", "r"] {
                 let c = &s["calibration"][q];
                 let n = num(&c["n"]);
