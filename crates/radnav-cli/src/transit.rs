@@ -66,9 +66,12 @@ pub enum TransitCmd {
         after_help = "Example:\n  radnav transit process /tmp/pass/echoes.csv --a-m 4000 --b-m 4000 --threshold 0.5 --filter dual --json --plot"
     )]
     Process(crate::transit_sim::ProcessArgs),
-    /// Simulate and process N passes with every filter choice; error statistics, the
-    /// calibration of the reported σ, and each filter's RMS error over the Cramér–Rao
-    /// bound of the pass (docs/transit-crb.md).
+    /// Simulate and process N passes with every filter choice; error statistics.
+    ///
+    /// Per filter also the calibration of the reported σ: the RMS and mean of
+    /// z = (estimate − truth)/σ for the crossing times, V_f, μ and R, and the NEES of
+    /// (l, m, R); each filter's RMS error over the Cramér–Rao bound of the pass
+    /// (docs/transit-crb.md). `raw` is uncalibrated (no σ, so no z; JSON: an `uncalibrated` reason).
     #[command(
         after_help = "Example:\n  radnav transit montecarlo --preset paper --passes 100 --seed 1 --json"
     )]
