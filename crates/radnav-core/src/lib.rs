@@ -1,12 +1,15 @@
 //! # radnav-core
 //!
 //! Shared foundations of radnav: typed reference frames and 3-vectors, physical
-//! constants, and (as the project grows) random streams and streaming statistics.
+//! constants, random streams, special functions, integer helpers and streaming
+//! statistics.
 //!
 //! Everything here is SI: metres, seconds, radians, metres per second.
 
 pub mod frame;
+pub mod integer;
 pub mod rng;
+pub mod special;
 pub mod stats;
 
 pub use frame::{FrameVector, Instrument, InstrumentVector};
