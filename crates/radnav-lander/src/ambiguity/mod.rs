@@ -43,7 +43,7 @@ pub mod seed;
 
 pub use crt::{CrtFix, CrtResolver};
 pub use ml::MlResolver;
-pub use seed::SeedResolver;
+pub use seed::{SeedParams, SeedResolver};
 
 /// The largest number of frequencies a resolver handles (fixed-size, no allocation).
 pub const MAX_FREQS: usize = 8;
