@@ -50,6 +50,7 @@
 //! spread of a range congruent to B_i modulo L_i, for every i, and lies in [0, D̃].
 
 use crate::fastmath::{rint_small, rint_to_int};
+use radnav_core::integer::{gcd, mod_inv};
 
 use super::{
     check_half_wavelengths, check_max_range, check_observation, check_unambiguous, AmbiguityError,
@@ -60,25 +61,6 @@ use super::{
 pub const MAX_RATIO: i64 = 64;
 /// The largest lookup table of the congruence combination (entries).
 const MAX_TABLE: usize = 1 << 16;
-
-fn gcd(mut a: i64, mut b: i64) -> i64 {
-    while b != 0 {
-        (a, b) = (b, a % b);
-    }
-    a.abs()
-}
-
-/// x with a·x ≡ 1 (mod m), for gcd(a, m) = 1 (0 when m = 1).
-fn mod_inv(a: i64, m: i64) -> i64 {
-    let (mut r0, mut r1) = (a.rem_euclid(m), m);
-    let (mut s0, mut s1) = (1i64, 0i64);
-    while r1 != 0 {
-        let q = r0 / r1;
-        (r0, r1) = (r1, r0 - q * r1);
-        (s0, s1) = (s1, s0 - q * s1);
-    }
-    s0.rem_euclid(m)
-}
 
 /// Merge x ≡ a1 (mod m1) and x ≡ a2 (mod m2); None when inconsistent.
 fn merge(a1: i64, m1: i64, a2: i64, m2: i64) -> Option<(i64, i64)> {

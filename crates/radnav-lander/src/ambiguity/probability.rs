@@ -32,7 +32,8 @@
 
 use super::crt::Ratios;
 use super::{check_half_wavelengths, AmbiguityError, MAX_FREQS};
-use radnav_core::stats::{normal_cdf, normal_sf};
+use radnav_core::integer::gcd;
+use radnav_core::special::{normal_cdf, normal_sf};
 
 fn check_sigma(s: f64, what: &'static str) -> Result<(), AmbiguityError> {
     if s.is_finite() && s > 0.0 {
@@ -105,12 +106,6 @@ pub fn bootstrap_success_lower_bound_with(
     }
     let gamma = &ratios.gamma;
     // Reference: largest min gcd, as the CRT.
-    let gcd = |mut a: i64, mut b: i64| {
-        while b != 0 {
-            (a, b) = (b, a % b);
-        }
-        a
-    };
     let mut r = 0;
     let mut best_min = 0;
     for i in 0..n {
