@@ -187,6 +187,96 @@ fn collect_differences(
     Some(())
 }
 
+/// The anchor's pair table: every n_1·L_1 − n_2·L_2 for n_i ≤ mw_i, ascending and padded
+/// with +∞ to a power of two (≥ one pad), the pairs in the same order, and the largest
+/// range estimate d_hi an anchor can have (residues below L).
+fn pair_table(l: &[f64], mw: &[i64; FAST_MAX_FREQS]) -> (Vec<f64>, Vec<[i64; 2]>, f64) {
+    let mut pairs: Vec<(f64, [i64; 2])> = Vec::new();
+    let mut d_hi = 0.0f64;
+    for a in 0..=mw[0] {
+        for c in 0..=mw[1] {
+            let (ya, yc) = (a as f64 * l[0], c as f64 * l[1]);
+            pairs.push((ya - yc, [a, c]));
+            // The anchor's range estimate, with residues below L: ≤ this.
+            d_hi = d_hi.max(0.5 * (ya + yc + l[0] + l[1]));
+        }
+    }
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let size = (pairs.len() + 1).next_power_of_two();
+    let mut pair_v: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+    let pair_n: Vec<[i64; 2]> = pairs.iter().map(|p| p.1).collect();
+    pair_v.resize(size, f64::INFINITY);
+    (pair_v, pair_n, d_hi)
+}
+
+/// The largest |v − x| from any x ∈ [x_lo, x_hi] to its nearest pair value v (`pair_v`
+/// without its padding, ascending).
+fn pair_gap(pair_v: &[f64], x_lo: f64, x_hi: f64) -> f64 {
+    let near = |x: f64| {
+        pair_v
+            .iter()
+            .fold(f64::INFINITY, |m, v| m.min((x - v).abs()))
+    };
+    let mut g = 0.0f64.max(near(x_lo)).max(near(x_hi));
+    for w in pair_v.windows(2) {
+        let mid = 0.5 * (w[0] + w[1]);
+        if (x_lo..=x_hi).contains(&mid) {
+            g = g.max(0.5 * (w[1] - w[0]));
+        }
+    }
+    g
+}
+
+/// Every difference Δ = walk vector − anchor, sorted by norm, for a pair allowance G, the
+/// walk's reach `hi` = D̃ + L_max and the anchors' largest range estimate `d_hi`. A walk
+/// vector m at a range D' in its own interval has |y_i(m) − D'| ≤ L_i (≤ L_i/2 when
+/// m_i > 0; y_i = B_i < L_i and D' ≤ B_i + L_i/2 when m_i = 0), and the anchor has
+/// |y_i(a) − D_est| ≤ E_i (L_i/2 for the rounded components, half the pair mismatch
+/// |v − x| ≤ G for the pair), so Δ_i·L_i lies within R_i = L_i + E_i of t = D' − D_est
+/// for every i. None when the table would be too large.
+fn differences(l: &[f64], g: f64, hi: f64, d_hi: f64) -> Option<Vec<DiffEntry>> {
+    let mut r = [0.0; FAST_MAX_FREQS];
+    for i in 0..l.len() {
+        let e = if i < 2 { 0.5 * g } else { 0.5 * l[i] };
+        r[i] = l[i] + e + 1e-6 * (1.0 + hi);
+    }
+    let mut entries = Vec::new();
+    let mut d = [0i8; FAST_MAX_FREQS];
+    collect_differences(l, &r, (-d_hi - 1.0, hi + 1.0), 0, &mut d, &mut entries)?;
+    entries.sort_by(|x, y| x.norm.total_cmp(&y.norm));
+    Some(entries)
+}
+
+/// Per anchor-mean bucket of width [`BUCKET_M`] over [y0, y1], the entries whose range
+/// test can pass there (walk vector means in [mean_lo, mean_hi], the walk reaching at
+/// most D̃ + L_max), in norm order, at most [`BUCKET_CAP`] of them: (per bucket (first
+/// entry, count, whether all qualifying entries fit), the entries).
+fn mean_buckets(
+    entries: &[DiffEntry],
+    (y0, y1): (f64, f64),
+    (mean_lo, mean_hi): (f64, f64),
+) -> (Vec<(u32, u32, bool)>, Vec<DiffEntry>) {
+    let nb = ((y1 - y0) / BUCKET_M).ceil() as usize + 1;
+    let mut bucket = Vec::with_capacity(nb);
+    let mut flat = Vec::new();
+    for k in 0..nb {
+        let u = y0 + k as f64 * BUCKET_M;
+        let lo = mean_lo - u - BUCKET_M - 1.0;
+        let hi = mean_hi - u + 1.0;
+        let start = flat.len();
+        let mut all = true;
+        for e in entries.iter().filter(|e| (lo..=hi).contains(&e.mean)) {
+            if flat.len() - start == BUCKET_CAP {
+                all = false;
+                break;
+            }
+            flat.push(*e);
+        }
+        bucket.push((start as u32, (flat.len() - start) as u32, all));
+    }
+    (bucket, flat)
+}
+
 impl FastTable {
     /// The tables for (L, D̃), built once per process and shared: a descent or a Monte
     /// Carlo builds a resolver per run, the tables (≈ 0.1 ms to build) depend on L and D̃
@@ -222,21 +312,7 @@ impl FastTable {
         for i in 0..nf {
             mw[i] = (hi / l[i]).ceil() as i64 + 1;
         }
-        let mut pairs: Vec<(f64, [i64; 2])> = Vec::new();
-        let mut d_hi = 0.0f64;
-        for a in 0..=mw[0] {
-            for c in 0..=mw[1] {
-                let (ya, yc) = (a as f64 * l[0], c as f64 * l[1]);
-                pairs.push((ya - yc, [a, c]));
-                // The anchor's range estimate, with residues below L: ≤ this.
-                d_hi = d_hi.max(0.5 * (ya + yc + l[0] + l[1]));
-            }
-        }
-        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let size = (pairs.len() + 1).next_power_of_two();
-        let mut pair_v: Vec<f64> = pairs.iter().map(|p| p.0).collect();
-        let pair_n: Vec<[i64; 2]> = pairs.iter().map(|p| p.1).collect();
-        pair_v.resize(size, f64::INFINITY);
+        let (pair_v, pair_n, d_hi) = pair_table(l, &mw);
         // Anchor box: the pair from the table, the others rounded from a range estimate
         // in [0, d_hi] (residues in [0, L) make the rounded value ≥ −1).
         let mut a_lo = [0i64; FAST_MAX_FREQS];
@@ -247,38 +323,12 @@ impl FastTable {
             a_lo[i] = -1;
             a_hi[i] = (d_hi / l[i]).ceil() as i64 + 1;
         }
-        // Differences Δ = walk vector − anchor. A walk vector m at a range D' in its own
-        // interval has |y_i(m) − D'| ≤ L_i (≤ L_i/2 when m_i > 0; y_i = B_i < L_i and
-        // D' ≤ B_i + L_i/2 when m_i = 0), and the anchor has |y_i(a) − D_est| ≤ E_i
-        // (L_i/2 for the rounded components, half the pair mismatch |v − x| ≤ G for the
-        // pair), so Δ_i·L_i lies within R_i = L_i + E_i of t = D' − D_est for every i.
-        let mut g = 0.0f64;
-        // x = B_2 − B_1 ∈ (−L_1, L_2) for residues in [0, L).
+        // x = B_2 − B_1 ∈ (−L_1, L_2) for residues in [0, L). The anchor's pair comes from
+        // a cell table: within a cell width of the nearest.
         let (x_lo, x_hi) = (-l[0], l[1]);
-        let near = |x: f64| {
-            pair_v[..pair_n.len()]
-                .iter()
-                .fold(f64::INFINITY, |m, v| m.min((x - v).abs()))
-        };
-        g = g.max(near(x_lo)).max(near(x_hi));
-        for w in pair_v[..pair_n.len()].windows(2) {
-            let mid = 0.5 * (w[0] + w[1]);
-            if (x_lo..=x_hi).contains(&mid) {
-                g = g.max(0.5 * (w[1] - w[0]));
-            }
-        }
-        // The anchor's pair comes from a cell table: within a cell width of the nearest.
         let cell = (x_hi - x_lo) / PAIR_CELLS as f64;
-        g += cell;
-        let mut r = [0.0; FAST_MAX_FREQS];
-        for i in 0..nf {
-            let e = if i < 2 { 0.5 * g } else { 0.5 * l[i] };
-            r[i] = l[i] + e + 1e-6 * (1.0 + hi);
-        }
-        let mut entries = Vec::new();
-        let mut d = [0i8; FAST_MAX_FREQS];
-        collect_differences(l, &r, (-d_hi - 1.0, hi + 1.0), 0, &mut d, &mut entries)?;
-        entries.sort_by(|x, y| x.norm.total_cmp(&y.norm));
+        let g = pair_gap(&pair_v[..pair_n.len()], x_lo, x_hi) + cell;
+        let entries = differences(l, g, hi, d_hi)?;
         let mut inv_l = [0.0; FAST_MAX_FREQS];
         for i in 0..nf {
             inv_l[i] = 1.0 / l[i];
@@ -291,32 +341,13 @@ impl FastTable {
         let l_bar = l.iter().sum::<f64>() / nf as f64;
         let reach_lo = 0.5 * l_bar;
         let reach_hi = 0.5 * l_bar + (0.5 * l_max - max_range_m).max(0.0);
-        // Per anchor-mean bucket, the entries whose range test can pass there (walk_hi
-        // ≤ D̃ + L_max), in norm order, at most BUCKET_CAP of them.
         let (mut y0, mut y1) = (0.0, 0.0);
         for i in 0..nf {
             y0 += a_lo[i] as f64 * l[i];
             y1 += (a_hi[i] + 1) as f64 * l[i];
         }
         let (y0, y1) = (y0 / nf as f64, y1 / nf as f64);
-        let nb = ((y1 - y0) / BUCKET_M).ceil() as usize + 1;
-        let mut bucket = Vec::with_capacity(nb);
-        let mut flat = Vec::new();
-        for k in 0..nb {
-            let u = y0 + k as f64 * BUCKET_M;
-            let lo = -reach_lo - u - BUCKET_M - 1.0;
-            let hi = max_range_m + l_max + reach_hi - u + 1.0;
-            let start = flat.len();
-            let mut all = true;
-            for e in entries.iter().filter(|e| (lo..=hi).contains(&e.mean)) {
-                if flat.len() - start == BUCKET_CAP {
-                    all = false;
-                    break;
-                }
-                flat.push(*e);
-            }
-            bucket.push((start as u32, (flat.len() - start) as u32, all));
-        }
+        let (bucket, flat) = mean_buckets(&entries, (y0, y1), (-reach_lo, hi + reach_hi));
         let mut t = FastTable {
             pair_v,
             pair_n,
@@ -534,7 +565,22 @@ impl MlResolver {
     ) -> Option<((Cand<N>, f64, f64), usize)> {
         let mut l = [0.0; N];
         l.copy_from_slice(&self.l[..N]);
-        let window = self.window;
+        let reach = self.scan_reach(sig, model);
+        let count = if need_count || reach.walk_hi > self.walk_free_hi {
+            walk_length(t, b, reach.walk_hi)?
+        } else {
+            0
+        };
+        let anchor = anchor(t, b, &l, model)?;
+        let found = self.scan_bucket(t, b, &l, model, &anchor, &reach)?;
+        let ranked = self.window_candidates(&anchor, model, &found, reach.slack)?;
+        // No overflow (the walk fits in the near list), no neighbours needed: complete.
+        Some((ranked, count as usize))
+    }
+
+    /// The walk's reach and the rounding allowances of one epoch ([`ScanReach`]).
+    #[inline(always)]
+    fn scan_reach<const N: usize>(&self, sig: &[f64], model: &Given<N>) -> ScanReach {
         let mut s_hi = 0.0f64;
         for &x in sig {
             if x > s_hi {
@@ -549,82 +595,56 @@ impl MlResolver {
         // Rounding allowances: incremental costs carry ≲ 1e-14·Σ w·y², incremental
         // breakpoints ≲ 1e-11 m.
         let span = walk_hi + self.l_max;
-        let slack = 1e-10 * (model.wt * span * span + model.wp * model.dp * model.dp);
-        let eps_m = 1e-9 * span;
+        ScanReach {
+            s_hi,
+            walk_hi,
+            slack: 1e-10 * (model.wt * span * span + model.wp * model.dp * model.dp),
+            eps_m: 1e-9 * span,
+        }
+    }
 
-        // --- Walk length: 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi} = 1 + Σ_i
-        // max(⌈x_i⌉, 0), x_i = (walk_hi − B_i)/L_i − ½; x_i within 1e-9 of an integer is
-        // left to the walk (its incremental breakpoints could count it either way).
-        // (Not needed when the caller does not report it and no residues could make the
-        // walk longer than the near list; 0 then.)
-        let mut count = 0i64;
-        if need_count || walk_hi > self.walk_free_hi {
-            count = 1;
-            let mut edge = false;
-            for i in 0..N {
-                let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
-                let k = rint_small(x);
-                edge |= (k - x).abs() < 1e-9;
-                let c = rint_to_int(x) + i64::from(k < x);
-                count += c.max(0);
-            }
-            if edge || count > NEAR_CAP as i64 {
-                return None;
-            }
-        }
-
-        // --- Anchor, its unconstrained cost (two-pass, prior left out) and mean.
-        let p = t.anchor_pair(b[1] - b[0]);
-        let mut a = [0i64; N];
-        a[0] = p[0];
-        a[1] = p[1];
-        let d_est = 0.5 * (p[0] as f64 * l[0] + b[0] + p[1] as f64 * l[1] + b[1]);
-        for i in 2..N {
-            a[i] = floor_i64((d_est - b[i]) * t.inv_l[i] + 0.5);
-        }
-        let mut ya = [0.0; N];
-        let (mut swy, mut sy) = (0.0, 0.0);
-        let mut outside = false;
-        for i in 0..N {
-            outside |= a[i] < t.a_lo[i] || a[i] > t.a_hi[i];
-            ya[i] = a[i] as f64 * l[i] + b[i];
-            swy += model.w[i] * ya[i];
-            sy += ya[i];
-        }
-        if outside {
-            return None;
-        }
-        // (Without a prior 1/Σw is the model's 1/W.)
-        let ma = swy * model.inv_wt;
-        let mut cu = 0.0;
-        for i in 0..N {
-            cu += model.w[i] * (ya[i] - ma) * (ya[i] - ma);
-        }
-        let r0 = cu.sqrt();
+    /// The walk vectors of the anchor's bucket in order of the norm bound, until it passes
+    /// T = max(c1 + W, c2) + slack (T only falls). A vector costing more than T can be
+    /// neither inside the final window nor the runner-up, walk vector or not: it is not
+    /// kept. None when the walk decides: a walk membership within rounding of a
+    /// breakpoint, more than [`FAST_CAP`] walk vectors, or the bucket's list ending before
+    /// the bound (or holding no walk vector).
+    #[inline(always)]
+    fn scan_bucket<const N: usize>(
+        &self,
+        t: &FastTable,
+        b: &[f64; N],
+        l: &[f64; N],
+        model: &Given<N>,
+        anchor: &Anchor<N>,
+        reach: &ScanReach,
+    ) -> Option<Scanned> {
+        let window = self.window;
+        let (walk_hi, eps_m) = (reach.walk_hi, reach.eps_m);
         // A walk vector's mean y lies in [−L̄/2, walk_hi + L̄/2 + max(0, L_max/2 − D̃)]
         // (see `FastTable::build`), here with the breakpoints' rounding allowance.
-        let mean_a = sy * (1.0 / N as f64);
         let (mean_lo, mean_hi) = (-t.reach_lo - eps_m, walk_hi + t.reach_hi + eps_m);
-
-        // --- Walk vectors in order of the bound, until it passes T = max(best + W,
-        // second) + slack. Each evaluated vector is kept as (cost, range, entry).
-        let mut fc = [0.0f64; FAST_CAP];
-        let mut fr = [0.0f64; FAST_CAP];
-        let mut fd = [[0i8; FAST_MAX_FREQS]; FAST_CAP];
-        let mut fk = [0i64; FAST_CAP];
-        let mut nf = 0usize;
-        let (mut c1, mut c2) = (f64::INFINITY, f64::INFINITY);
+        let a = &anchor.a;
+        let mut s = Scanned {
+            cost: [0.0; FAST_CAP],
+            range_m: [0.0; FAST_CAP],
+            diff: [[0i8; FAST_MAX_FREQS]; FAST_CAP],
+            key: [0i64; FAST_CAP],
+            len: 0,
+            c1: f64::INFINITY,
+            c2: f64::INFINITY,
+        };
         // T = max(c1 + W, c2) + slack and the norm bound it gives; both only fall.
         let mut tt = f64::INFINITY;
         let mut lim = f64::INFINITY;
-        let (entries, _) = t.bucket(mean_a)?;
+        let (entries, _) = t.bucket(anchor.mean)?;
         let mut exhausted = true;
         for e in entries {
             if e.norm > lim {
                 exhausted = false;
                 break;
             }
-            let my = mean_a + e.mean;
+            let my = anchor.mean + e.mean;
             if my < mean_lo || my > mean_hi {
                 continue;
             }
@@ -643,8 +663,6 @@ impl MlResolver {
                 // conversion to f64 is one instruction, the i64 one several.)
                 y[i] = f64::from(m[i] as i32) * l[i] + b[i];
             }
-            // A vector costing more than T can be neither inside the final window nor
-            // the runner-up (T only falls), walk vector or not: not kept.
             let (cost, range_m) = model.exact_no_prior(&y);
             if cost > tt {
                 continue;
@@ -653,8 +671,7 @@ impl MlResolver {
             // inside [0, walk_hi].
             let (mut lo, mut hi) = (0.0f64, walk_hi);
             for i in 0..N {
-                // (Plain comparisons: `f64::max` spends seven instructions on NaN, and
-                // nothing here is NaN.)
+                // (Plain comparisons: nothing here is NaN.)
                 let enter = y[i] - 0.5 * l[i];
                 if m[i] > 0 && enter > lo {
                     lo = enter;
@@ -667,45 +684,58 @@ impl MlResolver {
             if lo > hi + eps_m {
                 continue;
             }
-            if lo > hi - eps_m || nf == FAST_CAP {
+            if lo > hi - eps_m || s.len == FAST_CAP {
                 return None;
             }
-            fc[nf] = cost;
-            fr[nf] = range_m;
-            fk[nf] = m.iter().sum();
-            fd[nf] = e.d;
-            nf += 1;
-            if cost < c1 {
-                c2 = c1;
-                c1 = cost;
-            } else if cost < c2 {
-                c2 = cost;
+            let k = s.len;
+            s.cost[k] = cost;
+            s.range_m[k] = range_m;
+            s.key[k] = m.iter().sum();
+            s.diff[k] = e.d;
+            s.len += 1;
+            if cost < s.c1 {
+                s.c2 = s.c1;
+                s.c1 = cost;
+            } else if cost < s.c2 {
+                s.c2 = cost;
             } else {
                 continue;
             }
             // T = max(c1 + W, c2) + slack (plain compare: nothing here is NaN).
-            let e1 = c1 + window;
-            tt = if e1 > c2 { e1 } else { c2 } + slack;
-            lim = (tt.sqrt() + r0) * s_hi * (1.0 + 1e-12);
+            let e1 = s.c1 + window;
+            tt = if e1 > s.c2 { e1 } else { s.c2 } + reach.slack;
+            lim = (tt.sqrt() + anchor.r0) * reach.s_hi * (1.0 + 1e-12);
         }
-        if exhausted || nf == 0 {
-            // The bucket's list ended before the bound (or held no walk vector): the walk
-            // decides. (With every entry kept the list would hold every walk vector, but
-            // the vectors above T are not counted, so that cannot be checked here.)
+        if exhausted || s.len == 0 {
+            // (With every entry kept the list would hold every walk vector, but the
+            // vectors above T are not counted, so that cannot be checked here.)
             return None;
         }
+        Some(s)
+    }
 
-        // --- The window's walk vectors, in walk order (Σ n rises by one per step).
-        let edge = c1 + window;
+    /// The scanned walk vectors inside the window c1 + W, in walk order (Σ n rises by one
+    /// per step), ranked as the walk ranks them: (best, second cost, S). None when a cost
+    /// lies within rounding of the window's edge or off-walk neighbours could matter.
+    #[inline(always)]
+    fn window_candidates<const N: usize>(
+        &self,
+        anchor: &Anchor<N>,
+        model: &Given<N>,
+        s: &Scanned,
+        slack: f64,
+    ) -> Option<(Cand<N>, f64, f64)> {
+        let window = self.window;
+        let edge = s.c1 + window;
         let mut ci = [0u8; FAST_CAP];
         let mut ck = [0i64; FAST_CAP];
         let mut nc = 0usize;
-        for k in 0..nf {
-            if (fc[k] - edge).abs() <= slack {
+        for k in 0..s.len {
+            if (s.cost[k] - edge).abs() <= slack {
                 return None;
             }
-            if fc[k] < edge {
-                let key = fk[k];
+            if s.cost[k] < edge {
+                let key = s.key[k];
                 let mut j = nc;
                 while j > 0 && ck[j - 1] > key {
                     ci[j] = ci[j - 1];
@@ -718,14 +748,14 @@ impl MlResolver {
             }
         }
         let cand = |k: usize| Cand {
-            n: add_diff(&a, &fd[k]),
-            cost: fc[k],
-            chi2: fc[k],
-            range_m: fr[k],
+            n: add_diff(&anchor.a, &s.diff[k]),
+            cost: s.cost[k],
+            chi2: s.cost[k],
+            range_m: s.range_m[k],
         };
         let mut ib = 0usize;
         for j in 1..nc {
-            if fc[ci[j] as usize] < fc[ci[ib] as usize] {
+            if s.cost[ci[j] as usize] < s.cost[ci[ib] as usize] {
                 ib = j;
             }
         }
@@ -735,7 +765,7 @@ impl MlResolver {
             // Off-walk neighbours could matter: the walk's neighbour search decides.
             return None;
         }
-        let (best, mut second, s) = if nc == 1 {
+        let (best, mut second, sum) = if nc == 1 {
             // `rank` over the best alone.
             (best, f64::INFINITY, 0.0)
         } else {
@@ -747,9 +777,105 @@ impl MlResolver {
         };
         if !second.is_finite() {
             // c2.max(best.cost), by a plain compare (neither is NaN).
-            second = if c2 > best.cost { c2 } else { best.cost };
+            second = if s.c2 > best.cost { s.c2 } else { best.cost };
         }
-        // No overflow (the walk fits in the near list), no neighbours needed: complete.
-        Some(((best, second, s), count as usize))
+        Some((best, second, sum))
     }
+}
+
+/// The walk's reach and the rounding allowances of one fast-path epoch.
+struct ScanReach {
+    /// The largest residue sigma, m.
+    s_hi: f64,
+    /// The walk's reach D̃ + min(L_max, 8σ_max), m.
+    walk_hi: f64,
+    /// Allowance on incremental costs (≲ 1e-14·Σ w·y²), with a margin.
+    slack: f64,
+    /// Allowance on incremental breakpoints (≲ 1e-11 m), with a margin, m.
+    eps_m: f64,
+}
+
+/// The fast path's anchor: a lattice vector of small unconstrained cost near the
+/// residues' range.
+struct Anchor<const N: usize> {
+    a: [i64; N],
+    /// √c_u(a): the anchor's unconstrained cost (two-pass, prior left out), square-rooted.
+    r0: f64,
+    /// The mean of its ranges y_i, m.
+    mean: f64,
+}
+
+/// The walk vectors [`MlResolver::scan_bucket`] keeps, as (cost, range, difference from
+/// the anchor, Σ n) each, and the two smallest costs.
+struct Scanned {
+    cost: [f64; FAST_CAP],
+    range_m: [f64; FAST_CAP],
+    diff: [[i8; FAST_MAX_FREQS]; FAST_CAP],
+    key: [i64; FAST_CAP],
+    len: usize,
+    c1: f64,
+    c2: f64,
+}
+
+/// The walk's length 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi} = 1 + Σ_i max(⌈x_i⌉, 0),
+/// x_i = (walk_hi − B_i)/L_i − ½. None when an x_i lies within 1e-9 of an integer (the
+/// walk's incremental breakpoints could count it either way) or the walk is longer than
+/// its near list.
+#[inline(always)]
+fn walk_length<const N: usize>(t: &FastTable, b: &[f64; N], walk_hi: f64) -> Option<i64> {
+    let mut count = 1;
+    let mut edge = false;
+    for i in 0..N {
+        let x = (walk_hi - b[i]) * t.inv_l[i] - 0.5;
+        let k = rint_small(x);
+        edge |= (k - x).abs() < 1e-9;
+        let c = rint_to_int(x) + i64::from(k < x);
+        count += c.max(0);
+    }
+    if edge || count > NEAR_CAP as i64 {
+        return None;
+    }
+    Some(count)
+}
+
+/// The anchor ([`FastTable`]): the pair from the table, the other components rounded at
+/// the pair's mean range. None when it falls outside the box the table was built for.
+#[inline(always)]
+fn anchor<const N: usize>(
+    t: &FastTable,
+    b: &[f64; N],
+    l: &[f64; N],
+    model: &Given<N>,
+) -> Option<Anchor<N>> {
+    let p = t.anchor_pair(b[1] - b[0]);
+    let mut a = [0i64; N];
+    a[0] = p[0];
+    a[1] = p[1];
+    let d_est = 0.5 * (p[0] as f64 * l[0] + b[0] + p[1] as f64 * l[1] + b[1]);
+    for i in 2..N {
+        a[i] = floor_i64((d_est - b[i]) * t.inv_l[i] + 0.5);
+    }
+    let mut ya = [0.0; N];
+    let (mut swy, mut sy) = (0.0, 0.0);
+    let mut outside = false;
+    for i in 0..N {
+        outside |= a[i] < t.a_lo[i] || a[i] > t.a_hi[i];
+        ya[i] = a[i] as f64 * l[i] + b[i];
+        swy += model.w[i] * ya[i];
+        sy += ya[i];
+    }
+    if outside {
+        return None;
+    }
+    // (Without a prior 1/Σw is the model's 1/W.)
+    let ma = swy * model.inv_wt;
+    let mut cu = 0.0;
+    for i in 0..N {
+        cu += model.w[i] * (ya[i] - ma) * (ya[i] - ma);
+    }
+    Some(Anchor {
+        a,
+        r0: cu.sqrt(),
+        mean: sy * (1.0 / N as f64),
+    })
 }

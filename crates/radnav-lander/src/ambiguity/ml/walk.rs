@@ -18,130 +18,9 @@ impl MlResolver {
         l.copy_from_slice(&self.l[..N]);
         let window = self.window;
         let walk_hi = self.max_range_m + self.l_max.min(8.0 * model.sigma_top());
-
-        // --- Walk D over [0, D̃ + e], nearest n ≥ 0 at each D.
-        let mut n = [0i64; N];
-        let mut y = *b;
-        let mut next = [0.0; N];
-        for i in 0..N {
-            next[i] = b[i] + 0.5 * l[i];
-        }
-        let mut acc = model.init(&y);
-        let mut best_c = model.cost(&acc);
-        let mut second_c = f64::INFINITY;
-        let mut near_c = [0.0f64; NEAR_CAP];
-        let mut near_n = [[0i64; N]; NEAR_CAP];
-        let mut near_in = [NONE; NEAR_CAP];
-        let mut near_out = [NONE; NEAR_CAP];
-        near_c[0] = best_c;
-        let mut near_len = 1usize;
-        // Index in the near list of the previous walk vector (NEAR_CAP: not there).
-        let mut last = 0usize;
-        let mut overflow = false;
-        let mut count = 1usize;
-        loop {
-            let mut j = 0;
-            for i in 1..N {
-                if next[i] < next[j] {
-                    j = i;
-                }
-            }
-            if next[j] >= walk_hi || count >= MAX_ML_CANDIDATES {
-                break;
-            }
-            if last < NEAR_CAP {
-                near_out[last] = j as u8;
-            }
-            let y_old = y[j];
-            y[j] += l[j];
-            n[j] += 1;
-            next[j] += l[j];
-            model.step(&mut acc, j, y_old);
-            let c = model.cost(&acc);
-            count += 1;
-            if c < best_c {
-                second_c = best_c;
-                best_c = c;
-            } else if c < second_c {
-                second_c = c;
-            }
-            last = NEAR_CAP;
-            if c < best_c + window {
-                if near_len == NEAR_CAP {
-                    // Drop the entries the improved best has pushed out of the window.
-                    let mut k = 0;
-                    for i in 0..near_len {
-                        if near_c[i] < best_c + window {
-                            near_c[k] = near_c[i];
-                            near_n[k] = near_n[i];
-                            near_in[k] = near_in[i];
-                            near_out[k] = near_out[i];
-                            k += 1;
-                        }
-                    }
-                    near_len = k;
-                }
-                let slot = if near_len < NEAR_CAP {
-                    near_len += 1;
-                    near_len - 1
-                } else {
-                    // Full of candidates inside the window: not decidable here. Keep the
-                    // best vector in the list by replacing the worst entry.
-                    overflow = true;
-                    let mut w = 0;
-                    for i in 1..NEAR_CAP {
-                        if near_c[i] > near_c[w] {
-                            w = i;
-                        }
-                    }
-                    if c < near_c[w] {
-                        w
-                    } else {
-                        NEAR_CAP
-                    }
-                };
-                if slot < NEAR_CAP {
-                    near_c[slot] = c;
-                    near_n[slot] = n;
-                    near_in[slot] = j as u8;
-                    near_out[slot] = NONE;
-                    last = slot;
-                }
-            }
-        }
-
-        // --- Exact costs of the walk vectors inside the window.
-        let mut cands = [Cand {
-            n: [0i64; N],
-            cost: f64::INFINITY,
-            chi2: f64::INFINITY,
-            range_m: 0.0,
-        }; NEAR_CAP];
-        let mut nc = 0usize;
-        let mut ib = 0usize;
-        for k in 0..near_len {
-            if near_c[k] >= best_c + window {
-                continue;
-            }
-            let mut yk = [0.0; N];
-            for i in 0..N {
-                yk[i] = near_n[k][i] as f64 * l[i] + b[i];
-            }
-            let (cost, chi2, range_m) = model.exact(&yk);
-            cands[nc] = Cand {
-                n: near_n[k],
-                cost,
-                chi2,
-                range_m,
-            };
-            near_in[nc] = near_in[k];
-            near_out[nc] = near_out[k];
-            if cost < cands[ib].cost {
-                ib = nc;
-            }
-            nc += 1;
-        }
-        let best = cands[ib];
+        let walk = self.walk(b, &l, model, walk_hi);
+        let near = window_costs(&walk, b, &l, model, window);
+        let best = near.cands[near.ib];
 
         // --- Off-walk neighbours of the walk vectors inside the window.
         let (q, level) = model.q_bound((best.cost, best.chi2, best.range_m), window);
@@ -150,12 +29,13 @@ impl MlResolver {
         let one = qs[0] < level;
         let two = qs[0] + qs[1] < level;
         let three = N >= 3 && qs.iter().take(3).sum::<f64>() < level;
-        let mut complete = !overflow && !three;
+        let mut complete = !walk.overflow && !three;
+        let nc = near.len;
         let (best, mut second, s, ne) = if one {
             self.neighbours(
-                &cands[..nc],
-                &near_in[..nc],
-                &near_out[..nc],
+                &near.cands[..nc],
+                &near.enter[..nc],
+                &near.leave[..nc],
                 best,
                 (&q, level, two),
                 (b, &l, walk_hi),
@@ -163,15 +43,97 @@ impl MlResolver {
                 &mut complete,
             )
         } else {
-            let (best, second, s) = rank(&cands[..nc], &[], best);
+            let (best, second, s) = rank(&near.cands[..nc], &[], best);
             (best, second, s, 0)
         };
         if !second.is_finite() {
             // Nothing else inside the window: the walk's runner-up (beyond the window,
             // incremental cost).
-            second = second_c.max(best.cost);
+            second = walk.second_c.max(best.cost);
         }
-        self.conclude(b, &l, model, obs, (best, second, s), complete, count + ne)
+        self.conclude(
+            b,
+            &l,
+            model,
+            obs,
+            (best, second, s),
+            complete,
+            walk.count + ne,
+        )
+    }
+
+    /// The walk of D over [0, walk_hi] with the nearest n ≥ 0 at each D (module docs):
+    /// every walk vector's incremental cost, the best two, and the vectors inside the
+    /// decision window of the running best (at most [`NEAR_CAP`]; `overflow` when more
+    /// were inside it).
+    fn walk<const N: usize, M: Model<N>>(
+        &self,
+        b: &[f64; N],
+        l: &[f64; N],
+        model: &M,
+        walk_hi: f64,
+    ) -> Walk<N> {
+        let window = self.window;
+        let mut n = [0i64; N];
+        let mut y = *b;
+        let mut next = [0.0; N];
+        for i in 0..N {
+            next[i] = b[i] + 0.5 * l[i];
+        }
+        let mut acc = model.init(&y);
+        let mut w = Walk {
+            near_c: [0.0f64; NEAR_CAP],
+            near_n: [[0i64; N]; NEAR_CAP],
+            near_in: [NONE; NEAR_CAP],
+            near_out: [NONE; NEAR_CAP],
+            near_len: 1,
+            best_c: model.cost(&acc),
+            second_c: f64::INFINITY,
+            overflow: false,
+            count: 1,
+        };
+        w.near_c[0] = w.best_c;
+        // Index in the near list of the previous walk vector (NEAR_CAP: not there).
+        let mut last = 0usize;
+        loop {
+            let mut j = 0;
+            for i in 1..N {
+                if next[i] < next[j] {
+                    j = i;
+                }
+            }
+            if next[j] >= walk_hi || w.count >= MAX_ML_CANDIDATES {
+                break;
+            }
+            if last < NEAR_CAP {
+                w.near_out[last] = j as u8;
+            }
+            let y_old = y[j];
+            y[j] += l[j];
+            n[j] += 1;
+            next[j] += l[j];
+            model.step(&mut acc, j, y_old);
+            let c = model.cost(&acc);
+            w.count += 1;
+            if c < w.best_c {
+                w.second_c = w.best_c;
+                w.best_c = c;
+            } else if c < w.second_c {
+                w.second_c = c;
+            }
+            last = NEAR_CAP;
+            if c < w.best_c + window {
+                let slot = w.near_slot(c, window);
+                if slot < NEAR_CAP {
+                    w.near_c[slot] = c;
+                    w.near_n[slot] = n;
+                    w.near_in[slot] = j as u8;
+                    w.near_out[slot] = NONE;
+                    last = slot;
+                }
+            }
+        }
+        w
     }
 
     /// The integrity test on the ranked candidates and the answer (shared by the walk and
@@ -339,6 +301,120 @@ impl MlResolver {
         }
         lo <= hi
     }
+}
+
+/// The walk's outcome ([`MlResolver::walk`]).
+struct Walk<const N: usize> {
+    /// Incremental cost, vector and entering / leaving components of the walk vectors
+    /// kept inside the window (the first `near_len`).
+    near_c: [f64; NEAR_CAP],
+    near_n: [[i64; N]; NEAR_CAP],
+    near_in: [u8; NEAR_CAP],
+    near_out: [u8; NEAR_CAP],
+    near_len: usize,
+    /// The smallest and second smallest incremental cost over the whole walk.
+    best_c: f64,
+    second_c: f64,
+    /// Whether more vectors than [`NEAR_CAP`] were inside the window.
+    overflow: bool,
+    /// Walk vectors visited.
+    count: usize,
+}
+
+impl<const N: usize> Walk<N> {
+    /// The near-list slot for a walk vector of cost `c` inside the window (NEAR_CAP:
+    /// none). A full list first drops the entries the improved best has pushed out of
+    /// the window; still full, it marks the overflow and replaces its worst entry when
+    /// `c` is below it (so the best vector stays in the list).
+    fn near_slot(&mut self, c: f64, window: f64) -> usize {
+        if self.near_len == NEAR_CAP {
+            let mut k = 0;
+            for i in 0..self.near_len {
+                if self.near_c[i] < self.best_c + window {
+                    self.near_c[k] = self.near_c[i];
+                    self.near_n[k] = self.near_n[i];
+                    self.near_in[k] = self.near_in[i];
+                    self.near_out[k] = self.near_out[i];
+                    k += 1;
+                }
+            }
+            self.near_len = k;
+        }
+        if self.near_len < NEAR_CAP {
+            self.near_len += 1;
+            return self.near_len - 1;
+        }
+        // Full of candidates inside the window: not decidable here.
+        self.overflow = true;
+        let mut w = 0;
+        for i in 1..NEAR_CAP {
+            if self.near_c[i] > self.near_c[w] {
+                w = i;
+            }
+        }
+        if c < self.near_c[w] {
+            w
+        } else {
+            NEAR_CAP
+        }
+    }
+}
+
+/// The walk vectors inside the final window, with their exact costs ([`window_costs`]).
+struct Near<const N: usize> {
+    cands: [Cand<N>; NEAR_CAP],
+    /// Their entering and leaving components (the walk's own neighbours).
+    enter: [u8; NEAR_CAP],
+    leave: [u8; NEAR_CAP],
+    len: usize,
+    /// Index of the best by exact cost.
+    ib: usize,
+}
+
+/// The exact costs of the walk vectors inside the window of the walk's best.
+fn window_costs<const N: usize, M: Model<N>>(
+    walk: &Walk<N>,
+    b: &[f64; N],
+    l: &[f64; N],
+    model: &M,
+    window: f64,
+) -> Near<N> {
+    let mut near = Near {
+        cands: [Cand {
+            n: [0i64; N],
+            cost: f64::INFINITY,
+            chi2: f64::INFINITY,
+            range_m: 0.0,
+        }; NEAR_CAP],
+        enter: [NONE; NEAR_CAP],
+        leave: [NONE; NEAR_CAP],
+        len: 0,
+        ib: 0,
+    };
+    for k in 0..walk.near_len {
+        if walk.near_c[k] >= walk.best_c + window {
+            continue;
+        }
+        let mut yk = [0.0; N];
+        for i in 0..N {
+            yk[i] = walk.near_n[k][i] as f64 * l[i] + b[i];
+        }
+        let (cost, chi2, range_m) = model.exact(&yk);
+        let nc = near.len;
+        near.cands[nc] = Cand {
+            n: walk.near_n[k],
+            cost,
+            chi2,
+            range_m,
+        };
+        near.enter[nc] = walk.near_in[k];
+        near.leave[nc] = walk.near_out[k];
+        if cost < near.cands[near.ib].cost {
+            near.ib = nc;
+        }
+        near.len += 1;
+    }
+    near
 }
 
 /// Best, second-best cost and S = Σ_{a ≠ best} exp(−Δc/2) over the candidates inside
