@@ -441,56 +441,75 @@ impl CrtResolver {
         for (p, j) in (0..len).filter(|&j| j != reference).enumerate() {
             r.others[p] = j;
         }
-        // Lookup tables of q_j (bounded: residues lie in [0, L)).
+        r.build_q_tables();
+        if size <= MAX_TABLE {
+            r.build_combination_table(size);
+        }
+        r.build_cells();
+        Ok(r)
+    }
+
+    /// Fill the lookup tables of q_j (bounded: residues lie in [0, L)): per j ≠ r the
+    /// range of q_j, and, when q range × period fits [`MAX_TABLE`], the congruence term
+    /// a_j·stride_j of each q_j and n_j for each (q_j, n_r).
+    fn build_q_tables(&mut self) {
+        let (len, reference) = (self.len, self.reference);
+        let gr = self.gamma[reference];
         let mut total = 0usize;
         for j in 0..len {
             if j == reference {
                 continue;
             }
-            let lo = (-l_m[reference] * inv_step[j] + 0.5).floor() as i64 - 1;
-            let hi = (l_m[j] * inv_step[j] + 0.5).floor() as i64 + 1;
-            r.q_min[j] = lo;
-            r.q_count[j] = hi - lo + 1;
-            r.qtab_start[j] = total;
+            let lo = (-self.l[reference] * self.inv_step[j] + 0.5).floor() as i64 - 1;
+            let hi = (self.l[j] * self.inv_step[j] + 0.5).floor() as i64 + 1;
+            self.q_min[j] = lo;
+            self.q_count[j] = hi - lo + 1;
+            self.qtab_start[j] = total;
             total += (hi - lo + 1) as usize;
         }
-        if total.saturating_mul(period as usize) <= MAX_TABLE {
-            let mut qa = Vec::with_capacity(total);
-            let mut nj = Vec::with_capacity(total * period as usize);
-            for j in 0..len {
-                if j == reference {
-                    continue;
-                }
-                for q in r.q_min[j]..r.q_min[j] + r.q_count[j] {
-                    let a = (q.rem_euclid(modulus[j]) * inverse[j]) % modulus[j];
-                    qa.push(a * stride[j]);
-                    for n_r in 0..period {
-                        nj.push((n_r * gr - q * g[j]).div_euclid(gamma[j]));
-                    }
+        let period = self.period;
+        if total.saturating_mul(period as usize) > MAX_TABLE {
+            return;
+        }
+        let mut qa = Vec::with_capacity(total);
+        let mut nj = Vec::with_capacity(total * period as usize);
+        for j in 0..len {
+            if j == reference {
+                continue;
+            }
+            let (modulus, g, gamma) = (self.modulus[j], self.g[j], self.gamma[j]);
+            for q in self.q_min[j]..self.q_min[j] + self.q_count[j] {
+                let a = (q.rem_euclid(modulus) * self.inverse[j]) % modulus;
+                qa.push(a * self.stride[j]);
+                for n_r in 0..period {
+                    nj.push((n_r * gr - q * g).div_euclid(gamma));
                 }
             }
-            r.qa = qa;
-            r.nj = nj;
         }
-        if size <= MAX_TABLE {
-            let mut table = vec![-1i64; size];
-            let mut a = [0i64; MAX_FREQS];
-            for (idx, slot) in table.iter_mut().enumerate() {
-                let mut rest = idx as i64;
-                for j in 0..len {
-                    if j != reference {
-                        a[j] = rest % modulus[j];
-                        rest /= modulus[j];
-                    }
-                }
-                if let Some(n) = r.combine(&a) {
-                    *slot = n;
+        self.qa = qa;
+        self.nj = nj;
+    }
+
+    /// Fill the combination table of `size` entries: n_r (−1: inconsistent) for every
+    /// tuple of congruence residues a_j, j ≠ r, by [`Self::combine`].
+    // (a and modulus are parallel arrays, indexed together)
+    #[allow(clippy::needless_range_loop)]
+    fn build_combination_table(&mut self, size: usize) {
+        let mut table = vec![-1i64; size];
+        let mut a = [0i64; MAX_FREQS];
+        for (idx, slot) in table.iter_mut().enumerate() {
+            let mut rest = idx as i64;
+            for j in 0..self.len {
+                if j != self.reference {
+                    a[j] = rest % self.modulus[j];
+                    rest /= self.modulus[j];
                 }
             }
-            r.table = table;
+            if let Some(n) = self.combine(&a) {
+                *slot = n;
+            }
         }
-        r.build_cells();
-        Ok(r)
+        self.table = table;
     }
 
     /// Fill [`Self::cells`] from the congruence tables (two or three frequencies, tables
