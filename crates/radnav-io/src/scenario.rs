@@ -22,8 +22,8 @@ use thiserror::Error;
 /// The scenario-file format version this radnav reads and writes.
 pub const SCENARIO_VERSION: u32 = 1;
 
-/// The speed of light, m/s: the bound of every speed in a scenario.
-pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
+/// The speed of light, m/s (radnav-core's): the bound of every speed in a scenario.
+pub use radnav_core::SPEED_OF_LIGHT_MPS;
 /// The largest start altitude, m (10 000 km).
 pub const MAX_ALTITUDE_M: f64 = 1e7;
 /// The largest carrier frequency, MHz (1 THz).
