@@ -1,10 +1,9 @@
 //! The accelerators of the seed's scan. Each returns exactly the scan's best and second
 //! (so [`SeedResolver::decide`] decides as on the full scan) or hands the residue pair to
-//! the next stage; [`SeedResolver::resolve_pair`] tries them in the order below.
-//!
-//! [`SeedResolver::resolve_pair`] (used by [`Resolver::resolve`](super::Resolver::resolve) and by the
-//! statistical trial): when the scan has at most [`FAST_SCAN_MAX`] candidates and k ≥ 0,
-//! up to three stages decide, each returning exactly the full scan's best and second.
+//! the next: [`SeedResolver::resolve_pair`] (behind
+//! [`Resolver::resolve`](super::Resolver::resolve) and the statistical trial) asks the
+//! bucket table first, then the grid stage, then the two-pass scan, and falls back on the
+//! full scan. They apply when the scan has at most [`FAST_SCAN_MAX`] candidates and k ≥ 0.
 //!
 //! *Grid stage.* n̄1(x) = α·x + β with α = L2/(L1 + k·L2), β = (B2 − B1)/(L1 + k·L2). With
 //! α ≈ P/G (coprime, G ≤ 64, every x of the scan on its own class j = x·P mod G, drift

@@ -21,7 +21,6 @@
 //! through the accelerators of [`accel`] (a bucket table, a grid stage, a two-pass scan),
 //! each of which returns exactly the scan's best and second or hands the pair on.
 //!
-//!
 //! Cases the SPEC leaves open, and what this implementation does:
 //! - a single admissible candidate: it is taken, status `fixed`, margin `+∞` (there is
 //!   nothing to confuse it with inside the bound);
