@@ -202,8 +202,8 @@ pub fn chi2_isf(p: f64, k: usize) -> f64 {
     hi
 }
 
-/// A tabulated erfc for hot loops: cubic Hermite pieces on [0, [`ERFC_Z_MAX`]) with
-/// [`ERFC_PER_UNIT`] intervals per unit, built once from the accurate [`normal_sf`]
+/// A tabulated erfc for hot loops: cubic Hermite pieces on [0, [`tabulated::ERFC_Z_MAX`])
+/// with [`tabulated::ERFC_PER_UNIT`] intervals per unit, built once from the accurate [`normal_sf`]
 /// (erfc(z) = 2·Q(√2·z)); relative error below 3e-8 there, the accurate function beyond.
 pub mod tabulated {
     use super::normal_sf;

@@ -39,7 +39,7 @@
 //! the walk whenever the walk could decide otherwise: off-walk neighbours needed, a walk
 //! longer than its near list, a candidate cost within rounding of the window edge, a walk
 //! membership or walk length within rounding of a breakpoint. Status, n, range, χ², S and
-//! the candidate count are then bit-identical to the walk ([`MlResolver::resolve_reference`]),
+//! the candidate count are then bit-identical to the walk (`MlResolver::resolve_reference`, a test-only entry point),
 //! and so is the margin when a second candidate lies inside the window; otherwise the
 //! walk's margin uses its runner-up's incremental cost and the fast path the exact one,
 //! ≈ 1e-14 of Σ w·y² apart (checked to 1e-9 relative on 4e5 random epochs by
@@ -130,8 +130,8 @@
 //! integrity Monte Carlo, and the assumed-σ_rel study) are in docs/ml-integrity.md, with
 //! the commands that produce them.
 //!
-//! **Layout.** [`cost`] holds the cost models, [`walk`] the reference search and the
-//! integrity test (the code that decides), [`fast`] the fast path's tables and scan, which
+//! **Layout.** `cost` holds the cost models, `walk` the reference search and the
+//! integrity test (the code that decides), `fast` the fast path's tables and scan, which
 //! returns the walk's answer or hands the epoch to the walk.
 
 // Parallel fixed-size arrays (n, y, L, w) are indexed together throughout.

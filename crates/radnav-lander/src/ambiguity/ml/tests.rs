@@ -762,7 +762,7 @@ fn integrity_with_sigmas_at_the_issue_settings() {
 /// Without sigmas (relative model): zero wrong fixes at 1 % and 2 % with the default
 /// σ_rel = 2 % assumed, and at 3 % with a 50 m prior when the model is told 3 %. (Told
 /// only 2 % at 3 % noise the guarantee does not hold: `integrity_report` measures
-/// 1–2 wrong fixes per 2e5 epochs there.) Fix rates as measured (module docs);
+/// 1–2 wrong fixes per 2e5 epochs there.) Fix rates as measured (docs/ml-integrity.md);
 /// probability of a spurious failure as for the test above (E[P_wrong; fixed] ≈ 1e-7
 /// per epoch → < 3 % over the 3e5 epochs).
 #[test]
@@ -810,7 +810,7 @@ fn integrity_without_sigmas() {
     }
 }
 
-/// The full figures reported in the docs (slow): run with
+/// The tables of docs/ml-integrity.md (slow): run with
 /// `ML_TRIALS=1000000 cargo test --release -p radnav-lander --lib ambiguity::ml::tests::integrity_report -- --ignored --nocapture`.
 #[test]
 #[ignore]
@@ -861,7 +861,7 @@ fn integrity_report() {
 }
 
 /// Without sigmas, no prior: fix rate and wrong fixes against the assumed σ_rel
-/// (module docs, "Choosing the assumed σ_rel"). Run:
+/// (docs/ml-integrity.md, "Choosing the assumed σ_rel"). Run:
 /// `cargo test --release -p radnav-lander --lib ambiguity::ml::tests::integrity_vs_assumed_sigma -- --ignored --nocapture`.
 #[test]
 #[ignore]

@@ -16,9 +16,9 @@
 //! `((x·L2) + B2) − B1` divided by `L1 + k·L2`), so the decision is bit-for-bit that of a
 //! literal implementation of the SPEC, including near and exact ties.
 //!
-//! [`SeedResolver::scan`] is this scan, literally, and [`SeedResolver::decide`] steps 4–5:
+//! [`SeedResolver::scan`] is this scan, literally, and `SeedResolver::decide` steps 4–5:
 //! the only code that decides. [`SeedResolver::resolve_pair`] reaches the same answer
-//! through the accelerators of [`accel`] (a bucket table, a grid stage, a two-pass scan),
+//! through the accelerators of `accel` (a bucket table, a grid stage, a two-pass scan),
 //! each of which returns exactly the scan's best and second or hands the pair on.
 //!
 //! Cases the SPEC leaves open, and what this implementation does:
