@@ -210,7 +210,7 @@ impl Ratios {
     }
 }
 
-/// min(a, b) by one comparison (one `minsd`; `f64::min`'s NaN rule costs a blend): the
+/// min(a, b) by one comparison (without `f64::min`'s NaN rule): the
 /// spread of the reconstructions is taken the same way on every route, so the routes
 /// agree bit for bit. A NaN `b` is ignored, a NaN `a` kept (NaN only reaches here from an
 /// inconsistent cell, which is rejected by its NaN sum).

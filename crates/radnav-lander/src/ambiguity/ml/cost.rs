@@ -90,8 +90,8 @@ impl<const N: usize> Model<N> for Given<N> {
     }
     #[inline(always)]
     fn cost(&self, a: &GivenAcc) -> f64 {
-        // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W. (`clamp` here, not
-        // `clamp_range`: in the walk's loop it compiles shorter.)
+        // Σw(y − D)² + w_p(D − D_p)² = s2 − 2D·s1 + D²·W. (`clamp` and `clamp_range` agree
+        // for dmax ≥ 0; `clamp` gives the walk's loop the shorter code.)
         let d = (a.s1 * self.inv_wt).clamp(0.0, self.dmax);
         a.s2 + d * (d * self.wt - 2.0 * a.s1)
     }

@@ -54,10 +54,10 @@ pub(super) struct FastTable {
     pair_v: Vec<f64>,
     pair_n: Vec<[i64; 2]>,
     /// The pair nearest to the centre of each of PAIR_CELLS cells of x = B_2 − B_1 over
-    /// [−L_1, L_2] (within a cell width of the nearest one for every x in the cell).
-    /// (Until 2026-12-13 the span was [−L_2, L_1]: for L_1 > L_2 an x below −L_2 took
-    /// cell 0's pair, up to 609 m off for the seed's triple against the 309 m the
-    /// difference table allows for.)
+    /// [−L_1, L_2] (within a cell width of the nearest one for every x in the cell). The
+    /// span is that of x for residues in [0, L): with L_1 > L_2 a span of [−L_2, L_1]
+    /// would give the x below −L_2 cell 0's pair, up to 609 m off for the seed's triple
+    /// against the 309 m the difference table allows for.
     pair_lut: Vec<u16>,
     /// −L_1 and PAIR_CELLS/(L_1 + L_2).
     pair_x0: f64,
@@ -473,9 +473,8 @@ impl MlResolver {
         let b: &[f64; N] = r.try_into().ok()?;
         let sig: &[f64; N] = s.try_into().ok()?;
         // (Σσ < ∞ with every σ > 0 holds exactly when every σ is finite, short of an
-        // overflow of the sum, which the checked route then accepts. Written so, not as
-        // `is_finite` per σ, which compiles to a bit-pattern test of a dozen
-        // instructions each.)
+        // overflow of the sum, which the checked route then accepts: one sum in place of
+        // an `is_finite` bit test per σ.)
         let mut ok = true;
         let mut sum = 0.0;
         for i in 0..N {
@@ -659,8 +658,8 @@ impl MlResolver {
             }
             let mut y = [0.0; N];
             for i in 0..N {
-                // (m_i is inside the anchor box plus an i8: `as i32` is exact, and its
-                // conversion to f64 is one instruction, the i64 one several.)
+                // (m_i is inside the anchor box plus an i8: `as i32` is exact, and i32 → f64
+                // is the cheaper conversion.)
                 y[i] = f64::from(m[i] as i32) * l[i] + b[i];
             }
             let (cost, range_m) = model.exact_no_prior(&y);

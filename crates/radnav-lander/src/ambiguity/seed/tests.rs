@@ -5,7 +5,8 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// `first_by_value` gives the order of repeated selection of the first smallest
-/// untaken value (the construction's former loop), ties and short inputs included.
+/// untaken value (the selection it stands for in the construction), ties and short
+/// inputs included.
 #[test]
 fn first_by_value_equals_repeated_selection() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(41);
