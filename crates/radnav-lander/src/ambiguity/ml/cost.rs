@@ -3,6 +3,12 @@
 //! walk updates one component at a time and the exact (two-pass) cost every decision is
 //! taken on.
 
+#[cfg(test)]
+use super::check_ml_ranges;
+use super::MlResolver;
+use crate::ambiguity::Observation;
+#[cfg(test)]
+use crate::ambiguity::{check_observation, AmbiguityError, MAX_FREQS};
 use radnav_core::special::fast_ln;
 
 /// One evaluated candidate.
@@ -232,4 +238,105 @@ pub(super) fn clamp_range(x: f64, dmax: f64) -> f64 {
         v = dmax;
     }
     v
+}
+
+/// The cost models of an observation.
+impl MlResolver {
+    /// Cost, χ² and range of the integer vector `n` for an observation (the exact cost
+    /// the search minimises; for tests and diagnosis).
+    #[cfg(test)]
+    pub fn cost_of(
+        &self,
+        n: &[i64],
+        obs: &Observation<'_>,
+    ) -> Result<(f64, f64, f64), AmbiguityError> {
+        check_observation(&self.l[..self.len], obs, true)?;
+        check_ml_ranges(obs)?;
+        if n.len() != self.len {
+            return Err(AmbiguityError::InvalidObservation(format!(
+                "{} integers given for {} half-wavelengths",
+                n.len(),
+                self.len
+            )));
+        }
+        let mut y = [0.0; MAX_FREQS];
+        for i in 0..self.len {
+            y[i] = n[i] as f64 * self.l[i] + obs.residues_m[i];
+        }
+        Ok(match self.len {
+            2 => self.exact_any::<2>(&y, obs),
+            3 => self.exact_any::<3>(&y, obs),
+            4 => self.exact_any::<4>(&y, obs),
+            5 => self.exact_any::<5>(&y, obs),
+            6 => self.exact_any::<6>(&y, obs),
+            7 => self.exact_any::<7>(&y, obs),
+            _ => self.exact_any::<8>(&y, obs),
+        })
+    }
+
+    #[cfg(test)]
+    fn exact_any<const N: usize>(
+        &self,
+        y: &[f64; MAX_FREQS],
+        obs: &Observation<'_>,
+    ) -> (f64, f64, f64) {
+        let mut yy = [0.0; N];
+        yy.copy_from_slice(&y[..N]);
+        match obs.sigmas_m {
+            Some(s) => self.given_model::<N>(s, obs).exact(&yy),
+            None => self.relative_model::<N>(obs).exact(&yy),
+        }
+    }
+
+    fn prior_terms(obs: &Observation<'_>) -> (f64, f64) {
+        match obs.prior {
+            Some(p) => (1.0 / (p.sigma_m * p.sigma_m), p.range_m),
+            None => (0.0, 0.0),
+        }
+    }
+
+    pub(super) fn given_model<const N: usize>(&self, s: &[f64], obs: &Observation<'_>) -> Given<N> {
+        let (wp, dp) = Self::prior_terms(obs);
+        self.given_from(s, wp, dp)
+    }
+
+    /// The model of sigmas `s` (one per frequency) and prior terms (w_p, D_pred).
+    #[inline(always)]
+    pub(super) fn given_from<const N: usize>(&self, s: &[f64], wp: f64, dp: f64) -> Given<N> {
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        let mut w = [0.0; N];
+        let mut wl = [0.0; N];
+        let mut wt = wp;
+        for i in 0..N {
+            w[i] = 1.0 / (s[i] * s[i]);
+            wl[i] = w[i] * l[i];
+            wt += w[i];
+        }
+        Given {
+            l,
+            w,
+            wl,
+            wt,
+            inv_wt: 1.0 / wt,
+            wp,
+            dp,
+            dmax: self.max_range_m,
+        }
+    }
+
+    pub(super) fn relative_model<const N: usize>(&self, obs: &Observation<'_>) -> Relative<N> {
+        let (wp, dp) = Self::prior_terms(obs);
+        let mut l = [0.0; N];
+        l.copy_from_slice(&self.l[..N]);
+        Relative {
+            l,
+            rel: self.sigma_rel,
+            dmin: self.min_sigma_range_m,
+            dcap: self.max_range_m.max(self.min_sigma_range_m),
+            wp,
+            dp,
+            dmax: self.max_range_m,
+        }
+    }
 }
