@@ -571,7 +571,8 @@ impl MlResolver {
             0
         };
         let anchor = anchor(t, b, &l, model)?;
-        let found = self.scan_bucket(t, b, &l, model, &anchor, &reach)?;
+        let mut found = Scanned::EMPTY;
+        self.scan_bucket(t, (b, &l), model, &anchor, &reach, &mut found)?;
         let ranked = self.window_candidates(&anchor, model, &found, reach.slack)?;
         // No overflow (the walk fits in the near list), no neighbours needed: complete.
         Some((ranked, count as usize))
@@ -602,37 +603,29 @@ impl MlResolver {
         }
     }
 
-    /// The walk vectors of the anchor's bucket in order of the norm bound, until it passes
-    /// T = max(c1 + W, c2) + slack (T only falls). A vector costing more than T can be
-    /// neither inside the final window nor the runner-up, walk vector or not: it is not
-    /// kept. None when the walk decides: a walk membership within rounding of a
+    /// The walk vectors of the anchor's bucket, into `s`, in order of the norm bound until
+    /// it passes T = max(c1 + W, c2) + slack (T only falls). A vector costing more than T
+    /// can be neither inside the final window nor the runner-up, walk vector or not: it is
+    /// not kept. None when the walk decides: a walk membership within rounding of a
     /// breakpoint, more than [`FAST_CAP`] walk vectors, or the bucket's list ending before
-    /// the bound (or holding no walk vector).
+    /// the bound (or holding no walk vector). (`s` is an out-parameter, not a return
+    /// value, so that the kept vectors are written in place.)
     #[inline(always)]
     fn scan_bucket<const N: usize>(
         &self,
         t: &FastTable,
-        b: &[f64; N],
-        l: &[f64; N],
+        (b, l): (&[f64; N], &[f64; N]),
         model: &Given<N>,
         anchor: &Anchor<N>,
         reach: &ScanReach,
-    ) -> Option<Scanned> {
+        s: &mut Scanned,
+    ) -> Option<()> {
         let window = self.window;
         let (walk_hi, eps_m) = (reach.walk_hi, reach.eps_m);
         // A walk vector's mean y lies in [−L̄/2, walk_hi + L̄/2 + max(0, L_max/2 − D̃)]
         // (see `FastTable::build`), here with the breakpoints' rounding allowance.
         let (mean_lo, mean_hi) = (-t.reach_lo - eps_m, walk_hi + t.reach_hi + eps_m);
         let a = &anchor.a;
-        let mut s = Scanned {
-            cost: [0.0; FAST_CAP],
-            range_m: [0.0; FAST_CAP],
-            diff: [[0i8; FAST_MAX_FREQS]; FAST_CAP],
-            key: [0i64; FAST_CAP],
-            len: 0,
-            c1: f64::INFINITY,
-            c2: f64::INFINITY,
-        };
         // T = max(c1 + W, c2) + slack and the norm bound it gives; both only fall.
         let mut tt = f64::INFINITY;
         let mut lim = f64::INFINITY;
@@ -710,7 +703,7 @@ impl MlResolver {
             // vectors above T are not counted, so that cannot be checked here.)
             return None;
         }
-        Some(s)
+        Some(())
     }
 
     /// The scanned walk vectors inside the window c1 + W, in walk order (Σ n rises by one
@@ -814,6 +807,19 @@ struct Scanned {
     len: usize,
     c1: f64,
     c2: f64,
+}
+
+impl Scanned {
+    /// No vector kept yet.
+    const EMPTY: Scanned = Scanned {
+        cost: [0.0; FAST_CAP],
+        range_m: [0.0; FAST_CAP],
+        diff: [[0i8; FAST_MAX_FREQS]; FAST_CAP],
+        key: [0i64; FAST_CAP],
+        len: 0,
+        c1: f64::INFINITY,
+        c2: f64::INFINITY,
+    };
 }
 
 /// The walk's length 1 + Σ_i #{m ≥ 0 : B_i + (m + ½)L_i < walk_hi} = 1 + Σ_i max(⌈x_i⌉, 0),

@@ -66,6 +66,7 @@ impl MlResolver {
     /// every walk vector's incremental cost, the best two, and the vectors inside the
     /// decision window of the running best (at most [`NEAR_CAP`]; `overflow` when more
     /// were inside it).
+    #[inline(always)]
     fn walk<const N: usize, M: Model<N>>(
         &self,
         b: &[f64; N],
@@ -326,6 +327,7 @@ impl<const N: usize> Walk<N> {
     /// none). A full list first drops the entries the improved best has pushed out of
     /// the window; still full, it marks the overflow and replaces its worst entry when
     /// `c` is below it (so the best vector stays in the list).
+    #[inline(always)]
     fn near_slot(&mut self, c: f64, window: f64) -> usize {
         if self.near_len == NEAR_CAP {
             let mut k = 0;
@@ -372,6 +374,7 @@ struct Near<const N: usize> {
 }
 
 /// The exact costs of the walk vectors inside the window of the walk's best.
+#[inline(always)]
 fn window_costs<const N: usize, M: Model<N>>(
     walk: &Walk<N>,
     b: &[f64; N],
