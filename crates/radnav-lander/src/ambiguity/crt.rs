@@ -50,6 +50,7 @@
 //! spread of a range congruent to B_i modulo L_i, for every i, and lies in [0, D̃].
 
 use crate::fastmath::{rint_small, rint_to_int};
+use radnav_core::integer::{gcd, mod_inv};
 
 use super::{
     check_half_wavelengths, check_max_range, check_observation, check_unambiguous, AmbiguityError,
@@ -60,25 +61,6 @@ use super::{
 pub const MAX_RATIO: i64 = 64;
 /// The largest lookup table of the congruence combination (entries).
 const MAX_TABLE: usize = 1 << 16;
-
-fn gcd(mut a: i64, mut b: i64) -> i64 {
-    while b != 0 {
-        (a, b) = (b, a % b);
-    }
-    a.abs()
-}
-
-/// x with a·x ≡ 1 (mod m), for gcd(a, m) = 1 (0 when m = 1).
-fn mod_inv(a: i64, m: i64) -> i64 {
-    let (mut r0, mut r1) = (a.rem_euclid(m), m);
-    let (mut s0, mut s1) = (1i64, 0i64);
-    while r1 != 0 {
-        let q = r0 / r1;
-        (r0, r1) = (r1, r0 - q * r1);
-        (s0, s1) = (s1, s0 - q * s1);
-    }
-    s0.rem_euclid(m)
-}
 
 /// Merge x ≡ a1 (mod m1) and x ≡ a2 (mod m2); None when inconsistent.
 fn merge(a1: i64, m1: i64, a2: i64, m2: i64) -> Option<(i64, i64)> {
@@ -228,7 +210,7 @@ impl Ratios {
     }
 }
 
-/// min(a, b) by one comparison (one `minsd`; `f64::min`'s NaN rule costs a blend): the
+/// min(a, b) by one comparison (without `f64::min`'s NaN rule): the
 /// spread of the reconstructions is taken the same way on every route, so the routes
 /// agree bit for bit. A NaN `b` is ignored, a NaN `a` kept (NaN only reaches here from an
 /// inconsistent cell, which is rejected by its NaN sum).
@@ -459,56 +441,75 @@ impl CrtResolver {
         for (p, j) in (0..len).filter(|&j| j != reference).enumerate() {
             r.others[p] = j;
         }
-        // Lookup tables of q_j (bounded: residues lie in [0, L)).
+        r.build_q_tables();
+        if size <= MAX_TABLE {
+            r.build_combination_table(size);
+        }
+        r.build_cells();
+        Ok(r)
+    }
+
+    /// Fill the lookup tables of q_j (bounded: residues lie in [0, L)): per j ≠ r the
+    /// range of q_j, and, when q range × period fits [`MAX_TABLE`], the congruence term
+    /// a_j·stride_j of each q_j and n_j for each (q_j, n_r).
+    fn build_q_tables(&mut self) {
+        let (len, reference) = (self.len, self.reference);
+        let gr = self.gamma[reference];
         let mut total = 0usize;
         for j in 0..len {
             if j == reference {
                 continue;
             }
-            let lo = (-l_m[reference] * inv_step[j] + 0.5).floor() as i64 - 1;
-            let hi = (l_m[j] * inv_step[j] + 0.5).floor() as i64 + 1;
-            r.q_min[j] = lo;
-            r.q_count[j] = hi - lo + 1;
-            r.qtab_start[j] = total;
+            let lo = (-self.l[reference] * self.inv_step[j] + 0.5).floor() as i64 - 1;
+            let hi = (self.l[j] * self.inv_step[j] + 0.5).floor() as i64 + 1;
+            self.q_min[j] = lo;
+            self.q_count[j] = hi - lo + 1;
+            self.qtab_start[j] = total;
             total += (hi - lo + 1) as usize;
         }
-        if total.saturating_mul(period as usize) <= MAX_TABLE {
-            let mut qa = Vec::with_capacity(total);
-            let mut nj = Vec::with_capacity(total * period as usize);
-            for j in 0..len {
-                if j == reference {
-                    continue;
-                }
-                for q in r.q_min[j]..r.q_min[j] + r.q_count[j] {
-                    let a = (q.rem_euclid(modulus[j]) * inverse[j]) % modulus[j];
-                    qa.push(a * stride[j]);
-                    for n_r in 0..period {
-                        nj.push((n_r * gr - q * g[j]).div_euclid(gamma[j]));
-                    }
+        let period = self.period;
+        if total.saturating_mul(period as usize) > MAX_TABLE {
+            return;
+        }
+        let mut qa = Vec::with_capacity(total);
+        let mut nj = Vec::with_capacity(total * period as usize);
+        for j in 0..len {
+            if j == reference {
+                continue;
+            }
+            let (modulus, g, gamma) = (self.modulus[j], self.g[j], self.gamma[j]);
+            for q in self.q_min[j]..self.q_min[j] + self.q_count[j] {
+                let a = (q.rem_euclid(modulus) * self.inverse[j]) % modulus;
+                qa.push(a * self.stride[j]);
+                for n_r in 0..period {
+                    nj.push((n_r * gr - q * g).div_euclid(gamma));
                 }
             }
-            r.qa = qa;
-            r.nj = nj;
         }
-        if size <= MAX_TABLE {
-            let mut table = vec![-1i64; size];
-            let mut a = [0i64; MAX_FREQS];
-            for (idx, slot) in table.iter_mut().enumerate() {
-                let mut rest = idx as i64;
-                for j in 0..len {
-                    if j != reference {
-                        a[j] = rest % modulus[j];
-                        rest /= modulus[j];
-                    }
-                }
-                if let Some(n) = r.combine(&a) {
-                    *slot = n;
+        self.qa = qa;
+        self.nj = nj;
+    }
+
+    /// Fill the combination table of `size` entries: n_r (−1: inconsistent) for every
+    /// tuple of congruence residues a_j, j ≠ r, by [`Self::combine`].
+    // (a and modulus are parallel arrays, indexed together)
+    #[allow(clippy::needless_range_loop)]
+    fn build_combination_table(&mut self, size: usize) {
+        let mut table = vec![-1i64; size];
+        let mut a = [0i64; MAX_FREQS];
+        for (idx, slot) in table.iter_mut().enumerate() {
+            let mut rest = idx as i64;
+            for j in 0..self.len {
+                if j != self.reference {
+                    a[j] = rest % self.modulus[j];
+                    rest /= self.modulus[j];
                 }
             }
-            r.table = table;
+            if let Some(n) = self.combine(&a) {
+                *slot = n;
+            }
         }
-        r.build_cells();
-        Ok(r)
+        self.table = table;
     }
 
     /// Fill [`Self::cells`] from the congruence tables (two or three frequencies, tables

@@ -32,7 +32,8 @@
 
 use super::crt::Ratios;
 use super::{check_half_wavelengths, AmbiguityError, MAX_FREQS};
-use radnav_core::stats::{normal_cdf, normal_sf};
+use radnav_core::integer::gcd;
+use radnav_core::special::{normal_cdf, normal_sf};
 
 fn check_sigma(s: f64, what: &'static str) -> Result<(), AmbiguityError> {
     if s.is_finite() && s > 0.0 {
@@ -105,12 +106,6 @@ pub fn bootstrap_success_lower_bound_with(
     }
     let gamma = &ratios.gamma;
     // Reference: largest min gcd, as the CRT.
-    let gcd = |mut a: i64, mut b: i64| {
-        while b != 0 {
-            (a, b) = (b, a % b);
-        }
-        a
-    };
     let mut r = 0;
     let mut best_min = 0;
     for i in 0..n {
@@ -340,5 +335,69 @@ mod tests {
         assert!(pair_success_probability(609.5, f64::NAN, 1.0).is_err());
         assert!(bootstrap_success_lower_bound(&[2438.0, 1829.0], &[1.0], 7300.0).is_err());
         assert!(bootstrap_success_lower_bound(&[2438.0, 1829.0], &[1.0, -1.0], 7300.0).is_err());
+    }
+
+    /// radnav-core's tabulated erfc is the trial's hot-loop erfc bit for bit (so the trial
+    /// can take it from there without changing a counter): on a dense grid over the
+    /// table and past its end, at the table's knots, and on random arguments.
+    #[test]
+    fn core_tabulated_erfc_is_the_trials_bit_for_bit() {
+        use radnav_core::special::tabulated;
+        let same = |x: f64| {
+            let (a, b) = (tabulated::erfc(x), crate::trial::erfc(x));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "erfc({x:e}): core {a:e}, trial {b:e}"
+            );
+        };
+        for i in -1_000_000..=1_000_000 {
+            same(8.0 * i as f64 / 1e6);
+        }
+        for i in 0..=(tabulated::ERFC_Z_MAX * tabulated::ERFC_PER_UNIT) as i64 {
+            let z = i as f64 / tabulated::ERFC_PER_UNIT;
+            for x in [z, -z, z.next_up(), z.next_down()] {
+                same(x);
+            }
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        for _ in 0..200_000 {
+            same(rng.random_range(-10.0..10.0));
+        }
+        for x in [
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e-300,
+            40.0,
+        ] {
+            same(x);
+        }
+    }
+
+    /// radnav-core's near-integer ratio is the trial's common step bit for bit (so the
+    /// trial can take it from there): the seed's pairs, both ways round, and random pairs.
+    #[test]
+    fn core_near_ratio_is_the_trials_common_step() {
+        let same = |a: f64, b: f64| {
+            let core = radnav_core::integer::near_ratio(a, b, 12, 1e-3);
+            let trial = crate::trial::common_step_m(a, b).ok();
+            assert_eq!(
+                core.map(|(p, q, m)| (p, q, m.to_bits())),
+                trial.map(|(p, q, m)| (p, q, m.to_bits())),
+                "{a} : {b}"
+            );
+        };
+        let l = [2438.0, 1829.0, 1463.0, 800.0];
+        for &a in &l {
+            for &b in &l {
+                same(a, b);
+            }
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+        for _ in 0..20_000 {
+            same(rng.random_range(1.0..5000.0), rng.random_range(1.0..5000.0));
+        }
     }
 }
