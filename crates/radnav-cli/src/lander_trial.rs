@@ -6,11 +6,10 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use radnav_io::presets::{preset, DEFAULT_PRESET};
 use radnav_io::scenario::Scenario;
+use radnav_io::trial_summary::{trial_summary, TrialLabel};
 use radnav_lander::noise::RangeNoise;
-use radnav_lander::schedule::Schedule;
 use radnav_lander::trial::{
-    shard_runs, Trial, TrialCounts, TrialMethod, TrialRunner, TrialSetup, BAND_M, BATCH_DESCENTS,
-    N_BANDS,
+    shard_runs, Trial, TrialCounts, TrialMethod, TrialRunner, TrialSetup, BATCH_DESCENTS,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
@@ -937,8 +936,7 @@ fn run_status(dir: &Path, ckpt_dir: &Path, as_json: bool) -> anyhow::Result<Exit
     Ok(ExitCode::SUCCESS)
 }
 
-/// The summary (SPEC A.7 beside the SPEC A.4 predictions). `wall_s` of merged parts is
-/// their sum (machine time, not elapsed time) and `threads` their maximum.
+/// The summary (`radnav_io::trial_summary`) of a configuration's counters.
 fn summarize(
     c: &RunConfig,
     counts: &TrialCounts,
@@ -947,84 +945,21 @@ fn summarize(
     slots: u64,
     shard: &Option<String>,
 ) -> anyhow::Result<Value> {
-    let nb = if c.beams == 1 { 1 } else { counts.beams.len() };
-    let s = counts.try_sum_beams(0..nb)?;
-    let n_rot = s.pairs.len().saturating_sub(2);
-    let label = |f: usize| Schedule::label(f);
-    let mut by_pair = serde_json::Map::new();
-    let mut predicted = 0.0;
-    for (fo, pc) in s.pairs.iter().take(n_rot).enumerate() {
-        let p = pc.predicted_errors();
-        predicted += p;
-        by_pair.insert(
-            format!("{}{}", label(fo), label((fo + 1) % n_rot)),
-            json!({"measurements": pc.measurements, "errors": pc.errors, "predicted_errors": p}),
-        );
-    }
-    let other = &s.pairs[n_rot];
-    let fin = &s.pairs[n_rot + 1];
-    // No measurements (an empty shard): the interval of 0 of 0 is the whole [0, 1].
-    let (lo, hi) = if s.measurements == 0 {
-        (0.0, 1.0)
-    } else {
-        radnav_core::stats::clopper_pearson(s.resolution_errors, s.measurements, 0.95)?
+    let label = TrialLabel {
+        scenario: &c.scenario,
+        method: &c.method,
+        seed: c.seed,
+        beams: c.beams,
+        noise_rel: c.noise_rel,
     };
-    let bands: Vec<Value> = s
-        .bands
-        .iter()
-        .enumerate()
-        .map(|(i, b)| {
-            let top = if i + 1 == N_BANDS {
-                Value::Null
-            } else {
-                json!((i + 1) as f64 * BAND_M)
-            };
-            json!({
-                "altitude_m": [i as f64 * BAND_M, top],
-                "measurements": b.measurements,
-                "errors": b.errors,
-                "rms_error_m": if b.resolved_ok > 0 { json!(b.rms_error_m()) } else { Value::Null },
-            })
-        })
-        .collect();
-    let rate = if s.measurements > 0 {
-        s.resolution_errors as f64 / s.measurements as f64
-    } else {
-        0.0
-    };
-    let ns = if slots > 0 {
-        wall_s * threads as f64 * 1e9 / slots as f64
-    } else {
-        f64::NAN
-    };
-    Ok(json!({
-        "descents": counts.descents,
-        "measurements": s.measurements,
-        "resolution_errors": s.resolution_errors,
-        "failure_rate": rate,
-        "failure_rate_ci95": [lo, hi],
-        "predicted_errors": predicted,
-        "by_pair": by_pair,
-        "other_pairs": {"measurements": other.measurements, "errors": other.errors},
-        "final_frequency": {"measurements": fin.measurements, "errors": fin.errors},
-        "first": s.first,
-        "failed": s.failed,
-        "held": s.held,
-        "premature_f4_switches": counts.premature_f4_switches,
-        "switches": counts.switches,
-        "by_band": bands,
-        "measurements_per_descent": if counts.descents > 0 { s.measurements as f64 / counts.descents as f64 } else { 0.0 },
-        "slots_simulated": slots,
-        "ns_per_slot_per_core": if ns.is_finite() { json!(ns) } else { Value::Null },
-        "wall_s": wall_s,
-        "threads": threads,
-        "method": c.method,
-        "seed": c.seed,
-        "beams": c.beams,
-        "noise_rel": c.noise_rel,
-        "scenario": c.scenario,
-        "shard": shard,
-    }))
+    Ok(trial_summary(
+        &label,
+        counts,
+        wall_s,
+        threads,
+        slots,
+        shard.as_deref(),
+    )?)
 }
 
 fn print_summary(s: &Value, as_json: bool) -> anyhow::Result<()> {

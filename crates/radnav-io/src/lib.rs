@@ -10,7 +10,8 @@
 //! - [`svg`]: a small self-contained SVG line/scatter plot (axes, ticks, labels, legend;
 //!   no fonts needed to write it, generic `sans-serif` to show it);
 //! - [`simulate`]: the descent's output sink (CSV, statistics by altitude band, figures,
-//!   summary).
+//!   summary);
+//! - [`trial_summary`]: the summary of a statistical trial (`lander montecarlo --json`).
 
 pub mod bounds;
 pub mod csv;
@@ -19,3 +20,4 @@ pub mod presets;
 pub mod scenario;
 pub mod simulate;
 pub mod svg;
+pub mod trial_summary;
