@@ -6,7 +6,8 @@
 //!   against stated limits before it runs;
 //! - [`presets`]: the built-in scenarios (`scenarios/*.toml`, embedded);
 //! - [`heightmap`]: height-map CSV files for the terrain;
-//! - [`csv`]: the descent's CSV writers;
+//! - [`csv`]: the descent's CSV writers; [`columns`]: the same tables as columns in
+//!   memory;
 //! - [`svg`]: a small self-contained SVG line/scatter plot (axes, ticks, labels, legend;
 //!   no fonts needed to write it, generic `sans-serif` to show it);
 //! - [`simulate`]: the descent's output sink (CSV, statistics by altitude band, figures,
@@ -14,6 +15,7 @@
 //! - [`trial_summary`]: the summary of a statistical trial (`lander montecarlo --json`).
 
 pub mod bounds;
+pub mod columns;
 pub mod csv;
 pub mod heightmap;
 pub mod presets;
