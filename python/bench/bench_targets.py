@@ -146,7 +146,7 @@ def main():
     else:
         res["kalman"] = bench_kalman(1000, 10_000, 5, 3)
         res["resolve"] = bench_resolve(1_000_000, 3)
-        res["montecarlo"] = bench_montecarlo(256)
+        res["montecarlo"] = bench_montecarlo(1024)
     res["load_after"] = os.getloadavg()
     if a.json:
         print(json.dumps(res))
