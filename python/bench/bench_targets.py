@@ -115,6 +115,31 @@ def bench_montecarlo(descents):
     for th in ts:
         th.join()
     two = time.perf_counter() - t
+
+    # The GIL during a trial: the rate of a pure-Python loop in the main thread while a
+    # trial runs in another thread, against its rate alone (0 would mean the GIL is held
+    # for the whole trial; on one free core the two threads share it, about 0.5).
+    def spin(seconds):
+        n, end = 0, time.perf_counter() + seconds
+        while time.perf_counter() < end:
+            n += 1
+        return n
+
+    alone = spin(0.5) / 0.5
+    th = threading.Thread(target=radnav.lander.montecarlo, kwargs=kw)
+    th.start()
+    t = time.perf_counter()
+    n = 0
+    while th.is_alive():
+        n += spin(0.05)
+    during = n / (time.perf_counter() - t)
+    th.join()
+    # The parallelism the machine gives this process now: a two-thread parallel section
+    # (resolve on all threads) against one thread.
+    b = np.mod(np.random.default_rng(3).uniform(100, 7000, (400_000, 1)) * np.ones(2), [2438.0, 1829.0])
+    b = np.ascontiguousarray(b)
+    t1 = best_of(3, lambda: radnav.lander.resolve(b, [2438.0, 1829.0], threads=1))
+    t2 = best_of(3, lambda: radnav.lander.resolve(b, [2438.0, 1829.0], threads=2))
     return {
         "descents_per_thread": descents,
         "one_thread_s": one,
@@ -122,6 +147,8 @@ def bench_montecarlo(descents):
         "ratio": two / one,
         "target_ratio": 1.3,
         "cores": os.cpu_count(),
+        "python_loop_rate_during_trial": during / alone,
+        "two_thread_speedup_available": t1 / t2,
     }
 
 
@@ -167,7 +194,9 @@ def main():
     mc = res["montecarlo"]
     print(
         f"montecarlo {mc['descents_per_thread']} descents: one thread {mc['one_thread_s']:.2f} s, "
-        f"two Python threads {mc['two_threads_s']:.2f} s → ×{mc['ratio']:.2f} (target < 1.3)"
+        f"two Python threads {mc['two_threads_s']:.2f} s → ×{mc['ratio']:.2f} (target < 1.3); "
+        f"a Python loop runs at {mc['python_loop_rate_during_trial']:.2f} of its rate during a trial; "
+        f"two threads give ×{mc['two_thread_speedup_available']:.2f} on a parallel section now"
     )
 
 

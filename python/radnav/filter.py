@@ -28,6 +28,7 @@ def kalman(
     r: float,
     x0: Sequence[float] = (0.0, 0.0),
     p0: Any,
+    innovations: bool = False,
 ) -> dict:
     """One Kalman filter of the SPEC B.6 constant-velocity model per series.
 
@@ -47,18 +48,38 @@ def kalman(
         Initial state (amplitude, rate/s).
     p0 : float or array_like (2, 2)
         Initial covariance: P0 = p0·I for a number (> 0), or the matrix.
+    innovations : bool, default False
+        Also return the innovations and their variances.
 
     Returns
     -------
     dict
         ``x`` (…, S, 2): updated state x(i|i); ``P`` (…, S, 2, 2): its covariance;
         ``nis`` (…, S): normalised innovation squared z²/s (NaN where y is missing);
-        ``innovation`` (…, S): z = y − H x(i|i−1); ``innovation_var`` (…, S): s.
+        with ``innovations``, ``innovation`` (…, S): z = y − H x(i|i−1) and
+        ``innovation_var`` (…, S): s (NaN where y is missing).
+
+    Notes
+    -----
+    The covariance recursion does not depend on the samples: when no sample is missing,
+    every series has the same P, computed once and returned as a read-only broadcast
+    view of shape (M, S, 2, 2) (``np.array(out["P"])`` makes a writable copy).
     """
     a, single = as_batch(y, "y")
+    m, s = a.shape
     d = _radnav.kalman(
-        a, number(dt, "dt"), number(q, "q"), number(r, "r"), vector_x0(x0), matrix_p0(p0)
+        a,
+        number(dt, "dt"),
+        number(q, "q"),
+        number(r, "r"),
+        vector_x0(x0),
+        matrix_p0(p0),
+        bool(innovations),
     )
+    if d.pop("shared"):
+        d["P"] = np.broadcast_to(d["P"], (m, s, 2, 2))
+        if "innovation_var" in d:
+            d["innovation_var"] = np.broadcast_to(d["innovation_var"], (m, s))
     return squeeze(d, single)
 
 

@@ -10,6 +10,7 @@ def kalman(
     r: float,
     x0: Sequence[float] = (0.0, 0.0),
     p0: npt.ArrayLike,
+    innovations: bool = False,
 ) -> dict[str, npt.NDArray[Any]]: ...
 def dual(
     y: npt.ArrayLike,

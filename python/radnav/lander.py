@@ -331,7 +331,8 @@ def simulate(
         ``n``, ``n_true``, ``paired_with``, ``margin``, ``resolution_error`` (0/1),
         ``true_range_rate_mps``, ``range_rate_mps``, ``doppler_hz``); ``estimates``:
         one row per cycle, the columns of estimates.csv (velocities in m/s, angles in
-        degrees, heights in m); ``summary``: the summary.json dict. An empty CSV cell
+        degrees, heights in m); ``summary``: the summary.json dict (without its list of
+        files). An empty CSV cell
         is NaN (numbers) or "" (labels).
     """
     s = None if seed is None else integer(seed, "seed")

@@ -58,10 +58,25 @@ def test_kalman_equals_filterpy_on_batches_with_missing_samples():
     np.testing.assert_array_equal(one["x"], out["x"][3])
 
 
+def test_kalman_without_missing_samples_shares_p_and_equals_filterpy():
+    rng = np.random.default_rng(25)
+    y = series(rng, 4, 300)
+    out = radnav.filter.kalman(y, dt=0.01, q=3.0, r=0.01, p0=2.0, innovations=True)
+    assert out["P"].shape == (4, 300, 2, 2) and out["innovation_var"].shape == (4, 300)
+    for i in range(4):
+        x, p, nis = filterpy_run(y[i], 0.01, 3.0, 0.01, (0.0, 0.0), 2.0)
+        np.testing.assert_allclose(out["x"][i], x, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(out["P"][i], p, rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(out["nis"][i], nis, rtol=1e-9, atol=1e-12)
+        one = radnav.filter.kalman(y[i], dt=0.01, q=3.0, r=0.01, p0=2.0, innovations=True)
+        for k in one:
+            np.testing.assert_array_equal(one[k], out[k][i])
+
+
 def test_kalman_matches_the_cli(cli):
     rng = np.random.default_rng(22)
     y = series(rng, 1, 200)[0]
-    out = radnav.filter.kalman(y, dt=0.01, q=1.0, r=0.1, x0=(0.0, 0.0), p0=1.0)
+    out = radnav.filter.kalman(y, dt=0.01, q=1.0, r=0.1, x0=(0.0, 0.0), p0=1.0, innovations=True)
     ans = cli.lines(["filter", "kalman", "--dt", "0.01", "--q", "1", "--r", "0.1", "--x0", "0,0", "--p0", "1"], [{"y": v} for v in y])
     for k, a in enumerate(ans):
         same(out["x"][k].tolist(), a["x"], 1e-12)

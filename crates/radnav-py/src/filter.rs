@@ -91,8 +91,14 @@ impl Out {
 }
 
 /// One Kalman filter per series; NaN samples are missing (predict only).
+///
+/// The covariance recursion does not depend on the samples, only on which are missing:
+/// without a missing sample every series has the same P and innovation variance, which
+/// are computed once and returned with `shared` true (the front broadcasts them); with
+/// one, each series has its own.
 #[pyfunction]
-#[pyo3(signature = (y, dt, q, r, x0, p0))]
+#[pyo3(signature = (y, dt, q, r, x0, p0, innovations))]
+#[allow(clippy::too_many_arguments)]
 fn kalman<'py>(
     py: Python<'py>,
     y: PyReadonlyArray2<'py, f64>,
@@ -101,6 +107,7 @@ fn kalman<'py>(
     r: f64,
     x0: PyReadonlyArray1<'py, f64>,
     p0: PyReadonlyArray2<'py, f64>,
+    innovations: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let model =
         constant_velocity(dt, q, r).map_err(|e| value_error(chain_msg("--dt/--q/--r", &e)))?;
@@ -108,11 +115,15 @@ fn kalman<'py>(
     let kf0 =
         KalmanFilter::new(model, x0, p0).map_err(|e| value_error(chain_msg("--x0/--p0", &e)))?;
     let (ys, m, s) = series(&y)?;
+    let shared = !ys.iter().any(|v| v.is_nan());
+    let per = if shared { 0 } else { 1 };
+    // Shared: P and the innovation variance of one series (m = 1 rows); else of each.
+    let rows_p = if shared { m.min(1) } else { m };
     let mut x = vec![0.0; m * s * 2];
-    let mut p = vec![0.0; m * s * 4];
+    let mut p = vec![0.0; rows_p * s * 4];
     let mut nis = vec![0.0; m * s];
-    let mut z = vec![0.0; m * s];
-    let mut sv = vec![0.0; m * s];
+    let mut z = vec![0.0; if innovations { m * s } else { 0 }];
+    let mut sv = vec![0.0; if innovations { rows_p * s } else { 0 }];
     let (ox, op, on, oz, os) = (
         Out::new(&mut x),
         Out::new(&mut p),
@@ -122,46 +133,59 @@ fn kalman<'py>(
     );
     detached(py, || {
         par_series(m, |i| {
-            // SAFETY: series i writes only its own ranges.
-            let (x, p, nis, z, sv) = unsafe {
-                (
-                    ox.part(i, s * 2),
-                    op.part(i, s * 4),
-                    on.part(i, s),
-                    oz.part(i, s),
-                    os.part(i, s),
-                )
-            };
+            // Series i writes its own ranges of x, nis and z; P and the innovation
+            // variance only when it owns a row of them (series 0 when shared).
+            let own_p = !shared || i == 0;
+            let ip = i * per;
+            // SAFETY: distinct series write distinct ranges (row ip of P is written by
+            // series i alone: ip = i, or ip = 0 written by series 0 only).
+            let (x, nis) = unsafe { (ox.part(i, s * 2), on.part(i, s)) };
+            let mut z = innovations.then(|| unsafe { oz.part(i, s) });
+            let mut p = own_p.then(|| unsafe { op.part(ip, s * 4) });
+            let mut sv = (own_p && innovations).then(|| unsafe { os.part(ip, s) });
             let mut kf = kf0;
             for (k, &yk) in ys[i * s..(i + 1) * s].iter().enumerate() {
-                if yk.is_nan() {
+                let (nk, zk, sk) = if yk.is_nan() {
                     kf.predict().map_err(|e| format!("sample {k}: {e}"))?;
-                    nis[k] = f64::NAN;
-                    z[k] = f64::NAN;
-                    sv[k] = f64::NAN;
+                    (f64::NAN, f64::NAN, f64::NAN)
                 } else {
                     let inn = kf
                         .step(&Vector1::new(yk))
                         .map_err(|e| format!("sample {k}: {e}"))?;
-                    nis[k] = inn.nis;
-                    z[k] = inn.z[0];
-                    sv[k] = inn.s[(0, 0)];
-                }
+                    (inn.nis, inn.z[0], inn.s[(0, 0)])
+                };
+                nis[k] = nk;
                 let st = kf.state();
-                let c = kf.covariance();
                 x[2 * k] = st[0];
                 x[2 * k + 1] = st[1];
-                p[4 * k..4 * k + 4].copy_from_slice(&[c[(0, 0)], c[(0, 1)], c[(1, 0)], c[(1, 1)]]);
+                if let Some(z) = z.as_deref_mut() {
+                    z[k] = zk;
+                }
+                if let Some(p) = p.as_deref_mut() {
+                    let c = kf.covariance();
+                    p[4 * k..4 * k + 4].copy_from_slice(&[
+                        c[(0, 0)],
+                        c[(0, 1)],
+                        c[(1, 0)],
+                        c[(1, 1)],
+                    ]);
+                }
+                if let Some(sv) = sv.as_deref_mut() {
+                    sv[k] = sk;
+                }
             }
             Ok(())
         })
     })?;
     let d = PyDict::new(py);
     d.set_item("x", x.into_pyarray(py).reshape([m, s, 2])?)?;
-    d.set_item("P", p.into_pyarray(py).reshape([m, s, 2, 2])?)?;
+    d.set_item("P", p.into_pyarray(py).reshape([rows_p, s, 2, 2])?)?;
     d.set_item("nis", nis.into_pyarray(py).reshape([m, s])?)?;
-    d.set_item("innovation", z.into_pyarray(py).reshape([m, s])?)?;
-    d.set_item("innovation_var", sv.into_pyarray(py).reshape([m, s])?)?;
+    if innovations {
+        d.set_item("innovation", z.into_pyarray(py).reshape([m, s])?)?;
+        d.set_item("innovation_var", sv.into_pyarray(py).reshape([rows_p, s])?)?;
+    }
+    d.set_item("shared", shared)?;
     Ok(d)
 }
 
