@@ -88,9 +88,12 @@ def bench_resolve(m, repeats):
         n = m if method != "ml" else m // 4
         d = rng.uniform(100, 7000, n)
         b = np.ascontiguousarray(np.mod(d[:, None] * (1 + rng.normal(0, sig, (n, len(l)))), np.array(l)))
-        rust = _radnav.rust_resolve_loop_ns(b, l, method, repeats)
-        one = best_of(repeats, lambda: radnav.lander.resolve(b, l, method, threads=1)) * 1e9 / n
-        allt = best_of(repeats, lambda: radnav.lander.resolve(b, l, method)) * 1e9 / n
+        # Interleaved, best of each: the load of a shared machine drifts between blocks.
+        rust = one = allt = float("inf")
+        for _ in range(repeats):
+            rust = min(rust, _radnav.rust_resolve_loop_ns(b, l, method, 1))
+            one = min(one, best_of(1, lambda: radnav.lander.resolve(b, l, method, threads=1)) * 1e9 / n)
+            allt = min(allt, best_of(1, lambda: radnav.lander.resolve(b, l, method)) * 1e9 / n)
         out[method] = {
             "epochs": n,
             "rust_loop_ns_per_epoch": rust,
@@ -172,7 +175,7 @@ def main():
         res["montecarlo"] = bench_montecarlo(32)
     else:
         res["kalman"] = bench_kalman(1000, 10_000, 5, 3)
-        res["resolve"] = bench_resolve(1_000_000, 3)
+        res["resolve"] = bench_resolve(1_000_000, 7)
         res["montecarlo"] = bench_montecarlo(1024)
     res["load_after"] = os.getloadavg()
     if a.json:

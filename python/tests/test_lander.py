@@ -230,6 +230,22 @@ def test_resolve_errors_carry_the_cli_message(cli):
         radnav.lander.resolve([[1.0, 2.0]], L2, "nope")
 
 
+@pytest.mark.parametrize("method,l", [("seed", L2), ("crt", L3), ("ml", L3)])
+def test_resolve_answers_every_row_of_a_large_batch(method, l):
+    # More rows than one chunk of the parallel loop: the last rows are answered too.
+    rng = np.random.default_rng(8)
+    d = rng.uniform(50, 7200, 30000)
+    b = np.mod(d[:, None], np.array(l))
+    out = radnav.lander.resolve(b, l, method, k=-1) if method == "seed" else radnav.lander.resolve(b, l, method)
+    ok = out["status"] == "fixed"
+    assert ok[-1000:].mean() > 0.5
+    np.testing.assert_allclose(out["range_m"][ok], d[ok], rtol=1e-6)
+    for i in (0, 12345, 29999):
+        one = radnav.lander.resolve(b[i], l, method, k=-1) if method == "seed" else radnav.lander.resolve(b[i], l, method)
+        for key in one:
+            np.testing.assert_array_equal(one[key], out[key][i])
+
+
 def test_resolve_is_independent_of_the_thread_count():
     rng = np.random.default_rng(7)
     _, b = draw_epochs(rng, L2, 20000, 0.01)

@@ -311,6 +311,16 @@ impl AnyResolver {
         }
     }
 
+    /// The method-specific values per row kept in the output (at least one slot, so
+    /// that the chunks of the extra buffer are never empty).
+    fn n_extra(&self) -> usize {
+        match self {
+            Self::Seed(_) => 1,
+            Self::Crt(_) => 2,
+            Self::Ml(_) => 3,
+        }
+    }
+
     fn n_freqs(&self) -> usize {
         match self {
             Self::Seed(r) => r.half_wavelengths_m().len(),
@@ -424,7 +434,8 @@ fn resolve_all(
     let mut n = vec![0i64; m * k];
     let mut status = vec![0u8; m];
     let mut margin = vec![0.0; m];
-    let mut extra = vec![0.0; m * 3];
+    let w = r.n_extra();
+    let mut extra = vec![0.0; m * w];
     const CHUNK: usize = 4096;
     let work = |c: usize,
                 (((range, n), status), (margin, extra)): ChunkOut<'_>|
@@ -437,7 +448,7 @@ fn resolve_all(
                     n[j * k..(j + 1) * k].copy_from_slice(&nn[..k]);
                     status[j] = s;
                     margin[j] = mg;
-                    extra[j * 3..(j + 1) * 3].copy_from_slice(&ex);
+                    extra[j * w..(j + 1) * w].copy_from_slice(&ex[..w]);
                 }
                 Err(e) => return Some((i, e)),
             }
@@ -452,7 +463,7 @@ fn resolve_all(
             .zip(
                 margin
                     .par_chunks_mut(CHUNK)
-                    .zip(extra.par_chunks_mut(CHUNK * 3)),
+                    .zip(extra.par_chunks_mut(CHUNK * w)),
             )
             .enumerate();
         let run = || it.filter_map(|(c, x)| work(c, x)).min_by_key(|(i, _)| *i);
@@ -545,7 +556,8 @@ fn resolve<'py>(
     d.set_item("n", n.into_pyarray(py))?;
     d.set_item("status_code", status.into_pyarray(py))?;
     d.set_item("margin", margin.into_pyarray(py))?;
-    let col = |j: usize| -> Vec<f64> { extra.iter().skip(j).step_by(3).copied().collect() };
+    let w = r.n_extra();
+    let col = |j: usize| -> Vec<f64> { extra.iter().skip(j).step_by(w).copied().collect() };
     match r {
         AnyResolver::Seed(_) => {}
         AnyResolver::Crt(_) => {
