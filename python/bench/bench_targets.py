@@ -3,9 +3,9 @@
 1. radnav.filter.kalman on 1 000 series of 10 000 samples against FilterPy's
    KalmanFilter loop per sample (FilterPy timed on a subset of the series: its cost per
    sample does not depend on the batch).
-2. radnav.lander.resolve on 1e6 epochs: the cost per epoch of the call (one thread, and
-   all threads) against the plain Rust loop over the same resolver call in the same
-   process (radnav._radnav.rust_resolve_loop_ns: no Python, no output arrays).
+2. radnav.lander.resolve on 1e6 epochs: the CPU cost per epoch of the call (one
+   thread) against the plain Rust loop over the same resolver call in the same process
+   (radnav._radnav.rust_resolve_loop_ns: no Python, no output arrays); wall times beside.
 3. Two Python threads each running lander.montecarlo against one (the GIL is released).
 
 Usage (in an environment with radnav and filterpy installed):
@@ -88,17 +88,25 @@ def bench_resolve(m, repeats):
         n = m if method != "ml" else m // 4
         d = rng.uniform(100, 7000, n)
         b = np.ascontiguousarray(np.mod(d[:, None] * (1 + rng.normal(0, sig, (n, len(l)))), np.array(l)))
-        # Interleaved, best of each: the load of a shared machine drifts between blocks.
-        rust = one = allt = float("inf")
+        # Interleaved, best of each (the load of a shared machine drifts between
+        # blocks), by the process's CPU time: what the call costs a core, whichever thread
+        # runs it (with threads=1 the rows run on one worker thread).
+        rust = one = allt = wall1 = float("inf")
         for _ in range(repeats):
-            rust = min(rust, _radnav.rust_resolve_loop_ns(b, l, method, 1))
-            one = min(one, best_of(1, lambda: radnav.lander.resolve(b, l, method, threads=1)) * 1e9 / n)
+            c = time.process_time()
+            _radnav.rust_resolve_loop_ns(b, l, method, 1)
+            rust = min(rust, (time.process_time() - c) * 1e9 / n)
+            c, w = time.process_time(), time.perf_counter()
+            radnav.lander.resolve(b, l, method, threads=1)
+            one = min(one, (time.process_time() - c) * 1e9 / n)
+            wall1 = min(wall1, (time.perf_counter() - w) * 1e9 / n)
             allt = min(allt, best_of(1, lambda: radnav.lander.resolve(b, l, method)) * 1e9 / n)
         out[method] = {
             "epochs": n,
-            "rust_loop_ns_per_epoch": rust,
-            "python_one_thread_ns_per_epoch": one,
-            "python_all_threads_ns_per_epoch": allt,
+            "rust_loop_cpu_ns_per_epoch": rust,
+            "python_one_thread_cpu_ns_per_epoch": one,
+            "python_one_thread_wall_ns_per_epoch": wall1,
+            "python_all_threads_wall_ns_per_epoch": allt,
             "ratio_one_thread": one / rust,
             "target_ratio": 2.0,
         }
@@ -190,9 +198,9 @@ def main():
     )
     for meth, r in res["resolve"].items():
         print(
-            f"resolve {meth} {r['epochs']} epochs: Rust loop {r['rust_loop_ns_per_epoch']:.1f} ns, "
-            f"Python call {r['python_one_thread_ns_per_epoch']:.1f} ns (1 thread, ×{r['ratio_one_thread']:.2f}; target ≤ 2), "
-            f"{r['python_all_threads_ns_per_epoch']:.1f} ns (all threads)"
+            f"resolve {meth} {r['epochs']} epochs, CPU per epoch: Rust loop {r['rust_loop_cpu_ns_per_epoch']:.1f} ns, "
+            f"Python call {r['python_one_thread_cpu_ns_per_epoch']:.1f} ns (1 thread, ×{r['ratio_one_thread']:.2f}; target ≤ 2); "
+            f"wall {r['python_one_thread_wall_ns_per_epoch']:.1f} ns (1 thread), {r['python_all_threads_wall_ns_per_epoch']:.1f} ns (all threads)"
         )
     mc = res["montecarlo"]
     print(
