@@ -383,11 +383,7 @@ pub struct Descent {
     params: DescentParams,
     trajectory: Trajectory,
     schedule: Schedule,
-    /// `seed`: resolvers[old][new] for rotation frequencies old ≠ new.
-    resolvers: Vec<Vec<Option<BoxedResolver>>>,
-    /// `ml`: ml_resolvers[f][mask] over [L_f, then the older frequencies in `mask`,
-    /// most recent first].
-    ml_resolvers: Vec<Vec<Option<BoxedResolver>>>,
+    resolvers: ResolverTable,
     n_slots: u64,
 }
 
@@ -397,6 +393,42 @@ impl std::fmt::Debug for Descent {
             .field("params", &self.params)
             .field("n_slots", &self.n_slots)
             .finish()
+    }
+}
+
+/// The resolvers of a descent, one table per kind of resolver (SPEC A.4).
+enum ResolverTable {
+    /// `seed` (or another pair resolver): `pairs[old][new]` for rotation frequencies
+    /// old ≠ new, over (L_old, L_new).
+    Pairs(Vec<Vec<Option<BoxedResolver>>>),
+    /// `ml`: `joint[f][mask]` over [L_f, then the older frequencies in `mask`, most
+    /// recent first] (`None` where `mask` is empty or holds f).
+    Joint(Vec<Vec<Option<BoxedResolver>>>),
+}
+
+impl ResolverTable {
+    /// The pair resolver (older `fo`, newer `f`).
+    fn pair(&self, fo: usize, f: usize) -> Result<&BoxedResolver, SimError> {
+        match self {
+            Self::Pairs(t) => t
+                .get(fo)
+                .and_then(|row| row.get(f))
+                .and_then(Option::as_ref),
+            Self::Joint(_) => None,
+        }
+        .ok_or_else(|| SimError::param("processing.resolver", "missing pair resolver"))
+    }
+
+    /// The `ml` resolver of frequency `f` with the older frequencies in `mask`.
+    fn joint(&self, f: usize, mask: usize) -> Result<&BoxedResolver, SimError> {
+        match self {
+            Self::Joint(t) => t
+                .get(f)
+                .and_then(|row| row.get(mask))
+                .and_then(Option::as_ref),
+            Self::Pairs(_) => None,
+        }
+        .ok_or_else(|| SimError::param("processing.resolver", "missing ml resolver"))
     }
 }
 
@@ -445,58 +477,59 @@ impl Descent {
             ));
         }
         let m = schedule.n_rotation();
-        let mut resolvers: Vec<Vec<Option<BoxedResolver>>> = Vec::with_capacity(m);
-        let mut ml_resolvers: Vec<Vec<Option<BoxedResolver>>> = Vec::new();
-        let is_ml = matches!(params.processing.resolver, ResolverParams::Ml { .. });
-        if let ResolverParams::Ml {
-            prior_rate_sigma_mps,
-            ..
-        } = params.processing.resolver
-        {
-            if !(prior_rate_sigma_mps.is_finite() && prior_rate_sigma_mps > 0.0) {
-                return Err(SimError::param(
-                    "processing.resolver.prior_rate_sigma_mps",
-                    format!("must be finite and > 0, got {prior_rate_sigma_mps}"),
-                ));
-            }
-            for f in 0..m {
-                let mut row = Vec::with_capacity(1 << m);
-                for mask in 0..(1usize << m) {
-                    if mask == 0 || mask & (1 << f) != 0 {
-                        row.push(None);
-                        continue;
-                    }
-                    let mut l = vec![schedule.half_wavelength_m(f)];
-                    l.extend(
-                        Self::older_order(f, m)
-                            .filter(|j| mask & (1 << j) != 0)
-                            .map(|j| schedule.half_wavelength_m(j)),
-                    );
-                    row.push(Some(factory(&params.processing.resolver, &l)?));
+        let resolvers = match params.processing.resolver {
+            ResolverParams::Ml {
+                prior_rate_sigma_mps,
+                ..
+            } => {
+                if !(prior_rate_sigma_mps.is_finite() && prior_rate_sigma_mps > 0.0) {
+                    return Err(SimError::param(
+                        "processing.resolver.prior_rate_sigma_mps",
+                        format!("must be finite and > 0, got {prior_rate_sigma_mps}"),
+                    ));
                 }
-                ml_resolvers.push(row);
+                let mut joint = Vec::with_capacity(m);
+                for f in 0..m {
+                    let mut row = Vec::with_capacity(1 << m);
+                    for mask in 0..(1usize << m) {
+                        if mask == 0 || mask & (1 << f) != 0 {
+                            row.push(None);
+                            continue;
+                        }
+                        let mut l = vec![schedule.half_wavelength_m(f)];
+                        l.extend(
+                            Self::older_order(f, m)
+                                .filter(|j| mask & (1 << j) != 0)
+                                .map(|j| schedule.half_wavelength_m(j)),
+                        );
+                        row.push(Some(factory(&params.processing.resolver, &l)?));
+                    }
+                    joint.push(row);
+                }
+                ResolverTable::Joint(joint)
             }
-        }
-        for old in 0..m {
-            if is_ml {
-                break;
+            ResolverParams::Seed { .. } => {
+                let mut pairs = Vec::with_capacity(m);
+                for old in 0..m {
+                    let mut row = Vec::with_capacity(m);
+                    for new in 0..m {
+                        row.push(if old == new {
+                            None
+                        } else {
+                            Some(factory(
+                                &params.processing.resolver,
+                                &[
+                                    schedule.half_wavelength_m(old),
+                                    schedule.half_wavelength_m(new),
+                                ],
+                            )?)
+                        });
+                    }
+                    pairs.push(row);
+                }
+                ResolverTable::Pairs(pairs)
             }
-            let mut row = Vec::with_capacity(m);
-            for new in 0..m {
-                row.push(if old == new {
-                    None
-                } else {
-                    Some(factory(
-                        &params.processing.resolver,
-                        &[
-                            schedule.half_wavelength_m(old),
-                            schedule.half_wavelength_m(new),
-                        ],
-                    )?)
-                });
-            }
-            resolvers.push(row);
-        }
+        };
         // Slot time stamps k·T are exact up to 2^53 slots; a longer descent cannot run.
         let slots = (trajectory.end_time_s() / schedule.slot_s()).ceil();
         if slots.is_nan() || slots > MAX_DESCENT_SLOTS as f64 {
@@ -515,7 +548,6 @@ impl Descent {
             trajectory,
             schedule,
             resolvers,
-            ml_resolvers,
             n_slots,
         })
     }
@@ -790,9 +822,7 @@ impl Descent {
                             Some(resolve_on_prediction(pred, bres, l, fo))
                         }
                         Some((fo, bo, _)) => {
-                            let r = self.resolvers[fo][f].as_ref().ok_or_else(|| {
-                                SimError::param("processing.resolver", "missing pair resolver")
-                            })?;
+                            let r = self.resolvers.pair(fo, f)?;
                             let res = r.resolve(&Observation {
                                 residues_m: &[bo, bres],
                                 sigmas_m: None,
@@ -952,9 +982,7 @@ impl Descent {
         let Some(fo) = newest_older else {
             return Ok(None);
         };
-        let r = self.ml_resolvers[f][mask]
-            .as_ref()
-            .ok_or_else(|| SimError::param("processing.resolver", "missing ml resolver"))?;
+        let r = self.resolvers.joint(f, mask)?;
         let dt = t - s.t_last;
         let s_last = if s.resolved_once {
             noise.sigma_m(s.d_last.max(1.0), self.schedule.half_wavelength_m(f))
@@ -1253,6 +1281,71 @@ mod tests {
                     x.index
                 );
             }
+        }
+    }
+
+    /// A pair resolver that refuses a prior whose σ is not finite and positive (the
+    /// strict check of the `ml` resolver), around the library's seed.
+    struct StrictPrior(SeedResolver);
+
+    impl Resolver for StrictPrior {
+        fn half_wavelengths_m(&self) -> &[f64] {
+            self.0.half_wavelengths_m()
+        }
+        fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
+            match obs.prior {
+                Some(p) if !(p.sigma_m.is_finite() && p.sigma_m > 0.0) => Err(
+                    AmbiguityError::InvalidObservation(format!("prior sigma {} m", p.sigma_m)),
+                ),
+                _ => self.0.resolve(obs),
+            }
+        }
+    }
+
+    /// The engine gives a pair resolver a finite, positive prior σ for every noise model
+    /// (none, relative, absolute, SNR) and with dropout, so the seed resolver needs no
+    /// adapter for a NaN σ.
+    #[test]
+    fn pair_resolvers_get_a_finite_positive_prior_sigma() {
+        let strict = |p: &ResolverParams, l: &[f64]| -> Result<BoxedResolver, SimError> {
+            let (
+                ResolverParams::Seed {
+                    k,
+                    delta,
+                    max_range_m,
+                },
+                [l1, l2],
+            ) = (*p, l)
+            else {
+                return Err(SimError::param("processing.resolver", "seed only"));
+            };
+            Ok(Box::new(StrictPrior(SeedResolver::new(
+                *l1,
+                *l2,
+                k,
+                max_range_m,
+                delta,
+            )?)))
+        };
+        for range in [
+            RangeNoise::None,
+            RangeNoise::Relative { sigma_rel: 0.03 },
+            RangeNoise::Absolute { sigma_m: 0.5 },
+            RangeNoise::Snr {
+                snr_db_at_reference: 20.0,
+                reference_range_m: 1000.0,
+            },
+        ] {
+            let noise = NoiseParams {
+                range,
+                dropout_probability: 0.1,
+                ..NoiseParams::default()
+            };
+            let mut p = paper(noise, PatternParams::Axis);
+            p.trajectory.descent_rate_mps = 50.0;
+            let d = Descent::new(p, &strict).unwrap();
+            let out = d.run(3, 1, &mut ()).unwrap();
+            assert!(out.pair_resolutions.iter().flatten().sum::<u64>() > 0);
         }
     }
 

@@ -879,14 +879,10 @@ fn factory(
                     max_range_m,
                 },
             ) => {
+                // Without a bucket table: the general engine flies only the descents
+                // off the fast path, and the table changes no decision.
                 let (l1, l2) = pair()?;
-                Ok(Box::new(SeedForEngine(SeedResolver::new(
-                    l1,
-                    l2,
-                    k,
-                    max_range_m,
-                    delta,
-                )?)))
+                Ok(Box::new(SeedResolver::new(l1, l2, k, max_range_m, delta)?))
             }
             (TrialMethod::Crt, _) => {
                 let (l1, l2) = pair()?;
@@ -896,24 +892,6 @@ fn factory(
             }
             _ => standard_resolver(p, l),
         }
-    }
-}
-
-/// The seed resolver as the descent engine calls it: the engine passes D_last with a NaN
-/// sigma (the seed method uses none), which [`SeedResolver`]'s input check rejects; this
-/// adapter passes sigma 0 instead (the seed method ignores it).
-struct SeedForEngine(SeedResolver);
-
-impl Resolver for SeedForEngine {
-    fn half_wavelengths_m(&self) -> &[f64] {
-        self.0.half_wavelengths_m()
-    }
-    fn resolve(&self, obs: &Observation<'_>) -> Result<Resolution, AmbiguityError> {
-        let prior = obs.prior.map(|p| crate::ambiguity::Prior {
-            range_m: p.range_m,
-            sigma_m: if p.sigma_m.is_nan() { 0.0 } else { p.sigma_m },
-        });
-        self.0.resolve(&Observation { prior, ..*obs })
     }
 }
 
