@@ -46,6 +46,43 @@ pub(crate) fn floor_exact(v: f64) -> f64 {
     }
 }
 
+/// x.round() (half away from zero) exactly for |x| < 2⁵¹ without libm (baseline x86-64
+/// has no rounding instruction: `round` is a call): ±(⌊a⌋ + [a − ⌊a⌋ ≥ ½]), a = |x|; the
+/// difference a − ⌊a⌋ is exact. Larger |x| and NaN give some value or NaN (callers
+/// check the range).
+#[inline(always)]
+pub(crate) fn round_half_away_small(x: f64) -> f64 {
+    let a = x.abs();
+    let fl = floor_small(a);
+    let r = fl + if a - fl >= 0.5 { 1.0 } else { 0.0 };
+    if x < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
+/// The nearest integer (halves away from zero, as `f64::round`), for |v| < 2⁵³.
+#[inline]
+pub(crate) fn round_fast(v: f64) -> i64 {
+    let r = floor_exact(v.abs() + 0.5);
+    (if v < 0.0 { -r } else { r }) as i64
+}
+
+/// x mod L in [0, L) with a precomputed 1/L (the same residue as
+/// [`crate::noise::wrap`] to rounding).
+#[inline]
+pub(crate) fn wrap_fast(x: f64, l: f64, inv_l: f64) -> f64 {
+    let b = x - floor_exact(x * inv_l) * l;
+    if b < 0.0 {
+        b + l
+    } else if b >= l {
+        b - l
+    } else {
+        b
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

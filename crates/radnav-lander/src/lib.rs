@@ -31,6 +31,8 @@
 //! assert!(sol.error_velocity_mps.unwrap().abs() < 1e-12);
 //! ```
 
+#![deny(clippy::undocumented_unsafe_blocks)]
+
 pub mod ambiguity;
 pub mod analysis;
 pub mod beams;

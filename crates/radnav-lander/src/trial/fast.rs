@@ -1,4 +1,6 @@
-//! The trial's fast path across descents: W descents flown in lock step (SPEC A.4, A.7).
+//! The trial's kernel: W descents flown in lock step, W = 1 the scalar path (SPEC A.4,
+//! A.7). Its stages (truth h·f̄, the measurement, the pairing) are the descent engine's
+//! ([`crate::descent::kernel`]); the AVX2 builds are in [`super::simd`].
 //!
 //! Each descent is a serial chain (a beam's D_last feeds its next decision), but
 //! different descents are independent, and on the fast path (plane terrain, no dropout)
@@ -10,8 +12,8 @@
 //! control) is done once per slot, the per-descent arithmetic as short loops over the
 //! lanes, and the independent chains give the core W times the work to overlap.
 //!
-//! Every lane does exactly the scalar fast path's operations on its own descent, in the
-//! same order ([`Trial::fly_fast`]): the same f64 expressions (no FMA: the default target
+//! Every lane does exactly the operations of a lone descent (W = 1, the scalar path) on
+//! its own descent, in the same order: the same f64 expressions (no FMA: the default target
 //! has none, the AVX2 copy does not enable it, and Rust never fuses a·b + c), its own
 //! range-noise stream
 //! `Stream::new(seed, run, RANGE_NOISE)` drawn once per slot, its own frequency (the
@@ -39,42 +41,107 @@
 //! is computed on f4 and its slots resolve on their predictions branch-free. The whole
 //! loop is compiled for AVX2 (without FMA) and picked at run time.
 //!
-//! Measured (docs/BENCHMARKS.md, "Trial loop, session 7"): ≈ 107 instructions per
-//! measurement for `seed` and ≈ 105 for `crt` (callgrind, 16 lanes), from ≈ 229 and ≈ 231
-//! at session 6's start; the scalar fast path needs ≈ 460. The prediction's flush is the
-//! largest single stage (≈ 40 instructions per evaluated value, a quarter to a third of
-//! the loop's time).
 
 // Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
 #![allow(clippy::needless_range_loop)]
 
-use super::{
-    band_index, count_resolution, erfc_table, fixed, pair_failure_probability_se2,
-    prediction_n_small, seed_n2, BandCounts, FastGeom, LoopConsts, PairCounts, PairCrt, Trial,
-    TrialCounts, TrialError, TrialMethod, ERFC_PER_UNIT, ERFC_Z_MAX, NONE, N_BANDS, P_SCALE,
+use super::counts::{
+    band_index, count_resolution, fixed, BandCounts, PairCounts, TrialCounts, N_BANDS, P_SCALE,
     SQ_SCALE,
 };
-use crate::descent::{round_fast, wrap_fast, MAX_BEAMS};
-// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
+use super::prediction::{
+    erfc_table, pair_failure_probability, pair_failure_probability_se2, ERFC_PER_UNIT, ERFC_Z_MAX,
+};
+use super::{simd, PairCrt, Trial, TrialError, TrialMethod, TRIAL_SEED_BUCKETS};
 use crate::ambiguity::seed::BucketRows;
+use crate::ambiguity::SeedResolver;
+use crate::descent::kernel::{
+    measure, pairing, plane_range, start_range_m, BeamDirections, Pairing,
+};
+use crate::descent::MAX_BEAMS;
+// ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
 use crate::fastmath::floor_small as floor_nonneg;
-use crate::fastmath::rint_to_int;
+use crate::fastmath::{rint_to_int, round_fast};
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
 use radnav_core::rng::{Stream, StreamId, StreamLanes};
 use std::ops::Range;
 
-/// Descents per lane group of [`Trial::fly_batch`] (16: the per-slot work shared by
-/// more lanes; with the whole loop compiled for AVX2, 143 instructions per measurement
-/// against 168 with 8 and 138 with 32, whose time was no better, when chosen; the
-/// runner's batches are [`super::BATCH_DESCENTS`] = `LANES`).
+/// "No frequency yet" (a beam's last frequency before its first slot), in the fast
+/// path's loops.
+const NONE: usize = usize::MAX;
+
+/// Per-pair data of the fast path: the pair's resolver, called without the trait's
+/// input checks (the fast path's residues lie in [0, L) by construction).
+#[derive(Debug, Clone)]
+pub(super) struct FastPair {
+    pub(super) crt: Option<PairCrt>,
+    pub(super) seed: Option<LazySeed>,
+}
+
+/// A pair's seed resolver whose bucket table ([`TRIAL_SEED_BUCKETS`], tens of millions
+/// of instructions to build) is built on first use: the fast path pairs only consecutive
+/// frequencies of the rotation, whose tables `Trial::new` builds; the three other
+/// ordered pairs are built only if a descent needs one (a beam that missed a slot). The
+/// table changes no decision, only how fast it is found.
+#[derive(Debug, Clone)]
+pub(super) struct LazySeed {
+    pub(super) plain: SeedResolver,
+    pub(super) tabled: std::sync::OnceLock<SeedResolver>,
+}
+
+impl LazySeed {
+    pub(super) fn new(plain: SeedResolver) -> Self {
+        Self {
+            plain,
+            tabled: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The resolver with its bucket table (built now if not yet).
+    #[inline]
+    pub(super) fn get(&self) -> &SeedResolver {
+        self.tabled
+            .get_or_init(|| self.plain.clone().with_bucket_table(TRIAL_SEED_BUCKETS))
+    }
+}
+
+/// Per-run geometry of the fast path: c_k = n·q_k per beam and direction.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct FastGeom {
+    /// The pattern-mean range factor per beam, Σ_k (−1/c_k) · (1/K), in the engine's
+    /// operation order (the engine's plane fast path), so the truth is h·f bit for bit.
+    pub(super) f_mean: [f64; MAX_BEAMS],
+}
+
+/// The per-trial constants of the fast slot loop (the lane kernel at every width).
+#[derive(Clone, Copy)]
+pub(super) struct LoopConsts<'a> {
+    traj: &'a crate::trajectory::Trajectory,
+    /// The plane's unit normal (the ground's x axis when there is none).
+    normal: GroundVector,
+    nb: usize,
+    n_slots: u64,
+    slot_s: f64,
+    final_f: Option<usize>,
+    switch_range_m: f64,
+    /// L and 1/L per frequency (0 beyond the schedule's frequencies).
+    len: [f64; MAX_FREQS],
+    inv_l: [f64; MAX_FREQS],
+    /// The first D_last per beam: the range expected at the start altitude (SPEC A.4 a).
+    d_last0: [f64; MAX_BEAMS],
+}
+
+/// Descents per lane group of [`Trial::fly_batch`]: 16, so that the per-slot work is
+/// shared by more lanes (with the kernel in its AVX2 build, 32 lanes were no faster); the
+/// runner's batches are [`super::BATCH_DESCENTS`] = `LANES`.
 pub const LANES: usize = 16;
 
 /// A beam's counters of a lane group, in fixed-size arrays (no `Vec` indexing in the
 /// slot loop); added into [`TrialCounts`] at the end.
 #[derive(Debug, Clone, Copy, Default)]
-struct LocalBeam {
+pub(super) struct LocalBeam {
     measurements: u64,
     resolution_errors: u64,
     first: u64,
@@ -122,7 +189,7 @@ const QUEUE: usize = 256;
 /// serial resolution chain; an integer sum, so when it is added does not matter. Per
 /// value: the pair's M, σ_e² = σ1² + σ2² of the older and the newer residue, whether the lane
 /// resolved (only those count); per slot: the counter (beam, pair index).
-struct PfQueue {
+pub(super) struct PfQueue {
     m: [f64; QUEUE],
     se2: [f64; QUEUE],
     ok: [bool; QUEUE],
@@ -193,26 +260,15 @@ impl PfQueue {
     /// fixed value at 2⁶³) sends the batch to the scalar functions.
     #[inline(never)]
     fn flush<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
-        #[cfg(target_arch = "x86_64")]
-        if use_avx2() {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { self.flush_avx2::<W>(loc, table) };
-            return;
-        }
-        self.flush_generic::<W>(loc, table);
-    }
-
-    /// [`Self::flush`] compiled for AVX2 (4 f64 lanes; FMA not enabled, so every
-    /// operation is the same IEEE operation as on SSE2: bit-identical, test
-    /// `flush_paths_agree`).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn flush_avx2<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
-        self.flush_generic::<W>(loc, table);
+        simd::flush::<W>(self, loc, table);
     }
 
     #[inline(always)]
-    fn flush_generic<const W: usize>(&mut self, loc: &mut [LocalBeam], table: &[[f64; 4]]) {
+    pub(super) fn flush_generic<const W: usize>(
+        &mut self,
+        loc: &mut [LocalBeam],
+        table: &[[f64; 4]],
+    ) {
         let n = self.n.min(QUEUE);
         // Branch-free loops over f64 arrays (selects; the cut-off as a 0/1 factor; the
         // off-range test as a count) so that they vectorise; the gather apart.
@@ -237,9 +293,8 @@ impl PfQueue {
         // (an empty table, never: the scalar functions then)
         off += u64::from(table.is_empty());
         if let (0, Some(last)) = (off, table.len().checked_sub(1)) {
-            // each value's table row read in place (a copy into a scratch array first
-            // cost 1.3 instructions a measurement more); the index is inside the table
-            // when off = 0, the clamp only spares a branch
+            // each value's table row read in place; the index is inside the table when
+            // off = 0, the clamp only spares a branch
             let idx = &self.idx[..n];
             let (x, t, keep) = (&self.x[..n], &self.t[..n], &self.keep[..n]);
             let ok = &self.ok[..n];
@@ -300,7 +355,7 @@ fn same_integer(n: i64, v: f64) -> bool {
 /// when its bucket settles it, and a bit mask of the lanes whose bucket does not (the
 /// caller resolves those by `resolve_pair_n2`, which then takes the untabled route).
 #[inline(always)]
-fn seed_lanes<const W: usize>(
+pub(super) fn seed_lanes<const W: usize>(
     t: &BucketRows,
     b1: &[f64; W],
     b2: &[f64; W],
@@ -323,7 +378,12 @@ fn seed_lanes<const W: usize>(
 /// (branch-free: the loop vectorises); a bit mask of the lanes whose r falls outside the
 /// table (or is NaN), which the caller resolves by `solve_n2`.
 #[inline(always)]
-fn crt_lanes<const W: usize>(c: &PairCrt, b1: &[f64; W], b2: &[f64; W], n2: &mut [i64; W]) -> u64 {
+pub(super) fn crt_lanes<const W: usize>(
+    c: &PairCrt,
+    b1: &[f64; W],
+    b2: &[f64; W],
+    n2: &mut [i64; W],
+) -> u64 {
     if c.table_is_empty() {
         return u64::MAX;
     }
@@ -336,22 +396,21 @@ fn crt_lanes<const W: usize>(c: &PairCrt, b1: &[f64; W], b2: &[f64; W], n2: &mut
     miss
 }
 
-/// Whether to run the AVX2-compiled loops: the CPU has AVX2 (and, in tests, the
-/// generic loops are not being checked, see [`FORCE_GENERIC`]).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn use_avx2() -> bool {
-    #[cfg(test)]
-    if FORCE_GENERIC.with(|c| c.get()) {
-        return false;
-    }
-    std::is_x86_feature_detected!("avx2")
+/// Sees every slot's outcome per lane: the integer n of the range output, or `None`
+/// (first slot of a beam, a failed pairing, below the plane). The trial flies with `()`,
+/// which sees nothing and compiles to nothing; tests record the slots to compare them with
+/// the engine's [`crate::descent::SlotRecord::n`].
+pub(crate) trait SlotObserver {
+    /// Whether [`Self::slot`] is called at all (a constant, so the calls fold away).
+    const ACTIVE: bool;
+    /// Slot `k` of lane `lane` output integer `n`.
+    fn slot(&mut self, k: u64, lane: usize, n: Option<i64>);
 }
 
-#[cfg(test)]
-thread_local! {
-    /// Tests: run the generic (SSE2) loops on an AVX2 machine.
-    static FORCE_GENERIC: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+impl SlotObserver for () {
+    const ACTIVE: bool = false;
+    #[inline(always)]
+    fn slot(&mut self, _k: u64, _lane: usize, _n: Option<i64>) {}
 }
 
 /// Slots per truth block.
@@ -473,40 +532,22 @@ impl<const W: usize> TruthBlock<W> {
         geo: &BlockGeometry<'_>,
         sigma_of: impl Fn(f64, f64) -> f64 + Copy,
     ) {
-        const MAGIC: f64 = 6_755_399_441_055_744.0;
         for j in 0..n {
             let h = self.h[j];
             let fm = &f_mean[self.beam[j] % MAX_BEAMS];
             let f = self.freq[j] % MAX_FREQS;
             let (l, il) = (geo.len[f], geo.inv_l[f]);
-            let mut off = false;
+            let mut d = [0.0; W];
+            let mut sg = [0.0; W];
             for w in 0..W {
-                let d = h * fm[w];
-                let sg = sigma_of(d, l);
-                let noisy = d + sg * self.xi[j][w];
-                let v = noisy * il;
-                let r = (v + MAGIC) - MAGIC;
-                let fl = r - if r > v { 1.0 } else { 0.0 };
-                off |= v.is_nan() | (v.abs() >= TWO_51);
-                let b = noisy - fl * l;
-                // `wrap_fast`'s corrections as selects (b < 0 and b ≥ L exclude each
-                // other for L > 0; NaN keeps b)
-                let (lo, hi) = (b < 0.0, b >= l);
-                let bh = if hi { b - l } else { b };
-                let b = if lo { b + l } else { bh };
-                self.dtrue[j][w] = d;
-                self.sigma[j][w] = sg;
-                self.bres[j][w] = b;
-                self.ntf[j][w] = (noisy - b) * il;
+                d[w] = plane_range(h, fm[w]);
+                sg[w] = sigma_of(d[w], l);
             }
-            if off {
-                for w in 0..W {
-                    let noisy = self.dtrue[j][w] + self.sigma[j][w] * self.xi[j][w];
-                    let b = wrap_fast(noisy, l, il);
-                    self.bres[j][w] = b;
-                    self.ntf[j][w] = (noisy - b) * il;
-                }
-            }
+            let (bres, ntf) = measure::<W>(&d, &sg, &self.xi[j], l, il);
+            self.dtrue[j] = d;
+            self.sigma[j] = sg;
+            self.bres[j] = bres;
+            self.ntf[j] = ntf;
         }
         // The right resolution's values ([`same_integer`]'s n, its range, the fixed
         // squared error of `count_resolution`), branch-free: n = ±⌊|v| + ½⌋ (− when v < 0)
@@ -539,9 +580,171 @@ impl<const W: usize> TruthBlock<W> {
 }
 
 impl Trial {
+    /// The per-beam pattern factors g_b of run `run`, when the fast path applies (plane
+    /// terrain, no dropout, every direction hits the plane).
+    pub(super) fn fast_setup(&self, seed: u64, run: u64) -> Result<Option<FastGeom>, TrialError> {
+        let p = self.descent.params();
+        let Some(n) = self.plane_normal else {
+            return Ok(None);
+        };
+        if self.method == TrialMethod::Ml || p.noise.dropout_probability > 0.0 {
+            return Ok(None);
+        }
+        let dirs = BeamDirections::draw(p, self.descent.trajectory().attitude(), seed, run)?;
+        let mut g = FastGeom {
+            f_mean: [0.0; MAX_BEAMS],
+        };
+        for (b, fm) in g.f_mean.iter_mut().enumerate().take(self.n_beams) {
+            match dirs.plane(b, n) {
+                Some(pb) if pb.all_return => *fm = pb.f_mean,
+                _ => return Ok(None),
+            }
+        }
+        Ok(Some(g))
+    }
+
+    /// The constants of the fast slot loops.
+    fn loop_consts(&self) -> LoopConsts<'_> {
+        let d = &self.descent;
+        let p = d.params();
+        let sch = d.schedule();
+        let mut len = [0.0; MAX_FREQS];
+        let mut inv_l = [0.0; MAX_FREQS];
+        for fi in 0..sch.n_freqs().min(MAX_FREQS) {
+            len[fi] = sch.half_wavelength_m(fi);
+            inv_l[fi] = 1.0 / len[fi];
+        }
+        let mut d_last0 = [0.0; MAX_BEAMS];
+        let h0 = p.trajectory.start_altitude_m;
+        for (b, dl) in d_last0.iter_mut().enumerate().take(self.n_beams) {
+            *dl = start_range_m(h0, p.beams.u(b));
+        }
+        LoopConsts {
+            traj: d.trajectory(),
+            normal: self
+                .plane_normal
+                .unwrap_or(GroundVector::new(1.0, 0.0, 0.0)),
+            nb: self.n_beams,
+            n_slots: d.slot_count(),
+            slot_s: sch.slot_s(),
+            final_f: self.final_f,
+            switch_range_m: sch.switch_range_m(),
+            len,
+            inv_l,
+            d_last0,
+        }
+    }
+
+    /// One slot's resolution on the fast path, shared by the scalar loop and the lanes'
+    /// per-lane code: on f4, or after the same frequency or f4, by the prediction from
+    /// D_last (`on_prediction`); a beam's first slot not at all (counted in `first`);
+    /// otherwise the pair (older frequency `fo`, this one `f`) by the trial's method, the
+    /// seed's scan possibly failing (counted in `failed`). Returns (range, n, the
+    /// paired frequency, the SPEC A.4 pair prediction: 0 on the prediction route and for
+    /// a pair outside the rotation, which the formula is not summed over).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn fast_resolution(
+        &self,
+        (fo, f): (usize, usize),
+        (d_last, b_old, sigma_old): (f64, f64, f64),
+        (bres, sigma, l): (f64, f64, f64),
+        (first, failed): (&mut u64, &mut u64),
+    ) -> Result<Option<(f64, i64, usize, f64)>, TrialError> {
+        match pairing(f, (fo != NONE).then_some(fo), self.final_f, false) {
+            Pairing::Prediction { with } => {
+                let (r, n) = on_prediction(d_last, bres, l);
+                return Ok(Some((r, n, with, 0.0)));
+            }
+            Pairing::First => {
+                *first += 1;
+                return Ok(None);
+            }
+            Pairing::Pair { .. } | Pairing::Joint => {}
+        }
+        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let fp = self.fast[fo][f].as_ref().ok_or_else(missing)?;
+        let pf = if self.pair_idx[fo][f] < self.n_rotation {
+            pair_failure_probability(self.step_m[fo][f], sigma_old, sigma)
+        } else {
+            0.0
+        };
+        let n2 = match self.method {
+            TrialMethod::Seed => {
+                let seed = fp.seed.as_ref().map(LazySeed::get).ok_or_else(missing)?;
+                seed_n2(seed, b_old, bres, d_last)
+            }
+            TrialMethod::Crt | TrialMethod::Ml => {
+                let crt = fp.crt.as_ref().ok_or_else(missing)?;
+                Some(crt.solve_n2(b_old, bres))
+            }
+        };
+        Ok(match n2 {
+            Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
+            None => {
+                *failed += 1;
+                None
+            }
+        })
+    }
+
+    /// Count a resolution of frequency `f` from [`Self::fast_resolution`] against the
+    /// slot's true integer and range (the scalar loop and the lanes' per-lane code):
+    /// returns (range, wrong), the beam's new D_last and whether it is wrong.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn count_fast(
+        &self,
+        pairs: &mut [PairCounts],
+        band: &mut BandCounts,
+        resolution_errors: &mut u64,
+        f: usize,
+        (range, n, fo2, pf): (f64, i64, usize, f64),
+        n_true: i64,
+        dtrue: f64,
+    ) -> (f64, bool) {
+        let wrong = n != n_true;
+        let pc = &mut pairs[self.pair_idx[fo2][f]];
+        count_resolution(pc, band, resolution_errors, wrong, pf, range - dtrue);
+        (range, wrong)
+    }
+}
+
+/// Resolve against the prediction: n = max(0, round((D_pred − B)/L)) (as the engine).
+#[inline]
+fn on_prediction(pred: f64, b: f64, l: f64) -> (f64, i64) {
+    let n = match prediction_n_small(pred, b, l) {
+        (n, true) => n,
+        _ => round_fast((pred - b) / l).max(0),
+    };
+    (n as f64 * l + b, n)
+}
+
+/// The n of [`on_prediction`], branch-free (the statistical trial's lanes run it over a
+/// lane group at once): ±⌊|v| + ½⌋, v = (D_pred − B)/L, without a float→int conversion,
+/// then max(0); and whether it is exact (|v| + ½ < 2⁵¹; false for NaN). With false the
+/// n is meaningless.
+#[inline(always)]
+pub(crate) fn prediction_n_small(pred: f64, b: f64, l: f64) -> (i64, bool) {
+    let v = (pred - b) / l;
+    let a = v.abs() + 0.5;
+    let fl = crate::fastmath::floor_small(a);
+    let n = crate::fastmath::rint_to_int(if v < 0.0 { -fl } else { fl }).max(0);
+    (n, a < 2_251_799_813_685_248.0)
+}
+
+/// The seed method's decision for the fast path: n2 of the newer residue (None: failed),
+/// by [`SeedResolver::resolve_pair`] — the resolver's own two-pass scan, so the fast
+/// path and the engine share one implementation.
+#[inline(always)]
+pub(super) fn seed_n2(r: &SeedResolver, b1: f64, b2: f64, d_last: f64) -> Option<i64> {
+    r.resolve_pair_n2(b1, b2, d_last)
+}
+
+impl Trial {
     /// Fly descents `runs`, adding to `acc`: the fast-path descents in lock-step groups
     /// of [`LANES`] (module docs), a remainder of fewer than [`LANES`] as groups of eight
-    /// and of four (if there are as many) and the rest by the scalar fast path, the others by
+    /// and of four (if there are as many) and the rest one at a time (W = 1), the others by
     /// the general engine. The counts are those of
     /// `fly` on each run (integer sums: the grouping does not change them).
     pub fn fly_batch(
@@ -558,7 +761,7 @@ impl Trial {
                     if group.len() == LANES {
                         let r: [u64; LANES] = std::array::from_fn(|w| group[w].0);
                         let g: [FastGeom; LANES] = std::array::from_fn(|w| group[w].1);
-                        self.fly_lanes(seed, &r, &g, acc)?;
+                        self.fly_lanes(seed, &r, &g, acc, &mut ())?;
                         group.clear();
                     }
                 }
@@ -570,80 +773,63 @@ impl Trial {
         if rest.len() >= 8 {
             let r: [u64; 8] = std::array::from_fn(|w| rest[w].0);
             let g: [FastGeom; 8] = std::array::from_fn(|w| rest[w].1);
-            self.fly_lanes(seed, &r, &g, acc)?;
+            self.fly_lanes(seed, &r, &g, acc, &mut ())?;
             rest = &rest[8..];
         }
         if rest.len() >= 4 {
             let r: [u64; 4] = std::array::from_fn(|w| rest[w].0);
             let g: [FastGeom; 4] = std::array::from_fn(|w| rest[w].1);
-            self.fly_lanes(seed, &r, &g, acc)?;
+            self.fly_lanes(seed, &r, &g, acc, &mut ())?;
             rest = &rest[4..];
         }
         for (run, g) in rest {
-            self.fly_fast(seed, *run, g, acc, &mut |_, _| {})?;
+            self.fly_lanes::<1, _>(seed, &[*run], &[*g], acc, &mut ())?;
         }
         Ok(())
     }
 
     /// W fast-path descents `runs` (geometry `g` from `fast_setup`) in lock step, adding
     /// to `acc`. See the module docs.
-    pub(super) fn fly_lanes<const W: usize>(
+    pub(super) fn fly_lanes<const W: usize, O: SlotObserver>(
         &self,
         seed: u64,
         runs: &[u64; W],
         g: &[FastGeom; W],
         acc: &mut TrialCounts,
+        obs: &mut O,
     ) -> Result<(), TrialError> {
-        let noise = self.descent.params().noise.range;
-        #[cfg(target_arch = "x86_64")]
-        if use_avx2() {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            return unsafe { self.lanes_avx2(seed, runs, g, acc, noise) };
-        }
-        self.lanes_noise(seed, runs, g, acc, noise)
+        simd::lanes(self, seed, runs, g, acc, obs)
     }
 
-    /// [`Self::lanes_noise`] compiled for AVX2 (no FMA: the same IEEE operations, so the
-    /// same counts; tests `lanes_match_the_scalar_fast_path` and
-    /// `generic_loops_match_the_scalar_fast_path`).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn lanes_avx2<const W: usize>(
-        &self,
-        seed: u64,
-        runs: &[u64; W],
-        g: &[FastGeom; W],
-        acc: &mut TrialCounts,
-        noise: crate::noise::RangeNoise,
-    ) -> Result<(), TrialError> {
-        self.lanes_noise(seed, runs, g, acc, noise)
-    }
-
+    /// The kernel for the scenario's noise model (`Relative`, the presets', inlined as
+    /// σ = σ_rel·D).
     #[inline(always)]
-    fn lanes_noise<const W: usize>(
+    pub(super) fn lanes_noise<const W: usize, O: SlotObserver>(
         &self,
         seed: u64,
         runs: &[u64; W],
         g: &[FastGeom; W],
         acc: &mut TrialCounts,
         noise: crate::noise::RangeNoise,
+        obs: &mut O,
     ) -> Result<(), TrialError> {
         match noise {
             crate::noise::RangeNoise::Relative { sigma_rel } => {
-                self.lanes_inner(seed, runs, g, acc, move |d, _| sigma_rel * d)
+                self.lanes_inner(seed, runs, g, acc, move |d, _| sigma_rel * d, obs)
             }
-            _ => self.lanes_inner(seed, runs, g, acc, move |d, l| noise.sigma_m(d, l)),
+            _ => self.lanes_inner(seed, runs, g, acc, move |d, l| noise.sigma_m(d, l), obs),
         }
     }
 
     #[inline(always)]
-    fn lanes_inner<const W: usize>(
+    fn lanes_inner<const W: usize, O: SlotObserver>(
         &self,
         seed: u64,
         runs: &[u64; W],
         g: &[FastGeom; W],
         acc: &mut TrialCounts,
         sigma_of: impl Fn(f64, f64) -> f64 + Copy,
+        obs: &mut O,
     ) -> Result<(), TrialError> {
         let LoopConsts {
             traj,
@@ -732,6 +918,11 @@ impl Trial {
                 let (alt, h) = (blk.alt[j], blk.h[j]);
                 if h <= 0.0 {
                     // below the plane: a miss for every direction (as the engine)
+                    if O::ACTIVE {
+                        for w in 0..W {
+                            obs.slot(k, w, None);
+                        }
+                    }
                     k += 1;
                     continue;
                 }
@@ -750,9 +941,10 @@ impl Trial {
                         if fw[w] != fb {
                             let (l, il) = (len[fw[w]], inv_l[fw[w]]);
                             sigma[w] = sigma_of(dtrue[w], l);
-                            let noisy = dtrue[w] + sigma[w] * blk.xi[j][w];
-                            bres[w] = wrap_fast(noisy, l, il);
-                            ntf[w] = (noisy - bres[w]) * il;
+                            let ([b], [n]) =
+                                measure::<1>(&[dtrue[w]], &[sigma[w]], &[blk.xi[j][w]], l, il);
+                            bres[w] = b;
+                            ntf[w] = n;
                         }
                     }
                 }
@@ -775,6 +967,11 @@ impl Trial {
                         all_right &= nw == nt[w];
                     }
                     if exact {
+                        if O::ACTIVE {
+                            for w in 0..W {
+                                obs.slot(k, w, Some(n[w]));
+                            }
+                        }
                         let idx = self.pair_idx[ff][ff];
                         if all_right {
                             let pc = &mut bc.pairs[idx];
@@ -813,7 +1010,12 @@ impl Trial {
                 // The common case: every lane resolves the same rotation pair.
                 let (f0, fo0) = (fw_all, last_f_all[b]);
                 let same = f0 != MIXED && fo0 != MIXED;
-                if same && fo0 != NONE && f0 != ff && fo0 != f0 && fo0 != ff {
+                if same
+                    && matches!(
+                        pairing(f0, (fo0 != NONE).then_some(fo0), final_f, false),
+                        Pairing::Pair { .. }
+                    )
+                {
                     let (f, fo, l) = (f0, fo0, len[f0]);
                     let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
                         SimError::param("processing.resolver", "missing pair resolver")
@@ -863,6 +1065,11 @@ impl Trial {
                                 "missing pair resolver",
                             )
                             .into())
+                        }
+                    }
+                    if O::ACTIVE {
+                        for w in 0..W {
+                            obs.slot(k, w, res[w].then_some(n2[w]));
                         }
                     }
                     // the lanes' counts summed in registers, then added once (integer
@@ -965,15 +1172,17 @@ impl Trial {
                 for w in 0..W {
                     let f = fw[w];
                     let l = len[f];
-                    let is_final = f == ff;
                     let fo = last_f[b][w];
                     let n_true = round_fast(ntf[w]);
                     let resolved = self.fast_resolution(
-                        (fo, f, is_final),
+                        (fo, f),
                         (d_last[b][w], last_b[b][w], last_sigma[b][w]),
                         (bres[w], sigma[w], l),
                         (&mut bc.first, &mut bc.failed),
                     )?;
+                    if O::ACTIVE {
+                        obs.slot(k, w, resolved.map(|r| r.1));
+                    }
                     if let Some(r) = resolved {
                         let (range, wrong) = self.count_fast(
                             &mut bc.pairs,
@@ -1069,21 +1278,29 @@ mod tests {
         .unwrap()
     }
 
-    /// W descents in lock step count exactly what the scalar fast path counts on each
-    /// (every counter: fixed-point sums, premature switches), for W = 2, 4, 8, on runs
-    /// whose switches to f4 come at different cycles.
+    /// W descents in lock step count exactly what the kernel at W = 1 counts on each,
+    /// and that is what the general engine counts (every counter: fixed-point sums,
+    /// premature switches), on runs whose switches to f4 come at different cycles.
     fn lanes_equal_scalar<const W: usize>(t: &Trial, seed: u64, first_run: u64) -> TrialCounts {
         let runs: [u64; W] = std::array::from_fn(|w| first_run + w as u64);
         let g: [FastGeom; W] =
             std::array::from_fn(|w| t.fast_setup(seed, runs[w]).unwrap().unwrap());
         let mut lanes = t.empty_counts();
-        t.fly_lanes(seed, &runs, &g, &mut lanes).unwrap();
+        t.fly_lanes(seed, &runs, &g, &mut lanes, &mut ()).unwrap();
         let mut scalar = t.empty_counts();
         for (r, gr) in runs.iter().zip(&g) {
-            t.fly_fast(seed, *r, gr, &mut scalar, &mut |_, _| {})
+            t.fly_lanes::<1, _>(seed, &[*r], &[*gr], &mut scalar, &mut ())
                 .unwrap();
         }
         assert_eq!(lanes, scalar, "W {W} seed {seed} runs {runs:?}");
+        let mut engine = t.empty_counts();
+        for r in runs {
+            t.fly_general(seed, r, &mut engine).unwrap();
+        }
+        assert_eq!(
+            scalar, engine,
+            "W 1 against the engine, seed {seed} runs {runs:?}"
+        );
         lanes
     }
 
@@ -1128,7 +1345,7 @@ mod tests {
     /// The generic (SSE2) loops, which an AVX2 machine does not run, count the same.
     #[test]
     fn generic_loops_match_the_scalar_fast_path() {
-        FORCE_GENERIC.with(|c| c.set(true));
+        simd::FORCE_GENERIC.with(|c| c.set(true));
         for (method, sigma) in [(TrialMethod::Seed, 0.06), (TrialMethod::Crt, 0.06)] {
             let t = trial(method, sigma, 50.0);
             lanes_equal_scalar::<16>(&t, 21, 0);
@@ -1145,7 +1362,7 @@ mod tests {
         })
         .unwrap();
         lanes_equal_scalar::<8>(&t, 23, 0);
-        FORCE_GENERIC.with(|c| c.set(false));
+        simd::FORCE_GENERIC.with(|c| c.set(false));
     }
 
     /// Other noise models go through the general `sigma_m` (the SNR model's σ depends on
@@ -1198,60 +1415,6 @@ mod tests {
         }
     }
 
-    /// The lane functions as the AVX2 loop compiles them (inlined into AVX2 code), or
-    /// the generic ones: `avx2` and the CPU has it.
-    fn seed_lanes_as<const W: usize>(
-        avx2: bool,
-        t: &BucketRows,
-        b1: &[f64; W],
-        b2: &[f64; W],
-        d_last: &[f64; W],
-        n2: &mut [i64; W],
-    ) -> u64 {
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2")]
-        fn on_avx2<const W: usize>(
-            t: &BucketRows,
-            b1: &[f64; W],
-            b2: &[f64; W],
-            d_last: &[f64; W],
-            n2: &mut [i64; W],
-        ) -> u64 {
-            seed_lanes(t, b1, b2, d_last, n2)
-        }
-        #[cfg(target_arch = "x86_64")]
-        if avx2 && std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            return unsafe { on_avx2(t, b1, b2, d_last, n2) };
-        }
-        seed_lanes(t, b1, b2, d_last, n2)
-    }
-
-    fn crt_lanes_as<const W: usize>(
-        avx2: bool,
-        c: &PairCrt,
-        b1: &[f64; W],
-        b2: &[f64; W],
-        n2: &mut [i64; W],
-    ) -> u64 {
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2")]
-        fn on_avx2<const W: usize>(
-            c: &PairCrt,
-            b1: &[f64; W],
-            b2: &[f64; W],
-            n2: &mut [i64; W],
-        ) -> u64 {
-            crt_lanes(c, b1, b2, n2)
-        }
-        #[cfg(target_arch = "x86_64")]
-        if avx2 && std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            return unsafe { on_avx2(c, b1, b2, n2) };
-        }
-        crt_lanes(c, b1, b2, n2)
-    }
-
     /// The lane lookup against the resolver's own `resolve_pair_n2` for the three pairs
     /// of the printed schedule: random residues, residues on and next to bucket edges,
     /// D_last anywhere (and far outside [0, D̃]); AVX2 and generic loops.
@@ -1287,7 +1450,7 @@ mod tests {
                         dl[w] = (rng.uniform() * 1.2 - 0.1) * 7300.0;
                     }
                     let mut n2 = [0i64; 8];
-                    let miss = seed_lanes_as(avx2, cols, &b1, &b2, &dl, &mut n2);
+                    let miss = simd::seed_lanes_as(avx2, cols, &b1, &b2, &dl, &mut n2);
                     for w in 0..8 {
                         if miss >> w & 1 == 0 {
                             hits += 1;
@@ -1351,7 +1514,7 @@ mod tests {
                         }
                     }
                     let mut n2 = [0i64; 8];
-                    let miss = crt_lanes_as(avx2, &crt, &b1, &b2, &mut n2);
+                    let miss = simd::crt_lanes_as(avx2, &crt, &b1, &b2, &mut n2);
                     for w in 0..8 {
                         let want = crt.solve(b1[w], b2[w]).1;
                         assert_eq!(crt.solve_n2(b1[w], b2[w]), want, "{} {}", b1[w], b2[w]);

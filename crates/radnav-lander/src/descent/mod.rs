@@ -27,305 +27,26 @@
 //!    last slot's time stamp) by their slant-range rates (option, on by default; off
 //!    reproduces the seed, which treats the four ranges as simultaneous).
 
-use crate::ambiguity::{MlResolver, Observation, Prior, Resolver, SeedResolver, Status};
-use crate::beams::BeamSet;
-use crate::noise::{wrap, NoiseParams};
+use crate::ambiguity::{MlResolver, Observation, Prior, Resolver, SeedResolver};
+use crate::fastmath::round_fast;
+use crate::noise::wrap;
 use crate::pattern::{five_directions, Omega, PatternParams};
-use crate::schedule::{Schedule, ScheduleParams, MAX_FREQS};
+use crate::schedule::{Schedule, MAX_FREQS};
 use crate::sim_error::SimError;
-use crate::surface::{lsq_plane, seed_normal, SeedVariant, SurfaceEstimate};
+use crate::surface::{lsq_plane, seed_normal, SeedVariant};
 use crate::terrain::Terrain;
-use crate::trajectory::{GroundVector, Trajectory, TrajectoryParams};
+use crate::trajectory::{GroundVector, Trajectory};
 use crate::velocity::solve_velocity;
+use kernel::{start_range_m, BeamDirections, Pairing, PlaneBeam};
 use radnav_core::rng::{Stream, StreamId};
 use radnav_core::InstrumentVector;
 
-/// Which resolver pairs the residues (SPEC A.4).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ResolverParams {
-    /// The seed's scan on consecutive residues of a beam (SPEC A.4 (a)).
-    Seed {
-        /// The integer k (k ≥ −1; the seed's simulation used 4).
-        k: i64,
-        /// The margin Δ (0.05).
-        delta: f64,
-        /// The range bound D̃, m (7300).
-        max_range_m: f64,
-    },
-    /// Joint maximum likelihood over the beam's latest residue on every rotation
-    /// frequency, with the predicted range as prior (SPEC A.4 (c)). Older residues are
-    /// carried to the slot's time by the predicted slant-range rate
-    /// dD_i/dt = (n·V)/(−n·u_i) (not the Doppler rate). The prior's σ grows with the time
-    /// since the beam's last fix: σ_pred² = σ_D(D_last)² + (σ_rate·Δt)².
-    Ml {
-        /// The range bound D̃, m.
-        max_range_m: f64,
-        /// The integrity test's failure rate, in (0, 1).
-        failure_rate: f64,
-        /// σ_rate of the predicted slant-range rate, m/s.
-        prior_rate_sigma_mps: f64,
-    },
-}
+pub(crate) mod kernel;
+mod params;
+mod records;
 
-/// The surface estimator of each cycle (SPEC A.6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SurfaceMethod {
-    /// The seed's averaged cross products, corrected triangle list.
-    Seed,
-    /// The seed's printed triangle list.
-    SeedLiteral,
-    /// Least-squares plane fit (also gives the height).
-    Lsq,
-}
-
-/// Processing choices.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ProcessingParams {
-    /// The resolver.
-    pub resolver: ResolverParams,
-    /// Propagate ranges to a common epoch (and the prior to the slot) by their slant-range
-    /// rates; off reproduces the seed.
-    pub propagate_to_epoch: bool,
-    /// The surface estimator.
-    pub surface_method: SurfaceMethod,
-    /// Estimate velocity and surface every cycle (a trial that only counts resolutions may
-    /// turn this off).
-    pub estimate: bool,
-    /// Remove the beam pattern's bias from the ranges and range rates fed to the velocity
-    /// and surface estimates (SPEC A.3's optional calibration): each beam's range is
-    /// divided by c_D = mean_k(−1/q_k,x)/(−1/u_x) and its rate by c_V = mean_k(q_k,x)/u_x,
-    /// the factors of the nominal pattern (ω at the middle of its range) over level
-    /// ground below a level instrument. Off by default (the seed does not correct). The
-    /// per-slot `range_m` and `range_rate_mps` stay as measured.
-    pub calibrate_pattern: bool,
-}
-
-impl Default for ProcessingParams {
-    /// The seed's processing: seed resolver k = 4, Δ = 0.05, D̃ = 7300 m, propagation on,
-    /// the seed's normal.
-    fn default() -> Self {
-        Self {
-            resolver: ResolverParams::Seed {
-                k: 4,
-                delta: 0.05,
-                max_range_m: 7300.0,
-            },
-            propagate_to_epoch: true,
-            surface_method: SurfaceMethod::Seed,
-            estimate: true,
-            calibrate_pattern: false,
-        }
-    }
-}
-
-/// Everything that defines a descent, in SI units.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DescentParams {
-    /// The beams (SPEC A.1).
-    pub beams: BeamSet,
-    /// The schedule and frequencies (SPEC A.2).
-    pub schedule: ScheduleParams,
-    /// The trajectory (SPEC A.3).
-    pub trajectory: TrajectoryParams,
-    /// The terrain (SPEC A.3).
-    pub terrain: Terrain,
-    /// The beam pattern (SPEC A.3).
-    pub pattern: PatternParams,
-    /// Noise and dropout (SPEC A.3).
-    pub noise: NoiseParams,
-    /// Processing choices.
-    pub processing: ProcessingParams,
-}
-
-/// What happened to one slot's measurement.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum SlotStatus {
-    /// A residue with no earlier residue of the beam to pair with (the first cycle).
-    First,
-    /// Resolved; the resolver's decision was its own (`seed`: the Δ test decided).
-    Fixed,
-    /// Resolved with the prior's help (`seed`: D_last chose; f4: the prediction).
-    Prior,
-    /// Held on the prior (flagged, `ml`).
-    Held,
-    /// The resolver failed: no range.
-    Failed,
-    /// The beam missed the terrain: no return.
-    Miss,
-    /// The return was lost (dropout).
-    Dropout,
-}
-
-impl SlotStatus {
-    /// All statuses, in the order of [`SlotStatus::index`].
-    pub const ALL: [SlotStatus; 7] = [
-        SlotStatus::First,
-        SlotStatus::Fixed,
-        SlotStatus::Prior,
-        SlotStatus::Held,
-        SlotStatus::Failed,
-        SlotStatus::Miss,
-        SlotStatus::Dropout,
-    ];
-    /// Lower-case name for CSV/JSON.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SlotStatus::First => "first",
-            SlotStatus::Fixed => "fixed",
-            SlotStatus::Prior => "prior",
-            SlotStatus::Held => "held",
-            SlotStatus::Failed => "failed",
-            SlotStatus::Miss => "miss",
-            SlotStatus::Dropout => "dropout",
-        }
-    }
-    /// Index into [`SlotStatus::ALL`].
-    pub fn index(self) -> usize {
-        self as usize
-    }
-    fn from_resolver(s: Status) -> Self {
-        match s {
-            Status::Fixed => SlotStatus::Fixed,
-            Status::Prior => SlotStatus::Prior,
-            Status::Held => SlotStatus::Held,
-            Status::Failed => SlotStatus::Failed,
-        }
-    }
-}
-
-/// One slot: the truth at its instant, the measurement and its resolution.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SlotRecord {
-    /// Slot index k.
-    pub index: u64,
-    /// Cycle index (k / N).
-    pub cycle: u64,
-    /// Time stamp t_k, s.
-    pub t_s: f64,
-    /// True altitude above the datum at t_k, m.
-    pub altitude_m: f64,
-    /// Beam, 0-based.
-    pub beam: usize,
-    /// Frequency, 0-based (f1 = 0).
-    pub freq: usize,
-    /// Its half-wavelength, m.
-    pub half_wavelength_m: f64,
-    /// True beam range (the pattern mean), m; `None` on a miss.
-    pub true_range_m: Option<f64>,
-    /// True range along the beam axis, m.
-    pub axis_range_m: Option<f64>,
-    /// True beam range rate (the pattern mean of −(V, q)), m/s.
-    pub true_range_rate_mps: Option<f64>,
-    /// The range noise ε drawn for this slot, m.
-    pub epsilon_m: f64,
-    /// The measured residue B, m.
-    pub residue_m: Option<f64>,
-    /// The resolved range, m.
-    pub range_m: Option<f64>,
-    /// The measured range rate, m/s.
-    pub range_rate_mps: Option<f64>,
-    /// Outcome.
-    pub status: SlotStatus,
-    /// The resolved integer n of this slot's frequency.
-    pub n: Option<i64>,
-    /// The true integer ⌊(D + ε)/L⌋.
-    pub n_true: Option<i64>,
-    /// The frequency of the older residue it was paired with (the same as `freq` for a
-    /// resolution against the prediction).
-    pub paired_with: Option<usize>,
-    /// The resolver's margin (NaN when none).
-    pub margin: f64,
-    /// True when a range was output with the wrong integer.
-    pub resolution_error: bool,
-}
-
-/// One cycle's estimates beside the truth at the cycle's epoch.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CycleRecord {
-    /// Cycle index.
-    pub cycle: u64,
-    /// Epoch: the last slot's time stamp, s.
-    pub t_s: f64,
-    /// True altitude at the epoch, m.
-    pub altitude_m: f64,
-    /// The cycle's frequency (0-based).
-    pub freq: usize,
-    /// Estimated velocity (instrument frame), m/s.
-    pub velocity_mps: Option<InstrumentVector>,
-    /// Error velocity, m/s (SPEC A.5); `None` without a velocity solution or with three
-    /// beams (no redundancy).
-    pub error_velocity_mps: Option<f64>,
-    /// True velocity (instrument frame), m/s.
-    pub true_velocity_mps: InstrumentVector,
-    /// Estimated surface.
-    pub surface: Option<SurfaceEstimate>,
-    /// True unit normal (instrument frame), `None` off a height map.
-    pub true_normal: Option<InstrumentVector>,
-    /// True height above the (tangent) plane below, m.
-    pub true_height_m: Option<f64>,
-}
-
-impl CycleRecord {
-    /// True θ_xy, θ_xz of the normal, radians.
-    pub fn true_angles_rad(&self) -> Option<(f64, f64)> {
-        self.true_normal
-            .map(|n| (n.y().atan2(n.x()), n.z().atan2(n.x())))
-    }
-}
-
-/// The switch to the final frequency.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SwitchEvent {
-    /// The cycle from which the final frequency is used.
-    pub cycle: u64,
-    /// Time of the decision (end of the previous cycle), s.
-    pub t_s: f64,
-    /// True altitude then, m.
-    pub altitude_m: f64,
-    /// The largest true beam range then, m.
-    pub true_max_range_m: f64,
-    /// True when the switch came early: one of the latest resolved ranges it was decided
-    /// on had a wrong integer (SPEC A.2's hazard: 3000 m resolved one L1 short reads
-    /// 562 m).
-    pub early: bool,
-}
-
-/// Counts of one descent.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DescentOutcome {
-    /// Slots flown.
-    pub slots: u64,
-    /// Cycles completed.
-    pub cycles: u64,
-    /// Slots per status, indexed by [`SlotStatus::index`].
-    pub status_counts: [u64; 7],
-    /// Resolutions per (older frequency, newer frequency).
-    pub pair_resolutions: [[u64; MAX_FREQS]; MAX_FREQS],
-    /// Wrong integers per (older frequency, newer frequency).
-    pub pair_errors: [[u64; MAX_FREQS]; MAX_FREQS],
-    /// The switch to the final frequency, if it happened.
-    pub switch: Option<SwitchEvent>,
-    /// The beam half-widths ω drawn for this run, radians (empty for the axis model).
-    pub omega_rad: Vec<f64>,
-}
-
-impl DescentOutcome {
-    /// Total wrong integers.
-    pub fn resolution_errors(&self) -> u64 {
-        self.pair_errors.iter().flatten().sum()
-    }
-}
-
-/// Receives the records of a descent.
-pub trait DescentSink {
-    /// One slot.
-    fn slot(&mut self, _rec: &SlotRecord) {}
-    /// One completed cycle.
-    fn cycle(&mut self, _rec: &CycleRecord) {}
-}
-
-/// A sink that ignores everything.
-impl DescentSink for () {}
+pub use params::{DescentParams, ProcessingParams, ResolverParams, SurfaceMethod};
+pub use records::{CycleRecord, DescentOutcome, DescentSink, SlotRecord, SlotStatus, SwitchEvent};
 
 /// A boxed resolver.
 pub type BoxedResolver = Box<dyn Resolver + Send + Sync>;
@@ -430,6 +151,26 @@ impl ResolverTable {
         }
         .ok_or_else(|| SimError::param("processing.resolver", "missing ml resolver"))
     }
+}
+
+/// What is constant over one run ([`Descent::run_geometry`]).
+struct RunGeometry {
+    /// The beams' pattern directions.
+    dirs: BeamDirections,
+    /// On a plane terrain: its normal and each beam's plane factors.
+    plane: Option<(GroundVector, [Option<PlaneBeam>; MAX_BEAMS])>,
+    /// The pattern calibration (c_D, c_V) per beam.
+    calib: [(f64, f64); MAX_BEAMS],
+    /// 1/L per frequency.
+    inv_l: [f64; MAX_FREQS],
+}
+
+/// The latest cycle estimates the predictions propagate with.
+struct Estimates {
+    /// The latest velocity estimate (instrument frame).
+    velocity: Option<InstrumentVector>,
+    /// The latest surface normal (instrument frame; the x axis before the first).
+    normal: InstrumentVector,
 }
 
 /// Per-beam state of a run.
@@ -575,7 +316,9 @@ impl Descent {
         self.n_slots
     }
 
-    /// Fly run `run` of a scenario with seed `seed`, reporting to `sink`.
+    /// Fly run `run` of a scenario with seed `seed`, reporting to `sink`: per slot the
+    /// truth, the draws, the measurement and its resolution ([`kernel`]'s stages), per
+    /// cycle the switch test and the estimates (module docs).
     pub fn run(
         &self,
         seed: u64,
@@ -583,85 +326,13 @@ impl Descent {
         sink: &mut dyn DescentSink,
     ) -> Result<DescentOutcome, SimError> {
         let p = &self.params;
-        let beams = &p.beams;
-        let nb = beams.len();
+        let nb = p.beams.len();
         let att = *self.trajectory.attitude();
-        // Per-run beam directions (ω drawn per beam and run).
-        let mut omega_rng = Stream::new(seed, run, StreamId::BEAM_PATTERN);
-        let mut omega_rad = Vec::new();
-        let mut dirs_i = [[InstrumentVector::zero(); 5]; MAX_BEAMS];
-        let mut dirs_g = [[GroundVector::zero(); 5]; MAX_BEAMS];
-        let n_dirs = match p.pattern {
-            PatternParams::Axis => 1,
-            PatternParams::FiveDirection { vectors, .. } => {
-                for (b, d) in dirs_i.iter_mut().enumerate().take(nb) {
-                    let w = p.pattern.draw_omega(&mut omega_rng).unwrap_or(0.0);
-                    omega_rad.push(w);
-                    *d = five_directions(beams.u(b), w, vectors)?;
-                }
-                5
-            }
-        };
-        for b in 0..nb {
-            if n_dirs == 1 {
-                dirs_i[b][0] = beams.u(b);
-            }
-            for k in 0..n_dirs {
-                dirs_g[b][k] = att.to_ground(dirs_i[b][k]);
-            }
-        }
-        // The axis is the last direction in both models.
-        let axis_k = n_dirs - 1;
-        // Plane fast path, constant over the run (constant attitude): for direction q the
-        // range is (n·p)·(−1/(n·q)) when n·q < 0, so the pattern mean is (n·p) times the
-        // mean factor over the directions that return, and the mean range rate is
-        // −(V, q̄) with q̄ the mean of those directions.
-        let mut plane_fast: [Option<(f64, f64, InstrumentVector)>; MAX_BEAMS] = [None; MAX_BEAMS];
-        let plane_normal = match &p.terrain {
-            Terrain::Plane(pl) => Some(pl.normal()),
-            Terrain::HeightMap(_) => None,
-        };
-        if let Some(n) = plane_normal {
-            for (b, pf) in plane_fast.iter_mut().enumerate().take(nb) {
-                let (mut fsum, mut qsum, mut hits, mut axis_f) =
-                    (0.0, InstrumentVector::zero(), 0u32, f64::NAN);
-                for kk in 0..n_dirs {
-                    let c = n.dot(dirs_g[b][kk]);
-                    if c < 0.0 {
-                        fsum += -1.0 / c;
-                        qsum = qsum + dirs_i[b][kk];
-                        hits += 1;
-                        if kk == axis_k {
-                            axis_f = -1.0 / c;
-                        }
-                    }
-                }
-                if hits > 0 {
-                    let inv = 1.0 / hits as f64;
-                    *pf = Some((fsum * inv, axis_f, qsum * inv));
-                }
-            }
-        }
+        let geo = self.run_geometry(seed, run)?;
         let mut noise_rng = Stream::new(seed, run, StreamId::RANGE_NOISE);
         let mut rate_rng = Stream::new(seed, run, StreamId::RANGE_RATE_NOISE);
         let mut drop_rng = Stream::new(seed, run, StreamId::DROPOUT);
-
-        let h0 = p.trajectory.start_altitude_m;
-        let mut st = [BeamState {
-            last_residue: None,
-            residues: [None; MAX_FREQS],
-            d_last: 0.0,
-            t_last: 0.0,
-            resolved_once: false,
-            cycle_range: None,
-            cycle_rate: None,
-            true_range: f64::NAN,
-            last_wrong: false,
-        }; MAX_BEAMS];
-        for (b, s) in st.iter_mut().enumerate().take(nb) {
-            // The range expected at the start altitude over level ground.
-            s.d_last = h0 / (-beams.u(b).x()).max(1e-6);
-        }
+        let mut st = self.initial_beam_states();
         let mut out = DescentOutcome {
             slots: 0,
             cycles: 0,
@@ -669,50 +340,17 @@ impl Descent {
             pair_resolutions: [[0; MAX_FREQS]; MAX_FREQS],
             pair_errors: [[0; MAX_FREQS]; MAX_FREQS],
             switch: None,
-            omega_rad,
+            omega_rad: geo.dirs.omega_rad.clone(),
         };
         let mut switch_cycle: Option<u64> = None;
-        let mut last_velocity: Option<InstrumentVector> = None;
-        let mut last_normal = InstrumentVector::new(1.0, 0.0, 0.0);
-        let propagate = p.processing.propagate_to_epoch;
-        let final_f = self.schedule.final_index();
-        let sigma_v = p.noise.range_rate_sigma_mps;
-        // Pattern calibration factors (c_D, c_V) per beam, from the nominal ω.
-        let mut calib = [(1.0f64, 1.0f64); MAX_BEAMS];
-        if let (true, PatternParams::FiveDirection { omega, vectors }) =
-            (p.processing.calibrate_pattern, p.pattern)
-        {
-            let w = match omega {
-                Omega::Fixed(w) => w,
-                Omega::Uniform { lo, hi } => 0.5 * (lo + hi),
-            };
-            for (b, c) in calib.iter_mut().enumerate().take(nb) {
-                let u = beams.u(b);
-                let q = five_directions(u, w, vectors)?;
-                let cd = q.iter().map(|qk| -1.0 / qk.x()).sum::<f64>() / 5.0 / (-1.0 / u.x());
-                let cv = q.iter().map(|qk| qk.x()).sum::<f64>() / 5.0 / u.x();
-                if cd.is_finite() && cv.is_finite() && cd > 0.0 && cv > 0.0 {
-                    *c = (cd, cv);
-                }
-            }
-        }
-        let mut inv_l = [0.0; MAX_FREQS];
-        for (f, il) in inv_l.iter_mut().enumerate().take(self.schedule.n_freqs()) {
-            *il = 1.0 / self.schedule.half_wavelength_m(f);
-        }
-        let sigma_rate = match p.processing.resolver {
-            ResolverParams::Ml {
-                prior_rate_sigma_mps,
-                ..
-            } => Some(prior_rate_sigma_mps),
-            ResolverParams::Seed { .. } => None,
+        let mut est = Estimates {
+            velocity: None,
+            normal: InstrumentVector::new(1.0, 0.0, 0.0),
         };
-
         for k in 0..self.n_slots {
             let t = self.schedule.slot_time_s(k);
             let (b, cycle) = self.schedule.beam_and_cycle(k);
             let f = self.schedule.frequency(cycle, switch_cycle);
-            let l = self.schedule.half_wavelength_m(f);
             let state = self.trajectory.state(t);
             let v_i = att.to_instrument(state.velocity_mps);
             if b == 0 {
@@ -721,37 +359,8 @@ impl Descent {
                     s.cycle_rate = None;
                 }
             }
-            // 1. Truth: mean over the directions that return.
-            let (true_range, true_rate, axis) = if let Some(n) = plane_normal {
-                let h = n.dot(state.position_m);
-                match plane_fast[b] {
-                    Some((f_mean, f_axis, qbar)) if h > 0.0 => (
-                        Some(h * f_mean),
-                        Some(-v_i.dot(qbar)),
-                        f_axis.is_finite().then_some(h * f_axis),
-                    ),
-                    _ => (None, None, None),
-                }
-            } else {
-                let (mut sum_d, mut sum_v, mut hits) = (0.0, 0.0, 0u32);
-                let mut axis = None;
-                for kk in 0..n_dirs {
-                    if let Some(d) = p.terrain.range(state.position_m, dirs_g[b][kk]) {
-                        sum_d += d;
-                        sum_v -= v_i.dot(dirs_i[b][kk]);
-                        hits += 1;
-                        if kk == axis_k {
-                            axis = Some(d);
-                        }
-                    }
-                }
-                if hits > 0 {
-                    let inv = 1.0 / hits as f64;
-                    (Some(sum_d * inv), Some(sum_v * inv), axis)
-                } else {
-                    (None, None, None)
-                }
-            };
+            // 1. Truth: the mean over the directions that return.
+            let (true_range, true_rate, axis) = self.truth(&geo, b, state.position_m, v_i);
             // 2. Draws (always drawn, so that streams stay aligned slot by slot).
             let lost = drop_rng.bernoulli(p.noise.dropout_probability);
             let xi = noise_rng.normal();
@@ -763,7 +372,7 @@ impl Descent {
                 altitude_m: state.position_m.x(),
                 beam: b,
                 freq: f,
-                half_wavelength_m: l,
+                half_wavelength_m: self.schedule.half_wavelength_m(f),
                 true_range_m: true_range,
                 axis_range_m: axis,
                 true_range_rate_mps: true_rate,
@@ -783,96 +392,16 @@ impl Descent {
             }
             match (true_range, true_rate) {
                 (Some(d), Some(vd)) if !lost => {
-                    let eps = p.noise.range.sigma_m(d, l) * xi;
-                    let noisy = d + eps;
-                    let bres = wrap_fast(noisy, l, inv_l[f]);
-                    let rate = vd + sigma_v * xi_v;
-                    rec.epsilon_m = eps;
-                    rec.residue_m = Some(bres);
-                    rec.range_rate_mps = Some(rate);
-                    rec.n_true = Some(round_fast((noisy - bres) * inv_l[f]));
-                    st[b].cycle_rate = Some(rate / calib[b].1);
-                    // 3. Resolution.
-                    let (pred, pred_rate) =
-                        self.predict(&st[b], b, t, last_velocity, last_normal, propagate);
-                    let resolved: Option<Resolved> = match st[b].last_residue {
-                        _ if Some(f) == final_f => Some(resolve_on_prediction(pred, bres, l, f)),
-                        _ if sigma_rate.is_some() => {
-                            let r = self.resolve_ml(
-                                &st[b],
-                                f,
-                                bres,
-                                t,
-                                pred,
-                                pred_rate,
-                                sigma_rate.unwrap_or(1.0),
-                            )?;
-                            match r {
-                                None => rec.status = SlotStatus::First,
-                                Some((_, _, fo, SlotStatus::Failed, margin)) => {
-                                    rec.status = SlotStatus::Failed;
-                                    rec.paired_with = Some(fo);
-                                    rec.margin = margin;
-                                }
-                                _ => {}
-                            }
-                            r.filter(|x| x.3 != SlotStatus::Failed)
-                        }
-                        Some((fo, _, _)) if fo == f || Some(fo) == final_f => {
-                            Some(resolve_on_prediction(pred, bres, l, fo))
-                        }
-                        Some((fo, bo, _)) => {
-                            let r = self.resolvers.pair(fo, f)?;
-                            let res = r.resolve(&Observation {
-                                residues_m: &[bo, bres],
-                                sigmas_m: None,
-                                prior: Some(Prior {
-                                    range_m: st[b].d_last,
-                                    sigma_m: p
-                                        .noise
-                                        .range
-                                        .sigma_m(st[b].d_last, self.schedule.half_wavelength_m(fo))
-                                        .max(1e-3),
-                                }),
-                            })?;
-                            let status = SlotStatus::from_resolver(res.status);
-                            if matches!(status, SlotStatus::Failed) || res.n_len < 2 {
-                                rec.status = SlotStatus::Failed;
-                                rec.paired_with = Some(fo);
-                                rec.margin = res.margin;
-                                None
-                            } else {
-                                let n2 = res.n[1];
-                                Some((n2 as f64 * l + bres, n2, fo, status, res.margin))
-                            }
-                        }
-                        None => {
-                            rec.status = SlotStatus::First;
-                            None
-                        }
-                    };
-                    if let Some((range, n, fo, status, margin)) = resolved {
-                        rec.range_m = Some(range);
-                        rec.n = Some(n);
-                        rec.paired_with = Some(fo);
-                        rec.status = status;
-                        rec.margin = margin;
-                        st[b].cycle_range = Some((range / calib[b].0, t));
-                        // A held epoch outputs the prediction, flagged; it claims no n.
-                        if status != SlotStatus::Held {
-                            rec.resolution_error = rec.n_true != Some(n);
-                            out.pair_resolutions[fo][f] += 1;
-                            if rec.resolution_error {
-                                out.pair_errors[fo][f] += 1;
-                            }
-                            st[b].d_last = range;
-                            st[b].t_last = t;
-                            st[b].resolved_once = true;
-                            st[b].last_wrong = rec.resolution_error;
-                        }
-                    }
-                    st[b].last_residue = Some((f, bres, t));
-                    st[b].residues[f] = Some((bres, t));
+                    // 3. Measurement and resolution.
+                    self.measure_and_resolve(
+                        &mut st[b],
+                        &mut rec,
+                        &mut out,
+                        &geo,
+                        (d, vd),
+                        (xi, xi_v),
+                        &est,
+                    )?;
                 }
                 (Some(_), _) => rec.status = SlotStatus::Dropout,
                 _ => rec.status = SlotStatus::Miss,
@@ -884,29 +413,275 @@ impl Descent {
             // 4. End of a cycle.
             if b + 1 == nb {
                 out.cycles += 1;
-                if switch_cycle.is_none() && final_f.is_some() {
-                    let all = st.iter().take(nb).all(|s| s.resolved_once);
-                    let dmax = st.iter().take(nb).map(|s| s.d_last).fold(0.0, f64::max);
-                    if all && dmax < self.schedule.switch_range_m() {
-                        let true_max = st.iter().take(nb).map(|s| s.true_range).fold(0.0, f64::max);
-                        switch_cycle = Some(cycle + 1);
-                        out.switch = Some(SwitchEvent {
-                            cycle: cycle + 1,
-                            t_s: t,
-                            altitude_m: state.position_m.x(),
-                            true_max_range_m: true_max,
-                            early: st.iter().take(nb).any(|s| s.last_wrong),
-                        });
+                if switch_cycle.is_none() {
+                    if let Some(sw) = self.switch_test(&st, cycle, t, state.position_m.x()) {
+                        switch_cycle = Some(sw.cycle);
+                        out.switch = Some(sw);
                     }
                 }
                 if p.processing.estimate {
-                    let crec =
-                        self.estimate(&st, cycle, t, f, &mut last_velocity, &mut last_normal)?;
+                    let crec = self.estimate(&st, cycle, t, f, &mut est)?;
                     sink.cycle(&crec);
                 }
             }
         }
         Ok(out)
+    }
+
+    /// What is constant over run `run`: the beam directions (ω drawn per beam), the
+    /// plane factors when the terrain is a plane, the pattern calibration and 1/L.
+    fn run_geometry(&self, seed: u64, run: u64) -> Result<RunGeometry, SimError> {
+        let p = &self.params;
+        let nb = p.beams.len();
+        let dirs = BeamDirections::draw(p, self.trajectory.attitude(), seed, run)?;
+        let plane = match &p.terrain {
+            Terrain::Plane(pl) => {
+                let n = pl.normal();
+                let mut beams = [None; MAX_BEAMS];
+                for (b, pb) in beams.iter_mut().enumerate().take(nb) {
+                    *pb = dirs.plane(b, n);
+                }
+                Some((n, beams))
+            }
+            Terrain::HeightMap(_) => None,
+        };
+        let mut inv_l = [0.0; MAX_FREQS];
+        for (f, il) in inv_l.iter_mut().enumerate().take(self.schedule.n_freqs()) {
+            *il = 1.0 / self.schedule.half_wavelength_m(f);
+        }
+        Ok(RunGeometry {
+            dirs,
+            plane,
+            calib: self.calibration()?,
+            inv_l,
+        })
+    }
+
+    /// The pattern calibration factors (c_D, c_V) per beam, from the nominal ω
+    /// ([`ProcessingParams::calibrate_pattern`]); (1, 1) when off.
+    fn calibration(&self) -> Result<[(f64, f64); MAX_BEAMS], SimError> {
+        let p = &self.params;
+        let mut calib = [(1.0f64, 1.0f64); MAX_BEAMS];
+        if let (true, PatternParams::FiveDirection { omega, vectors }) =
+            (p.processing.calibrate_pattern, p.pattern)
+        {
+            let w = match omega {
+                Omega::Fixed(w) => w,
+                Omega::Uniform { lo, hi } => 0.5 * (lo + hi),
+            };
+            for (b, c) in calib.iter_mut().enumerate().take(p.beams.len()) {
+                let u = p.beams.u(b);
+                let q = five_directions(u, w, vectors)?;
+                let cd = q.iter().map(|qk| -1.0 / qk.x()).sum::<f64>() / 5.0 / (-1.0 / u.x());
+                let cv = q.iter().map(|qk| qk.x()).sum::<f64>() / 5.0 / u.x();
+                if cd.is_finite() && cv.is_finite() && cd > 0.0 && cv > 0.0 {
+                    *c = (cd, cv);
+                }
+            }
+        }
+        Ok(calib)
+    }
+
+    /// Every beam's state before its first slot: D_last the range expected at the start
+    /// altitude over level ground, h0/(−u_x).
+    fn initial_beam_states(&self) -> [BeamState; MAX_BEAMS] {
+        let mut st = [BeamState {
+            last_residue: None,
+            residues: [None; MAX_FREQS],
+            d_last: 0.0,
+            t_last: 0.0,
+            resolved_once: false,
+            cycle_range: None,
+            cycle_rate: None,
+            true_range: f64::NAN,
+            last_wrong: false,
+        }; MAX_BEAMS];
+        let h0 = self.params.trajectory.start_altitude_m;
+        for (b, s) in st.iter_mut().enumerate().take(self.params.beams.len()) {
+            s.d_last = start_range_m(h0, self.params.beams.u(b));
+        }
+        st
+    }
+
+    /// Stage 1, truth: beam `b`'s pattern-mean range, range rate and axis range at
+    /// position `pos` (ground frame) and velocity `v_i` (instrument frame), over the
+    /// directions that return; `None` when none does.
+    #[inline]
+    fn truth(
+        &self,
+        geo: &RunGeometry,
+        b: usize,
+        pos: GroundVector,
+        v_i: InstrumentVector,
+    ) -> (Option<f64>, Option<f64>, Option<f64>) {
+        if let Some((n, beams)) = &geo.plane {
+            return match &beams[b] {
+                Some(pb) => pb.truth(n.dot(pos), v_i),
+                None => (None, None, None),
+            };
+        }
+        let (mut sum_d, mut sum_v, mut hits) = (0.0, 0.0, 0u32);
+        let mut axis = None;
+        for kk in 0..geo.dirs.n_dirs {
+            if let Some(d) = self.params.terrain.range(pos, geo.dirs.ground[b][kk]) {
+                sum_d += d;
+                sum_v -= v_i.dot(geo.dirs.instrument[b][kk]);
+                hits += 1;
+                if kk == geo.dirs.axis() {
+                    axis = Some(d);
+                }
+            }
+        }
+        if hits > 0 {
+            let inv = 1.0 / hits as f64;
+            (Some(sum_d * inv), Some(sum_v * inv), axis)
+        } else {
+            (None, None, None)
+        }
+    }
+
+    /// Stages 2 and 3 of a slot with a return: the measurement (residue, true integer,
+    /// noisy range rate) and its resolution, recorded in `rec`, `out` and the beam's
+    /// state `s`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn measure_and_resolve(
+        &self,
+        s: &mut BeamState,
+        rec: &mut SlotRecord,
+        out: &mut DescentOutcome,
+        geo: &RunGeometry,
+        (d, vd): (f64, f64),
+        (xi, xi_v): (f64, f64),
+        est: &Estimates,
+    ) -> Result<(), SimError> {
+        let p = &self.params;
+        let (b, f, t, l) = (rec.beam, rec.freq, rec.t_s, rec.half_wavelength_m);
+        let sigma = p.noise.range.sigma_m(d, l);
+        let ([bres], [ntf]) = kernel::measure::<1>(&[d], &[sigma], &[xi], l, geo.inv_l[f]);
+        let rate = vd + p.noise.range_rate_sigma_mps * xi_v;
+        rec.epsilon_m = sigma * xi;
+        rec.residue_m = Some(bres);
+        rec.range_rate_mps = Some(rate);
+        rec.n_true = Some(round_fast(ntf));
+        s.cycle_rate = Some(rate / geo.calib[b].1);
+        let (pred, pred_rate) = self.predict(s, b, t, est, p.processing.propagate_to_epoch);
+        let resolved = self.resolve_slot(s, rec, bres, pred, pred_rate)?;
+        if let Some((range, n, fo, status, margin)) = resolved {
+            rec.range_m = Some(range);
+            rec.n = Some(n);
+            rec.paired_with = Some(fo);
+            rec.status = status;
+            rec.margin = margin;
+            s.cycle_range = Some((range / geo.calib[b].0, t));
+            // A held epoch outputs the prediction, flagged; it claims no n.
+            if status != SlotStatus::Held {
+                rec.resolution_error = rec.n_true != Some(n);
+                out.pair_resolutions[fo][f] += 1;
+                if rec.resolution_error {
+                    out.pair_errors[fo][f] += 1;
+                }
+                s.d_last = range;
+                s.t_last = t;
+                s.resolved_once = true;
+                s.last_wrong = rec.resolution_error;
+            }
+        }
+        s.last_residue = Some((f, bres, t));
+        s.residues[f] = Some((bres, t));
+        Ok(())
+    }
+
+    /// Stage 3, resolution of the residue `bres` of slot `rec` by its [`Pairing`]; a slot
+    /// without a range (first, failed) gets its status, pairing and margin in `rec`.
+    #[inline]
+    fn resolve_slot(
+        &self,
+        s: &BeamState,
+        rec: &mut SlotRecord,
+        bres: f64,
+        pred: f64,
+        pred_rate: f64,
+    ) -> Result<Option<Resolved>, SimError> {
+        let (f, t, l) = (rec.freq, rec.t_s, rec.half_wavelength_m);
+        let sigma_rate = match self.params.processing.resolver {
+            ResolverParams::Ml {
+                prior_rate_sigma_mps,
+                ..
+            } => Some(prior_rate_sigma_mps),
+            ResolverParams::Seed { .. } => None,
+        };
+        let older = s.last_residue.map(|r| r.0);
+        let pairing = kernel::pairing(f, older, self.schedule.final_index(), sigma_rate.is_some());
+        Ok(match (pairing, s.last_residue) {
+            (Pairing::Prediction { with }, _) => Some(resolve_on_prediction(pred, bres, l, with)),
+            (Pairing::Joint, _) => {
+                let r =
+                    self.resolve_ml(s, f, bres, t, pred, pred_rate, sigma_rate.unwrap_or(1.0))?;
+                match r {
+                    None => rec.status = SlotStatus::First,
+                    Some((_, _, fo, SlotStatus::Failed, margin)) => {
+                        rec.status = SlotStatus::Failed;
+                        rec.paired_with = Some(fo);
+                        rec.margin = margin;
+                    }
+                    _ => {}
+                }
+                r.filter(|x| x.3 != SlotStatus::Failed)
+            }
+            (Pairing::Pair { older: fo }, Some((_, bo, _))) => {
+                let res = self.resolvers.pair(fo, f)?.resolve(&Observation {
+                    residues_m: &[bo, bres],
+                    sigmas_m: None,
+                    prior: Some(Prior {
+                        range_m: s.d_last,
+                        sigma_m: self
+                            .params
+                            .noise
+                            .range
+                            .sigma_m(s.d_last, self.schedule.half_wavelength_m(fo))
+                            .max(1e-3),
+                    }),
+                })?;
+                let status = SlotStatus::from_resolver(res.status);
+                if matches!(status, SlotStatus::Failed) || res.n_len < 2 {
+                    rec.status = SlotStatus::Failed;
+                    rec.paired_with = Some(fo);
+                    rec.margin = res.margin;
+                    None
+                } else {
+                    let n2 = res.n[1];
+                    Some((n2 as f64 * l + bres, n2, fo, status, res.margin))
+                }
+            }
+            (Pairing::First | Pairing::Pair { .. }, _) => {
+                rec.status = SlotStatus::First;
+                None
+            }
+        })
+    }
+
+    /// Stage 4, the switch test after cycle `cycle` (SPEC A.2): every beam resolved once
+    /// and the largest latest range below the switch range switches to f4 from the next
+    /// cycle; `early` when a latest range had a wrong integer.
+    fn switch_test(
+        &self,
+        st: &[BeamState; MAX_BEAMS],
+        cycle: u64,
+        t: f64,
+        altitude_m: f64,
+    ) -> Option<SwitchEvent> {
+        self.schedule.final_index()?;
+        let st = &st[..self.params.beams.len()];
+        let all = st.iter().all(|s| s.resolved_once);
+        let dmax = st.iter().map(|s| s.d_last).fold(0.0, f64::max);
+        (all && dmax < self.schedule.switch_range_m()).then(|| SwitchEvent {
+            cycle: cycle + 1,
+            t_s: t,
+            altitude_m,
+            true_max_range_m: st.iter().map(|s| s.true_range).fold(0.0, f64::max),
+            early: st.iter().any(|s| s.last_wrong),
+        })
     }
 
     /// The predicted range of beam `b` at time `t` and the predicted slant-range rate:
@@ -918,15 +693,14 @@ impl Descent {
         s: &BeamState,
         b: usize,
         t: f64,
-        velocity: Option<InstrumentVector>,
-        normal: InstrumentVector,
+        est: &Estimates,
         propagate: bool,
     ) -> (f64, f64) {
-        match velocity {
+        match est.velocity {
             Some(v) if propagate && s.resolved_once => {
-                let c = -normal.dot(self.params.beams.u(b));
+                let c = -est.normal.dot(self.params.beams.u(b));
                 if c > 0.0 {
-                    let rate = normal.dot(v) / c;
+                    let rate = est.normal.dot(v) / c;
                     (s.d_last + rate * (t - s.t_last), rate)
                 } else {
                     (s.d_last, 0.0)
@@ -1012,8 +786,7 @@ impl Descent {
         cycle: u64,
         t: f64,
         f: usize,
-        last_velocity: &mut Option<InstrumentVector>,
-        last_normal: &mut InstrumentVector,
+        est: &mut Estimates,
     ) -> Result<CycleRecord, SimError> {
         let p = &self.params;
         let beams = &p.beams;
@@ -1021,9 +794,9 @@ impl Descent {
         let rates: Vec<Option<f64>> = st.iter().take(nb).map(|s| s.cycle_rate).collect();
         let vel = solve_velocity(beams, &rates).ok();
         if let Some(v) = &vel {
-            *last_velocity = Some(v.velocity_mps);
+            est.velocity = Some(v.velocity_mps);
         }
-        let mut normal = *last_normal;
+        let mut normal = est.normal;
         let n_iter = if p.processing.propagate_to_epoch && vel.is_some() {
             3
         } else {
@@ -1066,7 +839,7 @@ impl Descent {
             }
         }
         if let Some(s) = &surface {
-            *last_normal = s.normal;
+            est.normal = s.normal;
         }
         let state = self.trajectory.state(t);
         let att = self.trajectory.attitude();
@@ -1083,32 +856,6 @@ impl Descent {
             true_normal: truth.map(|(n, _)| att.to_instrument(n)),
             true_height_m: truth.map(|(_, h)| h),
         })
-    }
-}
-
-/// ⌊v⌋ exactly for every v (branch-free for |v| < 2⁵¹: [`crate::fastmath::floor_exact`]).
-#[inline]
-pub(crate) fn floor_fast(v: f64) -> f64 {
-    crate::fastmath::floor_exact(v)
-}
-
-/// The nearest integer (halves away from zero, as `f64::round`), for |v| < 2⁵³.
-#[inline]
-pub(crate) fn round_fast(v: f64) -> i64 {
-    let r = floor_fast(v.abs() + 0.5);
-    (if v < 0.0 { -r } else { r }) as i64
-}
-
-/// x mod L in [0, L) with a precomputed 1/L (the same residue as [`wrap`] to rounding).
-#[inline]
-pub(crate) fn wrap_fast(x: f64, l: f64, inv_l: f64) -> f64 {
-    let b = x - floor_fast(x * inv_l) * l;
-    if b < 0.0 {
-        b + l
-    } else if b >= l {
-        b - l
-    } else {
-        b
     }
 }
 
@@ -1135,10 +882,15 @@ fn resolve_on_prediction(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ambiguity::{AmbiguityError, Resolution, MAX_FREQS as RES_MAX};
+    use crate::ambiguity::{AmbiguityError, Resolution, Status, MAX_FREQS as RES_MAX};
+    use crate::beams::BeamSet;
+    use crate::fastmath::{floor_exact as floor_fast, wrap_fast};
+    use crate::noise::NoiseParams;
     use crate::noise::RangeNoise;
     use crate::pattern::{Omega, SideVectors};
+    use crate::schedule::ScheduleParams;
     use crate::terrain::{HeightMap, Plane};
+    use crate::trajectory::TrajectoryParams;
 
     /// A private, SPEC A.4 (a)-literal seed resolver for these tests only (the library's
     /// resolvers live in `ambiguity`; this one is an independent transcription of the
