@@ -458,39 +458,6 @@ struct TruthBlock<const W: usize> {
 }
 
 impl<const W: usize> TruthBlock<W> {
-    /// Row `j` (σ, B, (D + σξ − B)/L per lane) for lanes on frequencies `fw`: the
-    /// block's values, recomputed from D and ξ for a lane whose frequency is not the
-    /// block's (a lane past its switch to f4 in a block on the rotation frequency).
-    #[inline(always)]
-    #[allow(clippy::type_complexity)]
-    fn row(
-        &self,
-        j: usize,
-        fw: &[usize; W],
-        geo: &BlockGeometry<'_>,
-        sigma_of: impl Fn(f64, f64) -> f64 + Copy,
-    ) -> ([f64; W], [f64; W], [f64; W]) {
-        let (mut sigma, mut bres, mut ntf) = (self.sigma[j], self.bres[j], self.ntf[j]);
-        let fb = self.freq[j];
-        let mut other = false;
-        for w in 0..W {
-            other |= fw[w] != fb;
-        }
-        if other {
-            for w in 0..W {
-                if fw[w] != fb {
-                    let (l, il) = (geo.len[fw[w]], geo.inv_l[fw[w]]);
-                    sigma[w] = sigma_of(self.dtrue[j][w], l);
-                    let ([b], [n]) =
-                        measure::<1>(&[self.dtrue[j][w]], &[sigma[w]], &[self.xi[j][w]], l, il);
-                    bres[w] = b;
-                    ntf[w] = n;
-                }
-            }
-        }
-        (sigma, bres, ntf)
-    }
-
     fn new() -> Box<Self> {
         Box::new(Self {
             start: 0,
@@ -881,9 +848,24 @@ impl Trial {
             std::array::from_fn(|w| Stream::new(seed, runs[w], StreamId::RANGE_NOISE));
         let mut rng = StreamLanes::new(&streams);
         // the pattern factors, lanes innermost
-        let f_mean = lane_factors(g, nb);
+        let mut f_mean = [[0.0f64; W]; MAX_BEAMS];
+        for b in 0..nb {
+            for w in 0..W {
+                f_mean[b][w] = g[w].f_mean[b];
+            }
+        }
 
-        let mut st = LaneBeams::<W>::new(&d_last0, nb);
+        let mut last_f = [[NONE; W]; MAX_BEAMS];
+        // per beam: the lanes' common last frequency, or MIXED (kept with `last_f`)
+        let mut last_f_all = [NONE; MAX_BEAMS];
+        let mut last_b = [[0.0f64; W]; MAX_BEAMS];
+        let mut last_sigma = [[0.0f64; W]; MAX_BEAMS];
+        let mut d_last = [[0.0f64; W]; MAX_BEAMS];
+        let mut resolved_once = [[false; W]; MAX_BEAMS];
+        let mut last_wrong = [[false; W]; MAX_BEAMS];
+        for b in 0..nb {
+            d_last[b] = [d_last0[b]; W];
+        }
         let mut loc = vec![LocalBeam::default(); nb];
         let table = erfc_table();
         let mut queue = PfQueue::new();
@@ -905,7 +887,21 @@ impl Trial {
         let n_rot = self.n_rotation;
         let mut rot = 0usize;
         while k < n_slots {
-            let (fw, fw_all) = lane_frequencies(final_f, &switch_cycle, cycle, rot);
+            // per lane frequency of this cycle
+            let mut fw = [0usize; W];
+            for w in 0..W {
+                fw[w] = if final_f.is_some() && cycle >= switch_cycle[w] {
+                    ff
+                } else {
+                    rot
+                };
+            }
+            // the lanes' common frequency this cycle, or MIXED
+            let mut one = true;
+            for w in 1..W {
+                one &= fw[w] == fw[0];
+            }
+            let fw_all = if one { fw[0] } else { MIXED };
             let mut beams_done = 0usize;
             for b in 0..nb {
                 if k >= n_slots {
@@ -930,36 +926,89 @@ impl Trial {
                     k += 1;
                     continue;
                 }
-                let fb = blk.freq[j];
                 let dtrue = blk.dtrue[j];
-                let (sigma, bres, ntf) = blk.row(j, &fw, &geo, sigma_of);
-                let band = band_index(alt);
+                let mut sigma = blk.sigma[j];
+                let mut bres = blk.bres[j];
+                let mut ntf = blk.ntf[j];
+                // lanes past their switch to f4 in a block on the rotation frequency
+                let fb = blk.freq[j];
+                let mut other = false;
+                for w in 0..W {
+                    other |= fw[w] != fb;
+                }
+                if other {
+                    for w in 0..W {
+                        if fw[w] != fb {
+                            let (l, il) = (len[fw[w]], inv_l[fw[w]]);
+                            sigma[w] = sigma_of(dtrue[w], l);
+                            let ([b], [n]) =
+                                measure::<1>(&[dtrue[w]], &[sigma[w]], &[blk.xi[j][w]], l, il);
+                            bres[w] = b;
+                            ntf[w] = n;
+                        }
+                    }
+                }
                 let bc = &mut loc[b];
                 bc.measurements += W as u64;
+                let band = band_index(alt);
                 bc.bands[band].measurements += W as u64;
-                let s = SlotLanes {
-                    k,
-                    b,
-                    j,
-                    band,
-                    dtrue,
-                    sigma,
-                    bres,
-                    ntf,
-                };
                 // Every lane on f4, in a block on f4: each resolves on its prediction
                 // (`prediction_n_small`, `on_prediction`'s route), branch-free; |v| + ½ ≥ 2⁵¹
                 // or NaN in any lane, or a slot the block could not check, goes below.
-                if fb == ff
-                    && blk.right_ok[j]
-                    && fw_all == ff
-                    && self.f4_slot(&s, &blk, &mut st, &mut loc, len[ff], ff, obs)
-                {
-                    k += 1;
-                    continue;
+                if fb == ff && blk.right_ok[j] && fw_all == ff {
+                    let l = len[ff];
+                    let nt = &blk.n_true[j];
+                    let mut n = [0i64; W];
+                    let (mut exact, mut all_right) = (true, true);
+                    for w in 0..W {
+                        let (nw, ok) = prediction_n_small(d_last[b][w], bres[w], l);
+                        n[w] = nw;
+                        exact &= ok;
+                        all_right &= nw == nt[w];
+                    }
+                    if exact {
+                        if O::ACTIVE {
+                            for w in 0..W {
+                                obs.slot(k, w, Some(n[w]));
+                            }
+                        }
+                        let idx = self.pair_idx[ff][ff];
+                        if all_right {
+                            let pc = &mut bc.pairs[idx];
+                            pc.measurements += W as u64;
+                            let bd = &mut bc.bands[band];
+                            bd.resolved_ok += W as u64;
+                            bd.sq_error_fx += u128::from(blk.sq_sum[j]);
+                            d_last[b] = blk.range_right[j];
+                            resolved_once[b] = [true; W];
+                            last_wrong[b] = [false; W];
+                        } else {
+                            for w in 0..W {
+                                let range = n[w] as f64 * l + bres[w];
+                                let wrong = n[w] != nt[w];
+                                count_resolution(
+                                    &mut bc.pairs[idx],
+                                    &mut bc.bands[band],
+                                    &mut bc.resolution_errors,
+                                    wrong,
+                                    0.0,
+                                    range - dtrue[w],
+                                );
+                                d_last[b][w] = range;
+                                resolved_once[b][w] = true;
+                                last_wrong[b][w] = wrong;
+                            }
+                        }
+                        last_f[b] = [ff; W];
+                        last_f_all[b] = ff;
+                        last_b[b] = bres;
+                        last_sigma[b] = sigma;
+                        k += 1;
+                        continue;
+                    }
                 }
                 // The common case: every lane resolves the same rotation pair.
-                let (f0, fo0) = (fw_all, st.last_f_all[b]);
+                let (f0, fo0) = (fw_all, last_f_all[b]);
                 let same = f0 != MIXED && fo0 != MIXED;
                 if same
                     && matches!(
@@ -967,491 +1016,250 @@ impl Trial {
                         Pairing::Pair { .. }
                     )
                 {
-                    self.common_slot(
-                        &s,
-                        &blk,
-                        &mut st,
-                        &mut loc,
-                        &mut queue,
-                        table,
-                        (f0, fo0),
-                        len[f0],
-                        obs,
-                    )?;
+                    let (f, fo, l) = (f0, fo0, len[f0]);
+                    let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
+                        SimError::param("processing.resolver", "missing pair resolver")
+                    })?;
+                    let idx = self.pair_idx[fo][f];
+                    // n2 per lane, and whether the lane resolved (the seed may fail)
+                    let mut n2 = [0i64; W];
+                    let mut res = [true; W];
+                    // whether every lane resolved (the seed's lookup may fail a lane)
+                    let mut all_res = true;
+                    match (self.method, &fp.seed, &fp.crt) {
+                        (TrialMethod::Seed, Some(seed), _) => {
+                            let seed = seed.get();
+                            let miss = match seed.bucket_rows() {
+                                Some(rows) => {
+                                    seed_lanes(rows, &last_b[b], &bres, &d_last[b], &mut n2)
+                                }
+                                None => u64::MAX,
+                            };
+                            if miss != 0 {
+                                for w in 0..W {
+                                    if miss >> (w % 64) & 1 != 0 {
+                                        match seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]) {
+                                            Some(n) => n2[w] = n,
+                                            None => {
+                                                res[w] = false;
+                                                all_res = false;
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
+                            let miss = crt_lanes(crt, &last_b[b], &bres, &mut n2);
+                            if miss != 0 {
+                                for w in 0..W {
+                                    if miss >> (w % 64) & 1 != 0 {
+                                        n2[w] = crt.solve_n2(last_b[b][w], bres[w]);
+                                    }
+                                }
+                            }
+                        }
+                        _ => {
+                            return Err(SimError::param(
+                                "processing.resolver",
+                                "missing pair resolver",
+                            )
+                            .into())
+                        }
+                    }
+                    if O::ACTIVE {
+                        for w in 0..W {
+                            obs.slot(k, w, res[w].then_some(n2[w]));
+                        }
+                    }
+                    // the lanes' counts summed in registers, then added once (integer
+                    // sums: the same totals as lane by lane)
+                    let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
+                    let mut sq_sum = 0u128;
+                    let nt = &blk.n_true[j];
+                    // every lane resolved and right (the common slot): no per-lane select
+                    let mut all_right = all_res & blk.right_ok[j];
+                    for w in 0..W {
+                        all_right &= n2[w] == nt[w];
+                    }
+                    if all_right {
+                        n_res = W as u64;
+                        n_ok = W as u64;
+                        sq_sum = u128::from(blk.sq_sum[j]);
+                        d_last[b] = blk.range_right[j];
+                        resolved_once[b] = [true; W];
+                        last_wrong[b] = [false; W];
+                    } else if blk.right_ok[j] {
+                        // the right resolution's values from the truth block
+                        // (branch-free over the lanes; a lane that did not resolve keeps
+                        // its state; each fixed value < 2⁵¹, so eight sum in a u64)
+                        let (rr, sq) = (&blk.range_right[j], &blk.sq_right[j]);
+                        let (mut sq64, mut any_wrong) = (0u64, false);
+                        for w in 0..W {
+                            let r = res[w];
+                            let wrong = n2[w] != nt[w];
+                            let (rw, rr_ok) = (r & wrong, r & !wrong);
+                            n_res += u64::from(r);
+                            n_err += u64::from(rw);
+                            sq64 += if rr_ok { sq[w] } else { 0 };
+                            any_wrong |= rw;
+                            d_last[b][w] = if r { rr[w] } else { d_last[b][w] };
+                            resolved_once[b][w] |= r;
+                            last_wrong[b][w] = if r { wrong } else { last_wrong[b][w] };
+                        }
+                        if any_wrong {
+                            // a wrong range is n·L + B with the resolver's n
+                            for w in 0..W {
+                                if res[w] && n2[w] != nt[w] {
+                                    d_last[b][w] = n2[w] as f64 * l + bres[w];
+                                }
+                            }
+                        }
+                        sq_sum = u128::from(sq64);
+                        n_ok = n_res - n_err;
+                    } else {
+                        for w in 0..W {
+                            if !res[w] {
+                                continue;
+                            }
+                            let n = n2[w];
+                            let range = n as f64 * l + bres[w];
+                            let wrong = !same_integer(n, ntf[w]);
+                            n_res += 1;
+                            if wrong {
+                                n_err += 1;
+                            } else {
+                                let e = range - dtrue[w];
+                                n_ok += 1;
+                                sq_sum += fixed(e * e * SQ_SCALE);
+                            }
+                            d_last[b][w] = range;
+                            resolved_once[b][w] = true;
+                            last_wrong[b][w] = wrong;
+                        }
+                    }
+                    bc.failed += W as u64 - n_res;
+                    bc.resolution_errors += n_err;
+                    let pc = &mut bc.pairs[idx];
+                    pc.measurements += n_res;
+                    pc.errors += n_err;
+                    let bd = &mut bc.bands[band];
+                    bd.errors += n_err;
+                    bd.resolved_ok += n_ok;
+                    bd.sq_error_fx += sq_sum;
+                    if idx < n_rot {
+                        let m = self.step_m[fo][f];
+                        // a slot whose every value is cut off (z > 6.5: `flush`'s test on
+                        // the same σ_e², so exactly its zeros) adds nothing: not queued
+                        let mut all_cut = true;
+                        let mut se2 = [0.0f64; W];
+                        for w in 0..W {
+                            let (s1, s2) = (last_sigma[b][w], sigma[w]);
+                            se2[w] = s1 * s1 + s2 * s2;
+                            all_cut &= (se2[w] <= 0.0) | (m * m > 338.0 * se2[w]);
+                        }
+                        if !all_cut {
+                            queue.push((b, idx), m, &se2, &res, &mut loc, table);
+                        }
+                    }
+                    last_f[b] = [f; W];
+                    last_f_all[b] = f;
+                    last_b[b] = bres;
+                    last_sigma[b] = sigma;
                     k += 1;
                     continue;
                 }
-                self.diverged_slot(&s, &mut st, &mut loc, &fw, &len, obs)?;
+                for w in 0..W {
+                    let f = fw[w];
+                    let l = len[f];
+                    let fo = last_f[b][w];
+                    let n_true = round_fast(ntf[w]);
+                    let resolved = self.fast_resolution(
+                        (fo, f),
+                        (d_last[b][w], last_b[b][w], last_sigma[b][w]),
+                        (bres[w], sigma[w], l),
+                        (&mut bc.first, &mut bc.failed),
+                    )?;
+                    if O::ACTIVE {
+                        obs.slot(k, w, resolved.map(|r| r.1));
+                    }
+                    if let Some(r) = resolved {
+                        let (range, wrong) = self.count_fast(
+                            &mut bc.pairs,
+                            &mut bc.bands[band],
+                            &mut bc.resolution_errors,
+                            f,
+                            r,
+                            n_true,
+                            dtrue[w],
+                        );
+                        d_last[b][w] = range;
+                        resolved_once[b][w] = true;
+                        last_wrong[b][w] = wrong;
+                    }
+                    last_f[b][w] = f;
+                }
+                let mut one = true;
+                for w in 1..W {
+                    one &= last_f[b][w] == last_f[b][0];
+                }
+                last_f_all[b] = if one { last_f[b][0] } else { MIXED };
+                last_b[b] = bres;
+                last_sigma[b] = sigma;
                 k += 1;
             }
             if beams_done == nb && final_f.is_some() {
-                switch_lanes(&st, nb, cycle, switch_range, &mut switch_cycle, &mut early);
+                // per lane: every beam resolved once and the largest latest range below
+                // the switch range (the lanes side by side, beams outer: the loops
+                // vectorise; the max in the beams' order, as a fold from 0)
+                let mut all = [true; W];
+                let mut dmax = [0.0f64; W];
+                for b in 0..nb.min(MAX_BEAMS) {
+                    for w in 0..W {
+                        all[w] &= resolved_once[b][w];
+                        dmax[w] = dmax[w].max(d_last[b][w]);
+                    }
+                }
+                let mut any = false;
+                for w in 0..W {
+                    any |= (switch_cycle[w] == u64::MAX) & all[w] & (dmax[w] < switch_range);
+                }
+                if any {
+                    for w in 0..W {
+                        if switch_cycle[w] == u64::MAX && all[w] && dmax[w] < switch_range {
+                            switch_cycle[w] = cycle + 1;
+                            early[w] = (0..nb).any(|b| last_wrong[b][w]);
+                        }
+                    }
+                }
             }
             cycle += 1;
             rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
         }
         queue.flush::<W>(&mut loc, table);
-        add_lanes(acc, &loc, &switch_cycle, &early);
+        for (bc, lb) in acc.beams.iter_mut().zip(&loc) {
+            bc.add_parts(
+                [
+                    lb.measurements,
+                    lb.resolution_errors,
+                    lb.first,
+                    lb.failed,
+                    0,
+                ],
+                &lb.pairs,
+                &lb.bands,
+            );
+        }
+        acc.descents += W as u64;
+        for w in 0..W {
+            if switch_cycle[w] != u64::MAX {
+                acc.switches += 1;
+                if early[w] {
+                    acc.premature_f4_switches += 1;
+                }
+            }
+        }
         Ok(())
-    }
-
-    /// A slot where every lane is on f4, in a block on f4: each lane resolves on its
-    /// prediction (`prediction_n_small`, `on_prediction`'s route), branch-free. Returns
-    /// false, having changed nothing, when |v| + ½ ≥ 2⁵¹ or NaN in a lane (the slot then
-    /// takes [`Self::diverged_slot`]).
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn f4_slot<const W: usize, O: SlotObserver>(
-        &self,
-        s: &SlotLanes<W>,
-        blk: &TruthBlock<W>,
-        st: &mut LaneBeams<W>,
-        loc: &mut [LocalBeam],
-        l: f64,
-        ff: usize,
-        obs: &mut O,
-    ) -> bool {
-        let bc = &mut loc[s.b];
-        let nt = &blk.n_true[s.j];
-        let mut n = [0i64; W];
-        let (mut exact, mut all_right) = (true, true);
-        for w in 0..W {
-            let (nw, ok) = prediction_n_small(st.d_last[s.b][w], s.bres[w], l);
-            n[w] = nw;
-            exact &= ok;
-            all_right &= nw == nt[w];
-        }
-        if !exact {
-            return false;
-        }
-        {
-            if O::ACTIVE {
-                for w in 0..W {
-                    obs.slot(s.k, w, Some(n[w]));
-                }
-            }
-            let idx = self.pair_idx[ff][ff];
-            if all_right {
-                let pc = &mut bc.pairs[idx];
-                pc.measurements += W as u64;
-                let bd = &mut bc.bands[s.band];
-                bd.resolved_ok += W as u64;
-                bd.sq_error_fx += u128::from(blk.sq_sum[s.j]);
-                st.d_last[s.b] = blk.range_right[s.j];
-                st.resolved_once[s.b] = [true; W];
-                st.last_wrong[s.b] = [false; W];
-            } else {
-                for w in 0..W {
-                    let range = n[w] as f64 * l + s.bres[w];
-                    let wrong = n[w] != nt[w];
-                    count_resolution(
-                        &mut bc.pairs[idx],
-                        &mut bc.bands[s.band],
-                        &mut bc.resolution_errors,
-                        wrong,
-                        0.0,
-                        range - s.dtrue[w],
-                    );
-                    st.d_last[s.b][w] = range;
-                    st.resolved_once[s.b][w] = true;
-                    st.last_wrong[s.b][w] = wrong;
-                }
-            }
-            st.last_f[s.b] = [ff; W];
-            st.last_f_all[s.b] = ff;
-            st.last_b[s.b] = s.bres;
-            st.last_sigma[s.b] = s.sigma;
-        }
-        true
-    }
-
-    /// The common slot: every lane resolves the same rotation pair (older `fo`, this
-    /// `f`) by the trial's method, lane-parallel (the seed's bucket rows, the CRT table;
-    /// a lane they do not settle by the resolver itself); the counts summed over the lanes
-    /// in registers and added once (integer sums: the totals of lane by lane), the pair
-    /// predictions queued.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn common_slot<const W: usize, O: SlotObserver>(
-        &self,
-        s: &SlotLanes<W>,
-        blk: &TruthBlock<W>,
-        st: &mut LaneBeams<W>,
-        loc: &mut [LocalBeam],
-        queue: &mut PfQueue,
-        table: &[[f64; 4]],
-        (f, fo): (usize, usize),
-        l: f64,
-        obs: &mut O,
-    ) -> Result<(), TrialError> {
-        let bc = &mut loc[s.b];
-        let idx = self.pair_idx[fo][f];
-        let (n2, res, all_res) = self.pair_lanes(s, st, (f, fo))?;
-        if O::ACTIVE {
-            for w in 0..W {
-                obs.slot(s.k, w, res[w].then_some(n2[w]));
-            }
-        }
-        // the lanes' counts summed in registers, then added once (integer
-        // sums: the same totals as lane by lane)
-        let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
-        let mut sq_sum = 0u128;
-        let nt = &blk.n_true[s.j];
-        // every lane resolved and right (the common slot): no per-lane select
-        let mut all_right = all_res & blk.right_ok[s.j];
-        for w in 0..W {
-            all_right &= n2[w] == nt[w];
-        }
-        if all_right {
-            n_res = W as u64;
-            n_ok = W as u64;
-            sq_sum = u128::from(blk.sq_sum[s.j]);
-            st.d_last[s.b] = blk.range_right[s.j];
-            st.resolved_once[s.b] = [true; W];
-            st.last_wrong[s.b] = [false; W];
-        } else if blk.right_ok[s.j] {
-            // the right resolution's values from the truth block
-            // (branch-free over the lanes; a lane that did not resolve keeps
-            // its state; each fixed value < 2⁵¹, so eight sum in a u64)
-            let (rr, sq) = (&blk.range_right[s.j], &blk.sq_right[s.j]);
-            let (mut sq64, mut any_wrong) = (0u64, false);
-            for w in 0..W {
-                let r = res[w];
-                let wrong = n2[w] != nt[w];
-                let (rw, rr_ok) = (r & wrong, r & !wrong);
-                n_res += u64::from(r);
-                n_err += u64::from(rw);
-                sq64 += if rr_ok { sq[w] } else { 0 };
-                any_wrong |= rw;
-                st.d_last[s.b][w] = if r { rr[w] } else { st.d_last[s.b][w] };
-                st.resolved_once[s.b][w] |= r;
-                st.last_wrong[s.b][w] = if r { wrong } else { st.last_wrong[s.b][w] };
-            }
-            if any_wrong {
-                // a wrong range is n·L + B with the resolver's n
-                for w in 0..W {
-                    if res[w] && n2[w] != nt[w] {
-                        st.d_last[s.b][w] = n2[w] as f64 * l + s.bres[w];
-                    }
-                }
-            }
-            sq_sum = u128::from(sq64);
-            n_ok = n_res - n_err;
-        } else {
-            for w in 0..W {
-                if !res[w] {
-                    continue;
-                }
-                let n = n2[w];
-                let range = n as f64 * l + s.bres[w];
-                let wrong = !same_integer(n, s.ntf[w]);
-                n_res += 1;
-                if wrong {
-                    n_err += 1;
-                } else {
-                    let e = range - s.dtrue[w];
-                    n_ok += 1;
-                    sq_sum += fixed(e * e * SQ_SCALE);
-                }
-                st.d_last[s.b][w] = range;
-                st.resolved_once[s.b][w] = true;
-                st.last_wrong[s.b][w] = wrong;
-            }
-        }
-        bc.failed += W as u64 - n_res;
-        bc.resolution_errors += n_err;
-        let pc = &mut bc.pairs[idx];
-        pc.measurements += n_res;
-        pc.errors += n_err;
-        let bd = &mut bc.bands[s.band];
-        bd.errors += n_err;
-        bd.resolved_ok += n_ok;
-        bd.sq_error_fx += sq_sum;
-        if idx < self.n_rotation {
-            let m = self.step_m[fo][f];
-            // a slot whose every value is cut off (z > 6.5: `flush`'s test on
-            // the same σ_e², so exactly its zeros) adds nothing: not queued
-            let mut all_cut = true;
-            let mut se2 = [0.0f64; W];
-            for w in 0..W {
-                let (s1, s2) = (st.last_sigma[s.b][w], s.sigma[w]);
-                se2[w] = s1 * s1 + s2 * s2;
-                all_cut &= (se2[w] <= 0.0) | (m * m > 338.0 * se2[w]);
-            }
-            if !all_cut {
-                queue.push((s.b, idx), m, &se2, &res, loc, table);
-            }
-        }
-        st.last_f[s.b] = [f; W];
-        st.last_f_all[s.b] = f;
-        st.last_b[s.b] = s.bres;
-        st.last_sigma[s.b] = s.sigma;
-        Ok(())
-    }
-
-    /// The pair (older `fo`, this `f`) resolved in every lane by the trial's method:
-    /// per lane n2 and whether it resolved (the seed may fail), and whether all did. The
-    /// seed's bucket rows and the CRT table settle most lanes at once, branch-free; a lane
-    /// they do not settle goes to the resolver itself.
-    #[inline(always)]
-    #[allow(clippy::type_complexity)]
-    fn pair_lanes<const W: usize>(
-        &self,
-        s: &SlotLanes<W>,
-        st: &LaneBeams<W>,
-        (f, fo): (usize, usize),
-    ) -> Result<([i64; W], [bool; W], bool), TrialError> {
-        let fp = self.fast[fo][f]
-            .as_ref()
-            .ok_or_else(|| SimError::param("processing.resolver", "missing pair resolver"))?;
-        // n2 per lane, and whether the lane resolved (the seed may fail)
-        let mut n2 = [0i64; W];
-        let mut res = [true; W];
-        // whether every lane resolved (the seed's lookup may fail a lane)
-        let mut all_res = true;
-        match (self.method, &fp.seed, &fp.crt) {
-            (TrialMethod::Seed, Some(seed), _) => {
-                let seed = seed.get();
-                let miss = match seed.bucket_rows() {
-                    Some(rows) => {
-                        seed_lanes(rows, &st.last_b[s.b], &s.bres, &st.d_last[s.b], &mut n2)
-                    }
-                    None => u64::MAX,
-                };
-                if miss != 0 {
-                    for w in 0..W {
-                        if miss >> (w % 64) & 1 != 0 {
-                            match seed_n2(seed, st.last_b[s.b][w], s.bres[w], st.d_last[s.b][w]) {
-                                Some(n) => n2[w] = n,
-                                None => {
-                                    res[w] = false;
-                                    all_res = false;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-            (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
-                let miss = crt_lanes(crt, &st.last_b[s.b], &s.bres, &mut n2);
-                if miss != 0 {
-                    for w in 0..W {
-                        if miss >> (w % 64) & 1 != 0 {
-                            n2[w] = crt.solve_n2(st.last_b[s.b][w], s.bres[w]);
-                        }
-                    }
-                }
-            }
-            _ => {
-                return Err(SimError::param("processing.resolver", "missing pair resolver").into())
-            }
-        }
-        Ok((n2, res, all_res))
-    }
-
-    /// A slot whose lanes differ (frequencies or pairings): each lane by the scalar
-    /// route, [`Self::fast_resolution`] and [`Self::count_fast`].
-    #[inline(always)]
-    fn diverged_slot<const W: usize, O: SlotObserver>(
-        &self,
-        s: &SlotLanes<W>,
-        st: &mut LaneBeams<W>,
-        loc: &mut [LocalBeam],
-        fw: &[usize; W],
-        len: &[f64; MAX_FREQS],
-        obs: &mut O,
-    ) -> Result<(), TrialError> {
-        let bc = &mut loc[s.b];
-        for w in 0..W {
-            let f = fw[w];
-            let l = len[f];
-            let fo = st.last_f[s.b][w];
-            let n_true = round_fast(s.ntf[w]);
-            let resolved = self.fast_resolution(
-                (fo, f),
-                (st.d_last[s.b][w], st.last_b[s.b][w], st.last_sigma[s.b][w]),
-                (s.bres[w], s.sigma[w], l),
-                (&mut bc.first, &mut bc.failed),
-            )?;
-            if O::ACTIVE {
-                obs.slot(s.k, w, resolved.map(|r| r.1));
-            }
-            if let Some(r) = resolved {
-                let (range, wrong) = self.count_fast(
-                    &mut bc.pairs,
-                    &mut bc.bands[s.band],
-                    &mut bc.resolution_errors,
-                    f,
-                    r,
-                    n_true,
-                    s.dtrue[w],
-                );
-                st.d_last[s.b][w] = range;
-                st.resolved_once[s.b][w] = true;
-                st.last_wrong[s.b][w] = wrong;
-            }
-            st.last_f[s.b][w] = f;
-        }
-        let mut one = true;
-        for w in 1..W {
-            one &= st.last_f[s.b][w] == st.last_f[s.b][0];
-        }
-        st.last_f_all[s.b] = if one { st.last_f[s.b][0] } else { MIXED };
-        st.last_b[s.b] = s.bres;
-        st.last_sigma[s.b] = s.sigma;
-        Ok(())
-    }
-}
-
-/// The per-beam state of W lanes (structure of arrays, lanes innermost).
-struct LaneBeams<const W: usize> {
-    /// Each lane's latest residue's frequency ([`NONE`] before the first).
-    last_f: [[usize; W]; MAX_BEAMS],
-    /// The lanes' common `last_f`, or [`MIXED`] (kept with `last_f`).
-    last_f_all: [usize; MAX_BEAMS],
-    /// Each lane's latest residue and its noise σ.
-    last_b: [[f64; W]; MAX_BEAMS],
-    last_sigma: [[f64; W]; MAX_BEAMS],
-    /// D_last, whether resolved once, whether the latest resolution was wrong.
-    d_last: [[f64; W]; MAX_BEAMS],
-    resolved_once: [[bool; W]; MAX_BEAMS],
-    last_wrong: [[bool; W]; MAX_BEAMS],
-}
-
-impl<const W: usize> LaneBeams<W> {
-    /// Before the first slot: D_last the start range `d_last0` of each of the `nb` beams.
-    fn new(d_last0: &[f64; MAX_BEAMS], nb: usize) -> Self {
-        let mut st = Self {
-            last_f: [[NONE; W]; MAX_BEAMS],
-            last_f_all: [NONE; MAX_BEAMS],
-            last_b: [[0.0; W]; MAX_BEAMS],
-            last_sigma: [[0.0; W]; MAX_BEAMS],
-            d_last: [[0.0; W]; MAX_BEAMS],
-            resolved_once: [[false; W]; MAX_BEAMS],
-            last_wrong: [[false; W]; MAX_BEAMS],
-        };
-        for b in 0..nb.min(MAX_BEAMS) {
-            st.d_last[b] = [d_last0[b]; W];
-        }
-        st
-    }
-}
-
-/// One slot of W lanes: slot `k`, beam `b`, row `j` of the truth block, altitude band
-/// `band`, and per lane the truth D, σ, the residue B and (D + σξ − B)/L on the lane's
-/// frequency.
-struct SlotLanes<const W: usize> {
-    k: u64,
-    b: usize,
-    j: usize,
-    band: usize,
-    dtrue: [f64; W],
-    sigma: [f64; W],
-    bres: [f64; W],
-    ntf: [f64; W],
-}
-
-/// The switch test after `cycle` (SPEC A.2), per lane: a lane not yet switched whose
-/// every beam resolved once and whose largest latest range is below `switch_range`
-/// switches from the next cycle, early when a latest range was wrong.
-#[inline(always)]
-fn switch_lanes<const W: usize>(
-    st: &LaneBeams<W>,
-    nb: usize,
-    cycle: u64,
-    switch_range: f64,
-    switch_cycle: &mut [u64; W],
-    early: &mut [bool; W],
-) {
-    // per lane: every beam resolved once and the largest latest range below
-    // the switch range (the lanes side by side, beams outer: the loops
-    // vectorise; the max in the beams' order, as a fold from 0)
-    let mut all = [true; W];
-    let mut dmax = [0.0f64; W];
-    for b in 0..nb.min(MAX_BEAMS) {
-        for w in 0..W {
-            all[w] &= st.resolved_once[b][w];
-            dmax[w] = dmax[w].max(st.d_last[b][w]);
-        }
-    }
-    let mut any = false;
-    for w in 0..W {
-        any |= (switch_cycle[w] == u64::MAX) & all[w] & (dmax[w] < switch_range);
-    }
-    if any {
-        for w in 0..W {
-            if switch_cycle[w] == u64::MAX && all[w] && dmax[w] < switch_range {
-                switch_cycle[w] = cycle + 1;
-                early[w] = (0..nb).any(|b| st.last_wrong[b][w]);
-            }
-        }
-    }
-}
-
-/// The pattern factors f̄ of W runs, per beam with the lanes innermost.
-fn lane_factors<const W: usize>(g: &[FastGeom; W], nb: usize) -> [[f64; W]; MAX_BEAMS] {
-    let mut f_mean = [[0.0f64; W]; MAX_BEAMS];
-    for b in 0..nb.min(MAX_BEAMS) {
-        for w in 0..W {
-            f_mean[b][w] = g[w].f_mean[b];
-        }
-    }
-    f_mean
-}
-
-/// Each lane's frequency in `cycle` (f4 from its switch cycle on, else the rotation's
-/// `rot`) and the lanes' common frequency, or [`MIXED`].
-#[inline(always)]
-fn lane_frequencies<const W: usize>(
-    final_f: Option<usize>,
-    switch_cycle: &[u64; W],
-    cycle: u64,
-    rot: usize,
-) -> ([usize; W], usize) {
-    let ff = final_f.unwrap_or(NONE);
-    let mut fw = [0usize; W];
-    for w in 0..W {
-        fw[w] = if final_f.is_some() && cycle >= switch_cycle[w] {
-            ff
-        } else {
-            rot
-        };
-    }
-    let mut one = true;
-    for w in 1..W {
-        one &= fw[w] == fw[0];
-    }
-    (fw, if one { fw[0] } else { MIXED })
-}
-
-/// Add a lane group's counters `loc` and its switches to `acc`.
-fn add_lanes<const W: usize>(
-    acc: &mut TrialCounts,
-    loc: &[LocalBeam],
-    switch_cycle: &[u64; W],
-    early: &[bool; W],
-) {
-    for (bc, lb) in acc.beams.iter_mut().zip(loc) {
-        bc.add_parts(
-            [
-                lb.measurements,
-                lb.resolution_errors,
-                lb.first,
-                lb.failed,
-                0,
-            ],
-            &lb.pairs,
-            &lb.bands,
-        );
-    }
-    acc.descents += W as u64;
-    for w in 0..W {
-        if switch_cycle[w] != u64::MAX {
-            acc.switches += 1;
-            if early[w] {
-                acc.premature_f4_switches += 1;
-            }
-        }
     }
 }
 
