@@ -532,8 +532,12 @@ pub fn run(
                     a.mu2 += r.mu_err_deg * r.mu_err_deg;
                     a.r2 += r.r_rel_err * r.r_rel_err;
                     a.switches += r.switches;
-                    a.eff
-                        .push(&r.z.times_err_s, r.z.v_f_err_mps, r.z.mu_err_deg, r.z.r_err_m);
+                    a.eff.push(
+                        &r.z.times_err_s,
+                        r.z.v_f_err_mps,
+                        r.z.mu_err_deg,
+                        r.z.r_err_m,
+                    );
                     a.cal.push(&r.z);
                 }
                 Err(e) => {
