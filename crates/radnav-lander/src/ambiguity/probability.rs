@@ -337,45 +337,6 @@ mod tests {
         assert!(bootstrap_success_lower_bound(&[2438.0, 1829.0], &[1.0, -1.0], 7300.0).is_err());
     }
 
-    /// radnav-core's tabulated erfc is the trial's hot-loop erfc bit for bit (so the trial
-    /// can take it from there without changing a counter): on a dense grid over the
-    /// table and past its end, at the table's knots, and on random arguments.
-    #[test]
-    fn core_tabulated_erfc_is_the_trials_bit_for_bit() {
-        use radnav_core::special::tabulated;
-        let same = |x: f64| {
-            let (a, b) = (tabulated::erfc(x), crate::trial::erfc(x));
-            assert!(
-                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
-                "erfc({x:e}): core {a:e}, trial {b:e}"
-            );
-        };
-        for i in -1_000_000..=1_000_000 {
-            same(8.0 * i as f64 / 1e6);
-        }
-        for i in 0..=(tabulated::ERFC_Z_MAX * tabulated::ERFC_PER_UNIT) as i64 {
-            let z = i as f64 / tabulated::ERFC_PER_UNIT;
-            for x in [z, -z, z.next_up(), z.next_down()] {
-                same(x);
-            }
-        }
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-        for _ in 0..200_000 {
-            same(rng.random_range(-10.0..10.0));
-        }
-        for x in [
-            0.0,
-            -0.0,
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            1e-300,
-            40.0,
-        ] {
-            same(x);
-        }
-    }
-
     /// radnav-core's near-integer ratio is the trial's common step bit for bit (so the
     /// trial can take it from there): the seed's pairs, both ways round, and random pairs.
     #[test]

@@ -51,6 +51,7 @@ use super::counts::{
 };
 use super::prediction::{
     erfc_table, pair_failure_probability, pair_failure_probability_se2, ERFC_PER_UNIT, ERFC_Z_MAX,
+    Z2_CUT,
 };
 use super::{simd, PairCrt, Trial, TrialError, TrialMethod, TRIAL_SEED_BUCKETS};
 use crate::ambiguity::seed::BucketRows;
@@ -279,7 +280,7 @@ impl PfQueue {
             let (t, idx) = (&mut self.t[..n], &mut self.idx[..n]);
             for i in 0..n {
                 let se2 = se2[i];
-                let zi = (se2 <= 0.0) | (m[i] * m[i] > 338.0 * se2);
+                let zi = (se2 <= 0.0) | (m[i] * m[i] > Z2_CUT * se2);
                 x[i] = m[i] / (2.0 * std::f64::consts::SQRT_2 * se2.sqrt());
                 let z = x[i].abs();
                 off += u64::from(!(zi | (z < ERFC_Z_MAX)));
@@ -1156,7 +1157,7 @@ impl Trial {
                         for w in 0..W {
                             let (s1, s2) = (last_sigma[b][w], sigma[w]);
                             se2[w] = s1 * s1 + s2 * s2;
-                            all_cut &= (se2[w] <= 0.0) | (m * m > 338.0 * se2[w]);
+                            all_cut &= (se2[w] <= 0.0) | (m * m > Z2_CUT * se2[w]);
                         }
                         if !all_cut {
                             queue.push((b, idx), m, &se2, &res, &mut loc, table);

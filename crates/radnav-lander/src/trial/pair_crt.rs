@@ -6,6 +6,7 @@ use crate::ambiguity::{
 };
 use crate::fastmath::round_half_away_small;
 use crate::sim_error::SimError;
+use radnav_core::integer::gcd;
 
 /// The near-integer ratio L1 : L2 ≈ p : q (coprime, q ≤ 12, relative mismatch below
 /// 1e-3) and the pair's largest common step M = (L1/p + L2/q)/2 (SPEC A.4: 609.6 m for
@@ -27,14 +28,6 @@ pub fn common_step_m(l1_m: f64, l2_m: f64) -> Result<(i64, i64, f64), TrialError
         param: "instrument.rotation_half_wavelengths_m",
         reason: format!("{l1_m} m : {l2_m} m is not close to a ratio of integers ≤ 12"),
     })
-}
-
-fn gcd(a: i64, b: i64) -> i64 {
-    if b == 0 {
-        a.abs()
-    } else {
-        gcd(b, a % b)
-    }
 }
 
 /// Pairwise robust CRT on two residues (SPEC A.4 (b) for two frequencies): with
