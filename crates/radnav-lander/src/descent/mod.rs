@@ -317,7 +317,7 @@ impl Descent {
     }
 
     /// Fly run `run` of a scenario with seed `seed`, reporting to `sink`: per slot the
-    /// truth, the draws, the measurement and its resolution ([`kernel`]'s stages), per
+    /// truth, the draws, the measurement and its resolution (the stages of `descent::kernel`), per
     /// cycle the switch test and the estimates (module docs).
     pub fn run(
         &self,

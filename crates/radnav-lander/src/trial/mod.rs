@@ -34,7 +34,7 @@
 //! on a plane terrain without dropout when every direction of every beam hits it, flies
 //! W descents in lock step (W = 1 is the scalar path; [`Trial::fly_batch`] flies groups
 //! of [`LANES`], a remainder as groups of 8, 4 and single descents). It computes each
-//! slot with the engine's stages ([`crate::descent::kernel`]): the truth h·f̄ from the
+//! slot with the engine's stages (`descent::kernel`): the truth h·f̄ from the
 //! per-run pattern factors, the residue and true integer by the same measurement, the
 //! pairing by the same table; it draws only the range-noise stream (the others do not
 //! touch the resolutions) and runs the seed's scan (SPEC A.4 (a)) through the resolver's
