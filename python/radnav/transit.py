@@ -167,10 +167,14 @@ def process(
     dict
         The command line's ``--json`` keys: ``filter``, ``l_mps``, ``m_mps``,
         ``v_f_mps``, ``mu_deg``, ``r_m``, ``x0_m``, ``y0_m``, ``t0_s``, ``method``,
-        ``sigma`` (dict), ``chi2``, ``times_s``, ``sigmas_t_s``, ``durations_s``,
-        ``offsets_s``, ``threshold``, ``threshold_level``, ``peak``, ``noise_sigma``,
-        ``switches``, ``samples``, ``t_a_s`` … ``t_f_s``, ``closed_form``, ``lsq``
-        (when they exist); and ``filtered`` (3, S): the filtered channels.
+        ``times_s`` (bias-corrected crossing times, s), ``measured_times_s`` (as
+        found), ``durations_s``, ``offsets_s``, ``threshold``, ``threshold_level``,
+        ``peak``, ``noise_sigma``, ``switches``, ``samples``, ``t_a_s`` … ``t_f_s``,
+        ``closed_form``, ``lsq`` (when they exist); for a calibrated filter also
+        ``sigma`` (dict of 1σ: m/s, deg, m), ``chi2``, ``sigmas_t_s``, ``timing_bias_s``,
+        ``timing_covariance_s2`` (6×6, s²) and ``calibration_replicas``; for ``raw``
+        instead ``uncalibrated`` (the reason; no σ is given); and ``filtered`` (3, S):
+        the filtered channels.
     """
     t = np.ascontiguousarray(np.asarray(t_s, dtype=np.float64))
     if t.ndim != 1:

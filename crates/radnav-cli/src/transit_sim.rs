@@ -423,60 +423,7 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
         plot_path = Some(path.display().to_string());
     }
     let tr = &out.track;
-    let letters = ["t_a_s", "t_b_s", "t_c_s", "t_d_s", "t_e_s", "t_f_s"];
-    let mut v = json!({
-        "filter": kind.name(),
-        "l_mps": tr.l_mps, "m_mps": tr.m_mps, "v_f_mps": tr.v_f_mps, "mu_deg": tr.mu_deg,
-        "r_m": tr.r_m, "x0_m": tr.x0_m, "y0_m": tr.y0_m, "t0_s": tr.t0_s,
-        "method": tr.method,
-        "times_s": out.times_s,
-        "measured_times_s": out.measured_times_s,
-        "durations_s": out.durations_s,
-        "offsets_s": {"t_ca_s": out.offsets_s[0], "t_ce_s": out.offsets_s[1]},
-        "threshold": cfg.threshold,
-        "threshold_level": out.threshold_level,
-        "peak": out.peak,
-        "noise_sigma": out.noise_sigma,
-        "switches": out.switches(),
-        "samples": out.samples,
-    });
-    match (&out.sigmas_t_s, &out.calibration) {
-        (Some(st), Some(c)) => {
-            v["sigma"] = json!({
-                "l_mps": tr.sigma_l_mps, "m_mps": tr.sigma_m_mps, "v_f_mps": tr.sigma_v_f_mps,
-                "mu_deg": tr.sigma_mu_deg, "r_m": tr.sigma_r_m,
-            });
-            v["chi2"] = json!(tr.chi2);
-            v["sigmas_t_s"] = json!(st);
-            v["timing_bias_s"] = json!(c.bias_s);
-            v["timing_covariance_s2"] = json!(c.covariance_s2);
-            v["calibration_replicas"] = json!(c.replicas);
-        }
-        _ => {
-            v["uncalibrated"] = json!(out
-                .uncalibrated
-                .clone()
-                .unwrap_or_else(|| "uncalibrated".to_string()));
-        }
-    }
-    for (k, name) in letters.iter().enumerate() {
-        v[*name] = json!(out.times_s[k]);
-    }
-    if let Some(c) = &out.closed_form {
-        v["closed_form"] = json!({
-            "l_mps": c.l_mps(), "m_mps": c.m_mps(), "v_f_mps": c.v_f_mps(),
-            "mu_deg": c.mu_rad().to_degrees(), "r_m": c.r_m, "closure_s": c.closure_s,
-        });
-    }
-    if let Some(l) = &out.lsq_track {
-        v["lsq"] = serde_json::to_value(l)?;
-    }
-    if let Some(e) = &out.closed_form_error {
-        v["closed_form_error"] = json!(e);
-    }
-    if let Some(e) = &out.lsq_error {
-        v["lsq_error"] = json!(e);
-    }
+    let mut v = radnav_io::transit_process::process_json(&out, kind, cfg.threshold)?;
     if let Some(p) = &plot_path {
         v["plot"] = json!(p);
     }

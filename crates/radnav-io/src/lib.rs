@@ -12,7 +12,8 @@
 //!   no fonts needed to write it, generic `sans-serif` to show it);
 //! - [`simulate`]: the descent's output sink (CSV, statistics by altitude band, figures,
 //!   summary);
-//! - [`trial_summary`]: the summary of a statistical trial (`lander montecarlo --json`).
+//! - [`trial_summary`]: the summary of a statistical trial (`lander montecarlo --json`);
+//! - [`transit_process`]: the result of processing a transit pass (`transit process --json`).
 
 #![forbid(unsafe_code)]
 
@@ -24,4 +25,5 @@ pub mod presets;
 pub mod scenario;
 pub mod simulate;
 pub mod svg;
+pub mod transit_process;
 pub mod trial_summary;
