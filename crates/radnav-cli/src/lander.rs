@@ -4,6 +4,7 @@ use crate::jsonl;
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand, ValueEnum};
 use radnav_lander::ambiguity::crt::Ratios;
+use radnav_lander::ambiguity::seed::SeedParams;
 use radnav_lander::ambiguity::{
     CrtResolver, MlResolver, Observation, Prior, Resolution, Resolver, SeedResolver, Status,
 };
@@ -222,13 +223,13 @@ pub struct ResolveArgs {
     /// (where all their residues repeat: 7315 m for 2438,1829); a bound at or past it, as
     /// with equal half-wavelengths, is refused at start-up. ml accepts sigmas in
     /// [1e-6, 1e9] m.
-    #[arg(long = "max-range-m", default_value = "7300")]
+    #[arg(long = "max-range-m", default_value_t = SeedParams::PAPER.max_range_m)]
     max_range_m: f64,
     /// seed: the integer k ≥ -1 (write negative values as --k=-1).
-    #[arg(long, default_value = "4", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SeedParams::PAPER.k, allow_negative_numbers = true)]
     k: i64,
     /// seed: the margin Δ in (0, 1).
-    #[arg(long, default_value = "0.05")]
+    #[arg(long, default_value_t = SeedParams::PAPER.delta)]
     delta: f64,
     /// crt: integer ratios Γ_i of the half-wavelengths (default: found from the values,
     /// e.g. 20,15,12 for the seed's triple).

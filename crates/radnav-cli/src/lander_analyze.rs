@@ -21,6 +21,7 @@ use radnav_io::svg::{Plot, Series, Style};
 use radnav_lander::ambiguity::probability::{
     bootstrap_success_lower_bound, pair_failure_probability,
 };
+use radnav_lander::ambiguity::seed::SeedParams;
 use radnav_lander::ambiguity::{CrtResolver, MlResolver, Resolver, SeedResolver};
 use radnav_lander::analysis::{
     monte_carlo_failures, unambiguous_ranges, BandAccumulator, BandSummary, UnambiguousRange,
@@ -159,7 +160,9 @@ fn seed_settings(p: &DescentParams) -> (i64, f64, f64) {
             delta,
             max_range_m,
         } => (k, delta, max_range_m),
-        ResolverParams::Ml { max_range_m, .. } => (4, 0.05, max_range_m),
+        ResolverParams::Ml { max_range_m, .. } => {
+            (SeedParams::PAPER.k, SeedParams::PAPER.delta, max_range_m)
+        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! The parameters of a descent (SPEC A.1–A.6) and its processing choices.
 
+use crate::ambiguity::seed::SeedParams;
 use crate::beams::BeamSet;
 use crate::noise::NoiseParams;
 use crate::pattern::PatternParams;
@@ -73,9 +74,9 @@ impl Default for ProcessingParams {
     fn default() -> Self {
         Self {
             resolver: ResolverParams::Seed {
-                k: 4,
-                delta: 0.05,
-                max_range_m: 7300.0,
+                k: SeedParams::PAPER.k,
+                delta: SeedParams::PAPER.delta,
+                max_range_m: SeedParams::PAPER.max_range_m,
             },
             propagate_to_epoch: true,
             surface_method: SurfaceMethod::Seed,

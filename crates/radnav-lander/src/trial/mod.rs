@@ -50,6 +50,7 @@
 //! the f4 residue is resolved against D_last unpropagated (at 2 m/s the propagation
 //! moves the prediction by 0.33 m per cycle against a ±400 m rounding window).
 
+use crate::ambiguity::seed::SeedParams;
 use crate::ambiguity::SeedResolver;
 use crate::descent::{
     standard_resolver, BoxedResolver, Descent, DescentParams, DescentSink, ResolverParams,
@@ -131,12 +132,13 @@ impl TrialMethod {
     }
 }
 
-/// The seed method's parameters in a trial (SPEC A.4 (a): k = 4, Δ = 0.05, D̃ = 7300 m).
-pub const SEED_K: i64 = 4;
+/// The seed method's parameters in a trial: the seed's own ([`SeedParams::PAPER`], SPEC
+/// A.4 (a): k = 4, Δ = 0.05, D̃ = 7300 m).
+pub const SEED_K: i64 = SeedParams::PAPER.k;
 /// Δ of the seed method.
-pub const SEED_DELTA: f64 = 0.05;
+pub const SEED_DELTA: f64 = SeedParams::PAPER.delta;
 /// D̃ of the seed method, m.
-pub const SEED_MAX_RANGE_M: f64 = 7300.0;
+pub const SEED_MAX_RANGE_M: f64 = SeedParams::PAPER.max_range_m;
 /// Buckets of the seed's table in a trial: four times the library's default
 /// ([`crate::ambiguity::seed::DEFAULT_BUCKETS`]), because the trial makes billions of
 /// lookups. On `paper-2mps` at σ_rel 0.01, 0.36 % of the lane lookups miss the table and
