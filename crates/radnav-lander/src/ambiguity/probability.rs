@@ -336,29 +336,4 @@ mod tests {
         assert!(bootstrap_success_lower_bound(&[2438.0, 1829.0], &[1.0], 7300.0).is_err());
         assert!(bootstrap_success_lower_bound(&[2438.0, 1829.0], &[1.0, -1.0], 7300.0).is_err());
     }
-
-    /// radnav-core's near-integer ratio is the trial's common step bit for bit (so the
-    /// trial can take it from there): the seed's pairs, both ways round, and random pairs.
-    #[test]
-    fn core_near_ratio_is_the_trials_common_step() {
-        let same = |a: f64, b: f64| {
-            let core = radnav_core::integer::near_ratio(a, b, 12, 1e-3);
-            let trial = crate::trial::common_step_m(a, b).ok();
-            assert_eq!(
-                core.map(|(p, q, m)| (p, q, m.to_bits())),
-                trial.map(|(p, q, m)| (p, q, m.to_bits())),
-                "{a} : {b}"
-            );
-        };
-        let l = [2438.0, 1829.0, 1463.0, 800.0];
-        for &a in &l {
-            for &b in &l {
-                same(a, b);
-            }
-        }
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
-        for _ in 0..20_000 {
-            same(rng.random_range(1.0..5000.0), rng.random_range(1.0..5000.0));
-        }
-    }
 }

@@ -6,7 +6,7 @@ use crate::ambiguity::{
 };
 use crate::fastmath::round_half_away_small;
 use crate::sim_error::SimError;
-use radnav_core::integer::gcd;
+use radnav_core::integer::near_ratio;
 
 /// The near-integer ratio L1 : L2 ≈ p : q (coprime, q ≤ 12, relative mismatch below
 /// 1e-3) and the pair's largest common step M = (L1/p + L2/q)/2 (SPEC A.4: 609.6 m for
@@ -14,17 +14,7 @@ use radnav_core::integer::gcd;
 /// The printed half-wavelengths are only close to the ratios; the mean of the two steps
 /// is used (they differ by 0.17 m out of 609 for (f1,f2)).
 pub fn common_step_m(l1_m: f64, l2_m: f64) -> Result<(i64, i64, f64), TrialError> {
-    for q in 1..=12i64 {
-        let p = (l1_m / l2_m * q as f64).round() as i64;
-        if p < 1 {
-            continue;
-        }
-        let (m1, m2) = (l1_m / p as f64, l2_m / q as f64);
-        if (m1 - m2).abs() < 1e-3 * m1 && gcd(p, q) == 1 {
-            return Ok((p, q, 0.5 * (m1 + m2)));
-        }
-    }
-    Err(TrialError::InvalidParameter {
+    near_ratio(l1_m, l2_m, 12, 1e-3).ok_or_else(|| TrialError::InvalidParameter {
         param: "instrument.rotation_half_wavelengths_m",
         reason: format!("{l1_m} m : {l2_m} m is not close to a ratio of integers ≤ 12"),
     })
