@@ -23,8 +23,7 @@
 //! The fixed seeds make a given build pass or fail deterministically.
 //!
 //! Expensive (each pass is calibrated by 50 replicas per filter; `transit montecarlo` runs
-//! its passes on all cores): 217–287 s in the test profile on 2 cores shared with a load of
-//! 8–13 other processes (on 2 free cores an estimated 2–3 minutes, not measured).
+//! its passes on all cores): about a minute on 2 cores with `cargo test --release`.
 
 use serde_json::Value;
 use std::path::Path;
