@@ -380,18 +380,7 @@ impl<'a> SignalModel<'a> {
         }
         let (_, ch, k) = best;
         let t = p.time_s(k);
-        let (mut lo, mut hi) = (t - p.dt_s, t + p.dt_s);
-        let gr = 0.5 * (5f64.sqrt() - 1.0);
-        for _ in 0..80 {
-            let x = hi - gr * (hi - lo);
-            let y = lo + gr * (hi - lo);
-            if self.value(ch, x, th) > self.value(ch, y, th) {
-                hi = y;
-            } else {
-                lo = x;
-            }
-        }
-        let tm = 0.5 * (lo + hi);
+        let tm = crate::pass::golden_section_max(|x| self.value(ch, x, th), t - p.dt_s, t + p.dt_s);
         (self.value(ch, tm, th).max(best.0), ch, tm)
     }
 

@@ -258,18 +258,24 @@ fn peak(g: &impl Geometry) -> f64 {
     // Golden-section refinement on [t_{k−1}, t_{k+1}].
     let (_, ch, k) = best;
     let t = b.time_s(k);
-    let (mut lo, mut hi) = (t - b.dt_s, t + b.dt_s);
+    let tm = golden_section_max(|x| nf(g, ch, x), t - b.dt_s, t + b.dt_s);
+    nf(g, ch, tm).max(best.0)
+}
+
+/// The maximiser of a unimodal `f` on [lo, hi] by 80 golden-section steps (the bracket
+/// shrinks by 0.618 per step, far below f64 resolution), as the midpoint of the last bracket.
+pub(crate) fn golden_section_max(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
     let gr = 0.5 * (5f64.sqrt() - 1.0);
     for _ in 0..80 {
         let x = hi - gr * (hi - lo);
         let y = lo + gr * (hi - lo);
-        if nf(g, ch, x) > nf(g, ch, y) {
+        if f(x) > f(y) {
             hi = y;
         } else {
             lo = x;
         }
     }
-    nf(g, ch, 0.5 * (lo + hi)).max(best.0)
+    0.5 * (lo + hi)
 }
 
 /// Noise-free crossing times of `level`: per channel the first rising and the last
