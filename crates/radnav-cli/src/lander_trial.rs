@@ -977,12 +977,12 @@ fn print_summary(s: &Value, as_json: bool) -> anyhow::Result<()> {
         g("seed")
     )?;
     outln!(
-        "resolution errors {}  (rate {:.3e}, 95 % CI [{:.3e}, {:.3e}]); predicted by the pair formula {:.2}{}",
+        "resolution errors {}  (rate {}, 95 % CI [{}, {}]); predicted by the pair formula {}{}",
         g("resolution_errors"),
-        g("failure_rate").as_f64().unwrap_or(f64::NAN),
-        s["failure_rate_ci95"][0].as_f64().unwrap_or(f64::NAN),
-        s["failure_rate_ci95"][1].as_f64().unwrap_or(f64::NAN),
-        g("predicted_errors").as_f64().unwrap_or(f64::NAN),
+        num(&g("failure_rate"), |x| format!("{x:.3e}")),
+        num(&s["failure_rate_ci95"][0], |x| format!("{x:.3e}")),
+        num(&s["failure_rate_ci95"][1], |x| format!("{x:.3e}")),
+        num(&g("predicted_errors"), |x| format!("{x:.2}")),
         // SPEC A.4: the formula is exact where rounding decides (crt, the seed's (f1, f2));
         // the seed's other pairs fall back on D_last, which the formula does not model.
         if g("method").as_str() == Some("seed") {
@@ -994,19 +994,31 @@ fn print_summary(s: &Value, as_json: bool) -> anyhow::Result<()> {
     if let Some(m) = s["by_pair"].as_object() {
         for (k, v) in m {
             outln!(
-                "  {k}: {} resolutions, {} errors, {:.2} predicted",
+                "  {k}: {} resolutions, {} errors, {} predicted",
                 v["measurements"],
                 v["errors"],
-                v["predicted_errors"].as_f64().unwrap_or(f64::NAN)
+                num(&v["predicted_errors"], |x| format!("{x:.2}"))
             )?;
         }
     }
     outln!(
-        "premature f4 switches {}; wall {:.2} s on {} threads ({:.2} ns per slot per core)",
+        "premature f4 switches {}; wall {} s on {} threads ({})",
         g("premature_f4_switches"),
-        g("wall_s").as_f64().unwrap_or(f64::NAN),
+        num(&g("wall_s"), |x| format!("{x:.2}")),
         g("threads"),
-        g("ns_per_slot_per_core").as_f64().unwrap_or(f64::NAN)
+        match g("ns_per_slot_per_core").as_f64() {
+            Some(ns) if ns.is_finite() => format!("{ns:.2} ns per slot per core"),
+            _ => "no slots flown".to_string(),
+        }
     )?;
     Ok(())
+}
+
+/// A summary number as text: `fmt` of a finite value, "n/a" where the summary has none
+/// (SPEC section 6: no NaN or infinity is printed).
+fn num(v: &Value, fmt: impl Fn(f64) -> String) -> String {
+    match v.as_f64() {
+        Some(x) if x.is_finite() => fmt(x),
+        _ => "n/a".to_string(),
+    }
 }

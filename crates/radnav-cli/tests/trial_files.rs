@@ -412,6 +412,30 @@ fn empty_shards_write_mergeable_parts() {
     assert_eq!(counts_only(merged), counts_only(whole));
 }
 
+/// The text summary of a shard with no descents prints no NaN: a number it cannot
+/// compute (the time per slot of no slots) is named as such.
+#[test]
+fn empty_shard_text_summary_is_finite() {
+    let out = common::output(&[
+        "lander",
+        "montecarlo",
+        "--preset",
+        "paper-50mps",
+        "--descents",
+        "2",
+        "--shard",
+        "0/5",
+        "--threads",
+        "1",
+    ]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("0 descents"), "{text}");
+    for bad in ["NaN", "inf", "null"] {
+        assert!(!text.contains(bad), "{bad} in the summary:\n{text}");
+    }
+}
+
 #[test]
 fn no_temporary_file_is_left_on_success_or_failure() {
     let dir = tempdir("tmp");

@@ -58,10 +58,31 @@ pub fn splitmix64(state: &mut u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The 64-bit key of the triple (seed, run, stream): each component is folded in through
-/// a SplitMix64 step, so neighbouring seeds, runs or streams give unrelated keys.
+/// The part of radnav a stream belongs to: its tag is folded into the key first, so the
+/// two systems' streams never coincide for equal (seed, run, stream id).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Domain(u64);
+
+impl Domain {
+    /// The lunar-landing radar (Part A): descents, trials, the ambiguity studies.
+    pub const LANDER: Domain = Domain(0x5241_444E_4156_0001); // "RADNAV" tag
+    /// The three-beam transit radar (Part B): echo noise and measurement noise per pass.
+    /// Its tag is 0, which keeps the transit streams those of its SplitMix64 hash
+    /// `mix(mix(mix(seed)^pass)^stream)` written out before the scheme was shared.
+    pub const TRANSIT: Domain = Domain(0);
+}
+
+/// The 64-bit key of the triple (seed, run, stream) in the lander domain (see
+/// [`stream_key_in`]).
 pub fn stream_key(seed: u64, run: u64, stream: StreamId) -> u64 {
-    let mut s = seed ^ 0x5241_444E_4156_0001; // "RADNAV" tag
+    stream_key_in(Domain::LANDER, seed, run, stream)
+}
+
+/// The 64-bit key of the triple (seed, run, stream) in `domain`: the domain's tag, then
+/// each component, is folded in through a SplitMix64 step, so neighbouring seeds, runs or
+/// streams give unrelated keys.
+pub fn stream_key_in(domain: Domain, seed: u64, run: u64, stream: StreamId) -> u64 {
+    let mut s = seed ^ domain.0;
     let a = splitmix64(&mut s);
     let mut s = a ^ run;
     let b = splitmix64(&mut s);
@@ -132,9 +153,22 @@ impl RngCore for Xoshiro {
 }
 
 impl Stream {
-    /// The stream of `stream` for run `run` of a scenario with seed `seed`.
+    /// The stream of `stream` for run `run` of a scenario with seed `seed` (lander domain).
     pub fn new(seed: u64, run: u64, stream: StreamId) -> Self {
-        let mut s = stream_key(seed, run, stream);
+        Self::from_key(stream_key(seed, run, stream))
+    }
+
+    /// The stream of `stream` for run `run` with seed `seed` in `domain`.
+    pub fn in_domain(domain: Domain, seed: u64, run: u64, stream: StreamId) -> Self {
+        Self::from_key(stream_key_in(domain, seed, run, stream))
+    }
+
+    /// The stream of a 64-bit key: the Xoshiro256++ state filled by SplitMix64 from it,
+    /// as rand_xoshiro's `Xoshiro256PlusPlus::seed_from_u64(key)` (test
+    /// `from_key_equals_seed_from_u64`). For keys derived from data rather than from a
+    /// (seed, run, stream) triple, e.g. a digest of the samples a bootstrap resamples.
+    pub fn from_key(key: u64) -> Self {
+        let mut s = key;
         let mut bytes = [0u8; 32];
         for chunk in bytes.chunks_exact_mut(8) {
             chunk.copy_from_slice(&splitmix64(&mut s).to_le_bytes());
@@ -172,6 +206,24 @@ impl Stream {
     #[inline]
     pub fn bernoulli(&mut self, p: f64) -> bool {
         self.uniform() < p
+    }
+}
+
+/// A stream is a `rand` generator too, so `rand_distr` distributions sample from it; its
+/// outputs are the stream's own (`next_u64`, and `next_u32` its upper half).
+impl RngCore for Stream {
+    #[inline]
+    fn next_u32(&mut self) -> u32 {
+        self.rng.next_u32()
+    }
+
+    #[inline]
+    fn next_u64(&mut self) -> u64 {
+        self.rng.next_u64()
+    }
+
+    fn fill_bytes(&mut self, dest: &mut [u8]) {
+        self.rng.fill_bytes(dest);
     }
 }
 
@@ -405,6 +457,32 @@ mod tests {
         assert!(m.abs() < 0.012, "mean {m}");
         assert!((v - 1.0).abs() < 0.016, "variance {v}");
         assert!((um - 0.5).abs() < 0.0033, "uniform mean {um}");
+    }
+
+    #[test]
+    fn from_key_equals_seed_from_u64() {
+        use rand_core::SeedableRng;
+        use rand_xoshiro::Xoshiro256PlusPlus;
+        for key in [0u64, 1, 5, 0x9e37_79b9_7f4a_7c15, u64::MAX] {
+            let mut a = Stream::from_key(key);
+            let mut b = Xoshiro256PlusPlus::seed_from_u64(key);
+            for _ in 0..100 {
+                assert_eq!(a.next_u64(), b.next_u64());
+            }
+        }
+    }
+
+    #[test]
+    fn domains_separate_the_streams() {
+        let id = StreamId(1);
+        assert_eq!(
+            stream_key(3, 4, id),
+            stream_key_in(Domain::LANDER, 3, 4, id)
+        );
+        assert_ne!(
+            stream_key_in(Domain::LANDER, 3, 4, id),
+            stream_key_in(Domain::TRANSIT, 3, 4, id)
+        );
     }
 
     #[test]

@@ -33,7 +33,7 @@ use rand_distr::StandardNormal;
 use serde::Serialize;
 
 use crate::chain::{process, ChainConfig, FilterKind};
-use crate::echo::{angle_between, stream_rng, Stream};
+use crate::echo::{angle_between, stream_rng, TransitStream};
 use crate::errors::{closed_form_derived_covariance, derived_values, sigmas, Reference};
 use crate::geometry::{crossing_times, BeamOffsets, Beams, Channel, PlaneVector, Track};
 use crate::montecarlo;
@@ -203,7 +203,7 @@ pub fn sensitivity(
         let truth = derived_values(&track, r_m, reference)?;
         let (vf, mu, r) = (truth[0], truth[1], truth[2]);
         // Common random numbers for every δ of this spacing.
-        let mut rng = stream_rng(seed, 0x5e45_0000 + k as u64, Stream::Channel1);
+        let mut rng = stream_rng(seed, 0x5e45_0000 + k as u64, TransitStream::Channel1);
         let draws: Vec<[f64; 6]> = (0..trials)
             .map(|_| core::array::from_fn(|_| rng.sample(StandardNormal)))
             .collect();
@@ -620,13 +620,17 @@ pub fn interpolation(
         let h = t_mean / n;
         let count = ((t_hi - t_lo) / h).floor() as usize;
         let mut acc = [(0.0f64, 0.0f64, 0usize, 0usize); INTERPOLATIONS.len()];
-        let mut phase_rng = stream_rng(seed, 0x1e7e_0000 + ni as u64, Stream::RangeDoppler);
+        let mut phase_rng = stream_rng(seed, 0x1e7e_0000 + ni as u64, TransitStream::RangeDoppler);
         let mut buf = vec![0.0; count];
         for trial in 0..trials {
             let t0 = t_lo + phase_rng.random::<f64>() * h;
             for (ci, (ch, stream)) in Channel::ALL
                 .into_iter()
-                .zip([Stream::Channel1, Stream::Channel2, Stream::Channel3])
+                .zip([
+                    TransitStream::Channel1,
+                    TransitStream::Channel2,
+                    TransitStream::Channel3,
+                ])
                 .enumerate()
             {
                 let mut rng = stream_rng(seed, ((ni as u64) << 32) | trial as u64, stream);

@@ -69,6 +69,7 @@
 //! the opposite: durations exact, every time late by τ (which cancels in the offsets too).
 //! `narrow-rts` removes both effects at the cost of being non-causal.
 
+use radnav_core::rng::Stream;
 use radnav_estimation::crossing::{
     find_crossings, longest_pulse, threshold_from_peak, CrossingOptions, Interpolation,
 };
@@ -77,9 +78,8 @@ use radnav_estimation::kalman::{constant_velocity, KalmanFilter, LinearModel};
 use radnav_estimation::nalgebra::{Matrix2, SVector, Vector2};
 use radnav_estimation::smoother::rts_smooth;
 use radnav_estimation::sprt::{DualFilter, WaldThresholds};
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_distr::StandardNormal;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 
 use crate::geometry::{BeamOffsets, CrossingTimes, PlaneVector};
@@ -811,9 +811,7 @@ pub fn calibrate(
     let mut failed = 0;
     let mut known_sigma = None;
     for r in 0..k_rep {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(
-            base ^ (r as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
-        );
+        let mut rng = Stream::from_key(base ^ (r as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let mut fc: Vec<FilteredChannel> = Vec::with_capacity(3);
         for c in &clean {
             let y: Vec<f64> = c
@@ -1173,7 +1171,7 @@ mod tests {
         // At SNR 14 within a few of its own standard errors (about 0.5 % and 5 ms), at SNR
         // 140 ten times closer.
         for (sigma, rel, dt_c) in [(1.0, 0.02, 0.02), (0.1, 0.002, 0.002)] {
-            let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+            let mut rng = Stream::from_key(5);
             let y: Vec<f64> = (0..4001)
                 .map(|k| {
                     let s = truth.value(t0 + k as f64 * dt);

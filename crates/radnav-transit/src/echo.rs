@@ -21,9 +21,9 @@
 //!   u₃ = 1.616340 the root of (2·J₁(u)/u)² = ½. The sidelobes are signed (the amplitude
 //!   changes sign across each null) as the field does.
 
-use rand::{Rng, SeedableRng};
+use radnav_core::rng::{Domain, Stream, StreamId};
+use rand::Rng;
 use rand_distr::StandardNormal;
-use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::signal_error::{positive, SignalError};
 
@@ -193,10 +193,11 @@ impl EchoModel {
 }
 
 /// Random streams of the simulation, one per purpose, so that changing one use (e.g. more
-/// samples in channel 1) does not shift the others.
+/// samples in channel 1) does not shift the others. They are radnav's one stream scheme
+/// ([`radnav_core::rng`]) in the transit domain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u64)]
-pub enum Stream {
+pub enum TransitStream {
     /// Envelope noise of channel 1.
     Channel1 = 1,
     /// Envelope noise of channel 2.
@@ -207,20 +208,18 @@ pub enum Stream {
     RangeDoppler = 4,
 }
 
-/// SplitMix64 finaliser (Steele, Lea & Flood 2014): a bijective mixer of 64 bits.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+impl TransitStream {
+    /// The stream's id in [`Domain::TRANSIT`].
+    pub fn id(self) -> StreamId {
+        StreamId(self as u64)
+    }
 }
 
-/// The generator of `stream` in pass `pass` of the run seeded `seed`: Xoshiro256++ seeded
-/// from a SplitMix64 hash of the three numbers. Deterministic, independent of the
+/// The generator of `stream` in pass `pass` of the run seeded `seed`:
+/// [`Stream::in_domain`] of the transit domain. Deterministic, independent of the
 /// platform and of thread scheduling (never `thread_rng`).
-pub fn stream_rng(seed: u64, pass: u64, stream: Stream) -> Xoshiro256PlusPlus {
-    let h = splitmix64(splitmix64(splitmix64(seed) ^ pass) ^ (stream as u64));
-    Xoshiro256PlusPlus::seed_from_u64(h)
+pub fn stream_rng(seed: u64, pass: u64, stream: TransitStream) -> Stream {
+    Stream::in_domain(Domain::TRANSIT, seed, pass, stream.id())
 }
 
 /// Angle between two non-zero 3-vectors, radians: atan2(|a×b|, a·b) (accurate at small
@@ -290,7 +289,7 @@ mod tests {
             2.0,
         )
         .unwrap();
-        let mut rng = stream_rng(1, 0, Stream::Channel1);
+        let mut rng = stream_rng(1, 0, TransitStream::Channel1);
         let n = 200_000;
         let mean0: f64 = (0..n).map(|_| m.envelope(0.0, &mut rng)).sum::<f64>() / n as f64;
         let rayleigh = 2.0 * (std::f64::consts::PI / 2.0).sqrt();
@@ -305,12 +304,42 @@ mod tests {
         assert!((m2 - want).abs() < 0.01 * want, "{m2} vs {want}");
     }
 
+    /// The transit streams are those of the SplitMix64 hash they were keyed by before the
+    /// scheme was shared with the lander, `mix(mix(mix(seed)^pass)^stream)` seeding
+    /// Xoshiro256++, so every simulated pass keeps its numbers.
+    #[test]
+    fn streams_keep_their_hash_keys() {
+        use rand::SeedableRng;
+        use rand_xoshiro::Xoshiro256PlusPlus;
+        fn mix(mut z: u64) -> u64 {
+            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+        for (seed, pass) in [(0u64, 0u64), (1, 0), (7, 3), (u64::MAX, 1 << 40)] {
+            for stream in [
+                TransitStream::Channel1,
+                TransitStream::Channel2,
+                TransitStream::Channel3,
+                TransitStream::RangeDoppler,
+            ] {
+                let h = mix(mix(mix(seed) ^ pass) ^ (stream as u64));
+                let mut old = Xoshiro256PlusPlus::seed_from_u64(h);
+                let mut new = stream_rng(seed, pass, stream);
+                for _ in 0..50 {
+                    assert_eq!(new.next_u64(), old.random::<u64>());
+                }
+            }
+        }
+    }
+
     #[test]
     fn streams_are_reproducible_and_distinct() {
-        let a: u64 = stream_rng(7, 3, Stream::Channel2).random();
-        let b: u64 = stream_rng(7, 3, Stream::Channel2).random();
-        let c: u64 = stream_rng(7, 4, Stream::Channel2).random();
-        let d: u64 = stream_rng(7, 3, Stream::Channel3).random();
+        let a: u64 = stream_rng(7, 3, TransitStream::Channel2).random();
+        let b: u64 = stream_rng(7, 3, TransitStream::Channel2).random();
+        let c: u64 = stream_rng(7, 4, TransitStream::Channel2).random();
+        let d: u64 = stream_rng(7, 3, TransitStream::Channel3).random();
         assert_eq!(a, b);
         assert_ne!(a, c);
         assert_ne!(a, d);

@@ -26,7 +26,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::Serialize;
 
-use crate::echo::{angle_between, stream_rng, EchoModel, Stream};
+use crate::echo::{angle_between, stream_rng, EchoModel, TransitStream};
 use crate::geometry::{BeamOffsets, Channel, CrossingTimes};
 use crate::orbit::{look_angles, OrbitTrack};
 use crate::scenario::Scenario;
@@ -328,8 +328,12 @@ fn simulate(
 ) -> Result<SimulatedPass, SignalError> {
     let b = g.base();
     let mut channels: [Vec<f64>; 3] = Default::default();
-    let mut rngs = [Stream::Channel1, Stream::Channel2, Stream::Channel3]
-        .map(|stream| stream_rng(seed, pass, stream));
+    let mut rngs = [
+        TransitStream::Channel1,
+        TransitStream::Channel2,
+        TransitStream::Channel3,
+    ]
+    .map(|stream| stream_rng(seed, pass, stream));
     for v in channels.iter_mut() {
         v.reserve_exact(b.samples);
     }
@@ -353,7 +357,7 @@ fn simulate(
     let level = threshold * peak;
     let times_s = noise_free_times(g, level)?;
     let ct = CrossingTimes::new(times_s)?;
-    let mut rng = stream_rng(seed, pass, Stream::RangeDoppler);
+    let mut rng = stream_rng(seed, pass, TransitStream::RangeDoppler);
     let nr: f64 = rng.sample(StandardNormal);
     let nv: f64 = rng.sample(StandardNormal);
     let [l, m] = b.velocity_mps;
