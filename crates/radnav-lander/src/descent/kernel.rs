@@ -1,20 +1,38 @@
-//! The stages of a descent's slot (SPEC A.3, A.4), pure functions shared by the descent
-//! engine ([`super::Descent::run`]) and the trial's lane kernel (`crate::trial`), so
-//! that both compute a slot's truth, residue and pairing with the same code:
+//! The descent kernel (SPEC A.2, A.3, A.4): the slot sequence, the per-beam resolution
+//! state and the stages of a slot, generic over a lane width W (W descents in lock
+//! step; W = 1 is the scalar path), shared by the descent engine ([`super::Descent::run`],
+//! W = 1, with estimation and sinks) and the trial's lane kernel (`crate::trial`, with
+//! counters), so that one copy of each exists:
+//! - sequence — [`fly`]: per cycle each lane's frequency (the rotation's until the lane's
+//!   switch to f4), the slots of the cycle's beams in order, after a complete cycle the
+//!   switch test ([`Tracks`]) and the path's end of cycle; a path supplies its slot as a
+//!   [`SlotBody`];
+//! - state — [`Tracks`]: per beam and lane the latest frequency and residue, D_last,
+//!   whether it has resolved and whether its latest range was wrong; every update of
+//!   them is one of its methods (one lane, selected lanes, every lane);
+//! - decision — [`resolve_lanes`]: per lane the [`Pairing`] from the beam's latest
+//!   frequency, the path's [`Decider`] (the engine's resolvers, the trial's tables), the
+//!   integer against the true one, then the state; the trial's branch-free common cases
+//!   (every lane on the same pair, every lane on f4) decide across the lanes and update
+//!   the same [`Tracks`];
 //! - truth — [`BeamDirections`]: each beam's pattern directions for a run (ω drawn per
 //!   beam and run) and, over a plane, [`PlaneBeam`]: the pattern-mean range factor f̄ and
 //!   the mean direction q̄ of the directions that return, so that a slot's range is h·f̄
 //!   (h the height above the plane) and its range rate −(V, q̄);
 //! - measurement — [`measure`]: range D and noise σ·ξ → residue B = (D + σξ) mod L and
-//!   (D + σξ − B)/L, whose nearest integer is the true n; W lanes at once (W = 1 for the
-//!   engine);
+//!   (D + σξ − B)/L, whose nearest integer is the true n; W lanes at once;
 //! - pairing — [`pairing`]: the slot's frequency and the beam's latest residue → which
 //!   resolution applies ([`Pairing`]).
 //!
 //! Bit-identity of the engine and the trial rests on these stages: the seed method's
 //! D_last test meets exact ties in real arithmetic (D_last is the older residue's own
 //! resolved range), decided by the rounding of the f64 evaluation, so the truth and the
-//! residues must be the same f64 operations in the same order everywhere.
+//! residues must be the same f64 operations in the same order everywhere. The sequence
+//! and the state are shared code; the trial's tests compare every lane's integers with
+//! the engine's slot by slot (`fast_path_slots_match_the_engine`) at widths 1 and 4.
+
+// Lane loops index several `[_; W]` arrays by the lane: the shape LLVM vectorises.
+#![allow(clippy::needless_range_loop)]
 
 use super::params::DescentParams;
 use super::MAX_BEAMS;
@@ -248,6 +266,376 @@ pub(crate) fn pairing(
         Some(fo) => Pairing::Pair { older: fo },
         None => Pairing::First,
     }
+}
+
+/// "No frequency yet": a beam's latest frequency before its first residue.
+pub(crate) const NONE: usize = usize::MAX;
+
+/// "The lanes differ": a per-lane frequency summarised over the lanes.
+pub(crate) const MIXED: usize = usize::MAX - 1;
+
+/// The lanes' common value of `v`, or [`MIXED`] when they differ.
+#[inline(always)]
+pub(crate) fn common<const W: usize>(v: &[usize; W]) -> usize {
+    let mut one = true;
+    for w in 1..W {
+        one &= v[w] == v[0];
+    }
+    if one {
+        v[0]
+    } else {
+        MIXED
+    }
+}
+
+/// The resolution state of every beam of W descents, lanes innermost (W = 1 for the
+/// engine): what a slot's pairing reads and its resolution writes (SPEC A.4), and what
+/// the switch test reads (SPEC A.2). Every path updates it through these methods only.
+#[derive(Debug, Clone)]
+pub(crate) struct Tracks<const W: usize> {
+    /// The frequency of the beam's latest residue ([`NONE`] before its first).
+    pub(crate) last_f: [[usize; W]; MAX_BEAMS],
+    /// Per beam: the lanes' common `last_f`, or [`MIXED`] (kept by [`Self::sync`] and
+    /// [`Self::residues_on`]).
+    pub(crate) last_f_all: [usize; MAX_BEAMS],
+    /// The beam's latest residue B.
+    pub(crate) last_b: [[f64; W]; MAX_BEAMS],
+    /// D_last: the beam's latest resolved range; before its first, the start range.
+    pub(crate) d_last: [[f64; W]; MAX_BEAMS],
+    /// Whether the beam has resolved a range.
+    pub(crate) resolved_once: [[bool; W]; MAX_BEAMS],
+    /// Whether the beam's latest resolved range had a wrong integer.
+    pub(crate) last_wrong: [[bool; W]; MAX_BEAMS],
+}
+
+impl<const W: usize> Tracks<W> {
+    /// Every beam before its first slot, D_last = `d_last0` per beam
+    /// ([`start_range_m`]).
+    pub(crate) fn new(d_last0: &[f64; MAX_BEAMS]) -> Self {
+        Self {
+            last_f: [[NONE; W]; MAX_BEAMS],
+            last_f_all: [NONE; MAX_BEAMS],
+            last_b: [[0.0; W]; MAX_BEAMS],
+            d_last: std::array::from_fn(|b| [d_last0[b]; W]),
+            resolved_once: [[false; W]; MAX_BEAMS],
+            last_wrong: [[false; W]; MAX_BEAMS],
+        }
+    }
+
+    /// The [`Pairing`] of lane `w`'s slot on frequency `f` of beam `b`.
+    #[inline(always)]
+    pub(crate) fn pairing(
+        &self,
+        b: usize,
+        w: usize,
+        f: usize,
+        final_f: Option<usize>,
+        joint: bool,
+    ) -> Pairing {
+        let fo = self.last_f[b][w];
+        pairing(f, (fo != NONE).then_some(fo), final_f, joint)
+    }
+
+    /// The pairing shared by every lane of a slot of beam `b` on frequency `f_all` (the
+    /// lanes' common frequency, [`common`]): `None` when the frequencies or the older
+    /// ones differ across the lanes.
+    #[inline(always)]
+    pub(crate) fn common_pairing(
+        &self,
+        b: usize,
+        f_all: usize,
+        final_f: Option<usize>,
+    ) -> Option<Pairing> {
+        let fo = self.last_f_all[b];
+        (f_all != MIXED && fo != MIXED)
+            .then(|| pairing(f_all, (fo != NONE).then_some(fo), final_f, false))
+    }
+
+    /// Lane `w` of beam `b` resolved `range`, its integer wrong or not: the new D_last.
+    #[inline(always)]
+    pub(crate) fn resolved(&mut self, b: usize, w: usize, range: f64, wrong: bool) {
+        self.d_last[b][w] = range;
+        self.resolved_once[b][w] = true;
+        self.last_wrong[b][w] = wrong;
+    }
+
+    /// Every lane of beam `b` resolved its right integer, the ranges `range`.
+    #[inline(always)]
+    pub(crate) fn resolved_right(&mut self, b: usize, range: &[f64; W]) {
+        self.d_last[b] = *range;
+        self.resolved_once[b] = [true; W];
+        self.last_wrong[b] = [false; W];
+    }
+
+    /// The lanes `res` of beam `b` resolved `range`, wrong or not (`wrong`); the other
+    /// lanes keep their state (selects: the loop vectorises).
+    #[inline(always)]
+    pub(crate) fn resolved_lanes(
+        &mut self,
+        b: usize,
+        res: &[bool; W],
+        range: &[f64; W],
+        wrong: &[bool; W],
+    ) {
+        for w in 0..W {
+            let r = res[w];
+            self.d_last[b][w] = if r { range[w] } else { self.d_last[b][w] };
+            self.resolved_once[b][w] |= r;
+            self.last_wrong[b][w] = if r { wrong[w] } else { self.last_wrong[b][w] };
+        }
+    }
+
+    /// Lane `w` of beam `b` measured residue `bres` on frequency `f`; the lanes' common
+    /// frequency is left to [`Self::sync`].
+    #[inline(always)]
+    pub(crate) fn residue(&mut self, b: usize, w: usize, f: usize, bres: f64) {
+        self.last_f[b][w] = f;
+        self.last_b[b][w] = bres;
+    }
+
+    /// Every lane of beam `b` measured its residue `bres` on frequency `f`.
+    #[inline(always)]
+    pub(crate) fn residues_on(&mut self, b: usize, f: usize, bres: &[f64; W]) {
+        self.last_f[b] = [f; W];
+        self.last_f_all[b] = f;
+        self.last_b[b] = *bres;
+    }
+
+    /// Recompute beam `b`'s common frequency after per-lane [`Self::residue`]s.
+    #[inline(always)]
+    pub(crate) fn sync(&mut self, b: usize) {
+        self.last_f_all[b] = common(&self.last_f[b]);
+    }
+
+    /// The switch test after cycle `cycle` (SPEC A.2), per lane not yet switched: every
+    /// one of the `nb` beams resolved once and the largest D_last (a fold from 0 in the
+    /// beams' order) below `switch_range_m` switches to f4 from the next cycle, early
+    /// when a latest range had a wrong integer.
+    #[inline(always)]
+    fn switch_test(&self, nb: usize, switch_range_m: f64, cycle: u64, sw: &mut Switches<W>) {
+        // the lanes side by side, beams outer: the loops vectorise
+        let mut all = [true; W];
+        let mut dmax = [0.0f64; W];
+        for b in 0..nb.min(MAX_BEAMS) {
+            for w in 0..W {
+                all[w] &= self.resolved_once[b][w];
+                dmax[w] = dmax[w].max(self.d_last[b][w]);
+            }
+        }
+        let mut any = false;
+        for w in 0..W {
+            any |= (sw.cycle[w] == u64::MAX) & all[w] & (dmax[w] < switch_range_m);
+        }
+        if any {
+            for w in 0..W {
+                if sw.cycle[w] == u64::MAX && all[w] && dmax[w] < switch_range_m {
+                    sw.cycle[w] = cycle + 1;
+                    sw.early[w] = (0..nb.min(MAX_BEAMS)).any(|b| self.last_wrong[b][w]);
+                }
+            }
+        }
+    }
+}
+
+/// What fixes a descent's slot sequence (SPEC A.2): slot k is beam k mod `nb` of cycle
+/// k / `nb`, on rotation frequency cycle mod `n_rot` until the lane's switch to
+/// `final_f`, `n_slots` slots in all.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sequence {
+    /// Beams (≥ 1).
+    pub(crate) nb: usize,
+    /// Rotation frequencies (≥ 1).
+    pub(crate) n_rot: usize,
+    /// Slots of the descent.
+    pub(crate) n_slots: u64,
+    /// The final frequency (f4), if any.
+    pub(crate) final_f: Option<usize>,
+    /// The switch range, m.
+    pub(crate) switch_range_m: f64,
+}
+
+/// One slot of W lanes: its index, cycle, beam and each lane's frequency.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Slot<const W: usize> {
+    /// Slot index k.
+    pub(crate) k: u64,
+    /// Cycle k / nb.
+    pub(crate) cycle: u64,
+    /// Beam k mod nb.
+    pub(crate) beam: usize,
+    /// Per lane: the cycle's frequency (the rotation's, or f4 after the lane's switch).
+    pub(crate) freq: [usize; W],
+    /// The lanes' common frequency, or [`MIXED`].
+    pub(crate) freq_all: usize,
+}
+
+/// Per lane: the cycle from which it is on f4 (`u64::MAX`: not switched) and whether
+/// the switch came early (SPEC A.2).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Switches<const W: usize> {
+    /// The first cycle on f4.
+    pub(crate) cycle: [u64; W],
+    /// A latest range had a wrong integer at the switch.
+    pub(crate) early: [bool; W],
+}
+
+/// What a path does with the slots of [`fly`]: the measurement and resolution of a
+/// slot (through [`Tracks`], e.g. by [`resolve_lanes`]) and the end of a cycle.
+pub(crate) trait SlotBody<const W: usize> {
+    /// The path's error.
+    type Error;
+    /// Measure and resolve slot `s`.
+    fn slot(&mut self, s: &Slot<W>, tracks: &mut Tracks<W>) -> Result<(), Self::Error>;
+    /// After the last slot `last` of a complete cycle and its switch test (`sw`).
+    fn cycle_end(
+        &mut self,
+        last: &Slot<W>,
+        sw: &Switches<W>,
+        tracks: &Tracks<W>,
+    ) -> Result<(), Self::Error>;
+}
+
+/// Fly W descents in lock step (SPEC A.2): per cycle each lane's frequency, the slots
+/// of its beams in order ([`SlotBody::slot`]), and after a complete cycle the switch
+/// test (with a final frequency) and [`SlotBody::cycle_end`]. Returns the switches.
+#[inline(always)]
+pub(crate) fn fly<const W: usize, S: SlotBody<W>>(
+    seq: &Sequence,
+    tracks: &mut Tracks<W>,
+    body: &mut S,
+) -> Result<Switches<W>, S::Error> {
+    let ff = seq.final_f.unwrap_or(NONE);
+    let mut sw = Switches {
+        cycle: [u64::MAX; W],
+        early: [false; W],
+    };
+    let (mut k, mut cycle, mut rot) = (0u64, 0u64, 0usize);
+    while k < seq.n_slots {
+        let mut freq = [0usize; W];
+        for w in 0..W {
+            freq[w] = if seq.final_f.is_some() && cycle >= sw.cycle[w] {
+                ff
+            } else {
+                rot
+            };
+        }
+        let mut s = Slot {
+            k,
+            cycle,
+            beam: 0,
+            freq,
+            freq_all: common(&freq),
+        };
+        let mut beams_done = 0usize;
+        for b in 0..seq.nb {
+            if k >= seq.n_slots {
+                break;
+            }
+            beams_done += 1;
+            s.k = k;
+            s.beam = b;
+            body.slot(&s, tracks)?;
+            k += 1;
+        }
+        if beams_done == seq.nb {
+            if seq.final_f.is_some() {
+                tracks.switch_test(seq.nb, seq.switch_range_m, cycle, &mut sw);
+            }
+            body.cycle_end(&s, &sw, tracks)?;
+        }
+        cycle += 1;
+        rot = if rot + 1 == seq.n_rot { 0 } else { rot + 1 };
+    }
+    Ok(sw)
+}
+
+/// One lane's slot as a [`Decider`] sees it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LaneSlot {
+    /// The lane.
+    pub(crate) lane: usize,
+    /// The slot's frequency.
+    pub(crate) f: usize,
+    /// The slot's residue.
+    pub(crate) bres: f64,
+    /// The beam's latest residue (meaningful when the pairing has an older one).
+    pub(crate) b_old: f64,
+    /// The beam's D_last.
+    pub(crate) d_last: f64,
+    /// Whether the beam has resolved a range.
+    pub(crate) resolved_once: bool,
+}
+
+/// A resolved slot: range n·L + B (or the resolver's range), the integer n of the
+/// slot's frequency, the frequency it is counted against, whether it is held (output,
+/// flagged, but claiming no n: D_last stays), and what the path keeps besides.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Decided<X> {
+    /// The output range, m.
+    pub(crate) range: f64,
+    /// The integer of the slot's frequency.
+    pub(crate) n: i64,
+    /// The paired frequency.
+    pub(crate) with: usize,
+    /// Held: no new D_last.
+    pub(crate) held: bool,
+    /// The path's extra (the engine's status and margin, the trial's predicted P_fail).
+    pub(crate) extra: X,
+}
+
+/// How a path resolves one lane's residue once its [`Pairing`] is known, and what it
+/// records of the outcome.
+pub(crate) trait Decider {
+    /// Kept with a resolution ([`Decided::extra`]).
+    type Extra;
+    /// The path's error.
+    type Error;
+    /// Resolve lane `s` by `pairing`: `None` when it gives no range (first, failed).
+    fn decide(
+        &mut self,
+        s: &LaneSlot,
+        pairing: Pairing,
+    ) -> Result<Option<Decided<Self::Extra>>, Self::Error>;
+    /// Record lane `s`'s outcome `r` (its integer wrong or not), after [`Tracks`] has
+    /// taken it.
+    fn record(&mut self, s: &LaneSlot, r: Option<&Decided<Self::Extra>>, wrong: bool);
+}
+
+/// The resolution of a slot of beam `b`, lane by lane: each lane's pairing from its
+/// frequency `f` and the beam's latest one, the decision by `d`, its integer against
+/// `n_true`, then the beam's state: a range that is not held is the new D_last, and the
+/// residue is the beam's latest.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn resolve_lanes<const W: usize, D: Decider>(
+    tracks: &mut Tracks<W>,
+    b: usize,
+    f: &[usize; W],
+    bres: &[f64; W],
+    n_true: &[i64; W],
+    final_f: Option<usize>,
+    joint: bool,
+    d: &mut D,
+) -> Result<(), D::Error> {
+    for w in 0..W {
+        let s = LaneSlot {
+            lane: w,
+            f: f[w],
+            bres: bres[w],
+            b_old: tracks.last_b[b][w],
+            d_last: tracks.d_last[b][w],
+            resolved_once: tracks.resolved_once[b][w],
+        };
+        let r = d.decide(&s, tracks.pairing(b, w, f[w], final_f, joint))?;
+        let wrong = r.as_ref().is_some_and(|r| r.n != n_true[w]);
+        if let Some(r) = r.as_ref().filter(|r| !r.held) {
+            tracks.resolved(b, w, r.range, wrong);
+        }
+        d.record(&s, r.as_ref(), wrong);
+        tracks.residue(b, w, f[w], bres[w]);
+    }
+    tracks.sync(b);
+    Ok(())
 }
 
 #[cfg(test)]

@@ -5,7 +5,10 @@
 //! precomputed there). [`Descent::run`] flies one descent for a (seed, run index) and
 //! reports every slot ([`SlotRecord`]) and every four-beam cycle ([`CycleRecord`]) to a
 //! [`DescentSink`]: the CSV writers are one sink, a statistical trial's streaming counters
-//! another. The per-slot path allocates nothing and does no I/O.
+//! another. The per-slot path allocates nothing and does no I/O. The slot sequence, the
+//! per-beam resolution state and the per-slot decision are the descent kernel's
+//! (`kernel`: `fly`, `Tracks`, `resolve_lanes`), at one lane; the statistical trial runs
+//! the same kernel over W lanes.
 //!
 //! Per slot k (t_k = k·T_slot, beam b = k mod N, frequency from the schedule):
 //! 1. truth at t_k: the beam's range D and Doppler range rate, each the mean over the beam
@@ -37,7 +40,10 @@ use crate::surface::{lsq_plane, seed_normal, SeedVariant};
 use crate::terrain::Terrain;
 use crate::trajectory::{GroundVector, Trajectory};
 use crate::velocity::solve_velocity;
-use kernel::{start_range_m, BeamDirections, Pairing, PlaneBeam};
+use kernel::{
+    start_range_m, BeamDirections, Decided, Decider, LaneSlot, Pairing, PlaneBeam, Sequence, Slot,
+    SlotBody, Switches, Tracks,
+};
 use radnav_core::rng::{Stream, StreamId};
 use radnav_core::InstrumentVector;
 
@@ -89,9 +95,20 @@ pub fn standard_resolver(p: &ResolverParams, l_m: &[f64]) -> Result<BoxedResolve
     }
 }
 
-/// One resolution inside the engine: (range, n of the slot's frequency, the older
-/// frequency it was paired with, status, margin).
-type Resolved = (f64, i64, usize, SlotStatus, f64);
+/// One resolution inside the engine, with its status and margin.
+type Resolved = Decided<(SlotStatus, f64)>;
+
+/// A [`Resolved`]: `held` when the status is [`SlotStatus::Held`].
+#[inline]
+fn resolved(range: f64, n: i64, with: usize, status: SlotStatus, margin: f64) -> Resolved {
+    Decided {
+        range,
+        n,
+        with,
+        held: status == SlotStatus::Held,
+        extra: (status, margin),
+    }
+}
 
 /// The most slots a descent can have (2^53: slot time stamps k·T stay exact).
 pub const MAX_DESCENT_SLOTS: u64 = 1 << 53;
@@ -173,24 +190,19 @@ struct Estimates {
     normal: InstrumentVector,
 }
 
-/// Per-beam state of a run.
+/// Per-beam state of a run besides its [`Tracks`]: what the predictions, `ml` and the
+/// cycle's estimates need.
 #[derive(Debug, Clone, Copy)]
 struct BeamState {
-    /// Latest residue: (frequency, B, t).
-    last_residue: Option<(usize, f64, f64)>,
     /// Latest residue on each frequency: (B, t).
     residues: [Option<(f64, f64)>; MAX_FREQS],
-    /// Latest resolved range and its time.
-    d_last: f64,
+    /// The time of the latest resolved range (D_last's).
     t_last: f64,
-    resolved_once: bool,
     /// This cycle's range (value, t) and rate.
     cycle_range: Option<(f64, f64)>,
     cycle_rate: Option<f64>,
     /// The latest true beam range.
     true_range: f64,
-    /// Whether the latest resolved range had a wrong integer.
-    last_wrong: bool,
 }
 
 impl Descent {
@@ -316,24 +328,18 @@ impl Descent {
         self.n_slots
     }
 
-    /// Fly run `run` of a scenario with seed `seed`, reporting to `sink`: per slot the
-    /// truth, the draws, the measurement and its resolution (the stages of `descent::kernel`), per
-    /// cycle the switch test and the estimates (module docs).
+    /// Fly run `run` of a scenario with seed `seed`, reporting to `sink`: the slot
+    /// sequence of `descent::kernel` (its `fly`, one lane), per slot the truth, the draws,
+    /// the measurement and its resolution, per cycle the switch test and the estimates
+    /// (module docs).
     pub fn run(
         &self,
         seed: u64,
         run: u64,
         sink: &mut dyn DescentSink,
     ) -> Result<DescentOutcome, SimError> {
-        let p = &self.params;
-        let nb = p.beams.len();
-        let att = *self.trajectory.attitude();
         let geo = self.run_geometry(seed, run)?;
-        let mut noise_rng = Stream::new(seed, run, StreamId::RANGE_NOISE);
-        let mut rate_rng = Stream::new(seed, run, StreamId::RANGE_RATE_NOISE);
-        let mut drop_rng = Stream::new(seed, run, StreamId::DROPOUT);
-        let mut st = self.initial_beam_states();
-        let mut out = DescentOutcome {
+        let out = DescentOutcome {
             slots: 0,
             cycles: 0,
             status_counts: [0; 7],
@@ -342,90 +348,23 @@ impl Descent {
             switch: None,
             omega_rad: geo.dirs.omega_rad.clone(),
         };
-        let mut switch_cycle: Option<u64> = None;
-        let mut est = Estimates {
-            velocity: None,
-            normal: InstrumentVector::new(1.0, 0.0, 0.0),
+        let mut body = EngineSlots {
+            d: self,
+            noise_rng: Stream::new(seed, run, StreamId::RANGE_NOISE),
+            rate_rng: Stream::new(seed, run, StreamId::RANGE_RATE_NOISE),
+            drop_rng: Stream::new(seed, run, StreamId::DROPOUT),
+            st: self.initial_beam_states(),
+            est: Estimates {
+                velocity: None,
+                normal: InstrumentVector::new(1.0, 0.0, 0.0),
+            },
+            geo,
+            out,
+            sink,
         };
-        for k in 0..self.n_slots {
-            let t = self.schedule.slot_time_s(k);
-            let (b, cycle) = self.schedule.beam_and_cycle(k);
-            let f = self.schedule.frequency(cycle, switch_cycle);
-            let state = self.trajectory.state(t);
-            let v_i = att.to_instrument(state.velocity_mps);
-            if b == 0 {
-                for s in st.iter_mut().take(nb) {
-                    s.cycle_range = None;
-                    s.cycle_rate = None;
-                }
-            }
-            // 1. Truth: the mean over the directions that return.
-            let (true_range, true_rate, axis) = self.truth(&geo, b, state.position_m, v_i);
-            // 2. Draws (always drawn, so that streams stay aligned slot by slot).
-            let lost = drop_rng.bernoulli(p.noise.dropout_probability);
-            let xi = noise_rng.normal();
-            let xi_v = rate_rng.normal();
-            let mut rec = SlotRecord {
-                index: k,
-                cycle,
-                t_s: t,
-                altitude_m: state.position_m.x(),
-                beam: b,
-                freq: f,
-                half_wavelength_m: self.schedule.half_wavelength_m(f),
-                true_range_m: true_range,
-                axis_range_m: axis,
-                true_range_rate_mps: true_rate,
-                epsilon_m: 0.0,
-                residue_m: None,
-                range_m: None,
-                range_rate_mps: None,
-                status: SlotStatus::Miss,
-                n: None,
-                n_true: None,
-                paired_with: None,
-                margin: f64::NAN,
-                resolution_error: false,
-            };
-            if let Some(d) = true_range {
-                st[b].true_range = d;
-            }
-            match (true_range, true_rate) {
-                (Some(d), Some(vd)) if !lost => {
-                    // 3. Measurement and resolution.
-                    self.measure_and_resolve(
-                        &mut st[b],
-                        &mut rec,
-                        &mut out,
-                        &geo,
-                        (d, vd),
-                        (xi, xi_v),
-                        &est,
-                    )?;
-                }
-                (Some(_), _) => rec.status = SlotStatus::Dropout,
-                _ => rec.status = SlotStatus::Miss,
-            }
-            out.status_counts[rec.status.index()] += 1;
-            out.slots += 1;
-            sink.slot(&rec);
-
-            // 4. End of a cycle.
-            if b + 1 == nb {
-                out.cycles += 1;
-                if switch_cycle.is_none() {
-                    if let Some(sw) = self.switch_test(&st, cycle, t, state.position_m.x()) {
-                        switch_cycle = Some(sw.cycle);
-                        out.switch = Some(sw);
-                    }
-                }
-                if p.processing.estimate {
-                    let crec = self.estimate(&st, cycle, t, f, &mut est)?;
-                    sink.cycle(&crec);
-                }
-            }
-        }
-        Ok(out)
+        let mut tracks = Tracks::<1>::new(&self.start_ranges());
+        kernel::fly(&self.sequence(), &mut tracks, &mut body)?;
+        Ok(body.out)
     }
 
     /// What is constant over run `run`: the beam directions (ω drawn per beam), the
@@ -482,25 +421,37 @@ impl Descent {
         Ok(calib)
     }
 
-    /// Every beam's state before its first slot: D_last the range expected at the start
-    /// altitude over level ground, h0/(−u_x).
+    /// Every beam's state before its first slot (besides its [`Tracks`]).
     fn initial_beam_states(&self) -> [BeamState; MAX_BEAMS] {
-        let mut st = [BeamState {
-            last_residue: None,
+        [BeamState {
             residues: [None; MAX_FREQS],
-            d_last: 0.0,
             t_last: 0.0,
-            resolved_once: false,
             cycle_range: None,
             cycle_rate: None,
             true_range: f64::NAN,
-            last_wrong: false,
-        }; MAX_BEAMS];
+        }; MAX_BEAMS]
+    }
+
+    /// Every beam's D_last before its first resolution: the range expected at the start
+    /// altitude over level ground, h0/(−u_x) ([`start_range_m`]).
+    pub(crate) fn start_ranges(&self) -> [f64; MAX_BEAMS] {
+        let mut d = [0.0; MAX_BEAMS];
         let h0 = self.params.trajectory.start_altitude_m;
-        for (b, s) in st.iter_mut().enumerate().take(self.params.beams.len()) {
-            s.d_last = start_range_m(h0, self.params.beams.u(b));
+        for (b, dl) in d.iter_mut().enumerate().take(self.params.beams.len()) {
+            *dl = start_range_m(h0, self.params.beams.u(b));
         }
-        st
+        d
+    }
+
+    /// The slot sequence of a descent (beams, rotation, slots, f4 and its switch range).
+    pub(crate) fn sequence(&self) -> Sequence {
+        Sequence {
+            nb: self.params.beams.len(),
+            n_rot: self.schedule.n_rotation(),
+            n_slots: self.n_slots,
+            final_f: self.schedule.final_index(),
+            switch_range_m: self.schedule.switch_range_m(),
+        }
     }
 
     /// Stage 1, truth: beam `b`'s pattern-mean range, range rate and axis range at
@@ -541,12 +492,14 @@ impl Descent {
     }
 
     /// Stages 2 and 3 of a slot with a return: the measurement (residue, true integer,
-    /// noisy range rate) and its resolution, recorded in `rec`, `out` and the beam's
+    /// noisy range rate) and its resolution ([`kernel::resolve_lanes`] with the
+    /// engine's resolvers), recorded in `rec`, `out`, the beam's [`Tracks`] and its
     /// state `s`.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn measure_and_resolve(
         &self,
+        tracks: &mut Tracks<1>,
         s: &mut BeamState,
         rec: &mut SlotRecord,
         out: &mut DescentOutcome,
@@ -560,128 +513,40 @@ impl Descent {
         let sigma = p.noise.range.sigma_m(d, l);
         let ([bres], [ntf]) = kernel::measure::<1>(&[d], &[sigma], &[xi], l, geo.inv_l[f]);
         let rate = vd + p.noise.range_rate_sigma_mps * xi_v;
+        let n_true = round_fast(ntf);
         rec.epsilon_m = sigma * xi;
         rec.residue_m = Some(bres);
         rec.range_rate_mps = Some(rate);
-        rec.n_true = Some(round_fast(ntf));
+        rec.n_true = Some(n_true);
         s.cycle_rate = Some(rate / geo.calib[b].1);
-        let (pred, pred_rate) = self.predict(s, b, t, est, p.processing.propagate_to_epoch);
-        let resolved = self.resolve_slot(s, rec, bres, pred, pred_rate)?;
-        if let Some((range, n, fo, status, margin)) = resolved {
-            rec.range_m = Some(range);
-            rec.n = Some(n);
-            rec.paired_with = Some(fo);
-            rec.status = status;
-            rec.margin = margin;
-            s.cycle_range = Some((range / geo.calib[b].0, t));
-            // A held epoch outputs the prediction, flagged; it claims no n.
-            if status != SlotStatus::Held {
-                rec.resolution_error = rec.n_true != Some(n);
-                out.pair_resolutions[fo][f] += 1;
-                if rec.resolution_error {
-                    out.pair_errors[fo][f] += 1;
-                }
-                s.d_last = range;
-                s.t_last = t;
-                s.resolved_once = true;
-                s.last_wrong = rec.resolution_error;
-            }
-        }
-        s.last_residue = Some((f, bres, t));
-        s.residues[f] = Some((bres, t));
-        Ok(())
-    }
-
-    /// Stage 3, resolution of the residue `bres` of slot `rec` by its [`Pairing`]; a slot
-    /// without a range (first, failed) gets its status, pairing and margin in `rec`.
-    #[inline]
-    fn resolve_slot(
-        &self,
-        s: &BeamState,
-        rec: &mut SlotRecord,
-        bres: f64,
-        pred: f64,
-        pred_rate: f64,
-    ) -> Result<Option<Resolved>, SimError> {
-        let (f, t, l) = (rec.freq, rec.t_s, rec.half_wavelength_m);
-        let sigma_rate = match self.params.processing.resolver {
+        let (pred, pred_rate) = self.predict(tracks, s, b, t, est);
+        let sigma_rate = match p.processing.resolver {
             ResolverParams::Ml {
                 prior_rate_sigma_mps,
                 ..
             } => Some(prior_rate_sigma_mps),
             ResolverParams::Seed { .. } => None,
         };
-        let older = s.last_residue.map(|r| r.0);
-        let pairing = kernel::pairing(f, older, self.schedule.final_index(), sigma_rate.is_some());
-        Ok(match (pairing, s.last_residue) {
-            (Pairing::Prediction { with }, _) => Some(resolve_on_prediction(pred, bres, l, with)),
-            (Pairing::Joint, _) => {
-                let r =
-                    self.resolve_ml(s, f, bres, t, pred, pred_rate, sigma_rate.unwrap_or(1.0))?;
-                match r {
-                    None => rec.status = SlotStatus::First,
-                    Some((_, _, fo, SlotStatus::Failed, margin)) => {
-                        rec.status = SlotStatus::Failed;
-                        rec.paired_with = Some(fo);
-                        rec.margin = margin;
-                    }
-                    _ => {}
-                }
-                r.filter(|x| x.3 != SlotStatus::Failed)
-            }
-            (Pairing::Pair { older: fo }, Some((_, bo, _))) => {
-                let res = self.resolvers.pair(fo, f)?.resolve(&Observation {
-                    residues_m: &[bo, bres],
-                    sigmas_m: None,
-                    prior: Some(Prior {
-                        range_m: s.d_last,
-                        sigma_m: self
-                            .params
-                            .noise
-                            .range
-                            .sigma_m(s.d_last, self.schedule.half_wavelength_m(fo))
-                            .max(1e-3),
-                    }),
-                })?;
-                let status = SlotStatus::from_resolver(res.status);
-                if matches!(status, SlotStatus::Failed) || res.n_len < 2 {
-                    rec.status = SlotStatus::Failed;
-                    rec.paired_with = Some(fo);
-                    rec.margin = res.margin;
-                    None
-                } else {
-                    let n2 = res.n[1];
-                    Some((n2 as f64 * l + bres, n2, fo, status, res.margin))
-                }
-            }
-            (Pairing::First | Pairing::Pair { .. }, _) => {
-                rec.status = SlotStatus::First;
-                None
-            }
-        })
-    }
-
-    /// Stage 4, the switch test after cycle `cycle` (SPEC A.2): every beam resolved once
-    /// and the largest latest range below the switch range switches to f4 from the next
-    /// cycle; `early` when a latest range had a wrong integer.
-    fn switch_test(
-        &self,
-        st: &[BeamState; MAX_BEAMS],
-        cycle: u64,
-        t: f64,
-        altitude_m: f64,
-    ) -> Option<SwitchEvent> {
-        self.schedule.final_index()?;
-        let st = &st[..self.params.beams.len()];
-        let all = st.iter().all(|s| s.resolved_once);
-        let dmax = st.iter().map(|s| s.d_last).fold(0.0, f64::max);
-        (all && dmax < self.schedule.switch_range_m()).then(|| SwitchEvent {
-            cycle: cycle + 1,
-            t_s: t,
-            altitude_m,
-            true_max_range_m: st.iter().map(|s| s.true_range).fold(0.0, f64::max),
-            early: st.iter().any(|s| s.last_wrong),
-        })
+        let mut dec = EngineDecider {
+            d: self,
+            s,
+            rec,
+            out,
+            pred,
+            pred_rate,
+            sigma_rate: sigma_rate.unwrap_or(1.0),
+            calib_d: geo.calib[b].0,
+        };
+        kernel::resolve_lanes(
+            tracks,
+            b,
+            &[f],
+            &[bres],
+            &[n_true],
+            self.schedule.final_index(),
+            sigma_rate.is_some(),
+            &mut dec,
+        )
     }
 
     /// The predicted range of beam `b` at time `t` and the predicted slant-range rate:
@@ -690,41 +555,40 @@ impl Descent {
     #[inline]
     fn predict(
         &self,
+        tracks: &Tracks<1>,
         s: &BeamState,
         b: usize,
         t: f64,
         est: &Estimates,
-        propagate: bool,
     ) -> (f64, f64) {
+        let [d_last] = tracks.d_last[b];
         match est.velocity {
-            Some(v) if propagate && s.resolved_once => {
+            Some(v) if self.params.processing.propagate_to_epoch && tracks.resolved_once[b][0] => {
                 let c = -est.normal.dot(self.params.beams.u(b));
                 if c > 0.0 {
                     let rate = est.normal.dot(v) / c;
-                    (s.d_last + rate * (t - s.t_last), rate)
+                    (d_last + rate * (t - s.t_last), rate)
                 } else {
-                    (s.d_last, 0.0)
+                    (d_last, 0.0)
                 }
             }
-            _ => (s.d_last, 0.0),
+            _ => (d_last, 0.0),
         }
     }
 
-    /// `ml` (SPEC A.4 (c)): resolve the slot's residue `bres` (frequency `f`) jointly with
-    /// the beam's latest residues on the other rotation frequencies, carried to `t` by the
-    /// predicted slant-range rate, and the prior D_pred. Returns (range, n of f, most
-    /// recent older frequency, status, margin), or `None` when no older residue exists.
-    #[allow(clippy::too_many_arguments)]
+    /// `ml` (SPEC A.4 (c)): resolve the slot's residue (lane `ls`, frequency f) jointly
+    /// with the beam's latest residues on the other rotation frequencies, carried to `t`
+    /// by the predicted slant-range rate, and the prior D_pred. Returns the range, n of
+    /// f and the most recent older frequency, or `None` when no older residue exists.
     fn resolve_ml(
         &self,
         s: &BeamState,
-        f: usize,
-        bres: f64,
+        ls: &LaneSlot,
         t: f64,
-        pred: f64,
-        rate: f64,
+        (pred, rate): (f64, f64),
         sigma_rate: f64,
     ) -> Result<Option<Resolved>, SimError> {
+        let (f, bres) = (ls.f, ls.bres);
         let m = self.schedule.n_rotation();
         let noise = &self.params.noise.range;
         // Older residues used: at most one rotation of cycles old.
@@ -758,11 +622,11 @@ impl Descent {
         };
         let r = self.resolvers.joint(f, mask)?;
         let dt = t - s.t_last;
-        let s_last = if s.resolved_once {
-            noise.sigma_m(s.d_last.max(1.0), self.schedule.half_wavelength_m(f))
+        let s_last = if ls.resolved_once {
+            noise.sigma_m(ls.d_last.max(1.0), self.schedule.half_wavelength_m(f))
         } else {
             // The range expected at the start altitude: a rough guess.
-            0.1 * s.d_last
+            0.1 * ls.d_last
         };
         let sigma_pred = (s_last * s_last + (sigma_rate * dt).powi(2))
             .sqrt()
@@ -776,7 +640,13 @@ impl Descent {
             }),
         })?;
         let status = SlotStatus::from_resolver(res.status);
-        Ok(Some((res.range_m, res.n[0], fo, status, res.margin)))
+        Ok(Some(resolved(
+            res.range_m,
+            res.n[0],
+            fo,
+            status,
+            res.margin,
+        )))
     }
 
     /// The cycle's estimates (SPEC A.5, A.6) and the truth at its epoch `t`.
@@ -859,16 +729,231 @@ impl Descent {
     }
 }
 
+/// The engine's side of [`kernel::fly`]: per slot the truth, the draws, the
+/// measurement and its resolution reported to the sink, per cycle the switch event and
+/// the estimates.
+struct EngineSlots<'a> {
+    d: &'a Descent,
+    geo: RunGeometry,
+    noise_rng: Stream,
+    rate_rng: Stream,
+    drop_rng: Stream,
+    st: [BeamState; MAX_BEAMS],
+    est: Estimates,
+    out: DescentOutcome,
+    sink: &'a mut dyn DescentSink,
+}
+
+impl SlotBody<1> for EngineSlots<'_> {
+    type Error = SimError;
+
+    fn slot(&mut self, s: &Slot<1>, tracks: &mut Tracks<1>) -> Result<(), SimError> {
+        let d = self.d;
+        let p = &d.params;
+        let (k, cycle, b, f) = (s.k, s.cycle, s.beam, s.freq[0]);
+        let t = d.schedule.slot_time_s(k);
+        let state = d.trajectory.state(t);
+        let v_i = d.trajectory.attitude().to_instrument(state.velocity_mps);
+        if b == 0 {
+            for bs in self.st.iter_mut().take(p.beams.len()) {
+                bs.cycle_range = None;
+                bs.cycle_rate = None;
+            }
+        }
+        // 1. Truth: the mean over the directions that return.
+        let (true_range, true_rate, axis) = d.truth(&self.geo, b, state.position_m, v_i);
+        // 2. Draws (always drawn, so that streams stay aligned slot by slot).
+        let lost = self.drop_rng.bernoulli(p.noise.dropout_probability);
+        let xi = self.noise_rng.normal();
+        let xi_v = self.rate_rng.normal();
+        let mut rec = SlotRecord {
+            index: k,
+            cycle,
+            t_s: t,
+            altitude_m: state.position_m.x(),
+            beam: b,
+            freq: f,
+            half_wavelength_m: d.schedule.half_wavelength_m(f),
+            true_range_m: true_range,
+            axis_range_m: axis,
+            true_range_rate_mps: true_rate,
+            epsilon_m: 0.0,
+            residue_m: None,
+            range_m: None,
+            range_rate_mps: None,
+            status: SlotStatus::Miss,
+            n: None,
+            n_true: None,
+            paired_with: None,
+            margin: f64::NAN,
+            resolution_error: false,
+        };
+        if let Some(dr) = true_range {
+            self.st[b].true_range = dr;
+        }
+        match (true_range, true_rate) {
+            (Some(dr), Some(vd)) if !lost => {
+                // 3. Measurement and resolution.
+                d.measure_and_resolve(
+                    tracks,
+                    &mut self.st[b],
+                    &mut rec,
+                    &mut self.out,
+                    &self.geo,
+                    (dr, vd),
+                    (xi, xi_v),
+                    &self.est,
+                )?;
+            }
+            (Some(_), _) => rec.status = SlotStatus::Dropout,
+            _ => rec.status = SlotStatus::Miss,
+        }
+        self.out.status_counts[rec.status.index()] += 1;
+        self.out.slots += 1;
+        self.sink.slot(&rec);
+        Ok(())
+    }
+
+    /// Stage 4, the end of a cycle: the switch event of the cycle whose test switched,
+    /// then the estimates (at the epoch of the cycle's last slot).
+    fn cycle_end(
+        &mut self,
+        last: &Slot<1>,
+        sw: &Switches<1>,
+        _tracks: &Tracks<1>,
+    ) -> Result<(), SimError> {
+        let d = self.d;
+        let t = d.schedule.slot_time_s(last.k);
+        self.out.cycles += 1;
+        if sw.cycle[0] == last.cycle + 1 {
+            let nb = d.params.beams.len();
+            self.out.switch = Some(SwitchEvent {
+                cycle: last.cycle + 1,
+                t_s: t,
+                altitude_m: d.trajectory.state(t).position_m.x(),
+                true_max_range_m: self.st[..nb]
+                    .iter()
+                    .map(|s| s.true_range)
+                    .fold(0.0, f64::max),
+                early: sw.early[0],
+            });
+        }
+        if d.params.processing.estimate {
+            let crec = d.estimate(&self.st, last.cycle, t, last.freq[0], &mut self.est)?;
+            self.sink.cycle(&crec);
+        }
+        Ok(())
+    }
+}
+
+/// The engine's resolution of a slot (SPEC A.4): the prediction, the pair resolvers
+/// with prior D_last, or `ml`; records the outcome in the slot's record, the outcome's
+/// counters and the beam's state.
+struct EngineDecider<'a> {
+    d: &'a Descent,
+    s: &'a mut BeamState,
+    rec: &'a mut SlotRecord,
+    out: &'a mut DescentOutcome,
+    /// D_pred and the predicted slant-range rate.
+    pred: f64,
+    pred_rate: f64,
+    /// `ml`'s prior range-rate σ.
+    sigma_rate: f64,
+    /// The beam's range calibration c_D.
+    calib_d: f64,
+}
+
+impl Decider for EngineDecider<'_> {
+    type Extra = (SlotStatus, f64);
+    type Error = SimError;
+
+    fn decide(&mut self, ls: &LaneSlot, pairing: Pairing) -> Result<Option<Resolved>, SimError> {
+        let d = self.d;
+        let (t, l) = (self.rec.t_s, self.rec.half_wavelength_m);
+        Ok(match pairing {
+            Pairing::Prediction { with } => {
+                Some(resolve_on_prediction(self.pred, ls.bres, l, with))
+            }
+            Pairing::Joint => {
+                let r =
+                    d.resolve_ml(self.s, ls, t, (self.pred, self.pred_rate), self.sigma_rate)?;
+                match r {
+                    None => self.rec.status = SlotStatus::First,
+                    Some(r) if r.extra.0 == SlotStatus::Failed => {
+                        self.rec.status = SlotStatus::Failed;
+                        self.rec.paired_with = Some(r.with);
+                        self.rec.margin = r.extra.1;
+                    }
+                    _ => {}
+                }
+                r.filter(|x| x.extra.0 != SlotStatus::Failed)
+            }
+            Pairing::Pair { older: fo } => {
+                let res = d.resolvers.pair(fo, ls.f)?.resolve(&Observation {
+                    residues_m: &[ls.b_old, ls.bres],
+                    sigmas_m: None,
+                    prior: Some(Prior {
+                        range_m: ls.d_last,
+                        sigma_m: d
+                            .params
+                            .noise
+                            .range
+                            .sigma_m(ls.d_last, d.schedule.half_wavelength_m(fo))
+                            .max(1e-3),
+                    }),
+                })?;
+                let status = SlotStatus::from_resolver(res.status);
+                if matches!(status, SlotStatus::Failed) || res.n_len < 2 {
+                    self.rec.status = SlotStatus::Failed;
+                    self.rec.paired_with = Some(fo);
+                    self.rec.margin = res.margin;
+                    None
+                } else {
+                    let n2 = res.n[1];
+                    Some(resolved(
+                        n2 as f64 * l + ls.bres,
+                        n2,
+                        fo,
+                        status,
+                        res.margin,
+                    ))
+                }
+            }
+            Pairing::First => {
+                self.rec.status = SlotStatus::First;
+                None
+            }
+        })
+    }
+
+    fn record(&mut self, ls: &LaneSlot, r: Option<&Resolved>, wrong: bool) {
+        let (f, t) = (ls.f, self.rec.t_s);
+        if let Some(r) = r {
+            let rec = &mut *self.rec;
+            rec.range_m = Some(r.range);
+            rec.n = Some(r.n);
+            rec.paired_with = Some(r.with);
+            (rec.status, rec.margin) = r.extra;
+            self.s.cycle_range = Some((r.range / self.calib_d, t));
+            // A held epoch outputs the prediction, flagged; it claims no n.
+            if !r.held {
+                rec.resolution_error = wrong;
+                self.out.pair_resolutions[r.with][f] += 1;
+                if wrong {
+                    self.out.pair_errors[r.with][f] += 1;
+                }
+                self.s.t_last = t;
+            }
+        }
+        self.s.residues[f] = Some((ls.bres, t));
+    }
+}
+
 /// Resolve a residue against a predicted range: n = max(0, round((D_pred − B)/L)).
 /// Status `Fixed` when the prediction lies inside the first interval (the residue is the
 /// range itself, D_pred < L), `Prior` otherwise.
 #[inline]
-fn resolve_on_prediction(
-    pred: f64,
-    b: f64,
-    l: f64,
-    fo: usize,
-) -> (f64, i64, usize, SlotStatus, f64) {
+fn resolve_on_prediction(pred: f64, b: f64, l: f64, fo: usize) -> Resolved {
     let n = round_fast((pred - b) / l).max(0);
     let status = if n == 0 && pred < l {
         SlotStatus::Fixed
@@ -876,7 +961,7 @@ fn resolve_on_prediction(
         SlotStatus::Prior
     };
     let margin = 0.5 - ((pred - b) / l - n as f64).abs();
-    (n as f64 * l + b, n, fo, status, margin)
+    resolved(n as f64 * l + b, n, fo, status, margin)
 }
 
 #[cfg(test)]

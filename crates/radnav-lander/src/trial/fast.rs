@@ -1,6 +1,10 @@
 //! The trial's kernel: W descents flown in lock step, W = 1 the scalar path (SPEC A.4,
-//! A.7). Its stages (truth h·f̄, the measurement, the pairing) are the descent engine's
-//! ([`crate::descent::kernel`]); the AVX2 builds are in [`super::simd`].
+//! A.7), on the descent kernel ([`crate::descent::kernel`]) that the engine also runs:
+//! its slot sequence (`kernel::fly`, this module's `LaneSlots` as the slot body), the
+//! per-beam state (`Tracks`), the per-lane decision (`kernel::resolve_lanes`, with
+//! `LaneDecider`) and the stages (truth h·f̄, the measurement, the pairing). This module
+//! adds the counters and the lane-parallel decisions; the AVX2 builds are in
+//! [`super::simd`].
 //!
 //! Each descent is a serial chain (a beam's D_last feeds its next decision), but
 //! different descents are independent, and on the fast path (plane terrain, no dropout)
@@ -22,10 +26,13 @@
 //! summing the lanes' counts in any order gives the scalar path's counts exactly
 //! (tests `lanes_match_the_scalar_fast_path`, `batch_equals_single_descents`).
 //!
-//! Shape of a slot: the common case (every lane resolving the same rotation pair, i.e.
+//! Shape of a slot (`LaneSlots::slot`, each case a function of at most ~100 lines,
+//! inlined): the common case (every lane resolving the same rotation pair, i.e.
 //! everything but the first cycle and the cycles around the lanes' switches to f4) takes
-//! a specialised branch; any divergence (different frequencies or pairings across the
-//! lanes) takes the scalar path's per-slot code lane by lane. The SPEC A.4 prediction
+//! a specialised branch (`slot_common_pair`), every lane on f4 another
+//! (`slot_on_final`); any divergence (different frequencies or pairings across the
+//! lanes) goes lane by lane through `kernel::resolve_lanes`, the code the engine and the
+//! scalar path run (`slot_per_lane`). The SPEC A.4 prediction
 //! of the common case is not evaluated in the slot loop but queued and evaluated
 //! [`QUEUE`] values at a time in flat, branch-free loops ([`PfQueue`]), with the erfc
 //! table index and the fixed-point value computed without float→int conversions
@@ -57,7 +64,8 @@ use super::{simd, PairCrt, Trial, TrialError, TrialMethod, TRIAL_SEED_BUCKETS};
 use crate::ambiguity::seed::BucketRows;
 use crate::ambiguity::SeedResolver;
 use crate::descent::kernel::{
-    measure, pairing, plane_range, start_range_m, BeamDirections, Pairing,
+    self, measure, plane_range, BeamDirections, Decided, Decider, LaneSlot, Pairing, Slot,
+    SlotBody, Switches, Tracks,
 };
 use crate::descent::MAX_BEAMS;
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
@@ -68,10 +76,6 @@ use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
 use radnav_core::rng::{Stream, StreamId, StreamLanes};
 use std::ops::Range;
-
-/// "No frequency yet" (a beam's last frequency before its first slot), in the fast
-/// path's loops.
-const NONE: usize = usize::MAX;
 
 /// Per-pair data of the fast path: the pair's resolver, called without the trait's
 /// input checks (the fast path's residues lie in [0, L) by construction).
@@ -116,24 +120,6 @@ pub(super) struct FastGeom {
     pub(super) f_mean: [f64; MAX_BEAMS],
 }
 
-/// The per-trial constants of the fast slot loop (the lane kernel at every width).
-#[derive(Clone, Copy)]
-pub(super) struct LoopConsts<'a> {
-    traj: &'a crate::trajectory::Trajectory,
-    /// The plane's unit normal (the ground's x axis when there is none).
-    normal: GroundVector,
-    nb: usize,
-    n_slots: u64,
-    slot_s: f64,
-    final_f: Option<usize>,
-    switch_range_m: f64,
-    /// L and 1/L per frequency (0 beyond the schedule's frequencies).
-    len: [f64; MAX_FREQS],
-    inv_l: [f64; MAX_FREQS],
-    /// The first D_last per beam: the range expected at the start altitude (SPEC A.4 a).
-    d_last0: [f64; MAX_BEAMS],
-}
-
 /// Descents per lane group of [`Trial::fly_batch`]: 16, so that the per-slot work is
 /// shared by more lanes (with the kernel in its AVX2 build, 32 lanes were no faster); the
 /// runner's batches are [`super::BATCH_DESCENTS`] = `LANES`.
@@ -150,9 +136,6 @@ pub(super) struct LocalBeam {
     pairs: [PairCounts; MAX_FREQS + 2],
     bands: [BandCounts; N_BANDS],
 }
-
-/// "The lanes differ" (of a per-lane frequency summarised over the lanes).
-const MIXED: usize = usize::MAX - 1;
 
 /// 2⁵².
 const TWO_52: f64 = 4_503_599_627_370_496.0;
@@ -604,10 +587,9 @@ impl Trial {
         Ok(Some(g))
     }
 
-    /// The constants of the fast slot loops.
-    fn loop_consts(&self) -> LoopConsts<'_> {
+    /// The common geometry of the lanes' truth blocks.
+    fn block_geometry(&self) -> BlockGeometry<'_> {
         let d = &self.descent;
-        let p = d.params();
         let sch = d.schedule();
         let mut len = [0.0; MAX_FREQS];
         let mut inv_l = [0.0; MAX_FREQS];
@@ -615,99 +597,17 @@ impl Trial {
             len[fi] = sch.half_wavelength_m(fi);
             inv_l[fi] = 1.0 / len[fi];
         }
-        let mut d_last0 = [0.0; MAX_BEAMS];
-        let h0 = p.trajectory.start_altitude_m;
-        for (b, dl) in d_last0.iter_mut().enumerate().take(self.n_beams) {
-            *dl = start_range_m(h0, p.beams.u(b));
-        }
-        LoopConsts {
+        BlockGeometry {
             traj: d.trajectory(),
             normal: self
                 .plane_normal
                 .unwrap_or(GroundVector::new(1.0, 0.0, 0.0)),
-            nb: self.n_beams,
-            n_slots: d.slot_count(),
             slot_s: sch.slot_s(),
-            final_f: self.final_f,
-            switch_range_m: sch.switch_range_m(),
+            nb: self.n_beams,
+            n_rot: self.n_rotation,
             len,
             inv_l,
-            d_last0,
         }
-    }
-
-    /// One slot's resolution on the fast path, shared by the scalar loop and the lanes'
-    /// per-lane code: on f4, or after the same frequency or f4, by the prediction from
-    /// D_last (`on_prediction`); a beam's first slot not at all (counted in `first`);
-    /// otherwise the pair (older frequency `fo`, this one `f`) by the trial's method, the
-    /// seed's scan possibly failing (counted in `failed`). Returns (range, n, the
-    /// paired frequency, the SPEC A.4 pair prediction: 0 on the prediction route and for
-    /// a pair outside the rotation, which the formula is not summed over).
-    #[inline(always)]
-    #[allow(clippy::type_complexity)]
-    fn fast_resolution(
-        &self,
-        (fo, f): (usize, usize),
-        (d_last, b_old, sigma_old): (f64, f64, f64),
-        (bres, sigma, l): (f64, f64, f64),
-        (first, failed): (&mut u64, &mut u64),
-    ) -> Result<Option<(f64, i64, usize, f64)>, TrialError> {
-        match pairing(f, (fo != NONE).then_some(fo), self.final_f, false) {
-            Pairing::Prediction { with } => {
-                let (r, n) = on_prediction(d_last, bres, l);
-                return Ok(Some((r, n, with, 0.0)));
-            }
-            Pairing::First => {
-                *first += 1;
-                return Ok(None);
-            }
-            Pairing::Pair { .. } | Pairing::Joint => {}
-        }
-        let missing = || SimError::param("processing.resolver", "missing pair resolver");
-        let fp = self.fast[fo][f].as_ref().ok_or_else(missing)?;
-        let pf = if self.pair_idx[fo][f] < self.n_rotation {
-            pair_failure_probability(self.step_m[fo][f], sigma_old, sigma)
-        } else {
-            0.0
-        };
-        let n2 = match self.method {
-            TrialMethod::Seed => {
-                let seed = fp.seed.as_ref().map(LazySeed::get).ok_or_else(missing)?;
-                seed_n2(seed, b_old, bres, d_last)
-            }
-            TrialMethod::Crt | TrialMethod::Ml => {
-                let crt = fp.crt.as_ref().ok_or_else(missing)?;
-                Some(crt.solve_n2(b_old, bres))
-            }
-        };
-        Ok(match n2 {
-            Some(n2) => Some((n2 as f64 * l + bres, n2, fo, pf)),
-            None => {
-                *failed += 1;
-                None
-            }
-        })
-    }
-
-    /// Count a resolution of frequency `f` from [`Self::fast_resolution`] against the
-    /// slot's true integer and range (the scalar loop and the lanes' per-lane code):
-    /// returns (range, wrong), the beam's new D_last and whether it is wrong.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn count_fast(
-        &self,
-        pairs: &mut [PairCounts],
-        band: &mut BandCounts,
-        resolution_errors: &mut u64,
-        f: usize,
-        (range, n, fo2, pf): (f64, i64, usize, f64),
-        n_true: i64,
-        dtrue: f64,
-    ) -> (f64, bool) {
-        let wrong = n != n_true;
-        let pc = &mut pairs[self.pair_idx[fo2][f]];
-        count_resolution(pc, band, resolution_errors, wrong, pf, range - dtrue);
-        (range, wrong)
     }
 }
 
@@ -832,413 +732,436 @@ impl Trial {
         sigma_of: impl Fn(f64, f64) -> f64 + Copy,
         obs: &mut O,
     ) -> Result<(), TrialError> {
-        let LoopConsts {
-            traj,
-            normal,
-            nb,
-            n_slots,
-            slot_s,
-            final_f,
-            switch_range_m: switch_range,
-            len,
-            inv_l,
-            d_last0,
-        } = self.loop_consts();
-        let ff = final_f.unwrap_or(NONE);
+        let seq = self.descent.sequence();
         let streams: [Stream; W] =
             std::array::from_fn(|w| Stream::new(seed, runs[w], StreamId::RANGE_NOISE));
-        let mut rng = StreamLanes::new(&streams);
-        // the pattern factors, lanes innermost
-        let mut f_mean = [[0.0f64; W]; MAX_BEAMS];
-        for b in 0..nb {
-            for w in 0..W {
-                f_mean[b][w] = g[w].f_mean[b];
-            }
-        }
-
-        let mut last_f = [[NONE; W]; MAX_BEAMS];
-        // per beam: the lanes' common last frequency, or MIXED (kept with `last_f`)
-        let mut last_f_all = [NONE; MAX_BEAMS];
-        let mut last_b = [[0.0f64; W]; MAX_BEAMS];
-        let mut last_sigma = [[0.0f64; W]; MAX_BEAMS];
-        let mut d_last = [[0.0f64; W]; MAX_BEAMS];
-        let mut resolved_once = [[false; W]; MAX_BEAMS];
-        let mut last_wrong = [[false; W]; MAX_BEAMS];
-        for b in 0..nb {
-            d_last[b] = [d_last0[b]; W];
-        }
-        let mut loc = vec![LocalBeam::default(); nb];
-        let table = erfc_table();
-        let mut queue = PfQueue::new();
-        let geo = BlockGeometry {
-            traj,
-            normal,
-            slot_s,
-            nb,
-            n_rot: self.n_rotation,
-            len,
-            inv_l,
+        let mut body = LaneSlots {
+            trial: self,
+            n_slots: seq.n_slots,
+            rng: StreamLanes::new(&streams),
+            // the pattern factors, lanes innermost
+            f_mean: std::array::from_fn(|b| std::array::from_fn(|w| g[w].f_mean[b])),
+            last_sigma: [[0.0; W]; MAX_BEAMS],
+            loc: vec![LocalBeam::default(); seq.nb],
+            table: erfc_table(),
+            queue: PfQueue::new(),
+            geo: self.block_geometry(),
+            blk: TruthBlock::<W>::new(),
+            sigma_of,
+            obs,
         };
-        let mut blk = TruthBlock::<W>::new();
-        // per lane: the cycle of the switch to f4 (u64::MAX: not yet), and whether early
-        let mut switch_cycle = [u64::MAX; W];
-        let mut early = [false; W];
-        let mut k = 0u64;
-        let mut cycle = 0u64;
-        let n_rot = self.n_rotation;
-        let mut rot = 0usize;
-        while k < n_slots {
-            // per lane frequency of this cycle
-            let mut fw = [0usize; W];
-            for w in 0..W {
-                fw[w] = if final_f.is_some() && cycle >= switch_cycle[w] {
-                    ff
-                } else {
-                    rot
-                };
-            }
-            // the lanes' common frequency this cycle, or MIXED
-            let mut one = true;
-            for w in 1..W {
-                one &= fw[w] == fw[0];
-            }
-            let fw_all = if one { fw[0] } else { MIXED };
-            let mut beams_done = 0usize;
-            for b in 0..nb {
-                if k >= n_slots {
-                    break;
-                }
-                beams_done += 1;
-                if k >= blk.end {
-                    // every lane on f4 from this cycle on (switches are never undone):
-                    // the block on f4
-                    let on_final = final_f.filter(|_| switch_cycle.iter().all(|&c| c <= cycle));
-                    blk.fill(k, n_slots, &mut rng, &f_mean, &geo, sigma_of, on_final);
-                }
-                let j = (k - blk.start) as usize;
-                let (alt, h) = (blk.alt[j], blk.h[j]);
-                if h <= 0.0 {
-                    // below the plane: a miss for every direction (as the engine)
-                    if O::ACTIVE {
-                        for w in 0..W {
-                            obs.slot(k, w, None);
-                        }
-                    }
-                    k += 1;
-                    continue;
-                }
-                let dtrue = blk.dtrue[j];
-                let mut sigma = blk.sigma[j];
-                let mut bres = blk.bres[j];
-                let mut ntf = blk.ntf[j];
-                // lanes past their switch to f4 in a block on the rotation frequency
-                let fb = blk.freq[j];
-                let mut other = false;
-                for w in 0..W {
-                    other |= fw[w] != fb;
-                }
-                if other {
-                    for w in 0..W {
-                        if fw[w] != fb {
-                            let (l, il) = (len[fw[w]], inv_l[fw[w]]);
-                            sigma[w] = sigma_of(dtrue[w], l);
-                            let ([b], [n]) =
-                                measure::<1>(&[dtrue[w]], &[sigma[w]], &[blk.xi[j][w]], l, il);
-                            bres[w] = b;
-                            ntf[w] = n;
-                        }
-                    }
-                }
-                let bc = &mut loc[b];
-                bc.measurements += W as u64;
-                let band = band_index(alt);
-                bc.bands[band].measurements += W as u64;
-                // Every lane on f4, in a block on f4: each resolves on its prediction
-                // (`prediction_n_small`, `on_prediction`'s route), branch-free; |v| + ½ ≥ 2⁵¹
-                // or NaN in any lane, or a slot the block could not check, goes below.
-                if fb == ff && blk.right_ok[j] && fw_all == ff {
-                    let l = len[ff];
-                    let nt = &blk.n_true[j];
-                    let mut n = [0i64; W];
-                    let (mut exact, mut all_right) = (true, true);
-                    for w in 0..W {
-                        let (nw, ok) = prediction_n_small(d_last[b][w], bres[w], l);
-                        n[w] = nw;
-                        exact &= ok;
-                        all_right &= nw == nt[w];
-                    }
-                    if exact {
-                        if O::ACTIVE {
-                            for w in 0..W {
-                                obs.slot(k, w, Some(n[w]));
-                            }
-                        }
-                        let idx = self.pair_idx[ff][ff];
-                        if all_right {
-                            let pc = &mut bc.pairs[idx];
-                            pc.measurements += W as u64;
-                            let bd = &mut bc.bands[band];
-                            bd.resolved_ok += W as u64;
-                            bd.sq_error_fx += u128::from(blk.sq_sum[j]);
-                            d_last[b] = blk.range_right[j];
-                            resolved_once[b] = [true; W];
-                            last_wrong[b] = [false; W];
-                        } else {
-                            for w in 0..W {
-                                let range = n[w] as f64 * l + bres[w];
-                                let wrong = n[w] != nt[w];
-                                count_resolution(
-                                    &mut bc.pairs[idx],
-                                    &mut bc.bands[band],
-                                    &mut bc.resolution_errors,
-                                    wrong,
-                                    0.0,
-                                    range - dtrue[w],
-                                );
-                                d_last[b][w] = range;
-                                resolved_once[b][w] = true;
-                                last_wrong[b][w] = wrong;
-                            }
-                        }
-                        last_f[b] = [ff; W];
-                        last_f_all[b] = ff;
-                        last_b[b] = bres;
-                        last_sigma[b] = sigma;
-                        k += 1;
-                        continue;
-                    }
-                }
-                // The common case: every lane resolves the same rotation pair.
-                let (f0, fo0) = (fw_all, last_f_all[b]);
-                let same = f0 != MIXED && fo0 != MIXED;
-                if same
-                    && matches!(
-                        pairing(f0, (fo0 != NONE).then_some(fo0), final_f, false),
-                        Pairing::Pair { .. }
-                    )
-                {
-                    let (f, fo, l) = (f0, fo0, len[f0]);
-                    let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
-                        SimError::param("processing.resolver", "missing pair resolver")
-                    })?;
-                    let idx = self.pair_idx[fo][f];
-                    // n2 per lane, and whether the lane resolved (the seed may fail)
-                    let mut n2 = [0i64; W];
-                    let mut res = [true; W];
-                    // whether every lane resolved (the seed's lookup may fail a lane)
-                    let mut all_res = true;
-                    match (self.method, &fp.seed, &fp.crt) {
-                        (TrialMethod::Seed, Some(seed), _) => {
-                            let seed = seed.get();
-                            let miss = match seed.bucket_rows() {
-                                Some(rows) => {
-                                    seed_lanes(rows, &last_b[b], &bres, &d_last[b], &mut n2)
-                                }
-                                None => u64::MAX,
-                            };
-                            if miss != 0 {
-                                for w in 0..W {
-                                    if miss >> (w % 64) & 1 != 0 {
-                                        match seed_n2(seed, last_b[b][w], bres[w], d_last[b][w]) {
-                                            Some(n) => n2[w] = n,
-                                            None => {
-                                                res[w] = false;
-                                                all_res = false;
-                                            }
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                        (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
-                            let miss = crt_lanes(crt, &last_b[b], &bres, &mut n2);
-                            if miss != 0 {
-                                for w in 0..W {
-                                    if miss >> (w % 64) & 1 != 0 {
-                                        n2[w] = crt.solve_n2(last_b[b][w], bres[w]);
-                                    }
-                                }
-                            }
-                        }
-                        _ => {
-                            return Err(SimError::param(
-                                "processing.resolver",
-                                "missing pair resolver",
-                            )
-                            .into())
-                        }
-                    }
-                    if O::ACTIVE {
-                        for w in 0..W {
-                            obs.slot(k, w, res[w].then_some(n2[w]));
-                        }
-                    }
-                    // the lanes' counts summed in registers, then added once (integer
-                    // sums: the same totals as lane by lane)
-                    let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
-                    let mut sq_sum = 0u128;
-                    let nt = &blk.n_true[j];
-                    // every lane resolved and right (the common slot): no per-lane select
-                    let mut all_right = all_res & blk.right_ok[j];
-                    for w in 0..W {
-                        all_right &= n2[w] == nt[w];
-                    }
-                    if all_right {
-                        n_res = W as u64;
-                        n_ok = W as u64;
-                        sq_sum = u128::from(blk.sq_sum[j]);
-                        d_last[b] = blk.range_right[j];
-                        resolved_once[b] = [true; W];
-                        last_wrong[b] = [false; W];
-                    } else if blk.right_ok[j] {
-                        // the right resolution's values from the truth block
-                        // (branch-free over the lanes; a lane that did not resolve keeps
-                        // its state; each fixed value < 2⁵¹, so eight sum in a u64)
-                        let (rr, sq) = (&blk.range_right[j], &blk.sq_right[j]);
-                        let (mut sq64, mut any_wrong) = (0u64, false);
-                        for w in 0..W {
-                            let r = res[w];
-                            let wrong = n2[w] != nt[w];
-                            let (rw, rr_ok) = (r & wrong, r & !wrong);
-                            n_res += u64::from(r);
-                            n_err += u64::from(rw);
-                            sq64 += if rr_ok { sq[w] } else { 0 };
-                            any_wrong |= rw;
-                            d_last[b][w] = if r { rr[w] } else { d_last[b][w] };
-                            resolved_once[b][w] |= r;
-                            last_wrong[b][w] = if r { wrong } else { last_wrong[b][w] };
-                        }
-                        if any_wrong {
-                            // a wrong range is n·L + B with the resolver's n
-                            for w in 0..W {
-                                if res[w] && n2[w] != nt[w] {
-                                    d_last[b][w] = n2[w] as f64 * l + bres[w];
-                                }
-                            }
-                        }
-                        sq_sum = u128::from(sq64);
-                        n_ok = n_res - n_err;
-                    } else {
-                        for w in 0..W {
-                            if !res[w] {
-                                continue;
-                            }
-                            let n = n2[w];
-                            let range = n as f64 * l + bres[w];
-                            let wrong = !same_integer(n, ntf[w]);
-                            n_res += 1;
-                            if wrong {
-                                n_err += 1;
-                            } else {
-                                let e = range - dtrue[w];
-                                n_ok += 1;
-                                sq_sum += fixed(e * e * SQ_SCALE);
-                            }
-                            d_last[b][w] = range;
-                            resolved_once[b][w] = true;
-                            last_wrong[b][w] = wrong;
-                        }
-                    }
-                    bc.failed += W as u64 - n_res;
-                    bc.resolution_errors += n_err;
-                    let pc = &mut bc.pairs[idx];
-                    pc.measurements += n_res;
-                    pc.errors += n_err;
-                    let bd = &mut bc.bands[band];
-                    bd.errors += n_err;
-                    bd.resolved_ok += n_ok;
-                    bd.sq_error_fx += sq_sum;
-                    if idx < n_rot {
-                        let m = self.step_m[fo][f];
-                        // a slot whose every value is cut off (z > 6.5: `flush`'s test on
-                        // the same σ_e², so exactly its zeros) adds nothing: not queued
-                        let mut all_cut = true;
-                        let mut se2 = [0.0f64; W];
-                        for w in 0..W {
-                            let (s1, s2) = (last_sigma[b][w], sigma[w]);
-                            se2[w] = s1 * s1 + s2 * s2;
-                            all_cut &= (se2[w] <= 0.0) | (m * m > Z2_CUT * se2[w]);
-                        }
-                        if !all_cut {
-                            queue.push((b, idx), m, &se2, &res, &mut loc, table);
-                        }
-                    }
-                    last_f[b] = [f; W];
-                    last_f_all[b] = f;
-                    last_b[b] = bres;
-                    last_sigma[b] = sigma;
-                    k += 1;
-                    continue;
-                }
-                for w in 0..W {
-                    let f = fw[w];
-                    let l = len[f];
-                    let fo = last_f[b][w];
-                    let n_true = round_fast(ntf[w]);
-                    let resolved = self.fast_resolution(
-                        (fo, f),
-                        (d_last[b][w], last_b[b][w], last_sigma[b][w]),
-                        (bres[w], sigma[w], l),
-                        (&mut bc.first, &mut bc.failed),
-                    )?;
-                    if O::ACTIVE {
-                        obs.slot(k, w, resolved.map(|r| r.1));
-                    }
-                    if let Some(r) = resolved {
-                        let (range, wrong) = self.count_fast(
-                            &mut bc.pairs,
-                            &mut bc.bands[band],
-                            &mut bc.resolution_errors,
-                            f,
-                            r,
-                            n_true,
-                            dtrue[w],
-                        );
-                        d_last[b][w] = range;
-                        resolved_once[b][w] = true;
-                        last_wrong[b][w] = wrong;
-                    }
-                    last_f[b][w] = f;
-                }
-                let mut one = true;
-                for w in 1..W {
-                    one &= last_f[b][w] == last_f[b][0];
-                }
-                last_f_all[b] = if one { last_f[b][0] } else { MIXED };
-                last_b[b] = bres;
-                last_sigma[b] = sigma;
-                k += 1;
-            }
-            if beams_done == nb && final_f.is_some() {
-                // per lane: every beam resolved once and the largest latest range below
-                // the switch range (the lanes side by side, beams outer: the loops
-                // vectorise; the max in the beams' order, as a fold from 0)
-                let mut all = [true; W];
-                let mut dmax = [0.0f64; W];
-                for b in 0..nb.min(MAX_BEAMS) {
-                    for w in 0..W {
-                        all[w] &= resolved_once[b][w];
-                        dmax[w] = dmax[w].max(d_last[b][w]);
-                    }
-                }
-                let mut any = false;
-                for w in 0..W {
-                    any |= (switch_cycle[w] == u64::MAX) & all[w] & (dmax[w] < switch_range);
-                }
-                if any {
-                    for w in 0..W {
-                        if switch_cycle[w] == u64::MAX && all[w] && dmax[w] < switch_range {
-                            switch_cycle[w] = cycle + 1;
-                            early[w] = (0..nb).any(|b| last_wrong[b][w]);
-                        }
-                    }
-                }
-            }
-            cycle += 1;
-            rot = if rot + 1 == n_rot { 0 } else { rot + 1 };
+        let mut tracks = Tracks::<W>::new(&self.descent.start_ranges());
+        let sw = kernel::fly(&seq, &mut tracks, &mut body)?;
+        body.finish(acc, &sw);
+        Ok(())
+    }
+}
+
+/// A slot's values per lane on the lane's frequency: the true range D, σ, the residue B
+/// and (D + σξ − B)/L.
+struct Meas<const W: usize> {
+    dtrue: [f64; W],
+    sigma: [f64; W],
+    bres: [f64; W],
+    ntf: [f64; W],
+}
+
+/// The trial's side of [`kernel::fly`] for W lanes: the truth blocks, the lanes'
+/// decisions (the common cases branch-free across the lanes, any divergence lane by lane
+/// through [`kernel::resolve_lanes`]) and the counters.
+struct LaneSlots<'a, const W: usize, F, O> {
+    trial: &'a Trial,
+    n_slots: u64,
+    rng: StreamLanes<W>,
+    f_mean: [[f64; W]; MAX_BEAMS],
+    /// Per beam: σ of the latest residue's noise (the pair prediction's σ1).
+    last_sigma: [[f64; W]; MAX_BEAMS],
+    loc: Vec<LocalBeam>,
+    table: &'static [[f64; 4]],
+    queue: Box<PfQueue>,
+    geo: BlockGeometry<'a>,
+    blk: Box<TruthBlock<W>>,
+    sigma_of: F,
+    obs: &'a mut O,
+}
+
+impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> SlotBody<W>
+    for LaneSlots<'_, W, F, O>
+{
+    type Error = TrialError;
+
+    /// The slot's truth from the block (filled [`BLOCK`] slots ahead), then the first
+    /// case that applies: every lane on f4 on its prediction, every lane on the same
+    /// rotation pair, or lane by lane.
+    #[inline(always)]
+    fn slot(&mut self, s: &Slot<W>, tr: &mut Tracks<W>) -> Result<(), TrialError> {
+        let (k, b) = (s.k, s.beam);
+        let final_f = self.trial.final_f;
+        if k >= self.blk.end {
+            // every lane on f4 (switches are never undone): the block on f4
+            let on_final = final_f.filter(|&f| s.freq_all == f);
+            let (rng, f_mean, geo) = (&mut self.rng, &self.f_mean, &self.geo);
+            self.blk
+                .fill(k, self.n_slots, rng, f_mean, geo, self.sigma_of, on_final);
         }
-        queue.flush::<W>(&mut loc, table);
-        for (bc, lb) in acc.beams.iter_mut().zip(&loc) {
+        let j = (k - self.blk.start) as usize;
+        if self.blk.h[j] <= 0.0 {
+            // below the plane: a miss for every direction (as the engine)
+            if O::ACTIVE {
+                for w in 0..W {
+                    self.obs.slot(k, w, None);
+                }
+            }
+            return Ok(());
+        }
+        let m = self.measurement(j, &s.freq);
+        let band = band_index(self.blk.alt[j]);
+        let bc = &mut self.loc[b];
+        bc.measurements += W as u64;
+        bc.bands[band].measurements += W as u64;
+        let ff = final_f.unwrap_or(kernel::NONE);
+        if self.blk.freq[j] == ff
+            && self.blk.right_ok[j]
+            && s.freq_all == ff
+            && self.slot_on_final(k, j, b, band, &m, tr)
+        {
+            return Ok(());
+        }
+        if let Some(Pairing::Pair { older }) = tr.common_pairing(b, s.freq_all, final_f) {
+            return self.slot_common_pair(k, j, (b, band), (older, s.freq_all), &m, tr);
+        }
+        self.slot_per_lane(k, (b, band), &s.freq, &m, tr)
+    }
+
+    #[inline(always)]
+    fn cycle_end(
+        &mut self,
+        _last: &Slot<W>,
+        _sw: &Switches<W>,
+        _tracks: &Tracks<W>,
+    ) -> Result<(), TrialError> {
+        Ok(())
+    }
+}
+
+impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'_, W, F, O> {
+    /// Slot `j` of the block on each lane's frequency `fw`: the block's values, a lane
+    /// past its switch to f4 in a block on the rotation frequency recomputed from D and ξ.
+    #[inline(always)]
+    fn measurement(&self, j: usize, fw: &[usize; W]) -> Meas<W> {
+        let blk = &self.blk;
+        let mut m = Meas {
+            dtrue: blk.dtrue[j],
+            sigma: blk.sigma[j],
+            bres: blk.bres[j],
+            ntf: blk.ntf[j],
+        };
+        let fb = blk.freq[j];
+        let mut other = false;
+        for w in 0..W {
+            other |= fw[w] != fb;
+        }
+        if other {
+            for w in 0..W {
+                if fw[w] != fb {
+                    let (l, il) = (self.geo.len[fw[w]], self.geo.inv_l[fw[w]]);
+                    m.sigma[w] = (self.sigma_of)(m.dtrue[w], l);
+                    let ([b], [n]) =
+                        measure::<1>(&[m.dtrue[w]], &[m.sigma[w]], &[blk.xi[j][w]], l, il);
+                    m.bres[w] = b;
+                    m.ntf[w] = n;
+                }
+            }
+        }
+        m
+    }
+
+    /// Every lane on f4, in a block on f4 whose right resolutions it checked: each
+    /// resolves on its prediction (`prediction_n_small`, `on_prediction`'s route),
+    /// branch-free. Returns false (nothing done) when |v| + ½ ≥ 2⁵¹ or NaN in a lane.
+    #[inline(always)]
+    fn slot_on_final(
+        &mut self,
+        k: u64,
+        j: usize,
+        b: usize,
+        band: usize,
+        m: &Meas<W>,
+        tr: &mut Tracks<W>,
+    ) -> bool {
+        let blk = &self.blk;
+        let ff = self.trial.final_f.unwrap_or(kernel::NONE) % MAX_FREQS;
+        let l = self.geo.len[ff];
+        let nt = &blk.n_true[j];
+        let mut n = [0i64; W];
+        let (mut exact, mut all_right) = (true, true);
+        for w in 0..W {
+            let (nw, ok) = prediction_n_small(tr.d_last[b][w], m.bres[w], l);
+            n[w] = nw;
+            exact &= ok;
+            all_right &= nw == nt[w];
+        }
+        if !exact {
+            return false;
+        }
+        if O::ACTIVE {
+            for w in 0..W {
+                self.obs.slot(k, w, Some(n[w]));
+            }
+        }
+        let bc = &mut self.loc[b];
+        let idx = self.trial.pair_idx[ff][ff];
+        if all_right {
+            let pc = &mut bc.pairs[idx];
+            pc.measurements += W as u64;
+            let bd = &mut bc.bands[band];
+            bd.resolved_ok += W as u64;
+            bd.sq_error_fx += u128::from(blk.sq_sum[j]);
+            tr.resolved_right(b, &blk.range_right[j]);
+        } else {
+            for w in 0..W {
+                let range = n[w] as f64 * l + m.bres[w];
+                let wrong = n[w] != nt[w];
+                count_resolution(
+                    &mut bc.pairs[idx],
+                    &mut bc.bands[band],
+                    &mut bc.resolution_errors,
+                    wrong,
+                    0.0,
+                    range - m.dtrue[w],
+                );
+                tr.resolved(b, w, range, wrong);
+            }
+        }
+        tr.residues_on(b, ff, &m.bres);
+        self.last_sigma[b] = m.sigma;
+        true
+    }
+
+    /// Every lane resolving the same rotation pair (older `fo`, newer `f`): the n2 of
+    /// the lanes at once ([`Self::pair_n2`]), their counts ([`Self::count_pair`]), the
+    /// SPEC A.4 predictions queued ([`PfQueue`]).
+    #[inline(always)]
+    fn slot_common_pair(
+        &mut self,
+        k: u64,
+        j: usize,
+        (b, band): (usize, usize),
+        (fo, f): (usize, usize),
+        m: &Meas<W>,
+        tr: &mut Tracks<W>,
+    ) -> Result<(), TrialError> {
+        let t = self.trial;
+        let idx = t.pair_idx[fo][f];
+        let (n2, res, all_res) = self.pair_n2((fo, f), &tr.last_b[b], &m.bres, &tr.d_last[b])?;
+        if O::ACTIVE {
+            for w in 0..W {
+                self.obs.slot(k, w, res[w].then_some(n2[w]));
+            }
+        }
+        self.count_pair(
+            j,
+            (b, band, idx),
+            self.geo.len[f],
+            (&n2, &res, all_res),
+            m,
+            tr,
+        );
+        if idx < t.n_rotation {
+            let mm = t.step_m[fo][f];
+            // a slot whose every value is cut off (z > 6.5: `flush`'s test on the same
+            // σ_e², so exactly its zeros) adds nothing: not queued
+            let mut all_cut = true;
+            let mut se2 = [0.0f64; W];
+            for w in 0..W {
+                let (s1, s2) = (self.last_sigma[b][w], m.sigma[w]);
+                se2[w] = s1 * s1 + s2 * s2;
+                all_cut &= (se2[w] <= 0.0) | (mm * mm > Z2_CUT * se2[w]);
+            }
+            if !all_cut {
+                self.queue
+                    .push((b, idx), mm, &se2, &res, &mut self.loc, self.table);
+            }
+        }
+        tr.residues_on(b, f, &m.bres);
+        self.last_sigma[b] = m.sigma;
+        Ok(())
+    }
+
+    /// The pair decision (older `fo`, newer `f`) of every lane by the trial's method,
+    /// from the older residues `b1`, the new ones `b2` and D_last: n2 per lane, whether
+    /// the lane resolved (the seed's scan may fail) and whether every lane did. The
+    /// seed's bucket lookup and the CRT table over the lanes, their misses by the
+    /// scalar routes.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn pair_n2(
+        &self,
+        (fo, f): (usize, usize),
+        b1: &[f64; W],
+        b2: &[f64; W],
+        d_last: &[f64; W],
+    ) -> Result<([i64; W], [bool; W], bool), TrialError> {
+        let t = self.trial;
+        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let fp = t.fast[fo][f].as_ref().ok_or_else(missing)?;
+        let mut n2 = [0i64; W];
+        let mut res = [true; W];
+        let mut all_res = true;
+        match (t.method, &fp.seed, &fp.crt) {
+            (TrialMethod::Seed, Some(seed), _) => {
+                let seed = seed.get();
+                let miss = match seed.bucket_rows() {
+                    Some(rows) => seed_lanes(rows, b1, b2, d_last, &mut n2),
+                    None => u64::MAX,
+                };
+                if miss != 0 {
+                    for w in 0..W {
+                        if miss >> (w % 64) & 1 != 0 {
+                            match seed_n2(seed, b1[w], b2[w], d_last[w]) {
+                                Some(n) => n2[w] = n,
+                                None => {
+                                    res[w] = false;
+                                    all_res = false;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
+                let miss = crt_lanes(crt, b1, b2, &mut n2);
+                if miss != 0 {
+                    for w in 0..W {
+                        if miss >> (w % 64) & 1 != 0 {
+                            n2[w] = crt.solve_n2(b1[w], b2[w]);
+                        }
+                    }
+                }
+            }
+            _ => return Err(missing().into()),
+        }
+        Ok((n2, res, all_res))
+    }
+
+    /// Count the pair resolutions `n2` (of the lanes `res`) of slot `j` on beam `b`,
+    /// band `band`, pair counter `idx`, half-wavelength `l`, and take them into the
+    /// beam's [`Tracks`]: the lanes' counts summed in registers, then added once
+    /// (integer sums: the same totals as lane by lane); the right resolution's values
+    /// from the truth block where it checked them.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn count_pair(
+        &mut self,
+        j: usize,
+        (b, band, idx): (usize, usize, usize),
+        l: f64,
+        (n2, res, all_res): (&[i64; W], &[bool; W], bool),
+        m: &Meas<W>,
+        tr: &mut Tracks<W>,
+    ) {
+        let blk = &self.blk;
+        let (mut n_res, mut n_err, mut n_ok) = (0u64, 0u64, 0u64);
+        let mut sq_sum = 0u128;
+        let nt = &blk.n_true[j];
+        // every lane resolved and right (the common slot): no per-lane select
+        let mut all_right = all_res & blk.right_ok[j];
+        for w in 0..W {
+            all_right &= n2[w] == nt[w];
+        }
+        if all_right {
+            n_res = W as u64;
+            n_ok = W as u64;
+            sq_sum = u128::from(blk.sq_sum[j]);
+            tr.resolved_right(b, &blk.range_right[j]);
+        } else if blk.right_ok[j] {
+            // branch-free over the lanes; each fixed value < 2⁵¹, so eight sum in a u64
+            let sq = &blk.sq_right[j];
+            let (mut sq64, mut any_wrong) = (0u64, false);
+            let mut wrong = [false; W];
+            for w in 0..W {
+                let r = res[w];
+                wrong[w] = n2[w] != nt[w];
+                let (rw, rr_ok) = (r & wrong[w], r & !wrong[w]);
+                n_res += u64::from(r);
+                n_err += u64::from(rw);
+                sq64 += if rr_ok { sq[w] } else { 0 };
+                any_wrong |= rw;
+            }
+            tr.resolved_lanes(b, res, &blk.range_right[j], &wrong);
+            if any_wrong {
+                // a wrong range is n·L + B with the resolver's n
+                for w in 0..W {
+                    if res[w] && wrong[w] {
+                        tr.resolved(b, w, n2[w] as f64 * l + m.bres[w], true);
+                    }
+                }
+            }
+            sq_sum = u128::from(sq64);
+            n_ok = n_res - n_err;
+        } else {
+            for w in 0..W {
+                if !res[w] {
+                    continue;
+                }
+                let range = n2[w] as f64 * l + m.bres[w];
+                let wrong = !same_integer(n2[w], m.ntf[w]);
+                n_res += 1;
+                if wrong {
+                    n_err += 1;
+                } else {
+                    let e = range - m.dtrue[w];
+                    n_ok += 1;
+                    sq_sum += fixed(e * e * SQ_SCALE);
+                }
+                tr.resolved(b, w, range, wrong);
+            }
+        }
+        let bc = &mut self.loc[b];
+        bc.failed += W as u64 - n_res;
+        bc.resolution_errors += n_err;
+        let pc = &mut bc.pairs[idx];
+        pc.measurements += n_res;
+        pc.errors += n_err;
+        let bd = &mut bc.bands[band];
+        bd.errors += n_err;
+        bd.resolved_ok += n_ok;
+        bd.sq_error_fx += sq_sum;
+    }
+
+    /// The lanes differ (frequencies or pairings): lane by lane through
+    /// [`kernel::resolve_lanes`], as the scalar path.
+    #[inline(always)]
+    fn slot_per_lane(
+        &mut self,
+        k: u64,
+        (b, band): (usize, usize),
+        fw: &[usize; W],
+        m: &Meas<W>,
+        tr: &mut Tracks<W>,
+    ) -> Result<(), TrialError> {
+        let n_true: [i64; W] = std::array::from_fn(|w| round_fast(m.ntf[w]));
+        let mut dec = LaneDecider {
+            trial: self.trial,
+            len: &self.geo.len,
+            sigma_old: &self.last_sigma[b],
+            m,
+            bc: &mut self.loc[b],
+            band,
+            k,
+            obs: &mut *self.obs,
+        };
+        let final_f = self.trial.final_f;
+        kernel::resolve_lanes(tr, b, fw, &m.bres, &n_true, final_f, false, &mut dec)?;
+        self.last_sigma[b] = m.sigma;
+        Ok(())
+    }
+
+    /// Add the group's counts to `acc`: the queued predictions, every beam's counters,
+    /// the descents and their switches `sw`.
+    fn finish(mut self, acc: &mut TrialCounts, sw: &Switches<W>) {
+        self.queue.flush::<W>(&mut self.loc, self.table);
+        for (bc, lb) in acc.beams.iter_mut().zip(&self.loc) {
             bc.add_parts(
                 [
                     lb.measurements,
@@ -1253,14 +1176,116 @@ impl Trial {
         }
         acc.descents += W as u64;
         for w in 0..W {
-            if switch_cycle[w] != u64::MAX {
+            if sw.cycle[w] != u64::MAX {
                 acc.switches += 1;
-                if early[w] {
+                if sw.early[w] {
                     acc.premature_f4_switches += 1;
                 }
             }
         }
-        Ok(())
+    }
+}
+
+/// One lane's resolution on the fast path (the lanes' per-lane code and the scalar
+/// path): on its prediction from D_last, a beam's first slot not at all (counted in
+/// `first`), otherwise the pair (older frequency, this one) by the trial's method, the
+/// seed's scan possibly failing (counted in `failed`); each resolution counted against
+/// the slot's true integer and range, with the SPEC A.4 pair prediction (0 on the
+/// prediction route and for a pair outside the rotation, which the formula is not
+/// summed over).
+struct LaneDecider<'a, const W: usize, O> {
+    trial: &'a Trial,
+    len: &'a [f64; MAX_FREQS],
+    /// σ of the beam's latest residue per lane.
+    sigma_old: &'a [f64; W],
+    m: &'a Meas<W>,
+    bc: &'a mut LocalBeam,
+    band: usize,
+    k: u64,
+    obs: &'a mut O,
+}
+
+impl<const W: usize, O: SlotObserver> Decider for LaneDecider<'_, W, O> {
+    /// The SPEC A.4 pair prediction P_fail.
+    type Extra = f64;
+    type Error = TrialError;
+
+    #[inline(always)]
+    fn decide(
+        &mut self,
+        s: &LaneSlot,
+        pairing: Pairing,
+    ) -> Result<Option<Decided<f64>>, TrialError> {
+        let (w, f) = (s.lane, s.f);
+        let l = self.len[f];
+        let decided = |range, n, with, pf| Decided {
+            range,
+            n,
+            with,
+            held: false,
+            extra: pf,
+        };
+        let fo = match pairing {
+            Pairing::Prediction { with } => {
+                let (r, n) = on_prediction(s.d_last, s.bres, l);
+                return Ok(Some(decided(r, n, with, 0.0)));
+            }
+            Pairing::First => {
+                self.bc.first += 1;
+                return Ok(None);
+            }
+            Pairing::Pair { older } => older,
+            Pairing::Joint => {
+                return Err(SimError::param(
+                    "processing.resolver",
+                    "the fast path pairs two frequencies",
+                )
+                .into())
+            }
+        };
+        let t = self.trial;
+        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let fp = t.fast[fo][f].as_ref().ok_or_else(missing)?;
+        let pf = if t.pair_idx[fo][f] < t.n_rotation {
+            pair_failure_probability(t.step_m[fo][f], self.sigma_old[w], self.m.sigma[w])
+        } else {
+            0.0
+        };
+        let n2 = match t.method {
+            TrialMethod::Seed => {
+                let seed = fp.seed.as_ref().map(LazySeed::get).ok_or_else(missing)?;
+                seed_n2(seed, s.b_old, s.bres, s.d_last)
+            }
+            TrialMethod::Crt | TrialMethod::Ml => {
+                let crt = fp.crt.as_ref().ok_or_else(missing)?;
+                Some(crt.solve_n2(s.b_old, s.bres))
+            }
+        };
+        Ok(match n2 {
+            Some(n2) => Some(decided(n2 as f64 * l + s.bres, n2, fo, pf)),
+            None => {
+                self.bc.failed += 1;
+                None
+            }
+        })
+    }
+
+    #[inline(always)]
+    fn record(&mut self, s: &LaneSlot, r: Option<&Decided<f64>>, wrong: bool) {
+        if O::ACTIVE {
+            self.obs.slot(self.k, s.lane, r.map(|r| r.n));
+        }
+        if let Some(r) = r {
+            let bc = &mut *self.bc;
+            count_resolution(
+                &mut bc.pairs[self.trial.pair_idx[r.with][s.f]],
+                &mut bc.bands[self.band],
+                &mut bc.resolution_errors,
+                wrong,
+                r.extra,
+                r.range - self.m.dtrue[s.lane],
+            );
+        }
     }
 }
 
