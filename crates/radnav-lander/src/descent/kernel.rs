@@ -422,16 +422,26 @@ impl<const W: usize> Tracks<W> {
                 dmax[w] = dmax[w].max(self.d_last[b][w]);
             }
         }
+        // the lanes that switch now, decided once (the rare switch then lane by lane)
+        let mut due = [false; W];
         let mut any = false;
         for w in 0..W {
-            any |= (sw.cycle[w] == u64::MAX) & all[w] & (dmax[w] < switch_range_m);
+            due[w] = (sw.cycle[w] == u64::MAX) & all[w] & (dmax[w] < switch_range_m);
+            any |= due[w];
         }
         if any {
-            for w in 0..W {
-                if sw.cycle[w] == u64::MAX && all[w] && dmax[w] < switch_range_m {
-                    sw.cycle[w] = cycle + 1;
-                    sw.early[w] = (0..nb.min(MAX_BEAMS)).any(|b| self.last_wrong[b][w]);
-                }
+            self.switch_lanes(nb, cycle, &due, sw);
+        }
+    }
+
+    /// The lanes `due` switch to f4 from cycle `cycle + 1`, early when a latest range of
+    /// one of the `nb` beams had a wrong integer.
+    #[inline(never)]
+    fn switch_lanes(&self, nb: usize, cycle: u64, due: &[bool; W], sw: &mut Switches<W>) {
+        for w in 0..W {
+            if due[w] {
+                sw.cycle[w] = cycle + 1;
+                sw.early[w] = (0..nb.min(MAX_BEAMS)).any(|b| self.last_wrong[b][w]);
             }
         }
     }
@@ -510,6 +520,9 @@ pub(crate) fn fly<const W: usize, S: SlotBody<W>>(
         early: [false; W],
     };
     let (mut k, mut cycle, mut rot) = (0u64, 0u64, 0usize);
+    // some lane still to switch (switches are never undone: once every lane is on f4
+    // the test has nothing to do)
+    let mut pending = seq.final_f.is_some();
     while k < seq.n_slots {
         let mut freq = [0usize; W];
         for w in 0..W {
@@ -538,8 +551,9 @@ pub(crate) fn fly<const W: usize, S: SlotBody<W>>(
             k += 1;
         }
         if beams_done == seq.nb {
-            if seq.final_f.is_some() {
+            if pending {
                 tracks.switch_test(seq.nb, seq.switch_range_m, cycle, &mut sw);
+                pending = sw.cycle.contains(&u64::MAX);
             }
             body.cycle_end(&s, &sw, tracks)?;
         }
@@ -671,6 +685,86 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The slot sequence: slot k is beam k mod N of cycle k / N, each lane on the
+    /// rotation frequency cycle mod M until its switch (the cycle after the first
+    /// complete cycle whose every beam resolved and whose largest D_last is below the
+    /// switch range), then on f4; a cycle's end only after its last beam; a lane whose
+    /// latest range was wrong at its switch switches early; switches are per lane.
+    #[test]
+    fn the_sequence_follows_the_schedule() {
+        struct Rec {
+            slots: Vec<(u64, u64, usize, [usize; 2])>,
+            ends: Vec<u64>,
+        }
+        impl SlotBody<2> for Rec {
+            type Error = ();
+            fn slot(&mut self, s: &Slot<2>, tr: &mut Tracks<2>) -> Result<(), ()> {
+                self.slots.push((s.k, s.cycle, s.beam, s.freq));
+                // lane 0 below 600 m from cycle 2 on (beam 3 wrong in cycle 2), lane 1
+                // from cycle 4 on, both resolving every slot
+                for w in 0..2 {
+                    let low = s.cycle >= [2, 4][w];
+                    let wrong = w == 0 && s.cycle == 2 && s.beam == 3;
+                    tr.resolved(s.beam, w, if low { 500.0 } else { 900.0 }, wrong);
+                    tr.residue(s.beam, w, s.freq[w], 1.0);
+                }
+                tr.sync(s.beam);
+                Ok(())
+            }
+            fn cycle_end(
+                &mut self,
+                last: &Slot<2>,
+                _sw: &Switches<2>,
+                _tr: &Tracks<2>,
+            ) -> Result<(), ()> {
+                assert_eq!(last.beam, 3);
+                self.ends.push(last.cycle);
+                Ok(())
+            }
+        }
+        let seq = Sequence {
+            nb: 4,
+            n_rot: 3,
+            n_slots: 30,
+            final_f: Some(3),
+            switch_range_m: 600.0,
+        };
+        let mut rec = Rec {
+            slots: Vec::new(),
+            ends: Vec::new(),
+        };
+        let mut tr = Tracks::<2>::new(&[7000.0; MAX_BEAMS]);
+        let sw = fly(&seq, &mut tr, &mut rec).unwrap();
+        assert_eq!(sw.cycle, [3, 5]);
+        assert_eq!(sw.early, [true, false]);
+        assert_eq!(rec.ends, (0..7).collect::<Vec<u64>>());
+        assert_eq!(rec.slots.len(), 30);
+        for (i, &(k, cycle, beam, freq)) in rec.slots.iter().enumerate() {
+            assert_eq!((k, cycle, beam), (i as u64, k / 4, (k % 4) as usize));
+            for w in 0..2 {
+                let want = if cycle >= sw.cycle[w] {
+                    3
+                } else {
+                    (cycle % 3) as usize
+                };
+                assert_eq!(freq[w], want, "slot {k} lane {w}");
+            }
+        }
+        // without a final frequency nobody switches
+        let mut rec = Rec {
+            slots: Vec::new(),
+            ends: Vec::new(),
+        };
+        let mut tr = Tracks::<2>::new(&[7000.0; MAX_BEAMS]);
+        let no_f4 = Sequence {
+            final_f: None,
+            ..seq
+        };
+        let sw = fly(&no_f4, &mut tr, &mut rec).unwrap();
+        assert_eq!(sw.cycle, [u64::MAX; 2]);
+        assert!(rec.slots.iter().all(|s| s.3 == [(s.1 % 3) as usize; 2]));
     }
 
     /// The pairing table of SPEC A.4: f4 on the prediction, ml jointly, the same

@@ -738,6 +738,8 @@ impl Trial {
         let mut body = LaneSlots {
             trial: self,
             n_slots: seq.n_slots,
+            final_f: seq.final_f,
+            ff: seq.final_f.unwrap_or(kernel::NONE),
             rng: StreamLanes::new(&streams),
             // the pattern factors, lanes innermost
             f_mean: std::array::from_fn(|b| std::array::from_fn(|w| g[w].f_mean[b])),
@@ -772,6 +774,9 @@ struct Meas<const W: usize> {
 struct LaneSlots<'a, const W: usize, F, O> {
     trial: &'a Trial,
     n_slots: u64,
+    /// The final frequency (f4), and its index or [`kernel::NONE`].
+    final_f: Option<usize>,
+    ff: usize,
     rng: StreamLanes<W>,
     f_mean: [[f64; W]; MAX_BEAMS],
     /// Per beam: σ of the latest residue's noise (the pair prediction's σ1).
@@ -796,7 +801,7 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> SlotBody<W>
     #[inline(always)]
     fn slot(&mut self, s: &Slot<W>, tr: &mut Tracks<W>) -> Result<(), TrialError> {
         let (k, b) = (s.k, s.beam);
-        let final_f = self.trial.final_f;
+        let (final_f, ff) = (self.final_f, self.ff);
         if k >= self.blk.end {
             // every lane on f4 (switches are never undone): the block on f4
             let on_final = final_f.filter(|&f| s.freq_all == f);
@@ -819,7 +824,6 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> SlotBody<W>
         let bc = &mut self.loc[b];
         bc.measurements += W as u64;
         bc.bands[band].measurements += W as u64;
-        let ff = final_f.unwrap_or(kernel::NONE);
         if self.blk.freq[j] == ff
             && self.blk.right_ok[j]
             && s.freq_all == ff
@@ -890,7 +894,7 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'
         tr: &mut Tracks<W>,
     ) -> bool {
         let blk = &self.blk;
-        let ff = self.trial.final_f.unwrap_or(kernel::NONE) % MAX_FREQS;
+        let ff = self.ff % MAX_FREQS;
         let l = self.geo.len[ff];
         let nt = &blk.n_true[j];
         let mut n = [0i64; W];
@@ -953,7 +957,21 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'
     ) -> Result<(), TrialError> {
         let t = self.trial;
         let idx = t.pair_idx[fo][f];
-        let (n2, res, all_res) = self.pair_n2((fo, f), &tr.last_b[b], &m.bres, &tr.d_last[b])?;
+        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let fp = t.fast[fo][f].as_ref().ok_or_else(missing)?;
+        // n2 per lane, and whether the lane resolved (the seed may fail): filled in
+        // place (a returned array costs copies in the slot loop)
+        let mut n2 = [0i64; W];
+        let mut res = [true; W];
+        let all_res = self
+            .pair_n2(
+                fp,
+                &tr.last_b[b],
+                &m.bres,
+                &tr.d_last[b],
+                (&mut n2, &mut res),
+            )
+            .ok_or_else(missing)?;
         if O::ACTIVE {
             for w in 0..W {
                 self.obs.slot(k, w, res[w].then_some(n2[w]));
@@ -988,31 +1006,27 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'
         Ok(())
     }
 
-    /// The pair decision (older `fo`, newer `f`) of every lane by the trial's method,
-    /// from the older residues `b1`, the new ones `b2` and D_last: n2 per lane, whether
-    /// the lane resolved (the seed's scan may fail) and whether every lane did. The
-    /// seed's bucket lookup and the CRT table over the lanes, their misses by the
-    /// scalar routes.
+    /// The pair decision of every lane by the trial's method on the pair `fp`, from the
+    /// older residues `b1`, the new ones `b2` and D_last: n2 per lane and whether the
+    /// lane resolved (the seed's scan may fail) into `n2` and `res` (`res` all true on
+    /// entry); returns whether every lane did (`None`: the pair has no resolver of the
+    /// method). The seed's bucket lookup and the CRT table over the lanes, their misses
+    /// by the scalar routes.
     #[inline(always)]
-    #[allow(clippy::type_complexity)]
     fn pair_n2(
         &self,
-        (fo, f): (usize, usize),
+        fp: &FastPair,
         b1: &[f64; W],
         b2: &[f64; W],
         d_last: &[f64; W],
-    ) -> Result<([i64; W], [bool; W], bool), TrialError> {
-        let t = self.trial;
-        let missing = || SimError::param("processing.resolver", "missing pair resolver");
-        let fp = t.fast[fo][f].as_ref().ok_or_else(missing)?;
-        let mut n2 = [0i64; W];
-        let mut res = [true; W];
+        (n2, res): (&mut [i64; W], &mut [bool; W]),
+    ) -> Option<bool> {
         let mut all_res = true;
-        match (t.method, &fp.seed, &fp.crt) {
+        match (self.trial.method, &fp.seed, &fp.crt) {
             (TrialMethod::Seed, Some(seed), _) => {
                 let seed = seed.get();
                 let miss = match seed.bucket_rows() {
-                    Some(rows) => seed_lanes(rows, b1, b2, d_last, &mut n2),
+                    Some(rows) => seed_lanes(rows, b1, b2, d_last, n2),
                     None => u64::MAX,
                 };
                 if miss != 0 {
@@ -1030,7 +1044,7 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'
                 }
             }
             (TrialMethod::Crt | TrialMethod::Ml, _, Some(crt)) => {
-                let miss = crt_lanes(crt, b1, b2, &mut n2);
+                let miss = crt_lanes(crt, b1, b2, n2);
                 if miss != 0 {
                     for w in 0..W {
                         if miss >> (w % 64) & 1 != 0 {
@@ -1039,9 +1053,9 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'
                     }
                 }
             }
-            _ => return Err(missing().into()),
+            _ => return None,
         }
-        Ok((n2, res, all_res))
+        Some(all_res)
     }
 
     /// Count the pair resolutions `n2` (of the lanes `res`) of slot `j` on beam `b`,
@@ -1151,7 +1165,7 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'
             k,
             obs: &mut *self.obs,
         };
-        let final_f = self.trial.final_f;
+        let final_f = self.final_f;
         kernel::resolve_lanes(tr, b, fw, &m.bres, &n_true, final_f, false, &mut dec)?;
         self.last_sigma[b] = m.sigma;
         Ok(())
