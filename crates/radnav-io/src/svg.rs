@@ -4,8 +4,215 @@
 //!
 //! The output is plain SVG 1.1 text using the generic `sans-serif` family: any browser or
 //! viewer renders it without installed fonts.
+//!
+//! Every figure takes its colours from [`palette`] (Okabe–Ito, readable with the common
+//! colour-vision deficiencies), and every point series has its own [`Shape`], so two
+//! series differ by shape as well as by colour. Series are drawn in layers whatever their
+//! order in [`Plot::series`]: dot clouds first, then lines, then markers, so that sparse
+//! series (rare events, Monte Carlo points) are never buried under dense ones; open
+//! marker shapes keep a marker visible when another lies on top of it.
 
 use std::fmt::Write as _;
+
+/// The colours of every radnav figure: the Okabe–Ito palette (M. Okabe and K. Ito,
+/// "Color Universal Design", 2008), eight colours that stay distinct for readers with
+/// protanopia, deuteranopia or tritanopia, and a few neutral greys for reference lines.
+pub mod palette {
+    /// Black.
+    pub const BLACK: &str = "#000000";
+    /// Orange.
+    pub const ORANGE: &str = "#E69F00";
+    /// Sky blue.
+    pub const SKY_BLUE: &str = "#56B4E9";
+    /// Bluish green.
+    pub const BLUISH_GREEN: &str = "#009E73";
+    /// Yellow (weak on white: used last).
+    pub const YELLOW: &str = "#F0E442";
+    /// Blue.
+    pub const BLUE: &str = "#0072B2";
+    /// Vermillion.
+    pub const VERMILLION: &str = "#D55E00";
+    /// Reddish purple.
+    pub const REDDISH_PURPLE: &str = "#CC79A7";
+    /// The eight Okabe–Ito colours.
+    pub const OKABE_ITO: [&str; 8] = [
+        BLACK,
+        ORANGE,
+        SKY_BLUE,
+        BLUISH_GREEN,
+        YELLOW,
+        BLUE,
+        VERMILLION,
+        REDDISH_PURPLE,
+    ];
+    /// The order in which successive data series take their colours.
+    pub const SERIES: [&str; 7] = [
+        BLUE,
+        VERMILLION,
+        BLUISH_GREEN,
+        ORANGE,
+        REDDISH_PURPLE,
+        SKY_BLUE,
+        BLACK,
+    ];
+    /// Dark grey: reference lines (truth, model bounds).
+    pub const DARK_GREY: &str = "#333333";
+    /// Mid grey: secondary reference lines and upper bounds.
+    pub const GREY: &str = "#777777";
+    /// Light grey: raw signals behind their filtered versions.
+    pub const LIGHT_GREY: &str = "#BBBBBB";
+    /// The neutral greys, and the plot's own frame, grid and text colours.
+    pub const NEUTRAL: [&str; 8] = [
+        DARK_GREY, GREY, LIGHT_GREY, "#FFFFFF", "#E3E3E3", "#999999", "#444444", "#000000",
+    ];
+
+    /// True when `c` (a `#RRGGBB` or `#RGB` colour, any case, or a CSS name) is one of
+    /// the palette's colours or neutral greys.
+    pub fn contains(c: &str) -> bool {
+        let c = c.trim().to_ascii_uppercase();
+        let full = match c.as_str() {
+            "BLACK" => "#000000".to_string(),
+            "WHITE" => "#FFFFFF".to_string(),
+            _ if c.len() == 4 && c.starts_with('#') => {
+                let mut s = String::from("#");
+                for ch in c[1..].chars() {
+                    s.push(ch);
+                    s.push(ch);
+                }
+                s
+            }
+            _ => c,
+        };
+        OKABE_ITO.iter().chain(&NEUTRAL).any(|p| *p == full)
+    }
+
+    /// Every colour an SVG text names in a `fill`, `stroke` or `stop-color` attribute
+    /// (`none` excluded), for checks that a figure keeps to the palette.
+    pub fn colours_in(svg: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        for attr in ["fill=\"", "stroke=\"", "stop-color=\""] {
+            let mut rest = svg;
+            while let Some(i) = rest.find(attr) {
+                // Skip "stroke-width=" and the like: the attribute must start a word.
+                let ok = i == 0
+                    || !rest.as_bytes()[i - 1].is_ascii_alphanumeric()
+                        && rest.as_bytes()[i - 1] != b'-';
+                let tail = &rest[i + attr.len()..];
+                let end = tail.find('"').unwrap_or(tail.len());
+                let v = &tail[..end];
+                if ok && v != "none" && !v.starts_with("url(") && !out.iter().any(|o| o == v) {
+                    out.push(v.to_string());
+                }
+                rest = &tail[end..];
+            }
+        }
+        out
+    }
+}
+
+/// The glyph of a point series (markers and dots).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A circle.
+    Circle,
+    /// A square.
+    Square,
+    /// A triangle pointing up.
+    TriangleUp,
+    /// A diamond.
+    Diamond,
+    /// A triangle pointing down.
+    TriangleDown,
+    /// A diagonal cross.
+    Cross,
+    /// An upright cross.
+    Plus,
+}
+
+impl Shape {
+    /// The shapes in the order successive point series take them.
+    pub const ALL: [Shape; 7] = [
+        Shape::Circle,
+        Shape::Square,
+        Shape::TriangleUp,
+        Shape::Diamond,
+        Shape::TriangleDown,
+        Shape::Cross,
+        Shape::Plus,
+    ];
+
+    /// The path of this glyph centred on (x, y) with half-size r (SVG path data).
+    fn path(self, x: f64, y: f64, r: f64) -> String {
+        match self {
+            Shape::Circle => format!(
+                "M{:.1} {y:.1}a{r:.1} {r:.1} 0 1 0 {:.1} 0a{r:.1} {r:.1} 0 1 0 {:.1} 0z",
+                x - r,
+                2.0 * r,
+                -2.0 * r
+            ),
+            Shape::Square => {
+                let s = 0.85 * r;
+                format!(
+                    "M{:.1} {:.1}h{:.1}v{:.1}h{:.1}z",
+                    x - s,
+                    y - s,
+                    2.0 * s,
+                    2.0 * s,
+                    -2.0 * s
+                )
+            }
+            Shape::TriangleUp => format!(
+                "M{x:.1} {:.1}L{:.1} {:.1}L{:.1} {:.1}z",
+                y - 1.15 * r,
+                x + r,
+                y + 0.7 * r,
+                x - r,
+                y + 0.7 * r
+            ),
+            Shape::TriangleDown => format!(
+                "M{x:.1} {:.1}L{:.1} {:.1}L{:.1} {:.1}z",
+                y + 1.15 * r,
+                x + r,
+                y - 0.7 * r,
+                x - r,
+                y - 0.7 * r
+            ),
+            Shape::Diamond => format!(
+                "M{x:.1} {:.1}L{:.1} {y:.1}L{x:.1} {:.1}L{:.1} {y:.1}z",
+                y - 1.2 * r,
+                x + r,
+                y + 1.2 * r,
+                x - r
+            ),
+            Shape::Cross => {
+                let s = 0.8 * r;
+                format!(
+                    "M{:.1} {:.1}l{:.1} {:.1}M{:.1} {:.1}l{:.1} {:.1}",
+                    x - s,
+                    y - s,
+                    2.0 * s,
+                    2.0 * s,
+                    x - s,
+                    y + s,
+                    2.0 * s,
+                    -2.0 * s
+                )
+            }
+            Shape::Plus => format!(
+                "M{:.1} {y:.1}h{:.1}M{x:.1} {:.1}v{:.1}",
+                x - r,
+                2.0 * r,
+                y - r,
+                2.0 * r
+            ),
+        }
+    }
+
+    /// True for the shapes drawn as strokes only (no area to fill).
+    fn is_stroke_only(self) -> bool {
+        matches!(self, Shape::Cross | Shape::Plus)
+    }
+}
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,8 +236,11 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Drawing style.
     pub style: Style,
-    /// CSS colour.
+    /// CSS colour (one of [`palette`]).
     pub color: String,
+    /// The glyph of a point series; `None` takes the next of [`Shape::ALL`] in the order
+    /// of the plot's point series.
+    pub shape: Option<Shape>,
 }
 
 impl Series {
@@ -46,7 +256,21 @@ impl Series {
             points,
             style,
             color: color.to_string(),
+            shape: None,
         }
+    }
+
+    /// The same series drawn with glyph `shape`.
+    pub fn with_shape(mut self, shape: Shape) -> Self {
+        self.shape = Some(shape);
+        self
+    }
+
+    /// True when the series has at least one finite point.
+    pub fn has_data(&self) -> bool {
+        self.points
+            .iter()
+            .any(|p| p.0.is_finite() && p.1.is_finite())
     }
 }
 
@@ -95,6 +319,30 @@ impl Plot {
             height: 560.0,
             max_dots: 12_000,
         }
+    }
+
+    /// True when no series has a finite point: such a plot says nothing and is not
+    /// written (the caller states why instead).
+    pub fn is_empty(&self) -> bool {
+        !self.series.iter().any(Series::has_data)
+    }
+
+    /// The glyph each series is drawn with: its own, or the next unused one of
+    /// [`Shape::ALL`] in the order of the point series (lines get `None`).
+    pub fn shapes(&self) -> Vec<Option<Shape>> {
+        let taken: Vec<Shape> = self.series.iter().filter_map(|s| s.shape).collect();
+        let mut free = Shape::ALL
+            .iter()
+            .copied()
+            .filter(|s| !taken.contains(s))
+            .cycle();
+        self.series
+            .iter()
+            .map(|s| match s.style {
+                Style::Line | Style::Dashed => None,
+                Style::Dots | Style::Markers => s.shape.or_else(|| free.next()),
+            })
+            .collect()
     }
 }
 
@@ -287,8 +535,12 @@ impl Plot {
             o,
             r#"<defs><clipPath id="plot"><rect x="{ml}" y="{mt}" width="{pw}" height="{ph}"/></clipPath></defs>"#
         );
-        let mut legend: Vec<(String, &Series)> = Vec::new();
-        for s in &self.series {
+        let shapes = self.shapes();
+        // (layer, svg) per series: 0 dot clouds, 1 lines, 2 markers (drawn in that order).
+        let mut layers: Vec<(u8, String)> = Vec::new();
+        let mut legend: Vec<(String, &Series, Option<Shape>)> = Vec::new();
+        for (s, shape) in self.series.iter().zip(&shapes) {
+            let mut g = String::new();
             let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
             let finite: Vec<&(f64, f64)> = s
                 .points
@@ -300,7 +552,7 @@ impl Plot {
                 .filter(|p| !inside(p) && p.0 >= x0 && p.0 <= x1)
                 .collect();
             let mut label = s.label.clone();
-            match s.style {
+            let layer = match s.style {
                 Style::Line | Style::Dashed => {
                     let dash = if s.style == Style::Dashed {
                         r#" stroke-dasharray="6 4""#
@@ -324,12 +576,14 @@ impl Plot {
                         }
                     }
                     let _ = writeln!(
-                        o,
+                        g,
                         r#"<path clip-path="url(#plot)" d="{d}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
                         s.color
                     );
+                    1
                 }
                 Style::Dots | Style::Markers => {
+                    let shape = shape.unwrap_or(Shape::Circle);
                     let pts: Vec<&&(f64, f64)> = finite.iter().filter(|p| inside(p)).collect();
                     let stride = if s.style == Style::Dots && pts.len() > self.max_dots {
                         pts.len().div_ceil(self.max_dots)
@@ -340,25 +594,47 @@ impl Plot {
                         let _ = write!(label, " (1 in {stride} of {} shown)", pts.len());
                     }
                     if s.style == Style::Dots {
+                        // Small filled glyphs; circles as zero-length strokes with round
+                        // caps (compact for large clouds, drawn by every renderer).
                         let mut d = String::new();
-                        for p in pts.iter().step_by(stride) {
-                            let _ = write!(d, "M{:.1} {:.1}h0", sx(p.0), sy(p.1));
+                        match shape {
+                            Shape::Circle => {
+                                for p in pts.iter().step_by(stride) {
+                                    let _ = write!(d, "M{:.1} {:.1}h0", sx(p.0), sy(p.1));
+                                }
+                                let _ = writeln!(
+                                    g,
+                                    r#"<path d="{d}" stroke="{}" stroke-width="2.8" stroke-linecap="round" fill="none"/>"#,
+                                    s.color
+                                );
+                            }
+                            _ => {
+                                for p in pts.iter().step_by(stride) {
+                                    d.push_str(&shape.path(sx(p.0), sy(p.1), 2.0));
+                                }
+                                let fill = if shape.is_stroke_only() {
+                                    "none"
+                                } else {
+                                    s.color.as_str()
+                                };
+                                let _ = writeln!(
+                                    g,
+                                    r#"<path d="{d}" fill="{fill}" stroke="{}" stroke-width="{}"/>"#,
+                                    s.color,
+                                    if shape.is_stroke_only() { 1.2 } else { 0.3 }
+                                );
+                            }
+                        }
+                    } else {
+                        let mut d = String::new();
+                        for p in &pts {
+                            d.push_str(&shape.path(sx(p.0), sy(p.1), 4.5));
                         }
                         let _ = writeln!(
-                            o,
-                            r#"<path d="{d}" stroke="{}" stroke-width="2.6" stroke-linecap="round" fill="none"/>"#,
+                            g,
+                            r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.8"/>"#,
                             s.color
                         );
-                    } else {
-                        for p in &pts {
-                            let _ = writeln!(
-                                o,
-                                r#"<circle cx="{:.1}" cy="{:.1}" r="4.5" fill="none" stroke="{}" stroke-width="1.8"/>"#,
-                                sx(p.0),
-                                sy(p.1),
-                                s.color
-                            );
-                        }
                     }
                     // Off-scale points: triangles on the frame.
                     for p in &off {
@@ -366,7 +642,7 @@ impl Plot {
                         let y = if up { mt + 1.0 } else { mt + ph - 1.0 };
                         let dy = if up { 8.0 } else { -8.0 };
                         let _ = writeln!(
-                            o,
+                            g,
                             r#"<path d="M{:.1} {:.1} l-4 {dy} h8 z" fill="{}"/>"#,
                             x, y, s.color
                         );
@@ -374,10 +650,21 @@ impl Plot {
                     if !off.is_empty() {
                         let _ = write!(label, " ({} off scale, ▲▼ on the frame)", off.len());
                     }
+                    if s.style == Style::Dots {
+                        0
+                    } else {
+                        2
+                    }
                 }
-            }
+            };
+            layers.push((layer, g));
             if !s.label.is_empty() {
-                legend.push((label, s));
+                legend.push((label, s, *shape));
+            }
+        }
+        for layer in 0..3u8 {
+            for (_, g) in layers.iter().filter(|(l, _)| *l == layer) {
+                o.push_str(g);
             }
         }
         let _ = writeln!(
@@ -387,7 +674,7 @@ impl Plot {
         // Legend (below the x-axis label).
         if !legend.is_empty() {
             let (mut flow_x, mut y) = (f64::INFINITY, mt + ph + 44.0);
-            for (label, s) in &legend {
+            for (label, s, shape) in &legend {
                 let ew = entry_w(label);
                 if flow_x + ew > w - mr {
                     flow_x = ml;
@@ -412,21 +699,14 @@ impl Plot {
                             s.color
                         );
                     }
-                    Style::Dots => {
+                    Style::Dots | Style::Markers => {
+                        let shape = shape.unwrap_or(Shape::Circle);
+                        let filled = s.style == Style::Dots && !shape.is_stroke_only();
                         let _ = writeln!(
                             o,
-                            r#"<circle cx="{}" cy="{:.1}" r="2.5" fill="{}"/>"#,
-                            lx + 19.0,
-                            y - 4.0,
-                            s.color
-                        );
-                    }
-                    Style::Markers => {
-                        let _ = writeln!(
-                            o,
-                            r#"<circle cx="{}" cy="{:.1}" r="4.5" fill="none" stroke="{}" stroke-width="1.8"/>"#,
-                            lx + 19.0,
-                            y - 4.0,
+                            r#"<path d="{}" fill="{}" stroke="{}" stroke-width="1.6"/>"#,
+                            shape.path(lx + 19.0, y - 4.0, if filled { 3.2 } else { 4.5 }),
+                            if filled { s.color.as_str() } else { "none" },
                             s.color
                         );
                     }
@@ -475,13 +755,13 @@ mod tests {
             "error",
             vec![(1.0, 1.0), (2.0, -3.0), (3.0, 50.0)],
             Style::Dots,
-            "blue",
+            palette::BLUE,
         ));
         p.series.push(Series::new(
             "truth",
             vec![(1.0, 0.0), (3.0, 0.0)],
             Style::Line,
-            "black",
+            palette::BLACK,
         ));
         let svg = p.to_svg();
         assert!(svg.starts_with("<svg"));
@@ -492,5 +772,93 @@ mod tests {
         );
         assert!(svg.contains("1 off scale"), "{svg}");
         assert!(svg.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn the_palette_is_okabe_ito_and_a_plot_uses_nothing_else() {
+        assert_eq!(
+            palette::OKABE_ITO,
+            [
+                "#000000", "#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00",
+                "#CC79A7"
+            ]
+        );
+        assert!(palette::contains("#d55e00") && palette::contains("#999"));
+        // The red and green of the usual default palette are not in it.
+        assert!(!palette::contains("#d62728") && !palette::contains("#2ca02c"));
+        let mut p = Plot::new("t", "x", "y");
+        for (k, c) in palette::SERIES.iter().enumerate() {
+            let style = [Style::Dots, Style::Markers, Style::Line][k % 3];
+            p.series.push(Series::new(
+                format!("s{k}"),
+                vec![(k as f64, 1.0), (k as f64 + 0.5, 2.0)],
+                style,
+                c,
+            ));
+        }
+        let svg = p.to_svg();
+        let used = palette::colours_in(&svg);
+        assert!(used.len() >= palette::SERIES.len(), "{used:?}");
+        for c in &used {
+            assert!(palette::contains(c), "{c} is not a palette colour");
+        }
+        // A colour outside the palette is seen.
+        p.series[0].color = "#d62728".into();
+        assert!(palette::colours_in(&p.to_svg()).contains(&"#d62728".to_string()));
+    }
+
+    #[test]
+    fn point_series_differ_by_shape_and_markers_are_drawn_over_dots() {
+        let mut p = Plot::new("t", "x", "y");
+        let pts = vec![(1.0, 1.0), (2.0, 2.0)];
+        p.series.push(Series::new(
+            "rare",
+            pts.clone(),
+            Style::Markers,
+            palette::VERMILLION,
+        ));
+        p.series.push(Series::new(
+            "cloud",
+            pts.clone(),
+            Style::Dots,
+            palette::BLUE,
+        ));
+        p.series.push(Series::new(
+            "other",
+            pts.clone(),
+            Style::Markers,
+            palette::BLUISH_GREEN,
+        ));
+        p.series.push(
+            Series::new("fixed", pts, Style::Markers, palette::ORANGE).with_shape(Shape::Circle),
+        );
+        let shapes = p.shapes();
+        // A fixed shape is not handed out again; the others are all different.
+        assert_eq!(shapes[3], Some(Shape::Circle));
+        let mut seen: Vec<Shape> = shapes.iter().flatten().copied().collect();
+        seen.sort_by_key(|s| Shape::ALL.iter().position(|a| a == s));
+        seen.dedup();
+        assert_eq!(seen.len(), 4, "{shapes:?}");
+        let svg = p.to_svg();
+        // The markers listed before the dot cloud are drawn after it (on top).
+        let at = |c: &str| svg.find(&format!("stroke=\"{c}\"")).unwrap();
+        assert!(at(palette::BLUE) < at(palette::VERMILLION), "{svg}");
+    }
+
+    #[test]
+    fn a_plot_without_finite_points_is_empty() {
+        let mut p = Plot::new("t", "x", "y");
+        assert!(p.is_empty());
+        p.series.push(Series::new(
+            "nan",
+            vec![(f64::NAN, 1.0)],
+            Style::Dots,
+            palette::BLUE,
+        ));
+        p.series
+            .push(Series::new("none", vec![], Style::Line, palette::BLACK));
+        assert!(p.is_empty());
+        p.series[1].points.push((0.0, 0.0));
+        assert!(!p.is_empty());
     }
 }
