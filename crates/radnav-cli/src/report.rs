@@ -139,7 +139,7 @@ fn build(args: &ReportArgs) -> anyhow::Result<Report> {
     };
     let mut lander_items = Vec::new();
     for (name, seed_ref, command) in [
-        lander_study("descent", "Fig. 4–7"),
+        lander_study("descent", "Fig. 1, 3–7"),
         lander_study("unambiguous-range", "§2, n_max (SPEC A.7.1)"),
         lander_study(
             "success",
@@ -379,12 +379,12 @@ fn signals_study(seed: u64) -> anyhow::Result<Study> {
         rows,
         figures: vec![
             StudyFile {
-                name: "signals-model.svg".into(),
+                name: radnav_io::figures::SEED001_FIG6A_MODEL_SIGNAL.file.into(),
                 caption: "Fig. 6 a — the model signal of the three channels computed from the beam pattern and the true track.".into(),
                 contents: model,
             },
             StudyFile {
-                name: "signals-processed.svg".into(),
+                name: radnav_io::figures::SEED001_FIG6BC_PROCESSED_SIGNALS.file.into(),
                 caption: "Fig. 6 b, c — the noisy envelope (grey) and the dual-filter output (colour) per channel, the threshold (dashed) and the six crossing times (red).".into(),
                 contents: processed,
             },

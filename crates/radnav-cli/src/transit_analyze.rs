@@ -9,7 +9,8 @@ use crate::staging::StagedDir;
 use crate::study::{Study, StudyFile};
 use anyhow::{bail, Context};
 use clap::Args;
-use radnav_io::svg::{Plot, Series, Style};
+use radnav_io::figures;
+use radnav_io::svg::{palette, Plot, Series, Style};
 use radnav_transit::analysis::{self, SEED_FILTER_TABLE};
 use radnav_transit::chain::FilterKind;
 use radnav_transit::crb::{threshold_curve, PassBound};
@@ -155,12 +156,13 @@ fn pct_or_failed(x: f64, failures: usize) -> String {
     }
 }
 
-const BLUE: &str = "#1f77b4";
-const RED: &str = "#d62728";
-const GREEN: &str = "#2ca02c";
-const PURPLE: &str = "#9467bd";
-const ORANGE: &str = "#ff7f0e";
-const GREY: &str = "#555555";
+// The colour-blind-safe palette of every radnav figure (radnav_io::svg::palette).
+const BLUE: &str = palette::BLUE;
+const RED: &str = palette::VERMILLION;
+const GREEN: &str = palette::BLUISH_GREEN;
+const PURPLE: &str = palette::REDDISH_PURPLE;
+const ORANGE: &str = palette::ORANGE;
+const GREY: &str = palette::GREY;
 
 /// A bound figure of a [`PassBound`] for a plot: its value, already in the plot's units.
 type BoundField = fn(&PassBound) -> f64;
@@ -351,13 +353,13 @@ fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "timing_model": "each crossing time + N(0, (δ·T̄)²), T̄ the mean true duration; closed form (SPEC B.2); common random numbers across δ",
         }),
         figures: vec![file(
-            "sensitivity.svg",
+            figures::SEED001_FIG1_SENSITIVITY.file,
             "Relative errors of V_f, μ and R (RMS) against the relative timing error, base and doubled beam spacing; lines first-order, circles Monte Carlo.",
             plot.to_svg(),
         )],
         tables: vec![file(
             "sensitivity.csv",
-            "The numbers behind sensitivity.svg (fractions, not %).",
+            &format!("The numbers behind {} (fractions, not %).", figures::SEED001_FIG1_SENSITIVITY.file),
             csv(SENS_HEADER, &row_json)?,
         )],
         rows: row_json,
@@ -447,13 +449,13 @@ fn beamwidth() -> anyhow::Result<Study> {
         ),
         parameters: json!({"beam_widths_deg": widths, "measured": "constant range and angular rate; entry/exit by bisection on the angle to the axis; chord of the uniform picture-plane motion over the true gnomonic chord"}),
         figures: vec![file(
-            "beamwidth.svg",
+            figures::SEED001_FIG2_BEAMWIDTH.file,
             "E_t (units of 1e-4) against the full beam width, formula, −Q²/12 and the geometric measurement.",
             plot.to_svg(),
         )],
         tables: vec![file(
             "beamwidth.csv",
-            "The numbers behind beamwidth.svg.",
+            &format!("The numbers behind {}.", figures::SEED001_FIG2_BEAMWIDTH.file),
             csv(BEAM_HEADER, &row_json)?,
         )],
         rows: row_json,
@@ -596,13 +598,13 @@ fn threshold(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "window": "widened per threshold so that the noise-free pulses fit with a quarter-duration margin",
         }),
         figures: vec![file(
-            "threshold.svg",
+            figures::SEED001_FIG3_THRESHOLD.file,
             "RMS relative errors of V_f, Y0 and R against the threshold fraction, simulated passes through the dual filter.",
             plot.to_svg(),
         )],
         tables: vec![file(
             "threshold.csv",
-            "The numbers behind threshold.svg (fractions, not %).",
+            &format!("The numbers behind {} (fractions, not %).", figures::SEED001_FIG3_THRESHOLD.file),
             csv(THRESH_HEADER, &row_json)?,
         )],
         rows: row_json,
@@ -760,12 +762,12 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         }),
         figures: vec![
             file(
-                "filters.svg",
+                figures::FILTERS.file,
                 &format!("log10 of the RMS relative duration error per filter at thresholds 0.1 and 0.7, SNR {hi} (every cell has a track), with the seed's values dashed."),
                 figure(hi),
             ),
             file(
-                "filters-snr-low.svg",
+                figures::FILTERS_SNR_LOW.file,
                 &format!("The same at the scenario's SNR {lo}: at threshold 0.1 most filters find no pulse."),
                 figure(lo),
             ),
@@ -829,13 +831,13 @@ fn interpolation(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "seed: step 0.0417",
         vec![(x0, 0.0417f64.log10()), (x1, 0.0417f64.log10())],
         Style::Dashed,
-        "#8c564b",
+        palette::BLACK,
     ));
     plot.series.push(Series::new(
         "seed: linear 5.0493e-6",
         vec![(x0, 5.0493e-6f64.log10()), (x1, 5.0493e-6f64.log10())],
         Style::Dashed,
-        "#e377c2",
+        palette::SKY_BLUE,
     ));
     let get = |case: &str, m: &str, ni: f64| {
         rows.iter()
@@ -898,13 +900,13 @@ fn interpolation(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "noisy_case": "raw Rician envelope, Schmitt band 3σ, longest pulse per channel, no filter",
         }),
         figures: vec![file(
-            "interpolation.svg",
+            figures::INTERPOLATION.file,
             "log10 RMS relative duration error against log10 samples per pulse, per interpolation method, noise-free and noisy.",
             plot.to_svg(),
         )],
         tables: vec![file(
             "interpolation.csv",
-            "The numbers behind interpolation.svg.",
+            &format!("The numbers behind {}.", figures::INTERPOLATION.file),
             csv(INTERP_HEADER, &row_json)?,
         )],
         rows: row_json,

@@ -700,7 +700,11 @@ pub(crate) fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -
         .max(1e-300);
     let x_of = |t: f64| margin + (t - t0) / (t_end - t0).max(1e-300) * (w - 2.0 * margin);
     let step = (n / 2000).max(1);
-    let colours = ["#1f77b4", "#2ca02c", "#9467bd"];
+    let colours = [
+        radnav_io::svg::palette::BLUE,
+        radnav_io::svg::palette::BLUISH_GREEN,
+        radnav_io::svg::palette::REDDISH_PURPLE,
+    ];
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -724,7 +728,7 @@ pub(crate) fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -
             out.filter.name()
         );
         for (series, colour, width) in [
-            (raw[c], "#bbbbbb", 0.6),
+            (raw[c], radnav_io::svg::palette::LIGHT_GREY, 0.6),
             (&out.channels[c].samples[..], colours[c], 1.2),
         ] {
             let mut pts = String::new();
@@ -753,8 +757,9 @@ pub(crate) fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -
             let x = x_of(out.measured_times_s[k]);
             let _ = writeln!(
                 s,
-                r#"<line x1="{x:.1}" y1="{top}" x2="{x:.1}" y2="{}" stroke="red" stroke-width="1"/>"#,
-                top + ph
+                r#"<line x1="{x:.1}" y1="{top}" x2="{x:.1}" y2="{}" stroke="{}" stroke-width="1"/>"#,
+                top + ph,
+                radnav_io::svg::palette::VERMILLION
             );
         }
     }
@@ -779,7 +784,7 @@ pub(crate) fn plot_svg(raw: &[&[f64]; 3], t0: f64, dt: f64, out: &ChainOutput) -
     );
     let _ = writeln!(
         s,
-        r#"<text x="{}" y="24" font-size="14" font-family="sans-serif" text-anchor="middle">Envelope per channel: raw (grey), {} filter (colour), threshold (dashed), crossings (red)</text>"#,
+        r#"<text x="{}" y="24" font-size="14" font-family="sans-serif" text-anchor="middle">Envelope per channel: raw (grey), {} filter (colour), threshold (dashed), crossings (vermillion)</text>"#,
         w / 2.0,
         out.filter.name()
     );

@@ -220,7 +220,7 @@ fn out_writes_the_figure_and_the_csv() {
         text.contains("beam_width_de") && text.contains("seed:"),
         "{text}"
     );
-    let svg = std::fs::read_to_string(dir.join("beamwidth.svg")).unwrap();
+    let svg = std::fs::read_to_string(dir.join("seed001_fig2_beamwidth.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("full beam width Q, degrees"));
     let csv = std::fs::read_to_string(dir.join("beamwidth.csv")).unwrap();
     assert!(csv.starts_with("beam_width_deg,e_t,"), "{csv}");

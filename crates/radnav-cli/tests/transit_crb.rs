@@ -81,7 +81,7 @@ fn analyze_error_plots_draw_the_bound() {
     for (study, files, label) in [
         (
             "threshold",
-            &["threshold.svg"][..],
+            &["seed001_fig3_threshold.svg"][..],
             "V_f Cramér–Rao bound, SNR 14",
         ),
         (

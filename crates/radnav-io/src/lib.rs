@@ -8,8 +8,10 @@
 //! - [`heightmap`]: height-map CSV files for the terrain;
 //! - [`csv`]: the descent's CSV writers; [`columns`]: the same tables as columns in
 //!   memory;
+//! - [`figures`]: the name, seed figure and title of every figure radnav writes;
 //! - [`svg`]: a small self-contained SVG line/scatter plot (axes, ticks, labels, legend;
-//!   no fonts needed to write it, generic `sans-serif` to show it);
+//!   no fonts needed to write it, generic `sans-serif` to show it; one colour-blind-safe
+//!   palette and distinct marker shapes);
 //! - [`simulate`]: the descent's output sink (CSV, statistics by altitude band, figures,
 //!   summary);
 //! - [`trial_summary`]: the summary of a statistical trial (`lander montecarlo --json`);
@@ -20,6 +22,7 @@
 pub mod bounds;
 pub mod columns;
 pub mod csv;
+pub mod figures;
 pub mod heightmap;
 pub mod presets;
 pub mod scenario;
