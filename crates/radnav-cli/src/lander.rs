@@ -107,7 +107,7 @@ pub enum LanderCmd {
     /// Error analysis and the seed's figures (SPEC A.2, A.4, A.7): `unambiguous-range`
     /// (n_max and the range of every frequency pair and the triple), `success` (failure
     /// probability against noise and altitude, formula beside Monte Carlo for seed, crt
-    /// and ml) and `descent` (seed Fig. 4–7 from the 2 m/s and 50 m/s descents).
+    /// and ml) and `descent` (seed Fig. 1, 3–7 from the 2 m/s and 50 m/s descents).
     #[command(after_help = "Examples:\n  \
         radnav lander analyze unambiguous-range --json\n  \
         radnav lander analyze success --trials 20000 --out analysis/\n  \

@@ -7,17 +7,19 @@
 //!   the triple (SPEC A.7.1);
 //! - `success`: failure probability of `seed`, `crt` and `ml` against σ_rel and against
 //!   altitude, Monte Carlo beside the SPEC A.4 formulas;
-//! - `descent`: the seed's Fig. 4–7 (SPEC A.7.2), from the 2 m/s and 50 m/s descents.
+//! - `descent`: the seed's Fig. 1 and 3–7 (SPEC A.7.2), from the 2 m/s and 50 m/s descents;
+//!   figure names from `radnav_io::figures`.
 
 use crate::staging::StagedDir;
 use crate::study::{Study, StudyFile};
 use anyhow::{anyhow, bail, Context};
 use clap::builder::PossibleValuesParser;
 use clap::Args;
+use radnav_io::figures::{self, DescentFigure, FigureName, Reproduction};
 use radnav_io::presets::{preset, PRESETS};
 use radnav_io::scenario::Scenario;
 use radnav_io::simulate::SimulationOutput;
-use radnav_io::svg::{Plot, Series, Style};
+use radnav_io::svg::{palette, Plot, Series, Shape, Style};
 use radnav_lander::ambiguity::probability::{
     bootstrap_success_lower_bound, pair_failure_probability,
 };
@@ -43,7 +45,7 @@ pub const STUDIES: &[&str] = &["unambiguous-range", "success", "descent"];
 pub struct AnalyzeOptions {
     /// The preset whose instrument, noise and resolver settings are analysed
     /// (`unambiguous-range`, `success`). `descent` always flies both `paper-2mps` and
-    /// `paper-50mps` (the seed's Fig. 4–6 and Fig. 7), whatever this says.
+    /// `paper-50mps` (the seed's Fig. 1, 3–6 and Fig. 7), whatever this says.
     pub preset: String,
     /// The seed of every random stream (Monte Carlo and descents).
     pub seed: u64,
@@ -264,47 +266,6 @@ fn unambiguous_range_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "seed_decided_by",
     ];
 
-    // Figure: one stem per frequency set, the range bound D̃ dashed.
-    let mut plot = Plot::new(
-        "Unambiguous range of each frequency pair and of the triple (SPEC A.4)",
-        "frequency set (1 = first row of the table, …)",
-        "unambiguous range n_max·L_max (m)",
-    );
-    plot.subtitle = format!(
-        "{}: half-wavelengths {:?} m; the dashed line is the scan's range bound D̃ = {dmax} m",
-        sc.name, l
-    );
-    let colors = [
-        "#1f5fbf", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-    ];
-    for (i, u) in rows_u.iter().enumerate() {
-        let x = (i + 1) as f64;
-        let c = colors[i % colors.len()];
-        plot.series.push(Series::new(
-            format!(
-                "{}: {}, n_max = {}, {:.0} m",
-                u.label,
-                ratio_text(u),
-                u.n_max,
-                u.range_m
-            ),
-            vec![(x, 0.0), (x, u.range_m)],
-            Style::Line,
-            c,
-        ));
-        plot.series
-            .push(Series::new("", vec![(x, u.range_m)], Style::Markers, c));
-    }
-    plot.series.push(Series::new(
-        format!("D̃ = {dmax} m"),
-        vec![(0.5, dmax), (rows_u.len() as f64 + 0.5, dmax)],
-        Style::Dashed,
-        "#222",
-    ));
-    plot.x_range = Some((0.5, rows_u.len() as f64 + 0.5));
-    let top = rows_u.iter().map(|u| u.range_m).fold(dmax, f64::max);
-    plot.y_range = Some((0.0, top * 1.15));
-
     let first = &rows_u[0];
     let mut measured = format!(
         "{}: n_max = {}, range {}·{:.0} m = {:.1} m (lcm(Γ)·M = {:.1} m)",
@@ -391,20 +352,17 @@ fn unambiguous_range_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         system: "lander".into(),
         title: "n_max and the unambiguous range of each frequency pair and the triple".into(),
         rows: rows.clone(),
-        figures: vec![StudyFile {
-            name: "unambiguous_range.svg".into(),
-            caption: format!(
-                "Unambiguous range n_max·L_max of each rotation pair (older first) and of \
-                 the triple, {} half-wavelengths, against the range bound D̃ = {dmax} m.",
-                sc.name
-            ),
-            contents: plot.to_svg(),
-        }],
+        // A table, not a figure: four numbers on a categorical axis say nothing a row
+        // does not say better.
+        figures: vec![],
         tables: vec![StudyFile {
             name: "unambiguous_range.csv".into(),
-            caption: "n_max, unambiguous range, integer ratios, CRT bound and the seed \
-                      scan's δ spacing per frequency set."
-                .into(),
+            caption: format!(
+                "n_max, unambiguous range n_max·L_max, integer ratios, CRT bound and the seed \
+                 scan's δ spacing per frequency set (rotation pairs older first, and the \
+                 triple), {} half-wavelengths, beside the range bound D̃ = {dmax} m.",
+                sc.name
+            ),
             contents: csv_of(&header, &rows),
         }],
         seed_claim: "Seed 000 §2 (SPEC A.7.1): n_max = 3 for (f1, f2), i.e. the range can be \
@@ -438,6 +396,7 @@ struct Method {
     formula_kind: &'static str,
     freqs: &'static str,
     color: &'static str,
+    shape: Shape,
 }
 
 fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
@@ -460,21 +419,24 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             // below it at high noise (docs/analysis-lander.md)
             formula_kind: "approximate",
             freqs: "f1,f2",
-            color: "#1f5fbf",
+            color: palette::BLUE,
+            shape: Shape::Circle,
         },
         Method {
             name: "crt",
             resolver: Box::new(CrtResolver::new(&pair, dmax)?),
             formula_kind: "exact",
             freqs: "f1,f2",
-            color: "#2ca02c",
+            color: palette::BLUISH_GREEN,
+            shape: Shape::Square,
         },
         Method {
             name: "ml",
             resolver: Box::new(MlResolver::new(&l, dmax)?),
             formula_kind: "upper bound",
             freqs: if l.len() == 3 { "f1,f2,f3" } else { "rotation" },
-            color: "#d62728",
+            color: palette::VERMILLION,
+            shape: Shape::TriangleUp,
         },
     ];
     let step = radnav_lander::ambiguity::crt::Ratios::find(&pair, dmax)?.step_m;
@@ -597,13 +559,13 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "pair formula 2Q(M/(2√(σ1²+σ2²))), f1,f2: exact for crt, ≈ for seed",
             curve(&methods[1]),
             Style::Line,
-            "#111",
+            palette::BLACK,
         ));
         p.series.push(Series::new(
             "1 − P_IB (integer bootstrapping), f1,f2,f3: bound for ml",
             curve(&methods[2]),
             Style::Dashed,
-            "#d62728",
+            palette::VERMILLION,
         ));
         // Zero failures: only the 95 % upper bound is known (the same for every method
         // with the same trials), drawn once as a grey tick.
@@ -629,12 +591,17 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                     zero_ticks.extend([(x, lg(hi) - 0.3), (x, lg(hi)), (f64::NAN, f64::NAN)]);
                 }
             }
-            p.series.push(Series::new(
-                format!("{} Monte Carlo ({})", m.name, m.freqs),
-                pts,
-                Style::Markers,
-                m.color,
-            ));
+            // Open markers of three shapes: seed and crt share the pair formula and often
+            // a value, and both stay visible where they coincide.
+            p.series.push(
+                Series::new(
+                    format!("{} Monte Carlo ({})", m.name, m.freqs),
+                    pts,
+                    Style::Markers,
+                    m.color,
+                )
+                .with_shape(m.shape),
+            );
             p.series.push(Series::new("", bars, Style::Line, m.color));
         }
         if zero_count > 0 {
@@ -645,7 +612,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 ),
                 zero_ticks,
                 Style::Line,
-                "#888",
+                palette::GREY,
             ));
         }
         p.y_range = Some((floor, 0.2));
@@ -770,7 +737,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             .into(),
         figures: vec![
             StudyFile {
-                name: "success_sigma_rel.svg".into(),
+                name: figures::SUCCESS_SIGMA_REL.file.into(),
                 caption: format!(
                     "Failure probability of seed, crt (f1, f2) and ml (f1, f2, f3) against \
                      σ_rel at D = {d_ref:.0} m: SPEC A.4 formulas (lines) and Monte Carlo \
@@ -779,7 +746,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 contents: fig_sigma.to_svg(),
             },
             StudyFile {
-                name: "success_altitude.svg".into(),
+                name: figures::SUCCESS_ALTITUDE.file.into(),
                 caption: format!(
                     "Failure probability against altitude with the {} noise model \
                      (level ground, beam 1): formulas and Monte Carlo.",
@@ -854,29 +821,31 @@ fn temp_dir() -> PathBuf {
     ))
 }
 
-/// One flown descent: band summaries, the simulate summary and the figures (name, SVG).
+/// One flown descent: band summaries, the simulate summary and the figures asked for
+/// (kind, SVG).
 struct Flown {
     name: String,
     bands: Vec<BandSummary>,
     summary: Value,
-    svgs: Vec<(String, String)>,
+    svgs: Vec<(DescentFigure, String)>,
 }
 
 const BAND_EDGES_M: [f64; 12] = [
     0.0, 1.0, 10.0, 50.0, 90.0, 110.0, 200.0, 600.0, 1000.0, 2000.0, 3000.0, 4000.0,
 ];
 
-fn fly(preset_name: &str, seed: u64, figures: &[&str]) -> anyhow::Result<Flown> {
+fn fly(preset_name: &str, seed: u64, figures: &[DescentFigure]) -> anyhow::Result<Flown> {
     let (sc, params) = load_preset(preset_name, seed)?;
     let top = params.trajectory.start_altitude_m;
     let mut edges: Vec<f64> = BAND_EDGES_M.iter().copied().filter(|e| *e < top).collect();
     edges.push(top);
     let noise = params.noise.range;
+    let reproduction = figures::reproduction(&params);
     let mut bands = BandAccumulator::new(&edges, move |d, l| noise.sigma_m(d, l))?;
     let descent = Descent::new(params, &standard_resolver)
         .with_context(|| format!("preset {preset_name}"))?;
     let dir = temp_dir();
-    let result = (|| -> anyhow::Result<(Value, Vec<(String, String)>)> {
+    let result = (|| -> anyhow::Result<(Value, Vec<(DescentFigure, String)>)> {
         let mut out = SimulationOutput::create(&dir, &descent, sc.instrument.carrier_mhz * 1e6)
             .with_context(|| format!("cannot write to {}", dir.display()))?;
         let outcome = descent.run(
@@ -898,10 +867,21 @@ fn fly(preset_name: &str, seed: u64, figures: &[&str]) -> anyhow::Result<Flown> 
             .with_context(|| format!("cannot write to {}", dir.display()))?;
         let mut svgs = Vec::new();
         for f in figures {
-            let path = dir.join(f);
+            let name = f.name(reproduction).file;
+            let path = dir.join(name);
+            if !path.exists() {
+                let why = summary["figures_not_written"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .find(|n| n["file"] == name)
+                    .and_then(|n| n["reason"].as_str())
+                    .unwrap_or("not written");
+                bail!("preset {preset_name}: figure {name}: {why}");
+            }
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
-            svgs.push((f.to_string(), text));
+            svgs.push((*f, text));
         }
         Ok((summary, svgs))
     })();
@@ -921,23 +901,20 @@ fn band_of(f: &Flown, lo: f64) -> Option<&BandSummary> {
 }
 
 fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
+    use DescentFigure as F;
     let d2 = fly(
         "paper-2mps",
         opts.seed,
         &[
-            "fig4_range_vs_altitude.svg",
-            "fig5_range_error_top_500m.svg",
-            "fig6_range_error_below_200m.svg",
+            F::Residues,
+            F::FractionalParts,
+            F::Range,
+            F::RangeByPair,
+            F::RangeErrorTop,
+            F::RangeErrorLow,
         ],
     )?;
-    let d50 = fly(
-        "paper-50mps",
-        opts.seed,
-        &[
-            "fig4_range_vs_altitude.svg",
-            "fig5_range_error_vs_altitude.svg",
-        ],
-    )?;
+    let d50 = fly("paper-50mps", opts.seed, &[F::Range, F::RangeError])?;
     let mut rows = Vec::new();
     for (tag, f) in [("2mps", &d2), ("50mps", &d50)] {
         for b in f.bands.iter().filter(|b| b.slots > 0) {
@@ -958,53 +935,85 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             }));
         }
     }
-    let captions = [
-        (
-            "descent_fig4_range_vs_altitude_2mps.svg",
-            "Seed Fig. 4: resolved slant range against altitude, 2 m/s from 4500 m (all \
-             beams; wrong resolutions marked).",
-        ),
-        (
-            "descent_fig5_range_error_4000_4500m_2mps.svg",
-            "Seed Fig. 5: range error (resolved − true) at 4000–4500 m, 2 m/s, with ±1σ of \
-             the noise model.",
-        ),
-        (
-            "descent_fig6_range_error_below_200m_2mps.svg",
-            "Seed Fig. 6: range error below 200 m (after the switch to f4), 2 m/s, down to \
-             the ground.",
-        ),
-        (
-            "descent_fig7_range_vs_altitude_50mps.svg",
-            "Seed Fig. 7: resolved slant range against altitude, 50 m/s from 4500 m to 500 m.",
-        ),
-        (
-            "descent_range_error_50mps.svg",
-            "Range error against altitude for the 50 m/s descent (not in the seed).",
-        ),
-    ];
-    let mut svgs: Vec<String> = d2
-        .svgs
-        .iter()
-        .chain(&d50.svgs)
-        .map(|(_, s)| s.clone())
-        .collect();
-    // `simulate` titles its range figure after seed Fig. 4 whatever the descent; at
-    // 50 m/s it is the seed's Fig. 7.
-    if let Some(s) = svgs.get_mut(3) {
-        *s = s.replacen("(seed Fig. 4)", "at 50 m/s (seed Fig. 7)", 1);
-    }
-    let figures: Vec<StudyFile> = captions
-        .iter()
-        .zip(svgs)
-        .map(|((name, caption), svg)| StudyFile {
-            name: name.to_string(),
-            caption: caption.to_string(),
-            contents: svg,
+    // (descent, figure kind) → the study's name for it and the caption.
+    let caption = |r: Reproduction, kind: DescentFigure| -> (&'static FigureName, &'static str) {
+        match (r, kind) {
+            (Reproduction::Seed2mps, F::Residues) => (
+                kind.name(r),
+                "The residues B = (D + ε) mod L of every measurement on f1, f2, f3 and, below \
+                 the switch, f4, 2 m/s from 4500 m (all beams).",
+            ),
+            (Reproduction::Seed2mps, F::FractionalParts) => (
+                kind.name(r),
+                "The fractional parts δ of n̄1 (formula 8, k = 4) for every scan index x, for \
+                 the (f1, f2) pairs resolved near 4000 m in the 2 m/s descent; the candidate \
+                 the scan ranks first (smallest |δ|) marked.",
+            ),
+            (Reproduction::Seed2mps, F::Range) => (
+                kind.name(r),
+                "Resolved slant range against altitude, 2 m/s from 4500 m (all beams; wrong \
+                 resolutions marked), beside the pattern-mean and the geometric beam-axis \
+                 true range.",
+            ),
+            (Reproduction::Seed2mps, F::RangeByPair) => (
+                kind.name(r),
+                "Resolved range at 4000–4500 m coloured by the frequency pair it was resolved \
+                 from, 2 m/s, beside the true range (black: pattern mean; dashed: beam axis).",
+            ),
+            (Reproduction::Seed2mps, F::RangeErrorTop) => (
+                kind.name(r),
+                "Range error (resolved − pattern-mean range) at 4000–4500 m, 2 m/s, with ±1σ of \
+                 the noise model and the mean error against the geometric beam-axis range.",
+            ),
+            (Reproduction::Seed2mps, F::RangeErrorLow) => (
+                kind.name(r),
+                "Range error below 200 m (after the switch to f4), 2 m/s, down to the ground, \
+                 against the pattern-mean and (mean) the beam-axis range.",
+            ),
+            (_, F::Range) => (
+                kind.name(r),
+                "Resolved slant range against altitude, 50 m/s from 4500 m to 500 m, beside the \
+                 pattern-mean and the geometric beam-axis true range.",
+            ),
+            _ => (
+                &figures::RANGE_ERROR_50MPS,
+                "Range error against altitude for the 50 m/s descent (no seed figure), against \
+                 the pattern-mean and (mean) the beam-axis range.",
+            ),
+        }
+    };
+    let figures: Vec<StudyFile> = [
+        (Reproduction::Seed2mps, &d2),
+        (Reproduction::Seed50mps, &d50),
+    ]
+    .iter()
+    .flat_map(|(r, f)| {
+        f.svgs.iter().map(|(kind, svg)| {
+            let (name, caption) = caption(*r, *kind);
+            StudyFile {
+                name: name.file.to_string(),
+                caption: caption.to_string(),
+                contents: svg.clone(),
+            }
         })
-        .collect();
+    })
+    .collect();
 
     let errs = |f: &Flown| f.summary["resolution_errors"].as_u64().unwrap_or(0);
+    let axis_rel = |f: &Flown| {
+        f.summary["overall"]["range_error_vs_axis_relative"]["mean"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+    };
+    let axis_pct = |f: &Flown| format!("{:.2} %", 100.0 * axis_rel(f));
+    let vx_bias = |f: &Flown| {
+        let b = &f.summary["velocity_bias_mps"];
+        format!(
+            "{:+.4} ± {:.4}",
+            b["x"].as_f64().unwrap_or(f64::NAN),
+            b["standard_error"][0].as_f64().unwrap_or(f64::NAN)
+        )
+    };
     let meas = |f: &Flown| f.bands.iter().map(|b| b.measurements).sum::<u64>();
     let cm = |x: f64| format!("{:.1} cm", 100.0 * x);
     let top = band_of(&d2, 4000.0);
@@ -1064,9 +1073,14 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
          2 m/s and {} at 50 m/s; the seed claims none. One descent is too short to see the \
          rare (f1, f2) rounding failures of SPEC A.7.3 (of the order of 1 000 over 200 000 \
          four-beam descents, about 0.005 per descent; see the success study and `radnav \
-         lander montecarlo`). The errors are measured against the true \
-         pattern-mean range, so the beam pattern's +0.78 % bias (SPEC A.3) is in the truth, \
-         not in the error.",
+         lander montecarlo`). The errors above are measured against the true \
+         pattern-mean range (the range the instrument measures), so the beam pattern's bias \
+         (SPEC A.3) is in that truth, not in the error: against the geometric beam-axis \
+         range the resolved range is {} higher on average (2 m/s; {} at 50 m/s), about {} m \
+         at the 4789 m slant range of 4500 m; every range figure shows both truths. The \
+         vertical velocity carries the pattern's range-rate bias the same way, uncorrected \
+         because pattern calibration is off in both presets (as in the seed): mean vx error \
+         {} m/s at 2 m/s and {} m/s at 50 m/s.",
         fmt_g(sig_top),
         fmt_g(std::f64::consts::SQRT_2 * sig_top),
         top.map_or(0, |b| b.pair_resolutions),
@@ -1086,6 +1100,11 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         },
         errs(&d2),
         errs(&d50),
+        axis_pct(&d2),
+        axis_pct(&d50),
+        format!("{:.0}", 4789.0 * axis_rel(&d2)),
+        vx_bias(&d2),
+        vx_bias(&d50),
     );
     let header = [
         "descent",
@@ -1105,8 +1124,8 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
     Ok(Study {
         name: "descent".into(),
         system: "lander".into(),
-        title: "Descents at 2 m/s and 50 m/s: resolved range and its error by altitude (seed \
-                Fig. 4–7)"
+        title: "Descents at 2 m/s and 50 m/s: residues, the scan's fractional parts, resolved \
+                range and its error by altitude (seed Fig. 1, 3–7)"
             .into(),
         figures,
         tables: vec![StudyFile {
@@ -1117,7 +1136,8 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             contents: csv_of(&header, &rows),
         }],
         rows,
-        seed_claim: "Seed 000 Fig. 4–7 (SPEC A.7.2): descents from 4500 m at 2 m/s (to the \
+        seed_claim: "Seed 000 Fig. 1 and 3 (the residues on the four frequencies, the scan's \
+                     fractional parts at 4000 m) and Fig. 4–7 (SPEC A.7.2): descents from 4500 m at 2 m/s (to the \
                      ground) and 50 m/s (to 500 m), σ_rel = 0.01, k = 4, Δ = 0.05: error up \
                      to about 450 m near 4000 m, about 1.5 m at 100 m after the switch to \
                      f4, centimetres near the ground; range restored without errors."
@@ -1131,6 +1151,10 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "note": "descent always flies paper-2mps and paper-50mps; --preset is not used",
             "errors_over": "correctly resolved slots (resolution errors counted apart)",
             "switch_to_final_2mps": d2.summary["switch_to_final"],
+            "range_error_vs_axis_relative_mean_2mps": axis_rel(&d2),
+            "range_error_vs_axis_relative_mean_50mps": axis_rel(&d50),
+            "velocity_bias_mps_2mps": d2.summary["velocity_bias_mps"],
+            "velocity_bias_mps_50mps": d50.summary["velocity_bias_mps"],
             "resolution_errors_by_pair_2mps": d2.summary["resolution_errors_by_pair"],
             "resolution_errors_by_pair_50mps": d50.summary["resolution_errors_by_pair"],
         }),

@@ -153,6 +153,19 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .finish(&descent, &outcome, &scenario, scenario.seed, &name)
         .with_context(|| format!("cannot write to {}", out_dir.display()))?;
     stage.commit()?;
+    // A figure with nothing to show is not written; say which and why (stderr, so that
+    // `--json` keeps its one line).
+    for f in summary["figures_not_written"]
+        .as_array()
+        .into_iter()
+        .flatten()
+    {
+        note!(
+            "figure {} not written: {}",
+            f["file"].as_str().unwrap_or("?"),
+            f["reason"].as_str().unwrap_or("?")
+        );
+    }
     if args.json {
         outln!("{}", serde_json::to_string(&summary)?)?;
     } else {
@@ -185,6 +198,18 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             o["velocity_error_mps"]["x"]["rms"].as_f64().unwrap_or(f64::NAN),
             o["velocity_error_mps"]["y"]["rms"].as_f64().unwrap_or(f64::NAN),
             o["velocity_error_mps"]["z"]["rms"].as_f64().unwrap_or(f64::NAN),
+        )?;
+        let b = &summary["velocity_bias_mps"];
+        outln!(
+            "velocity mean error (bias) x {:+.4}, y {:+.4}, z {:+.4} m/s: {}",
+            b["x"].as_f64().unwrap_or(f64::NAN),
+            b["y"].as_f64().unwrap_or(f64::NAN),
+            b["z"].as_f64().unwrap_or(f64::NAN),
+            b["cause"].as_str().unwrap_or("")
+        )?;
+        outln!(
+            "range error against the geometric beam axis: mean {:+.3} % (the pattern-mean range lies that far above it)",
+            100.0 * o["range_error_vs_axis_relative"]["mean"].as_f64().unwrap_or(f64::NAN),
         )?;
         outln!(
             "wrote {} files to {}",

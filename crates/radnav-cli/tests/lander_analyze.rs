@@ -223,8 +223,8 @@ fn descent_rows_for_both_descents() {
         .iter()
         .map(|f| f.as_str().unwrap())
         .collect();
-    assert!(files.iter().any(|f| f.contains("fig4")));
-    assert!(files.iter().any(|f| f.contains("fig7")));
+    assert!(files.contains(&"seed000_fig4_range_vs_altitude.svg"));
+    assert!(files.contains(&"seed000_fig7_range_vs_altitude.svg"));
     for f in &files {
         assert!(dir.join(f).is_file(), "{f} listed but not written");
     }
@@ -232,7 +232,7 @@ fn descent_rows_for_both_descents() {
 }
 
 #[test]
-fn out_writes_the_figure_and_table() {
+fn out_writes_the_figures_and_tables() {
     let dir = temp_dir("out");
     radnav()
         .args(["lander", "analyze", "unambiguous-range", "--out"])
@@ -240,8 +240,12 @@ fn out_writes_the_figure_and_table() {
         .assert()
         .success()
         .stdout(predicates::str::contains("n_max"));
-    let svg = std::fs::read_to_string(dir.join("unambiguous_range.svg")).unwrap();
-    assert!(svg.contains("<svg") && svg.contains("f1,f2"));
+    // Four numbers are a table, not a figure: the CSV only.
+    let written: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(written, ["unambiguous_range.csv"]);
     let csv = std::fs::read_to_string(dir.join("unambiguous_range.csv")).unwrap();
     assert!(csv.starts_with("pair,n_max,range_m"));
     assert_eq!(csv.lines().count(), 5);
@@ -271,19 +275,40 @@ fn descent_out_writes_the_seed_figures() {
         .arg(&dir)
         .assert()
         .success();
+    // Each seed figure under its seed's name, titled after it.
     for (f, title) in [
-        ("descent_fig4_range_vs_altitude_2mps.svg", "Fig. 4"),
-        ("descent_fig5_range_error_4000_4500m_2mps.svg", "Fig. 5"),
-        ("descent_fig6_range_error_below_200m_2mps.svg", "Fig. 6"),
-        ("descent_fig7_range_vs_altitude_50mps.svg", "Fig. 7"),
+        ("seed000_fig1_residues_vs_altitude.svg", "seed 000 Fig. 1"),
+        ("seed000_fig3_fractional_parts_4000m.svg", "seed 000 Fig. 3"),
+        ("seed000_fig4_range_vs_altitude.svg", "seed 000 Fig. 4"),
+        (
+            "seed000_fig5_range_by_pair_4000_4500m.svg",
+            "seed 000 Fig. 5",
+        ),
+        ("seed000_fig6_range_error_below_200m.svg", "seed 000 Fig. 6"),
+        ("seed000_fig7_range_vs_altitude.svg", "seed 000 Fig. 7"),
     ] {
         let svg = std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(svg.contains("<svg") && svg.contains(title), "{f}");
+        // No other seed figure's number in its title.
+        assert_eq!(svg.matches("seed 000 Fig.").count(), 1, "{f}");
+    }
+    // Fig. 5 is coloured by frequency pair, as in the seed.
+    let fig5 =
+        std::fs::read_to_string(dir.join("seed000_fig5_range_by_pair_4000_4500m.svg")).unwrap();
+    for pair in ["f1,f2", "f2,f3", "f3,f1"] {
+        assert!(fig5.contains(pair), "no {pair} in Fig. 5");
+    }
+    // radnav's own figures carry no seed prefix.
+    for f in [
+        "range_error_top_500m.svg",
+        "range_error_vs_altitude_50mps.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
     }
     let csv = std::fs::read_to_string(dir.join("descent_bands.csv")).unwrap();
     assert!(csv.starts_with("descent,preset,band_lo_m"));
     // Nothing but the study's files (the descents' CSVs stay in the temporary directory).
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 6);
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 9);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -468,7 +468,7 @@ fn a_transit_simulate_that_fails_midway_leaves_the_previous_outputs_intact() {
 #[test]
 fn an_analyze_that_cannot_write_one_file_leaves_the_previous_outputs_intact() {
     let d = tmpdir("analyze-fails");
-    // lander analyze success writes success_altitude.svg, success_sigma_rel.svg and
+    // lander analyze success writes success_sigma_rel.svg, success_altitude.svg and
     // success.csv; a directory where the CSV goes makes the run fail after the figures.
     let out = d.join("out");
     let o = out.display().to_string();

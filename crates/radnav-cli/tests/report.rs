@@ -137,16 +137,19 @@ fn report_opens_in_a_headless_browser_with_every_figure_loaded() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Figure ids (prefixes) that must be on the page: seed 000 Fig. 4–7 (descents), seed
-/// 001 Fig. 1–3 and 6.
+/// Figure ids (prefixes) that must be on the page: seed 000 Fig. 1 and 3–7 (descents),
+/// seed 001 Fig. 1–3 and 6.
 const REQUIRED_FIGURES: &[&str] = &[
-    // seed 000 Fig. 4 (range vs altitude, 2 m/s), 5 (errors at 4000–4500 m),
-    // 6 (low altitude), 7 (50 m/s): the descent study's figures in that order.
+    // seed 000 Fig. 1 (residues), 3 (fractional parts), 4 (range vs altitude, 2 m/s),
+    // 5 (by frequency pair at 4000–4500 m), the errors there, 6 (low altitude), 7 (50 m/s):
+    // the descent study's figures in that order. unambiguous-range is a table.
     "fig-lander-descent-0",
     "fig-lander-descent-1",
     "fig-lander-descent-2",
     "fig-lander-descent-3",
-    "fig-lander-unambiguous-range-0",
+    "fig-lander-descent-4",
+    "fig-lander-descent-5",
+    "fig-lander-descent-6",
     "fig-lander-success-0",
     // seed 001 Fig. 1, 2, 3 and 6.
     "fig-transit-sensitivity-0",

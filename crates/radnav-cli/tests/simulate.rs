@@ -91,16 +91,32 @@ fn paper_2mps_matches_the_schedule_and_the_noise_scale() {
     }
     let mx = v["x"]["mean"].as_f64().unwrap();
     assert!((mx - 0.0137).abs() < 0.002, "vx mean {mx}");
-    // The files.
+    // The summary states that bias and its cause.
+    let bias = &s["velocity_bias_mps"];
+    assert_eq!(bias["x"], v["x"]["mean"]);
+    assert_eq!(bias["calibrate_pattern"], false);
+    assert!(bias["cause"].as_str().unwrap().contains("uncorrected"));
+    assert!(bias["standard_error"][0].as_f64().unwrap() < 0.001);
+    // Against the geometric beam axis the resolved range is the pattern's +0.77 % higher.
+    let axis = s["overall"]["range_error_vs_axis_relative"]["mean"]
+        .as_f64()
+        .unwrap();
+    assert!((axis - 0.0077).abs() < 0.0008, "range vs axis {axis}");
+    assert!(s["figures_not_written"].as_array().unwrap().is_empty());
+    // The files: the seed's figures under the seed's names, radnav's own without.
     for f in [
         "measurements.csv",
         "estimates.csv",
-        "fig4_range_vs_altitude.svg",
-        "fig5_range_error_vs_altitude.svg",
-        "fig5_range_error_top_500m.svg",
-        "fig6_range_error_below_200m.svg",
-        "fig7_velocity_error_vs_altitude.svg",
-        "fig8_angle_error_vs_altitude.svg",
+        "seed000_fig1_residues_vs_altitude.svg",
+        "seed000_fig3_fractional_parts_4000m.svg",
+        "seed000_fig4_range_vs_altitude.svg",
+        "seed000_fig5_range_by_pair_4000_4500m.svg",
+        "seed000_fig6_range_error_below_200m.svg",
+        "range_error_vs_altitude.svg",
+        "range_error_top_500m.svg",
+        "relative_range_error.svg",
+        "velocity_error_vs_altitude.svg",
+        "angle_error_vs_altitude.svg",
     ] {
         let p = out.join(f);
         assert!(p.is_file(), "{f} missing");
@@ -109,10 +125,38 @@ fn paper_2mps_matches_the_schedule_and_the_noise_scale() {
             assert!(
                 t.starts_with("<svg")
                     && t.trim_end().ends_with("</svg>")
-                    && t.contains("altitude (m)")
+                    && (t.contains("altitude (m)") || t.contains("scan index x")),
+                "{f}"
             );
         }
     }
+    let files: Vec<&str> = s["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert_eq!(files.iter().filter(|f| f.ends_with(".svg")).count(), 10);
+    for f in &files {
+        assert!(out.join(f).is_file(), "{f} listed, not written");
+    }
+    // Every range-error figure shows the geometric truth beside the pattern mean, and
+    // the velocity figure states the bias.
+    for f in [
+        "range_error_vs_altitude.svg",
+        "range_error_top_500m.svg",
+        "seed000_fig6_range_error_below_200m.svg",
+        "relative_range_error.svg",
+    ] {
+        let t = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(t.contains("geometric beam-axis range"), "{f}");
+    }
+    let t = std::fs::read_to_string(out.join("velocity_error_vs_altitude.svg")).unwrap();
+    assert!(
+        t.contains("vx mean error +0.01") && t.contains("calibrate_pattern = false"),
+        "velocity figure"
+    );
+    assert_figures_keep_to_the_palette(&out);
     let (h, rows) = csv_rows(&out.join("measurements.csv"));
     assert_eq!(rows.len(), 54_889);
     let col = |n: &str| h.iter().position(|c| c == n).unwrap();
@@ -128,6 +172,68 @@ fn paper_2mps_matches_the_schedule_and_the_noise_scale() {
     let (h, rows) = csv_rows(&out.join("estimates.csv"));
     assert_eq!(rows.len(), 13_722);
     assert!(h.iter().any(|c| c == "true_theta_xz_deg"));
+}
+
+/// Every SVG in `dir` uses only the colour-blind-safe palette and its greys.
+fn assert_figures_keep_to_the_palette(dir: &Path) {
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "svg") {
+            let t = std::fs::read_to_string(&p).unwrap();
+            for c in radnav_io::svg::palette::colours_in(&t) {
+                assert!(
+                    radnav_io::svg::palette::contains(&c),
+                    "{}: colour {c} is not in the palette",
+                    p.display()
+                );
+            }
+            n += 1;
+        }
+    }
+    assert!(n > 0, "no figure in {}", dir.display());
+}
+
+#[test]
+fn paper_50mps_writes_no_empty_figure_and_says_why() {
+    let out = tmpdir("50mps-figures");
+    let o = radnav()
+        .args(["lander", "simulate", "--preset", "paper-50mps", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8(o.stderr).unwrap();
+    // The descent stops at 500 m: nothing below 200 m, and the command says so.
+    assert!(
+        err.contains("figure range_error_below_200m.svg not written")
+            && err.contains("between 0 and 200 m")
+            && err.contains("500"),
+        "{err}"
+    );
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        stdout.contains("velocity mean error (bias) x +0.3"),
+        "{stdout}"
+    );
+    assert!(!out.join("range_error_below_200m.svg").exists());
+    assert!(!out.join("seed000_fig6_range_error_below_200m.svg").exists());
+    // At 50 m/s the range figure is the seed's Fig. 7, not Fig. 4.
+    let fig7 = std::fs::read_to_string(out.join("seed000_fig7_range_vs_altitude.svg")).unwrap();
+    assert!(fig7.contains("seed 000 Fig. 7") && !fig7.contains("Fig. 4"));
+    assert!(!out.join("seed000_fig4_range_vs_altitude.svg").exists());
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let skipped = s["figures_not_written"].as_array().unwrap();
+    assert_eq!(skipped.len(), 1, "{skipped:?}");
+    assert_eq!(skipped[0]["file"], "range_error_below_200m.svg");
+    // The uncorrected velocity bias, 0.68 % of 50 m/s.
+    let bx = s["velocity_bias_mps"]["x"].as_f64().unwrap();
+    assert!((bx - 0.34).abs() < 0.03, "vx bias {bx}");
+    // What is not written is not listed.
+    let files = s["files"].as_array().unwrap();
+    assert!(!files.iter().any(|f| f == "range_error_below_200m.svg"));
+    assert_figures_keep_to_the_palette(&out);
 }
 
 #[test]
@@ -155,6 +261,11 @@ fn scenario_files_run_and_bad_ones_fail_with_file_line_key() {
     // 800 m → 20 m at 20 m/s: 39 s = 952 slots.
     assert_eq!(s["slots"], 952);
     assert_eq!(s["resolution_errors"], 0);
+    // Not a seed's descent: its figures are radnav's own, without a seed prefix.
+    for f in s["files"].as_array().unwrap() {
+        assert!(!f.as_str().unwrap().starts_with("seed"), "{f}");
+    }
+    assert!(out.join("range_vs_altitude.svg").is_file());
 
     let bad = repo().join("crates/radnav-io/tests/scenarios/bad_sigma_rel.toml");
     let o = radnav()
