@@ -1076,7 +1076,7 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
          lander montecarlo`). The errors above are measured against the true \
          pattern-mean range (the range the instrument measures), so the beam pattern's bias \
          (SPEC A.3) is in that truth, not in the error: against the geometric beam-axis \
-         range the resolved range is {} higher on average (2 m/s; {} at 50 m/s), about {} m \
+         range the resolved range is {} higher on average (2 m/s; {} at 50 m/s), about {:.0} m \
          at the 4789 m slant range of 4500 m; every range figure shows both truths. The \
          vertical velocity carries the pattern's range-rate bias the same way, uncorrected \
          because pattern calibration is off in both presets (as in the seed): mean vx error \
@@ -1102,7 +1102,7 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         errs(&d50),
         axis_pct(&d2),
         axis_pct(&d50),
-        format!("{:.0}", 4789.0 * axis_rel(&d2)),
+        4789.0 * axis_rel(&d2),
         vx_bias(&d2),
         vx_bias(&d50),
     );

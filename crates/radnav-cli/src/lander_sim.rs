@@ -153,19 +153,6 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         .finish(&descent, &outcome, &scenario, scenario.seed, &name)
         .with_context(|| format!("cannot write to {}", out_dir.display()))?;
     stage.commit()?;
-    // A figure with nothing to show is not written; say which and why (stderr, so that
-    // `--json` keeps its one line).
-    for f in summary["figures_not_written"]
-        .as_array()
-        .into_iter()
-        .flatten()
-    {
-        note!(
-            "figure {} not written: {}",
-            f["file"].as_str().unwrap_or("?"),
-            f["reason"].as_str().unwrap_or("?")
-        );
-    }
     if args.json {
         outln!("{}", serde_json::to_string(&summary)?)?;
     } else {
@@ -216,6 +203,20 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             summary["files"].as_array().map_or(0, Vec::len),
             out_dir.display()
         )?;
+    }
+    // A figure with nothing to show is not written; say which and why (stderr, so that
+    // `--json` keeps its one line; after the results, so that a failed write of those
+    // stays the one error line).
+    for f in summary["figures_not_written"]
+        .as_array()
+        .into_iter()
+        .flatten()
+    {
+        note!(
+            "radnav: simulate: figure {} not written: {}",
+            f["file"].as_str().unwrap_or("?"),
+            f["reason"].as_str().unwrap_or("?")
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -273,7 +273,7 @@ fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
     );
     let base = find("base", "mc", 0.0)?;
     plot.subtitle = format!(
-        "seed 001 Fig. 1 — {}: a = {} m, b = {} m, V_f = {:.0} m/s, μ = {:.1}°; lines: first order, circles: MC ({} draws)",
+        "seed 001 Fig. 1 — {}: a = {} m, b = {} m, V_f = {:.0} m/s, μ = {:.1}°; lines: first order, markers: MC ({} draws)",
         s.name,
         base.a_m,
         base.b_m,
@@ -354,7 +354,7 @@ fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         }),
         figures: vec![file(
             figures::SEED001_FIG1_SENSITIVITY.file,
-            "Relative errors of V_f, μ and R (RMS) against the relative timing error, base and doubled beam spacing; lines first-order, circles Monte Carlo.",
+            "Relative errors of V_f, μ and R (RMS) against the relative timing error, base and doubled beam spacing; lines first-order, markers Monte Carlo.",
             plot.to_svg(),
         )],
         tables: vec![file(
@@ -386,7 +386,7 @@ fn beamwidth() -> anyhow::Result<Study> {
         "E_t, units of 1e-4",
     );
     plot.subtitle =
-        "seed 001 Fig. 2 — E_t = (Q/2 − tan(Q/2))/tan(Q/2) (SPEC B.4); circles: measured on a circular motion"
+        "seed 001 Fig. 2 — E_t = (Q/2 − tan(Q/2))/tan(Q/2) (SPEC B.4); markers: measured on a circular motion"
             .into();
     plot.series.push(Series::new(
         "E_t (formula)",

@@ -208,7 +208,7 @@ fn paper_50mps_writes_no_empty_figure_and_says_why() {
     assert!(
         err.contains("figure range_error_below_200m.svg not written")
             && err.contains("between 0 and 200 m")
-            && err.contains("500"),
+            && err.contains("resolved slots span 50"),
         "{err}"
     );
     let stdout = String::from_utf8(o.stdout).unwrap();

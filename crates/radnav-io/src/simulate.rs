@@ -98,6 +98,9 @@ fn band_of(alt: f64) -> usize {
     BAND_EDGES_M.iter().rposition(|e| alt >= *e).unwrap_or(0)
 }
 
+/// The (altitude, resolved range) points of one (older, newer) frequency pair.
+type PairPoints = ((usize, usize), Vec<(f64, f64)>);
+
 /// Points kept for the figures (altitude, value).
 #[derive(Debug, Default)]
 struct FigureData {
@@ -119,7 +122,7 @@ struct FigureData {
     residues: Vec<Vec<(f64, f64)>>,
     /// Resolved ranges per (older, newer) frequency pair; a slot resolved on its own
     /// (f4, or against the prediction) has older = newer.
-    by_pair: Vec<((usize, usize), Vec<(f64, f64)>)>,
+    by_pair: Vec<PairPoints>,
     /// (altitude, B1, B2) of every (f1, f2) pair the resolver was given.
     f1f2: Vec<(f64, f64, f64)>,
     /// Each beam's latest residue (frequency, B).
@@ -709,7 +712,7 @@ impl SimulationOutput {
                 (2, 0) => palette::BLUE,
                 _ => palette::REDDISH_PURPLE,
             };
-            let mut pairs: Vec<&((usize, usize), Vec<(f64, f64)>)> = f.by_pair.iter().collect();
+            let mut pairs: Vec<&PairPoints> = f.by_pair.iter().collect();
             pairs.sort_by_key(|(k, _)| *k);
             for (key, pts) in pairs {
                 let w = window(pts, lo_zoom, top);
