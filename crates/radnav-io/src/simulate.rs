@@ -401,7 +401,7 @@ fn velocity_bias_cause(calibrated: bool) -> &'static str {
     if calibrated {
         "pattern calibration on (calibrate_pattern = true): the beam pattern's range-rate bias is removed, the mean error is noise"
     } else {
-        "pattern calibration off (calibrate_pattern = false, as the seed): the beam-pattern mean shortens every range rate by about 0.68 % at omega = 7.5 deg (SPEC A.3), so vx is biased by about +0.68 % of the descent rate, uncorrected"
+        "pattern calibration off (calibrate_pattern = false, as the seed): the beam-pattern mean shortens every range rate by about 0.68 % at omega = 7.5 deg (SPEC A.3), so vx is biased by about +0.68 % of the descent rate, uncorrected; each beam draws its own omega, so the four rates are shortened unequally and vy, vz carry smaller biases of the same origin"
     }
 }
 
