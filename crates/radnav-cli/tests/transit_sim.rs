@@ -98,7 +98,9 @@ fn process_dual_recovers_the_track() {
     }
     let s = std::fs::read_to_string(&svg).unwrap();
     assert!(s.starts_with("<svg") && s.matches("<polyline").count() == 6);
-    assert_eq!(s.matches("stroke=\"red\"").count(), 6);
+    // The six crossings, in the palette's vermillion.
+    let crossing = format!("stroke=\"{}\"", radnav_io::svg::palette::VERMILLION);
+    assert_eq!(s.matches(crossing.as_str()).count(), 6);
 }
 
 #[test]
