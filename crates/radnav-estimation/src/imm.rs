@@ -119,6 +119,58 @@ impl<const N: usize, const M: usize, const K: usize> Imm<N, M, K> {
         &self.p
     }
 
+    /// Model j's prediction from the mixed start (x⁰_j, P⁰_j), with c̄ = `cbar`.
+    fn mixed_prediction(
+        &self,
+        j: usize,
+        cbar: &SVector<f64, K>,
+    ) -> Result<(SVector<f64, N>, SMatrix<f64, N, N>)> {
+        let (x0j, p0j) = if cbar[j] > 0.0 {
+            let mut x0 = SVector::<f64, N>::zeros();
+            for i in 0..K {
+                let w = self.transition[(i, j)] * self.mu[i] / cbar[j];
+                x0 += self.filters[i].state() * w;
+            }
+            let mut p0 = SMatrix::<f64, N, N>::zeros();
+            for i in 0..K {
+                let w = self.transition[(i, j)] * self.mu[i] / cbar[j];
+                let d = self.filters[i].state() - x0;
+                p0 += (self.filters[i].covariance() + d * d.transpose()) * w;
+            }
+            (x0, p0)
+        } else {
+            // The mode is unreachable: keep its own estimate; its weight stays 0.
+            (*self.filters[j].state(), *self.filters[j].covariance())
+        };
+        let (xp, pp) = predict_raw(self.filters[j].model(), &x0j, &p0j);
+        if !is_positive_definite(&pp) {
+            return Err(EstimationError::NotPositiveDefinite {
+                what: "IMM predicted covariance",
+                step: Some(self.steps),
+            });
+        }
+        Ok((xp, pp))
+    }
+
+    /// A missing sample: mixing and each model's prediction, no update. The mode
+    /// probabilities follow the Markov chain alone (μ ← c̄, μ_j = Σ_i p_ij μ_i) and the
+    /// combined estimate is the mixture of the predictions. Transactional: on error
+    /// nothing changes.
+    pub fn predict(&mut self) -> Result<()> {
+        let cbar = self.transition.transpose() * self.mu;
+        let mut new = self.filters;
+        for (j, f) in new.iter_mut().enumerate() {
+            let (xp, pp) = self.mixed_prediction(j, &cbar)?;
+            f.set_estimate(xp, pp);
+        }
+        let (x, p) = combine(&new, &cbar);
+        self.filters = new;
+        self.mu = cbar;
+        self.x = x;
+        self.p = p;
+        Ok(())
+    }
+
     /// One IMM cycle (mixing, K Kalman steps, mode update, combination) with `y`.
     /// Transactional: on error nothing changes.
     pub fn step(&mut self, y: &SVector<f64, M>) -> Result<ImmStep<N, K>> {
@@ -128,31 +180,8 @@ impl<const N: usize, const M: usize, const K: usize> Imm<N, M, K> {
         let mut new = self.filters;
         let mut ln_w = [0.0f64; K];
         for j in 0..K {
-            let (x0j, p0j) = if cbar[j] > 0.0 {
-                let mut x0 = SVector::<f64, N>::zeros();
-                for i in 0..K {
-                    let w = self.transition[(i, j)] * self.mu[i] / cbar[j];
-                    x0 += self.filters[i].state() * w;
-                }
-                let mut p0 = SMatrix::<f64, N, N>::zeros();
-                for i in 0..K {
-                    let w = self.transition[(i, j)] * self.mu[i] / cbar[j];
-                    let d = self.filters[i].state() - x0;
-                    p0 += (self.filters[i].covariance() + d * d.transpose()) * w;
-                }
-                (x0, p0)
-            } else {
-                // The mode is unreachable: keep its own estimate; its weight stays 0.
-                (*self.filters[j].state(), *self.filters[j].covariance())
-            };
+            let (xp, pp) = self.mixed_prediction(j, &cbar)?;
             let model = *self.filters[j].model();
-            let (xp, pp) = predict_raw(&model, &x0j, &p0j);
-            if !is_positive_definite(&pp) {
-                return Err(EstimationError::NotPositiveDefinite {
-                    what: "IMM predicted covariance",
-                    step: Some(step),
-                });
-            }
             let u = update_raw(&model, &xp, &pp, y, step)?;
             let inn = u.innovation;
             new[j].set_estimate(u.x, u.p);
@@ -180,16 +209,7 @@ impl<const N: usize, const M: usize, const K: usize> Imm<N, M, K> {
         }
         mu /= total;
         let log_likelihood = m + total.ln();
-        // Combination.
-        let mut x = SVector::<f64, N>::zeros();
-        for j in 0..K {
-            x += new[j].state() * mu[j];
-        }
-        let mut p = SMatrix::<f64, N, N>::zeros();
-        for j in 0..K {
-            let d = new[j].state() - x;
-            p += (new[j].covariance() + d * d.transpose()) * mu[j];
-        }
+        let (x, p) = combine(&new, &mu);
         self.filters = new;
         self.mu = mu;
         self.x = x;
@@ -202,6 +222,24 @@ impl<const N: usize, const M: usize, const K: usize> Imm<N, M, K> {
             log_likelihood,
         })
     }
+}
+
+/// The combined estimate of the model filters with weights `mu`: x = Σ_j μ_j x_j,
+/// P = Σ_j μ_j [P_j + (x_j − x)(x_j − x)ᵀ].
+fn combine<const N: usize, const M: usize, const K: usize>(
+    filters: &[KalmanFilter<N, M>; K],
+    mu: &SVector<f64, K>,
+) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
+    let mut x = SVector::<f64, N>::zeros();
+    for (f, w) in filters.iter().zip(mu.iter()) {
+        x += f.state() * *w;
+    }
+    let mut p = SMatrix::<f64, N, N>::zeros();
+    for (f, w) in filters.iter().zip(mu.iter()) {
+        let d = f.state() - x;
+        p += (f.covariance() + d * d.transpose()) * *w;
+    }
+    (x, p)
 }
 
 impl<const N: usize, const K: usize> Imm<N, 1, K> {

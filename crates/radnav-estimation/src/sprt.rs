@@ -278,6 +278,29 @@ impl<const N: usize, const M: usize> DualFilter<N, M> {
     }
 }
 
+impl<const N: usize, const M: usize> DualFilter<N, M> {
+    /// A missing sample: both filters predict, the test and the choice stay as they are
+    /// (no S(i) to add). The output estimate is then the chosen filter's prediction.
+    /// Transactional: on error nothing changes.
+    pub fn predict(&mut self) -> Result<()> {
+        let n_snap = self.narrow.snapshot();
+        self.narrow.predict()?;
+        if let Err(e) = self.wide.predict() {
+            self.narrow.restore(n_snap);
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// The output estimate: the chosen filter's state.
+    pub fn state(&self) -> &SVector<f64, N> {
+        match self.test.current() {
+            Choice::Narrow => self.narrow.state(),
+            Choice::Wide => self.wide.state(),
+        }
+    }
+}
+
 /// A whole channel through the dual filter: every sample's three estimates, the choice,
 /// S(i), the decision log and the number of switches.
 #[derive(Debug, Clone, PartialEq)]

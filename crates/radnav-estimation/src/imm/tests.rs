@@ -121,3 +121,60 @@ fn bad_parameters_are_errors() {
     assert!(imm.step(&Vector1::new(f64::NAN)).is_err());
     assert_eq!(imm, before);
 }
+
+/// A missing sample (`predict`): with identical models the IMM is the single Kalman
+/// filter predicting without an update, and the mode probabilities follow the chain.
+#[test]
+fn predict_without_update_follows_the_filter_and_the_chain() {
+    let m = constant_velocity(0.01, 2.0, 0.3).unwrap();
+    let pi = Matrix2::new(0.9, 0.1, 0.3, 0.7);
+    let mut imm = Imm::new(
+        [m, m],
+        pi,
+        Vector2::new(0.25, 0.75),
+        Vector2::new(1.0, 0.0),
+        Matrix2::identity(),
+    )
+    .unwrap();
+    let mut kf =
+        crate::kalman::KalmanFilter::new(m, Vector2::new(1.0, 0.0), Matrix2::identity()).unwrap();
+    let mut mu = Vector2::new(0.25, 0.75);
+    for y in [Some(1.1), None, None, Some(1.4), None, Some(1.7)] {
+        match y {
+            Some(y) => {
+                imm.step(&Vector1::new(y)).unwrap();
+                kf.step_scalar(y).unwrap();
+            }
+            None => {
+                imm.predict().unwrap();
+                kf.predict().unwrap();
+            }
+        }
+        mu = pi.transpose() * mu;
+        assert_relative_eq!(*imm.state(), *kf.state(), epsilon = 1e-12);
+        assert_relative_eq!(*imm.covariance(), *kf.covariance(), epsilon = 1e-12);
+        assert_relative_eq!(*imm.mode_probabilities(), mu, epsilon = 1e-12);
+    }
+}
+
+/// With distinct models a prediction is the μ-weighted mixture of the models' own
+/// predictions from the mixed starts; the probabilities still sum to 1.
+#[test]
+fn predict_mixes_the_model_predictions() {
+    let mut imm = two_model_imm(1e-3, 0.01);
+    for y in [0.0, 0.01, 0.05, 0.2, 0.5] {
+        imm.step(&Vector1::new(y)).unwrap();
+    }
+    let before = imm;
+    imm.predict().unwrap();
+    let cbar = before.transition.transpose() * before.mu;
+    assert_relative_eq!(*imm.mode_probabilities(), cbar, epsilon = 1e-15);
+    assert_relative_eq!(imm.mode_probabilities().sum(), 1.0, epsilon = 1e-12);
+    let mut x = Vector2::zeros();
+    for j in 0..2 {
+        let (xp, _) = before.mixed_prediction(j, &cbar).unwrap();
+        assert_eq!(*imm.filters()[j].state(), xp);
+        x += xp * cbar[j];
+    }
+    assert_relative_eq!(*imm.state(), x, epsilon = 1e-12);
+}

@@ -167,3 +167,26 @@ fn dual_step_error_leaves_state() {
     // The first sample of the failed run was absorbed; the bad one was not.
     assert_eq!(d.narrow().steps(), before.narrow().steps() + 1);
 }
+
+/// A missing sample (`predict`): both filters predict, the test is untouched and the
+/// output is the chosen filter's prediction.
+#[test]
+fn dual_predict_moves_both_filters_not_the_test() {
+    let narrow = constant_velocity(0.01, 1.0, 0.1).unwrap();
+    let wide = constant_velocity(0.01, 1e4, 0.1).unwrap();
+    let t = WaldThresholds::from_error_rates(0.05, 0.05).unwrap();
+    let mut d = DualFilter::new(narrow, wide, Vector2::zeros(), Matrix2::identity(), t).unwrap();
+    for y in [0.1, 0.4, 0.2] {
+        d.step(&nalgebra::Vector1::new(y)).unwrap();
+    }
+    let before = d;
+    d.predict().unwrap();
+    let (mut n, mut w) = (*before.narrow(), *before.wide());
+    n.predict().unwrap();
+    w.predict().unwrap();
+    assert_eq!(*d.narrow(), n);
+    assert_eq!(*d.wide(), w);
+    assert_eq!(*d.test(), *before.test());
+    assert_eq!(d.state(), d.narrow().state());
+    assert_eq!(d.test().current(), Choice::Narrow);
+}
