@@ -44,7 +44,7 @@ __all__ = [
 
 #: The seed's beam azimuths φ, degrees (SPEC A.1).
 DEFAULT_PHI_DEG = (135.0, 45.0, -45.0, -135.0)
-#: The resolution statuses, in the order of their codes.
+#: The resolution statuses (the values of the ``status`` array of :func:`resolve`).
 STATUS = np.array(["fixed", "prior", "held", "failed"])
 
 
@@ -278,8 +278,6 @@ def resolve(
         rat,
         th or 0,
     )
-    d["n"] = d["n"].reshape(m, kk)
-    d["status"] = STATUS[d.pop("status_code")]
     return squeeze(d, single)
 
 

@@ -240,10 +240,24 @@ def test_resolve_answers_every_row_of_a_large_batch(method, l):
     ok = out["status"] == "fixed"
     assert ok[-1000:].mean() > 0.5
     np.testing.assert_allclose(out["range_m"][ok], d[ok], rtol=1e-6)
+    # The contract of the arrays: str statuses, int64 integers (M, K), plain arrays.
+    assert out["status"].dtype == np.dtype("<U6") and out["status"].shape == (30000,)
+    assert set(np.unique(out["status"])) <= {"fixed", "prior", "held", "failed"}
+    assert out["n"].dtype == np.int64 and out["n"].shape == (30000, len(l))
+    if method == "crt":
+        assert out["inside"].dtype == np.bool_
+    for v in out.values():
+        assert v.flags.c_contiguous and v.flags.writeable and v.flags.owndata
     for i in (0, 12345, 29999):
         one = radnav.lander.resolve(b[i], l, method, k=-1) if method == "seed" else radnav.lander.resolve(b[i], l, method)
         for key in one:
             np.testing.assert_array_equal(one[key], out[key][i])
+
+
+def test_resolve_of_no_rows_gives_empty_arrays():
+    out = radnav.lander.resolve(np.empty((0, 3)), L3, "ml")
+    assert out["range_m"].shape == (0,) and out["n"].shape == (0, 3)
+    assert out["status"].shape == (0,) and out["p_wrong"].shape == (0,)
 
 
 def test_resolve_is_independent_of_the_thread_count():

@@ -1,9 +1,9 @@
 //! Part A: beams, velocity, surface normal, range ambiguity resolution, and the descent
 //! simulation (the statistical trial is [`crate::trial`]).
 
-use crate::{chain_msg, detached, json_to_py, value_error};
+use crate::{chain_msg, detached, json_to_py, value_error, Out};
 use numpy::prelude::*;
-use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyFixedUnicode, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use radnav_io::columns::{Column, ColumnSink, Table};
@@ -311,16 +311,6 @@ impl AnyResolver {
         }
     }
 
-    /// The method-specific values per row kept in the output (at least one slot, so
-    /// that the chunks of the extra buffer are never empty).
-    fn n_extra(&self) -> usize {
-        match self {
-            Self::Seed(_) => 1,
-            Self::Crt(_) => 2,
-            Self::Ml(_) => 3,
-        }
-    }
-
     fn n_freqs(&self) -> usize {
         match self {
             Self::Seed(r) => r.half_wavelengths_m().len(),
@@ -403,6 +393,7 @@ struct ResolveIn<'a> {
 }
 
 impl ResolveIn<'_> {
+    #[inline]
     fn row(&self, r: &AnyResolver, i: usize) -> Result<RowOut, String> {
         let k = self.k;
         r.one(
@@ -414,73 +405,109 @@ impl ResolveIn<'_> {
     }
 }
 
-/// The outputs of `resolve`: range, n, status codes, margin, three extras per row.
-type Resolved = (Vec<f64>, Vec<i64>, Vec<u8>, Vec<f64>, Vec<f64>);
-/// One chunk of the outputs of `resolve`.
-type ChunkOut<'a> = (
-    ((&'a mut [f64], &'a mut [i64]), &'a mut [u8]),
-    (&'a mut [f64], &'a mut [f64]),
-);
+/// A status as numpy's `<U6` (the width of the longest, "failed").
+const fn status_str(s: &[u8]) -> PyFixedUnicode<6> {
+    let mut a = [0; 6];
+    let mut i = 0;
+    while i < s.len() {
+        a[i] = s[i] as u32;
+        i += 1;
+    }
+    PyFixedUnicode(a)
+}
 
-/// Outputs of one `resolve` call, written chunk by chunk in parallel.
+/// The statuses, in the order of their codes ([`status_code`]).
+const STATUS_STR: [PyFixedUnicode<6>; 4] = [
+    status_str(b"fixed"),
+    status_str(b"prior"),
+    status_str(b"held"),
+    status_str(b"failed"),
+];
+
+/// The output columns of one `resolve` call: the buffers of the numpy arrays returned,
+/// filled in place (no copy, no conversion after the call).
+struct ResolveOut {
+    range: Out<f64>,
+    /// (M, K), row-major.
+    n: Out<i64>,
+    status: Out<PyFixedUnicode<6>>,
+    margin: Out<f64>,
+    /// crt: `inside`.
+    inside: Option<Out<bool>>,
+    /// crt: `bound_m`; ml: `cost_best`, `cost_second`, `p_wrong`.
+    extra: Vec<Out<f64>>,
+}
+
+/// Resolve every row into `out`, chunk by chunk in parallel; the first failing row's
+/// error, prefixed with its index.
 fn resolve_all(
     r: &AnyResolver,
     inp: &ResolveIn<'_>,
     m: usize,
+    out: &ResolveOut,
     threads: usize,
-) -> Result<Resolved, String> {
-    let k = inp.k;
-    let mut range = vec![0.0; m];
-    let mut n = vec![0i64; m * k];
-    let mut status = vec![0u8; m];
-    let mut margin = vec![0.0; m];
-    let w = r.n_extra();
-    let mut extra = vec![0.0; m * w];
+) -> Result<(), String> {
     const CHUNK: usize = 4096;
-    let work = |c: usize,
-                (((range, n), status), (margin, extra)): ChunkOut<'_>|
-     -> Option<(usize, String)> {
-        for j in 0..range.len() {
-            let i = c * CHUNK + j;
-            match inp.row(r, i) {
-                Ok((a, nn, s, mg, ex)) => {
-                    range[j] = a;
-                    n[j * k..(j + 1) * k].copy_from_slice(&nn[..k]);
-                    status[j] = s;
-                    margin[j] = mg;
-                    extra[j * w..(j + 1) * w].copy_from_slice(&ex[..w]);
-                }
-                Err(e) => return Some((i, e)),
+    let k = inp.k;
+    let work = |c: usize| -> Option<(usize, String)> {
+        let lo = c * CHUNK;
+        let len = CHUNK.min(m - lo);
+        // SAFETY: chunk c alone writes rows lo..lo + len of every column.
+        let (range, n, status, margin) = unsafe {
+            (
+                out.range.part(lo, len),
+                out.n.part(lo * k, len * k),
+                out.status.part(lo, len),
+                out.margin.part(lo, len),
+            )
+        };
+        // SAFETY: as above.
+        let mut inside = out.inside.as_ref().map(|o| unsafe { o.part(lo, len) });
+        let mut extra: Vec<&mut [f64]> = out
+            .extra
+            .iter()
+            .map(|o| unsafe { o.part(lo, len) })
+            .collect();
+        // crt's first extra value is `inside`, which has its own column.
+        let skip = usize::from(inside.is_some());
+        for j in 0..len {
+            let (a, nn, s, mg, ex) = match inp.row(r, lo + j) {
+                Ok(v) => v,
+                Err(e) => return Some((lo + j, e)),
+            };
+            range[j] = a;
+            n[j * k..(j + 1) * k].copy_from_slice(&nn[..k]);
+            status[j] = STATUS_STR[usize::from(s)];
+            margin[j] = mg;
+            if let Some(inside) = inside.as_deref_mut() {
+                inside[j] = ex[0] != 0.0;
+            }
+            for (col, v) in extra.iter_mut().zip(&ex[skip..]) {
+                col[j] = *v;
             }
         }
         None
     };
-    let first_err = {
-        let it = range
-            .par_chunks_mut(CHUNK)
-            .zip(n.par_chunks_mut(CHUNK * k))
-            .zip(status.par_chunks_mut(CHUNK))
-            .zip(
-                margin
-                    .par_chunks_mut(CHUNK)
-                    .zip(extra.par_chunks_mut(CHUNK * w)),
-            )
-            .enumerate();
-        let run = || it.filter_map(|(c, x)| work(c, x)).min_by_key(|(i, _)| *i);
-        if threads == 0 {
-            run()
-        } else {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| format!("threads: {e}"))?
-                .install(run)
-        }
+    let chunks = m.div_ceil(CHUNK);
+    let run = || {
+        (0..chunks)
+            .into_par_iter()
+            .filter_map(work)
+            .min_by_key(|(i, _)| *i)
     };
-    if let Some((i, e)) = first_err {
-        return Err(format!("row {i}: {e}"));
+    let first_err = if threads == 0 {
+        run()
+    } else {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| format!("threads: {e}"))?
+            .install(run)
+    };
+    match first_err {
+        Some((i, e)) => Err(format!("row {i}: {e}")),
+        None => Ok(()),
     }
-    Ok((range, n, status, margin, extra))
 }
 
 /// Range ambiguity resolution of every row of residues (M, K).
@@ -550,26 +577,54 @@ fn resolve<'py>(
         prior_sigma,
         sigmas: sig,
     };
-    let (range, n, status, margin, extra) = detached(py, || resolve_all(&r, &inp, m, threads))?;
+    // The outputs are numpy's own arrays (its allocator, large pages for large arrays),
+    // written in place while the GIL is released.
+    let range = PyArray1::<f64>::zeros(py, m, false);
+    let n = PyArray2::<i64>::zeros(py, [m, kk], false);
+    let status = PyArray1::<PyFixedUnicode<6>>::zeros(py, m, false);
+    let margin = PyArray1::<f64>::zeros(py, m, false);
+    let (inside, extra_names): (_, &[&str]) = match r {
+        AnyResolver::Seed(_) => (None, &[]),
+        AnyResolver::Crt(_) => (Some(PyArray1::<bool>::zeros(py, m, false)), &["bound_m"]),
+        AnyResolver::Ml(_) => (None, &["cost_best", "cost_second", "p_wrong"]),
+    };
+    let extra: Vec<_> = extra_names
+        .iter()
+        .map(|_| PyArray1::<f64>::zeros(py, m, false))
+        .collect();
+    {
+        let mut range_w = range.readwrite();
+        let mut n_w = n.readwrite();
+        let mut status_w = status.readwrite();
+        let mut margin_w = margin.readwrite();
+        let mut inside_w = inside.as_ref().map(|a| a.readwrite());
+        let mut extra_w: Vec<_> = extra.iter().map(|a| a.readwrite()).collect();
+        let out = ResolveOut {
+            range: Out::new(range_w.as_slice_mut()?),
+            n: Out::new(n_w.as_slice_mut()?),
+            status: Out::new(status_w.as_slice_mut()?),
+            margin: Out::new(margin_w.as_slice_mut()?),
+            inside: inside_w
+                .as_mut()
+                .map(|a| a.as_slice_mut().map(Out::new))
+                .transpose()?,
+            extra: extra_w
+                .iter_mut()
+                .map(|a| a.as_slice_mut().map(Out::new))
+                .collect::<Result<_, _>>()?,
+        };
+        detached(py, || resolve_all(&r, &inp, m, &out, threads))?;
+    }
     let d = PyDict::new(py);
-    d.set_item("range_m", range.into_pyarray(py))?;
-    d.set_item("n", n.into_pyarray(py))?;
-    d.set_item("status_code", status.into_pyarray(py))?;
-    d.set_item("margin", margin.into_pyarray(py))?;
-    let w = r.n_extra();
-    let col = |j: usize| -> Vec<f64> { extra.iter().skip(j).step_by(w).copied().collect() };
-    match r {
-        AnyResolver::Seed(_) => {}
-        AnyResolver::Crt(_) => {
-            let inside: Vec<bool> = col(0).iter().map(|x| *x != 0.0).collect();
-            d.set_item("inside", inside.into_pyarray(py))?;
-            d.set_item("bound_m", col(1).into_pyarray(py))?;
-        }
-        AnyResolver::Ml(_) => {
-            d.set_item("cost_best", col(0).into_pyarray(py))?;
-            d.set_item("cost_second", col(1).into_pyarray(py))?;
-            d.set_item("p_wrong", col(2).into_pyarray(py))?;
-        }
+    d.set_item("range_m", range)?;
+    d.set_item("n", n)?;
+    d.set_item("status", status)?;
+    d.set_item("margin", margin)?;
+    if let Some(inside) = inside {
+        d.set_item("inside", inside)?;
+    }
+    for (name, a) in extra_names.iter().zip(extra) {
+        d.set_item(name, a)?;
     }
     Ok(d)
 }

@@ -52,6 +52,42 @@ pub(crate) fn detached<T: Send>(
     }
 }
 
+/// A raw view of an output buffer that parallel work items write in disjoint ranges
+/// (numpy arrays filled in place, without the GIL).
+#[derive(Clone, Copy)]
+pub(crate) struct Out<T> {
+    ptr: *mut T,
+    len: usize,
+}
+// SAFETY: every work item writes only its own ranges of the buffer (the callers of
+// `part` keep them disjoint), the buffer outlives the parallel loop, and nothing reads it
+// until the loop is over.
+unsafe impl<T: Send> Send for Out<T> {}
+unsafe impl<T: Send> Sync for Out<T> {}
+
+impl<T> Out<T> {
+    pub(crate) fn new(v: &mut [T]) -> Self {
+        Self {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
+    }
+
+    /// The `len` values from `start`.
+    ///
+    /// # Safety
+    /// No two live results overlap (see the `Send` impl).
+    #[allow(clippy::mut_from_ref)]
+    pub(crate) unsafe fn part(&self, start: usize, len: usize) -> &mut [T] {
+        assert!(
+            start <= self.len && len <= self.len - start,
+            "output range out of bounds"
+        );
+        // SAFETY: in bounds (checked); the caller keeps the ranges disjoint.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
+    }
+}
+
 /// An error and its sources as one line (`error: cause: cause`).
 pub(crate) fn chain_msg(context: &str, e: &dyn std::error::Error) -> String {
     let mut msg = if context.is_empty() {
