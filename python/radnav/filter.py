@@ -2,8 +2,9 @@
 
 Model (constant velocity, sampling interval h = ``dt``): Φ = [[1, h], [0, 1]],
 H = [1, 0], Q = q·[[h³/3, h²/2], [h²/2, h]], R = r; state (amplitude, rate); each sample
-is one step: predict, then update (Joseph form). Series (rows of ``y``) run in parallel
-with the GIL released.
+is one step: predict, then update (Joseph form). A NaN sample is missing: predict only,
+no update (its ``nis``, ``llr``, ``log_likelihood`` are NaN). Series (rows of ``y``) run
+in parallel with the GIL released.
 
 Functions: :func:`kalman`, :func:`dual`, :func:`imm`.
 """
@@ -49,21 +50,24 @@ def kalman(
     p0 : float or array_like (2, 2)
         Initial covariance: P0 = p0·I for a number (> 0), or the matrix.
     innovations : bool, default False
-        Also return the innovations and their variances.
+        Also return the rest of the command line's output line: the innovations, their
+        variances, the log-likelihoods and the gains.
 
     Returns
     -------
     dict
         ``x`` (…, S, 2): updated state x(i|i); ``P`` (…, S, 2, 2): its covariance;
         ``nis`` (…, S): normalised innovation squared z²/s (NaN where y is missing);
-        with ``innovations``, ``innovation`` (…, S): z = y − H x(i|i−1) and
-        ``innovation_var`` (…, S): s (NaN where y is missing).
+        with ``innovations``, ``innovation`` (…, S): z = y − H x(i|i−1),
+        ``innovation_var`` (…, S): s, ``log_likelihood`` (…, S): ln N(z; 0, s) and
+        ``gain`` (…, S, 2): K = P(i|i) Hᵀ / r (all NaN where y is missing).
 
     Notes
     -----
     The covariance recursion does not depend on the samples: when no sample is missing,
-    every series has the same P, computed once and returned as a read-only broadcast
-    view of shape (M, S, 2, 2) (``np.array(out["P"])`` makes a writable copy).
+    every series has the same P (and ``innovation_var``, ``gain``), computed once and
+    returned as a read-only broadcast view of shape (M, S, 2, 2) (``np.array(out["P"])``
+    makes a writable copy).
     """
     a, single = as_batch(y, "y")
     m, s = a.shape
@@ -77,9 +81,9 @@ def kalman(
         bool(innovations),
     )
     if d.pop("shared"):
-        d["P"] = np.broadcast_to(d["P"], (m, s, 2, 2))
-        if "innovation_var" in d:
-            d["innovation_var"] = np.broadcast_to(d["innovation_var"], (m, s))
+        for k in ("P", "innovation_var", "gain"):
+            if k in d:
+                d[k] = np.broadcast_to(d[k], (m,) + d[k].shape[1:])
     return squeeze(d, single)
 
 
@@ -103,7 +107,8 @@ def dual(
     Parameters
     ----------
     y : array_like, shape (S,) or (M, S)
-        Samples (no missing samples).
+        Samples; NaN marks a missing sample: both filters predict, the test adds
+        nothing and the output stays on its filter.
     dt : float
         Sampling interval h, s (> 0).
     q_narrow, q_wide : float
@@ -121,9 +126,12 @@ def dual(
     Returns
     -------
     dict
-        ``x`` (…, S, 2): the chosen filter's state; ``choice`` (…, S) str ("narrow" or
-        "wide"); ``wide`` (…, S) bool; ``llr`` (…, S): S(i), the log-likelihood ratio
-        of the sample; ``decision`` (…, S) bool: the test decided at this sample;
+        ``x`` (…, S, 2) and ``P`` (…, S, 2, 2): the chosen filter's state and
+        covariance; ``nis`` (…, S): the chosen filter's normalised innovation squared
+        (NaN where y is missing); ``choice`` (…, S) str ("narrow" or "wide"); ``wide``
+        (…, S) bool; ``llr`` (…, S): S(i), the log-likelihood ratio of the sample (NaN
+        where y is missing); ``sum`` (…, S): Σ S since the last decision, after the
+        sample; ``decision`` (…, S) bool: the test decided at this sample;
         ``x_narrow``, ``x_wide`` (…, S, 2); ``switches`` (…,) int64: decisions that
         changed the output.
     """
@@ -139,6 +147,7 @@ def dual(
         number(alpha, "alpha"),
         number(beta, "beta"),
     )
+    d.pop("shared")
     d["choice"] = np.where(d["wide"], "wide", "narrow")
     return squeeze(d, single)
 
@@ -163,7 +172,8 @@ def imm(
     Parameters
     ----------
     y : array_like, shape (S,) or (M, S)
-        Samples (no missing samples).
+        Samples; NaN marks a missing sample: mixing and the models' predictions, no
+        update, the mode probabilities follow the Markov chain alone (μ_j ← Σ_i p_ij μ_i).
     dt, q_narrow, q_wide, r, x0, p0
         As in :func:`dual`.
     switch_prob : float, default 0.01
@@ -174,7 +184,7 @@ def imm(
     dict
         ``x`` (…, S, 2) and ``P`` (…, S, 2, 2): combined estimate and covariance;
         ``mu`` (…, S, 2): mode probabilities (narrow, wide); ``log_likelihood`` (…, S):
-        ln p(y | past).
+        ln p(y | past) (NaN where y is missing).
     """
     a, single = as_batch(y, "y")
     d = _radnav.imm(
@@ -187,4 +197,5 @@ def imm(
         matrix_p0(p0),
         number(switch_prob, "switch_prob"),
     )
+    d.pop("shared")
     return squeeze(d, single)

@@ -1,10 +1,12 @@
 //! The SPEC B.6 filters on batches of sample series: one Kalman filter, the dual filter
-//! (two Kalman filters and Wald's test) and the IMM estimator. Series run in parallel
-//! with the GIL released; each writes straight into its slice of the output arrays.
+//! (two Kalman filters and Wald's test) and the IMM estimator. One batch runner
+//! ([`run_batch`]) serves the three: series run in parallel with the GIL released, each
+//! writing straight into its part of numpy's output arrays; a NaN sample is missing
+//! (predict only, no update).
 
-use crate::{chain_msg, detached, value_error};
+use crate::{chain_msg, detached, value_error, Out};
 use numpy::prelude::*;
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use radnav_estimation::imm::Imm;
@@ -21,21 +23,27 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 }
 
 /// x0 (2 values) and P0 (2×2, row-major), with the command line's messages.
-fn start(x0: &[f64], p0: &[f64]) -> Result<(Vector2<f64>, Matrix2<f64>), String> {
+fn start(
+    x0: &PyReadonlyArray1<'_, f64>,
+    p0: &PyReadonlyArray2<'_, f64>,
+) -> PyResult<(Vector2<f64>, Matrix2<f64>)> {
+    let (x0, p0) = (x0.as_slice()?, p0.as_slice()?);
     if x0.len() != 2 {
-        return Err(format!(
+        return Err(value_error(format!(
             "--x0 needs two comma-separated values (amplitude,rate), got {}",
             x0.len()
-        ));
+        )));
     }
     if p0.len() != 4 {
-        return Err(format!(
+        return Err(value_error(format!(
             "p0: a scalar or a 2×2 matrix, got {} values",
             p0.len()
-        ));
+        )));
     }
     if let Some(bad) = p0.iter().find(|x| !x.is_finite()) {
-        return Err(format!("--p0 must be finite and > 0, got {bad}"));
+        return Err(value_error(format!(
+            "--p0 must be finite and > 0, got {bad}"
+        )));
     }
     Ok((
         Vector2::new(x0[0], x0[1]),
@@ -43,50 +51,210 @@ fn start(x0: &[f64], p0: &[f64]) -> Result<(Vector2<f64>, Matrix2<f64>), String>
     ))
 }
 
-/// The samples, (M, S) row-major.
-fn series<'a>(y: &'a PyReadonlyArray2<'_, f64>) -> PyResult<(&'a [f64], usize, usize)> {
-    let shape = y.shape();
-    let s = y
+/// One per-sample output of a batched filter.
+struct Col {
+    key: &'static str,
+    /// The shape of one sample's value (empty for a number).
+    dims: &'static [usize],
+    /// Returned as bool (written as 0 or 1).
+    boolean: bool,
+    /// Depends only on which samples are missing, not on their values (a covariance):
+    /// when none is missing every series has the same, so the first series alone writes
+    /// it and it is returned with a leading dimension of 1 (the Python front broadcasts).
+    shared: bool,
+}
+
+impl Col {
+    const fn f64(key: &'static str, dims: &'static [usize]) -> Self {
+        Self {
+            key,
+            dims,
+            boolean: false,
+            shared: false,
+        }
+    }
+    const fn shared(key: &'static str, dims: &'static [usize]) -> Self {
+        Self {
+            shared: true,
+            ..Self::f64(key, dims)
+        }
+    }
+    const fn boolean(key: &'static str) -> Self {
+        Self {
+            boolean: true,
+            ..Self::f64(key, &[])
+        }
+    }
+    fn width(&self) -> usize {
+        self.dims.iter().product()
+    }
+}
+
+/// A filter run over each series of a batch, one sample at a time.
+trait SeriesFilter: Copy + Send + Sync {
+    /// Per-series outputs (int64), written by [`finish`](Self::finish) in this order.
+    const SERIES_KEYS: &'static [&'static str] = &[];
+
+    /// One sample: predict only when `y` is NaN (a missing sample), else predict and
+    /// update; then write sample `k`'s values into `out`, one slice per column (the
+    /// series' part of it, empty for a shared column this series does not write).
+    fn sample(&mut self, y: f64, k: usize, out: &mut [&mut [f64]]) -> Result<(), String>;
+
+    /// The per-series outputs once the series is done.
+    fn finish(&self, _out: &mut [i64]) {}
+}
+
+/// Write `v` as sample `k` of a column of `v.len()` values per sample.
+#[inline(always)]
+fn put(col: &mut [f64], k: usize, v: &[f64]) {
+    col[k * v.len()..(k + 1) * v.len()].copy_from_slice(v);
+}
+
+fn mat(p: &Matrix2<f64>) -> [f64; 4] {
+    [p[(0, 0)], p[(0, 1)], p[(1, 0)], p[(1, 1)]]
+}
+
+/// Run `f0` over every series (row) of `y` in parallel, with the GIL released, into the
+/// columns `cols` (shape (M, S, dims…)) and the per-series outputs. The first failing
+/// series' error names the series and the sample. The dict has a key `shared`: whether
+/// the shared columns were computed once (no sample missing).
+fn run_batch<'py, F: SeriesFilter>(
+    py: Python<'py>,
+    y: &PyReadonlyArray2<'py, f64>,
+    f0: F,
+    cols: &[Col],
+) -> PyResult<Bound<'py, PyDict>> {
+    let ys = y
         .as_slice()
         .map_err(|_| value_error("y: the array must be C-contiguous"))?;
-    Ok((s, shape[0], shape[1]))
-}
-
-/// Run `f` on every series in parallel; the first failing series' error (by index).
-fn par_series<F>(m: usize, f: F) -> Result<(), String>
-where
-    F: Fn(usize) -> Result<(), String> + Sync,
-{
-    let err = (0..m)
-        .into_par_iter()
-        .filter_map(|i| f(i).err().map(|e| (i, e)))
-        .min_by_key(|(i, _)| *i);
-    match err {
-        Some((i, e)) => Err(format!("series {i}: {e}")),
-        None => Ok(()),
+    let (m, s) = (y.shape()[0], y.shape()[1]);
+    let complete = !ys.iter().any(|v| v.is_nan());
+    let rows = |c: &Col| if c.shared && complete { m.min(1) } else { m };
+    let arrays: Vec<Bound<'py, PyArrayDyn<f64>>> = cols
+        .iter()
+        .map(|c| {
+            let mut shape = vec![rows(c), s];
+            shape.extend_from_slice(c.dims);
+            PyArrayDyn::<f64>::zeros(py, shape, false)
+        })
+        .collect();
+    let series_out = numpy::PyArray2::<i64>::zeros(py, [m, F::SERIES_KEYS.len()], false);
+    {
+        let mut guards: Vec<_> = arrays.iter().map(|a| a.readwrite()).collect();
+        let outs: Vec<Out<f64>> = guards
+            .iter_mut()
+            .map(|g| g.as_slice_mut().map(Out::new))
+            .collect::<Result<_, _>>()?;
+        let mut series_guard = series_out.readwrite();
+        let series_o = Out::new(series_guard.as_slice_mut()?);
+        let widths: Vec<usize> = cols.iter().map(|c| s * c.width()).collect();
+        let run = |i: usize| -> Result<(), String> {
+            // SAFETY: series i alone writes row i of each column, and of a shared column
+            // written once, series 0 alone writes its one row.
+            let mut out: Vec<&mut [f64]> = cols
+                .iter()
+                .zip(&outs)
+                .zip(&widths)
+                .map(|((c, o), &w)| {
+                    if c.shared && complete && i != 0 {
+                        Default::default()
+                    } else {
+                        unsafe { o.part(i * w, w) }
+                    }
+                })
+                .collect();
+            let mut f = f0;
+            for (k, &yk) in ys[i * s..(i + 1) * s].iter().enumerate() {
+                f.sample(yk, k, &mut out)
+                    .map_err(|e| format!("sample {k}: {e}"))?;
+            }
+            let n = F::SERIES_KEYS.len();
+            // SAFETY: series i alone writes row i.
+            f.finish(unsafe { series_o.part(i * n, n) });
+            Ok(())
+        };
+        detached(py, || {
+            let err = (0..m)
+                .into_par_iter()
+                .filter_map(|i| run(i).err().map(|e| (i, e)))
+                .min_by_key(|(i, _)| *i);
+            match err {
+                Some((i, e)) => Err(format!("series {i}: {e}")),
+                None => Ok(()),
+            }
+        })?;
     }
+    let d = PyDict::new(py);
+    for (c, a) in cols.iter().zip(arrays) {
+        if c.boolean {
+            d.set_item(c.key, a.call_method1("astype", ("bool",))?)?;
+        } else {
+            d.set_item(c.key, a)?;
+        }
+    }
+    for (j, key) in F::SERIES_KEYS.iter().enumerate() {
+        let col: Vec<i64> = series_out.readonly().as_array().column(j).to_vec();
+        d.set_item(key, PyArray1::from_vec(py, col))?;
+    }
+    d.set_item("shared", complete)?;
+    Ok(d)
 }
 
-/// A raw pointer to an output buffer that the series write in disjoint ranges.
+/// One Kalman filter per series.
 #[derive(Clone, Copy)]
-struct Out(*mut f64);
-// SAFETY: every series writes only its own range [i·len, (i+1)·len) of the buffer, the
-// buffer outlives the parallel loop, and nothing reads it until the loop is over.
-unsafe impl Send for Out {}
-unsafe impl Sync for Out {}
+struct KalmanSeries {
+    kf: KalmanFilter<2, 1>,
+    /// R, for the gain.
+    r: f64,
+    innovations: bool,
+}
 
-impl Out {
-    fn new(v: &mut [f64]) -> Self {
-        Self(v.as_mut_ptr())
-    }
-    /// The range of series `i` of `len` values.
-    ///
-    /// # Safety
-    /// Distinct series only, within the buffer (see the `Send` impl).
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn part(&self, i: usize, len: usize) -> &mut [f64] {
-        // SAFETY: the caller keeps ranges disjoint and in bounds.
-        unsafe { std::slice::from_raw_parts_mut(self.0.add(i * len), len) }
+/// `x`, `P`, `nis`, then with innovations the rest of the command line's line:
+/// `innovation`, `innovation_var`, `log_likelihood`, `gain`.
+const KALMAN_COLS: [Col; 7] = [
+    Col::f64("x", &[2]),
+    Col::shared("P", &[2, 2]),
+    Col::f64("nis", &[]),
+    Col::f64("innovation", &[]),
+    Col::shared("innovation_var", &[]),
+    Col::f64("log_likelihood", &[]),
+    Col::shared("gain", &[2]),
+];
+
+impl SeriesFilter for KalmanSeries {
+    #[inline(always)]
+    fn sample(&mut self, y: f64, k: usize, out: &mut [&mut [f64]]) -> Result<(), String> {
+        let (nis, z, s, ll) = if y.is_nan() {
+            self.kf.predict().map_err(|e| e.to_string())?;
+            (f64::NAN, f64::NAN, f64::NAN, f64::NAN)
+        } else {
+            let inn = self.kf.step(&Vector1::new(y)).map_err(|e| e.to_string())?;
+            (inn.nis, inn.z[0], inn.s[(0, 0)], inn.log_likelihood())
+        };
+        let st = self.kf.state();
+        put(out[0], k, &[st[0], st[1]]);
+        if !out[1].is_empty() {
+            put(out[1], k, &mat(self.kf.covariance()));
+        }
+        out[2][k] = nis;
+        if self.innovations {
+            out[3][k] = z;
+            if !out[4].is_empty() {
+                out[4][k] = s;
+            }
+            out[5][k] = ll;
+            if !out[6].is_empty() {
+                // K = P(i|i) Hᵀ R⁻¹ (equal to P(i|i−1) Hᵀ S⁻¹), as the command line.
+                let p = self.kf.covariance();
+                let g = if y.is_nan() {
+                    [f64::NAN; 2]
+                } else {
+                    [p[(0, 0)] / self.r, p[(1, 0)] / self.r]
+                };
+                put(out[6], k, &g);
+            }
+        }
+        Ok(())
     }
 }
 
@@ -111,82 +279,15 @@ fn kalman<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let model =
         constant_velocity(dt, q, r).map_err(|e| value_error(chain_msg("--dt/--q/--r", &e)))?;
-    let (x0, p0) = start(x0.as_slice()?, p0.as_slice()?).map_err(value_error)?;
-    let kf0 =
+    let (x0, p0) = start(&x0, &p0)?;
+    let kf =
         KalmanFilter::new(model, x0, p0).map_err(|e| value_error(chain_msg("--x0/--p0", &e)))?;
-    let (ys, m, s) = series(&y)?;
-    let shared = !ys.iter().any(|v| v.is_nan());
-    let per = if shared { 0 } else { 1 };
-    // Shared: P and the innovation variance of one series (m = 1 rows); else of each.
-    let rows_p = if shared { m.min(1) } else { m };
-    let mut x = vec![0.0; m * s * 2];
-    let mut p = vec![0.0; rows_p * s * 4];
-    let mut nis = vec![0.0; m * s];
-    let mut z = vec![0.0; if innovations { m * s } else { 0 }];
-    let mut sv = vec![0.0; if innovations { rows_p * s } else { 0 }];
-    let (ox, op, on, oz, os) = (
-        Out::new(&mut x),
-        Out::new(&mut p),
-        Out::new(&mut nis),
-        Out::new(&mut z),
-        Out::new(&mut sv),
-    );
-    detached(py, || {
-        par_series(m, |i| {
-            // Series i writes its own ranges of x, nis and z; P and the innovation
-            // variance only when it owns a row of them (series 0 when shared).
-            let own_p = !shared || i == 0;
-            let ip = i * per;
-            // SAFETY: distinct series write distinct ranges (row ip of P is written by
-            // series i alone: ip = i, or ip = 0 written by series 0 only).
-            let (x, nis) = unsafe { (ox.part(i, s * 2), on.part(i, s)) };
-            let mut z = innovations.then(|| unsafe { oz.part(i, s) });
-            let mut p = own_p.then(|| unsafe { op.part(ip, s * 4) });
-            let mut sv = (own_p && innovations).then(|| unsafe { os.part(ip, s) });
-            let mut kf = kf0;
-            for (k, &yk) in ys[i * s..(i + 1) * s].iter().enumerate() {
-                let (nk, zk, sk) = if yk.is_nan() {
-                    kf.predict().map_err(|e| format!("sample {k}: {e}"))?;
-                    (f64::NAN, f64::NAN, f64::NAN)
-                } else {
-                    let inn = kf
-                        .step(&Vector1::new(yk))
-                        .map_err(|e| format!("sample {k}: {e}"))?;
-                    (inn.nis, inn.z[0], inn.s[(0, 0)])
-                };
-                nis[k] = nk;
-                let st = kf.state();
-                x[2 * k] = st[0];
-                x[2 * k + 1] = st[1];
-                if let Some(z) = z.as_deref_mut() {
-                    z[k] = zk;
-                }
-                if let Some(p) = p.as_deref_mut() {
-                    let c = kf.covariance();
-                    p[4 * k..4 * k + 4].copy_from_slice(&[
-                        c[(0, 0)],
-                        c[(0, 1)],
-                        c[(1, 0)],
-                        c[(1, 1)],
-                    ]);
-                }
-                if let Some(sv) = sv.as_deref_mut() {
-                    sv[k] = sk;
-                }
-            }
-            Ok(())
-        })
-    })?;
-    let d = PyDict::new(py);
-    d.set_item("x", x.into_pyarray(py).reshape([m, s, 2])?)?;
-    d.set_item("P", p.into_pyarray(py).reshape([rows_p, s, 2, 2])?)?;
-    d.set_item("nis", nis.into_pyarray(py).reshape([m, s])?)?;
-    if innovations {
-        d.set_item("innovation", z.into_pyarray(py).reshape([m, s])?)?;
-        d.set_item("innovation_var", sv.into_pyarray(py).reshape([rows_p, s])?)?;
-    }
-    d.set_item("shared", shared)?;
-    Ok(d)
+    let cols = if innovations {
+        &KALMAN_COLS[..]
+    } else {
+        &KALMAN_COLS[..3]
+    };
+    run_batch(py, &y, KalmanSeries { kf, r, innovations }, cols)
 }
 
 /// The narrow and wide models of SPEC B.6, with the command line's checks.
@@ -195,31 +296,78 @@ fn two_models(
     q_narrow: f64,
     q_wide: f64,
     r: f64,
-) -> Result<(LinearModel<2, 1>, LinearModel<2, 1>), String> {
+) -> PyResult<(LinearModel<2, 1>, LinearModel<2, 1>)> {
     if q_wide.partial_cmp(&q_narrow) != Some(std::cmp::Ordering::Greater) {
-        return Err(format!(
+        return Err(value_error(format!(
             "--q-wide ({q_wide}) must exceed --q-narrow ({q_narrow})"
-        ));
+        )));
     }
-    let narrow =
-        constant_velocity(dt, q_narrow, r).map_err(|e| chain_msg("--dt/--q-narrow/--r", &e))?;
-    let wide = constant_velocity(dt, q_wide, r).map_err(|e| chain_msg("--dt/--q-wide/--r", &e))?;
+    let narrow = constant_velocity(dt, q_narrow, r)
+        .map_err(|e| value_error(chain_msg("--dt/--q-narrow/--r", &e)))?;
+    let wide = constant_velocity(dt, q_wide, r)
+        .map_err(|e| value_error(chain_msg("--dt/--q-wide/--r", &e)))?;
     Ok((narrow, wide))
 }
 
-fn no_nan(y: &[f64], s: usize, what: &str) -> Result<(), String> {
-    match y.iter().position(|v| !v.is_finite()) {
-        Some(k) => Err(format!(
-            "y[{}, {}] is {}: {what} takes no missing samples",
-            k / s.max(1),
-            k % s.max(1),
-            y[k]
-        )),
-        None => Ok(()),
+/// The dual filter per series, and the number of decisions that changed its output.
+#[derive(Clone, Copy)]
+struct DualSeries {
+    f: DualFilter<2, 1>,
+    switches: i64,
+}
+
+const DUAL_COLS: [Col; 9] = [
+    Col::f64("x", &[2]),
+    Col::f64("P", &[2, 2]),
+    Col::f64("nis", &[]),
+    Col::boolean("wide"),
+    Col::f64("llr", &[]),
+    Col::f64("sum", &[]),
+    Col::boolean("decision"),
+    Col::f64("x_narrow", &[2]),
+    Col::f64("x_wide", &[2]),
+];
+
+impl SeriesFilter for DualSeries {
+    const SERIES_KEYS: &'static [&'static str] = &["switches"];
+
+    fn sample(&mut self, y: f64, k: usize, out: &mut [&mut [f64]]) -> Result<(), String> {
+        // A missing sample adds nothing to the test: no S(i), no decision.
+        let (inn, llr, decided) = if y.is_nan() {
+            self.f.predict().map_err(|e| e.to_string())?;
+            (None, f64::NAN, false)
+        } else {
+            let st = self.f.step(&Vector1::new(y)).map_err(|e| e.to_string())?;
+            self.switches += i64::from(st.decision.is_some_and(|d| d.changed));
+            (Some((st.narrow, st.wide)), st.llr, st.decision.is_some())
+        };
+        let wide = self.f.test().current() == Choice::Wide;
+        let chosen = if wide { self.f.wide() } else { self.f.narrow() };
+        let nis = inn.map_or(f64::NAN, |(n, w)| if wide { w.nis } else { n.nis });
+        let (x, a, b) = (
+            chosen.state(),
+            self.f.narrow().state(),
+            self.f.wide().state(),
+        );
+        put(out[0], k, &[x[0], x[1]]);
+        put(out[1], k, &mat(chosen.covariance()));
+        out[2][k] = nis;
+        out[3][k] = f64::from(u8::from(wide));
+        out[4][k] = llr;
+        out[5][k] = self.f.test().sum();
+        out[6][k] = f64::from(u8::from(decided));
+        put(out[7], k, &[a[0], a[1]]);
+        put(out[8], k, &[b[0], b[1]]);
+        Ok(())
+    }
+
+    fn finish(&self, out: &mut [i64]) {
+        out[0] = self.switches;
     }
 }
 
-/// The dual filter per series.
+/// The dual filter per series; NaN samples are missing (both filters predict, the test
+/// waits).
 #[pyfunction]
 #[pyo3(signature = (y, dt, q_narrow, q_wide, r, x0, p0, alpha, beta))]
 #[allow(clippy::too_many_arguments)]
@@ -235,78 +383,46 @@ fn dual<'py>(
     alpha: f64,
     beta: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (narrow, wide) = two_models(dt, q_narrow, q_wide, r).map_err(value_error)?;
-    let (x0, p0) = start(x0.as_slice()?, p0.as_slice()?).map_err(value_error)?;
+    let (narrow, wide) = two_models(dt, q_narrow, q_wide, r)?;
+    let (x0, p0) = start(&x0, &p0)?;
     let t = WaldThresholds::from_error_rates(alpha, beta)
         .map_err(|e| value_error(chain_msg("--alpha/--beta", &e)))?;
-    let d0 = DualFilter::new(narrow, wide, x0, p0, t)
+    let f = DualFilter::new(narrow, wide, x0, p0, t)
         .map_err(|e| value_error(chain_msg("--x0/--p0", &e)))?;
-    let (ys, m, s) = series(&y)?;
-    no_nan(ys, s, "dual").map_err(value_error)?;
-    let mut x = vec![0.0; m * s * 2];
-    let mut xn = vec![0.0; m * s * 2];
-    let mut xw = vec![0.0; m * s * 2];
-    let mut wide_on = vec![0.0; m * s];
-    let mut llr = vec![0.0; m * s];
-    let mut decided = vec![0.0; m * s];
-    let mut switches = vec![0.0; m];
-    let o = [
-        Out::new(&mut x),
-        Out::new(&mut xn),
-        Out::new(&mut xw),
-        Out::new(&mut wide_on),
-        Out::new(&mut llr),
-        Out::new(&mut decided),
-        Out::new(&mut switches),
-    ];
-    detached(py, || {
-        par_series(m, |i| {
-            // SAFETY: series i writes only its own ranges.
-            let (x, xn, xw, wd, llr, dec, sw) = unsafe {
-                (
-                    o[0].part(i, 2 * s),
-                    o[1].part(i, 2 * s),
-                    o[2].part(i, 2 * s),
-                    o[3].part(i, s),
-                    o[4].part(i, s),
-                    o[5].part(i, s),
-                    o[6].part(i, 1),
-                )
-            };
-            let mut f = d0;
-            let mut n_sw = 0u64;
-            for (k, &yk) in ys[i * s..(i + 1) * s].iter().enumerate() {
-                let st = f
-                    .step(&Vector1::new(yk))
-                    .map_err(|e| format!("sample {k}: {e}"))?;
-                let (a, b) = (f.narrow().state(), f.wide().state());
-                x[2 * k..2 * k + 2].copy_from_slice(&[st.x[0], st.x[1]]);
-                xn[2 * k..2 * k + 2].copy_from_slice(&[a[0], a[1]]);
-                xw[2 * k..2 * k + 2].copy_from_slice(&[b[0], b[1]]);
-                wd[k] = f64::from(u8::from(st.choice == Choice::Wide));
-                llr[k] = st.llr;
-                dec[k] = f64::from(u8::from(st.decision.is_some()));
-                n_sw += u64::from(st.decision.is_some_and(|d| d.changed));
-            }
-            sw[0] = n_sw as f64;
-            Ok(())
-        })
-    })?;
-    let d = PyDict::new(py);
-    d.set_item("x", x.into_pyarray(py).reshape([m, s, 2])?)?;
-    d.set_item("x_narrow", xn.into_pyarray(py).reshape([m, s, 2])?)?;
-    d.set_item("x_wide", xw.into_pyarray(py).reshape([m, s, 2])?)?;
-    let wide_b: Vec<bool> = wide_on.iter().map(|v| *v != 0.0).collect();
-    d.set_item("wide", wide_b.into_pyarray(py).reshape([m, s])?)?;
-    d.set_item("llr", llr.into_pyarray(py).reshape([m, s])?)?;
-    let dec_b: Vec<bool> = decided.iter().map(|v| *v != 0.0).collect();
-    d.set_item("decision", dec_b.into_pyarray(py).reshape([m, s])?)?;
-    let sw: Vec<i64> = switches.iter().map(|v| *v as i64).collect();
-    d.set_item("switches", sw.into_pyarray(py))?;
-    Ok(d)
+    run_batch(py, &y, DualSeries { f, switches: 0 }, &DUAL_COLS)
 }
 
 /// The IMM estimator per series.
+#[derive(Clone, Copy)]
+struct ImmSeries(Imm<2, 1, 2>);
+
+const IMM_COLS: [Col; 4] = [
+    Col::f64("x", &[2]),
+    Col::f64("P", &[2, 2]),
+    Col::f64("mu", &[2]),
+    Col::f64("log_likelihood", &[]),
+];
+
+impl SeriesFilter for ImmSeries {
+    fn sample(&mut self, y: f64, k: usize, out: &mut [&mut [f64]]) -> Result<(), String> {
+        let ll = if y.is_nan() {
+            self.0.predict().map_err(|e| e.to_string())?;
+            f64::NAN
+        } else {
+            let st = self.0.step(&Vector1::new(y)).map_err(|e| e.to_string())?;
+            st.log_likelihood
+        };
+        let (x, mu) = (self.0.state(), self.0.mode_probabilities());
+        put(out[0], k, &[x[0], x[1]]);
+        put(out[1], k, &mat(self.0.covariance()));
+        put(out[2], k, &[mu[0], mu[1]]);
+        out[3][k] = ll;
+        Ok(())
+    }
+}
+
+/// The IMM estimator per series; NaN samples are missing (mixing and prediction, the
+/// mode probabilities follow the Markov chain).
 #[pyfunction]
 #[pyo3(signature = (y, dt, q_narrow, q_wide, r, x0, p0, switch_prob))]
 #[allow(clippy::too_many_arguments)]
@@ -321,8 +437,8 @@ fn imm<'py>(
     p0: PyReadonlyArray2<'py, f64>,
     switch_prob: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (narrow, wide) = two_models(dt, q_narrow, q_wide, r).map_err(value_error)?;
-    let (x0, p0) = start(x0.as_slice()?, p0.as_slice()?).map_err(value_error)?;
+    let (narrow, wide) = two_models(dt, q_narrow, q_wide, r)?;
+    let (x0, p0) = start(&x0, &p0)?;
     let p = switch_prob;
     if !(p.is_finite() && p > 0.0 && p < 1.0) {
         return Err(value_error(format!(
@@ -330,53 +446,7 @@ fn imm<'py>(
         )));
     }
     let pi = Matrix2::new(1.0 - p, p, p, 1.0 - p);
-    let f0 = Imm::new([narrow, wide], pi, Vector2::new(0.5, 0.5), x0, p0)
+    let f = Imm::new([narrow, wide], pi, Vector2::new(0.5, 0.5), x0, p0)
         .map_err(|e| value_error(chain_msg("--x0/--p0", &e)))?;
-    let (ys, m, s) = series(&y)?;
-    no_nan(ys, s, "imm").map_err(value_error)?;
-    let mut x = vec![0.0; m * s * 2];
-    let mut pp = vec![0.0; m * s * 4];
-    let mut mu = vec![0.0; m * s * 2];
-    let mut ll = vec![0.0; m * s];
-    let o = [
-        Out::new(&mut x),
-        Out::new(&mut pp),
-        Out::new(&mut mu),
-        Out::new(&mut ll),
-    ];
-    detached(py, || {
-        par_series(m, |i| {
-            // SAFETY: series i writes only its own ranges.
-            let (x, pp, mu, ll) = unsafe {
-                (
-                    o[0].part(i, 2 * s),
-                    o[1].part(i, 4 * s),
-                    o[2].part(i, 2 * s),
-                    o[3].part(i, s),
-                )
-            };
-            let mut f = f0;
-            for (k, &yk) in ys[i * s..(i + 1) * s].iter().enumerate() {
-                let st = f
-                    .step(&Vector1::new(yk))
-                    .map_err(|e| format!("sample {k}: {e}"))?;
-                x[2 * k..2 * k + 2].copy_from_slice(&[st.x[0], st.x[1]]);
-                pp[4 * k..4 * k + 4].copy_from_slice(&[
-                    st.p[(0, 0)],
-                    st.p[(0, 1)],
-                    st.p[(1, 0)],
-                    st.p[(1, 1)],
-                ]);
-                mu[2 * k..2 * k + 2].copy_from_slice(&[st.mu[0], st.mu[1]]);
-                ll[k] = st.log_likelihood;
-            }
-            Ok(())
-        })
-    })?;
-    let d = PyDict::new(py);
-    d.set_item("x", x.into_pyarray(py).reshape([m, s, 2])?)?;
-    d.set_item("P", pp.into_pyarray(py).reshape([m, s, 2, 2])?)?;
-    d.set_item("mu", mu.into_pyarray(py).reshape([m, s, 2])?)?;
-    d.set_item("log_likelihood", ll.into_pyarray(py).reshape([m, s])?)?;
-    Ok(d)
+    run_batch(py, &y, ImmSeries(f), &IMM_COLS)
 }
