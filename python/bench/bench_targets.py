@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import threading
 import time
 
@@ -88,26 +89,31 @@ def bench_resolve(m, repeats):
         n = m if method != "ml" else m // 4
         d = rng.uniform(100, 7000, n)
         b = np.ascontiguousarray(np.mod(d[:, None] * (1 + rng.normal(0, sig, (n, len(l)))), np.array(l)))
-        # Interleaved, best of each (the load of a shared machine drifts between
-        # blocks), by the process's CPU time: what the call costs a core, whichever thread
-        # runs it (with threads=1 the rows run on one worker thread).
-        rust = one = allt = wall1 = float("inf")
+        # Interleaved (the load of a shared machine drifts between blocks), by the
+        # process's CPU time: what the call costs a core, whichever thread runs it (with
+        # threads=1 the rows run on one worker thread). Medians and bests of the repeats.
+        rust, one, wall1, allt = [], [], [], []
         for _ in range(repeats):
             c = time.process_time()
             _radnav.rust_resolve_loop_ns(b, l, method, 1)
-            rust = min(rust, (time.process_time() - c) * 1e9 / n)
+            rust.append((time.process_time() - c) * 1e9 / n)
             c, w = time.process_time(), time.perf_counter()
             radnav.lander.resolve(b, l, method, threads=1)
-            one = min(one, (time.process_time() - c) * 1e9 / n)
-            wall1 = min(wall1, (time.perf_counter() - w) * 1e9 / n)
-            allt = min(allt, best_of(1, lambda: radnav.lander.resolve(b, l, method)) * 1e9 / n)
+            one.append((time.process_time() - c) * 1e9 / n)
+            wall1.append((time.perf_counter() - w) * 1e9 / n)
+            allt.append(best_of(1, lambda: radnav.lander.resolve(b, l, method)) * 1e9 / n)
+        med = statistics.median
         out[method] = {
             "epochs": n,
-            "rust_loop_cpu_ns_per_epoch": rust,
-            "python_one_thread_cpu_ns_per_epoch": one,
-            "python_one_thread_wall_ns_per_epoch": wall1,
-            "python_all_threads_wall_ns_per_epoch": allt,
-            "ratio_one_thread": one / rust,
+            "repeats": repeats,
+            "rust_loop_cpu_ns_per_epoch": med(rust),
+            "python_one_thread_cpu_ns_per_epoch": med(one),
+            "python_one_thread_wall_ns_per_epoch": med(wall1),
+            "python_all_threads_wall_ns_per_epoch": med(allt),
+            "ratio_one_thread": med(one) / med(rust),
+            "best_rust_loop_cpu_ns_per_epoch": min(rust),
+            "best_python_one_thread_cpu_ns_per_epoch": min(one),
+            "best_ratio_one_thread": min(one) / min(rust),
             "target_ratio": 2.0,
         }
     return out
@@ -167,6 +173,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--only", choices=["kalman", "resolve", "montecarlo"], help="one target alone")
+    ap.add_argument("--repeats", type=int, help="repeats of the resolve target (default 7)")
     a = ap.parse_args()
     load0 = os.getloadavg()
     res = {
@@ -177,38 +185,43 @@ def main():
         "started_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
         "load_before": load0,
     }
-    if a.quick:
-        res["kalman"] = bench_kalman(50, 2000, 2, 1)
-        res["resolve"] = bench_resolve(100_000, 1)
-        res["montecarlo"] = bench_montecarlo(32)
-    else:
-        res["kalman"] = bench_kalman(1000, 10_000, 5, 3)
-        res["resolve"] = bench_resolve(1_000_000, 7)
-        res["montecarlo"] = bench_montecarlo(1024)
+    runs = {
+        "kalman": lambda: bench_kalman(50, 2000, 2, 1) if a.quick else bench_kalman(1000, 10_000, 5, 3),
+        "resolve": lambda: bench_resolve(100_000 if a.quick else 1_000_000, a.repeats or (1 if a.quick else 7)),
+        "montecarlo": lambda: bench_montecarlo(32 if a.quick else 1024),
+    }
+    for name, run in runs.items():
+        if a.only in (None, name):
+            res[name] = run()
     res["load_after"] = os.getloadavg()
     if a.json:
         print(json.dumps(res))
         return
-    k = res["kalman"]
     print(f"machine: {res['machine']}; load {load0[0]:.1f} → {res['load_after'][0]:.1f}")
-    print(
-        f"kalman {k['series']}×{k['samples']}: radnav {k['radnav_s']:.3f} s "
-        f"({k['radnav_ns_per_sample']:.2f} ns/sample; one series {k['radnav_one_series_ns_per_sample']:.2f}), "
-        f"FilterPy {k['filterpy_ns_per_sample'] / 1000:.1f} µs/sample → {k['speedup']:.0f}× (target ≥ 1000×)"
-    )
-    for meth, r in res["resolve"].items():
+    k = res.get("kalman")
+    if k:
         print(
-            f"resolve {meth} {r['epochs']} epochs, CPU per epoch: Rust loop {r['rust_loop_cpu_ns_per_epoch']:.1f} ns, "
-            f"Python call {r['python_one_thread_cpu_ns_per_epoch']:.1f} ns (1 thread, ×{r['ratio_one_thread']:.2f}; target ≤ 2); "
+            f"kalman {k['series']}×{k['samples']}: radnav {k['radnav_s']:.3f} s "
+            f"({k['radnav_ns_per_sample']:.2f} ns/sample; one series {k['radnav_one_series_ns_per_sample']:.2f}), "
+            f"FilterPy {k['filterpy_ns_per_sample'] / 1000:.1f} µs/sample → {k['speedup']:.0f}× (target ≥ 1000×)"
+        )
+    for meth, r in res.get("resolve", {}).items():
+        print(
+            f"resolve {meth} {r['epochs']} epochs, CPU per epoch, median of {r['repeats']}: "
+            f"Rust loop {r['rust_loop_cpu_ns_per_epoch']:.1f} ns, "
+            f"Python call {r['python_one_thread_cpu_ns_per_epoch']:.1f} ns (1 thread, ×{r['ratio_one_thread']:.2f}; target ≤ 2; "
+            f"best {r['best_rust_loop_cpu_ns_per_epoch']:.1f} → {r['best_python_one_thread_cpu_ns_per_epoch']:.1f} ns, "
+            f"×{r['best_ratio_one_thread']:.2f}); "
             f"wall {r['python_one_thread_wall_ns_per_epoch']:.1f} ns (1 thread), {r['python_all_threads_wall_ns_per_epoch']:.1f} ns (all threads)"
         )
-    mc = res["montecarlo"]
-    print(
-        f"montecarlo {mc['descents_per_thread']} descents: one thread {mc['one_thread_s']:.2f} s, "
-        f"two Python threads {mc['two_threads_s']:.2f} s → ×{mc['ratio']:.2f} (target < 1.3); "
-        f"a Python loop runs at {mc['python_loop_rate_during_trial']:.2f} of its rate during a trial; "
-        f"two threads give ×{mc['two_thread_speedup_available']:.2f} on a parallel section now"
-    )
+    mc = res.get("montecarlo")
+    if mc:
+        print(
+            f"montecarlo {mc['descents_per_thread']} descents: one thread {mc['one_thread_s']:.2f} s, "
+            f"two Python threads {mc['two_threads_s']:.2f} s → ×{mc['ratio']:.2f} (target < 1.3); "
+            f"a Python loop runs at {mc['python_loop_rate_during_trial']:.2f} of its rate during a trial; "
+            f"two threads give ×{mc['two_thread_speedup_available']:.2f} on a parallel section now"
+        )
 
 
 if __name__ == "__main__":
