@@ -7,33 +7,11 @@
 //! Run: `cargo bench -p radnav-bench --bench descent`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use radnav_lander::beams::BeamSet;
-use radnav_lander::descent::{standard_resolver, Descent, DescentParams, ProcessingParams};
-use radnav_lander::noise::NoiseParams;
-use radnav_lander::pattern::{Omega, PatternParams, SideVectors};
-use radnav_lander::schedule::ScheduleParams;
-use radnav_lander::terrain::{Plane, Terrain};
-use radnav_lander::trajectory::TrajectoryParams;
+use radnav_lander::descent::{standard_resolver, Descent, DescentParams};
 
 fn paper(estimate: bool) -> Descent {
-    let params = DescentParams {
-        beams: BeamSet::default(),
-        schedule: ScheduleParams::seed_printed(),
-        trajectory: TrajectoryParams::default(),
-        terrain: Terrain::Plane(Plane::level()),
-        pattern: PatternParams::FiveDirection {
-            omega: Omega::Uniform {
-                lo: 7f64.to_radians(),
-                hi: 8f64.to_radians(),
-            },
-            vectors: SideVectors::Unit,
-        },
-        noise: NoiseParams::default(),
-        processing: ProcessingParams {
-            estimate,
-            ..ProcessingParams::default()
-        },
-    };
+    let mut params = DescentParams::paper_2mps();
+    params.processing.estimate = estimate;
     Descent::new(params, &standard_resolver).expect("valid preset")
 }
 

@@ -5,32 +5,23 @@
 //!
 //! Run: `cargo run --release -p radnav-bench --bin descent_cpu_time [0-3]`
 
-use radnav_lander::beams::BeamSet;
 use radnav_lander::descent::{
     standard_resolver, Descent, DescentParams, ProcessingParams, ResolverParams,
 };
-use radnav_lander::noise::NoiseParams;
 use radnav_lander::pattern::{Omega, PatternParams, SideVectors};
-use radnav_lander::schedule::ScheduleParams;
-use radnav_lander::terrain::{Plane, Terrain};
-use radnav_lander::trajectory::TrajectoryParams;
 use std::hint::black_box;
 
 use radnav_bench::cpu::cpu_ns;
 
 fn descent(estimate: bool, pattern: PatternParams, resolver: ResolverParams) -> Descent {
     let params = DescentParams {
-        beams: BeamSet::default(),
-        schedule: ScheduleParams::seed_printed(),
-        trajectory: TrajectoryParams::default(),
-        terrain: Terrain::Plane(Plane::level()),
         pattern,
-        noise: NoiseParams::default(),
         processing: ProcessingParams {
             estimate,
             resolver,
             ..ProcessingParams::default()
         },
+        ..DescentParams::paper_2mps()
     };
     Descent::new(params, &standard_resolver).expect("valid parameters")
 }

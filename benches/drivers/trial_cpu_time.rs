@@ -11,13 +11,7 @@
 //! Run: `cargo run --release -p radnav-bench --bin trial_cpu_time
 //! [descents] [seed|crt] [both|scalar|lanes] [passes]`
 
-use radnav_lander::beams::BeamSet;
-use radnav_lander::descent::{DescentParams, ProcessingParams};
-use radnav_lander::noise::{NoiseParams, RangeNoise};
-use radnav_lander::pattern::{Omega, PatternParams, SideVectors};
-use radnav_lander::schedule::ScheduleParams;
-use radnav_lander::terrain::{Plane, Terrain};
-use radnav_lander::trajectory::TrajectoryParams;
+use radnav_lander::descent::DescentParams;
 use radnav_lander::trial::{Trial, TrialCounts, TrialMethod, TrialSetup};
 
 use radnav_bench::cpu::cpu_ns;
@@ -36,27 +30,7 @@ fn main() {
         .nth(4)
         .and_then(|a| a.parse().ok())
         .unwrap_or(3);
-    let params = DescentParams {
-        beams: BeamSet::default(),
-        schedule: ScheduleParams::seed_printed(),
-        trajectory: TrajectoryParams {
-            descent_rate_mps: 2.0,
-            ..Default::default()
-        },
-        terrain: Terrain::Plane(Plane::level()),
-        pattern: PatternParams::FiveDirection {
-            omega: Omega::Uniform {
-                lo: 7f64.to_radians(),
-                hi: 8f64.to_radians(),
-            },
-            vectors: SideVectors::Unit,
-        },
-        noise: NoiseParams {
-            range: RangeNoise::Relative { sigma_rel: 0.01 },
-            ..NoiseParams::default()
-        },
-        processing: ProcessingParams::default(),
-    };
+    let params = DescentParams::paper_2mps();
     let trial = Trial::new(TrialSetup { params, method }).expect("valid parameters");
     // The scalar path (`fly` per descent) and the lane path (`fly_batch` over all the
     // descents) alternated, best of `passes` each; the counts must agree.

@@ -22,15 +22,11 @@ use radnav_lander::ambiguity::{
     first_alias, CrtResolver, MlResolver, Observation, Prior, Resolution, Resolver, SeedResolver,
     Status,
 };
-use radnav_lander::beams::BeamSet;
 use radnav_lander::descent::{
     standard_resolver, Descent, DescentParams, ProcessingParams, ResolverParams,
 };
-use radnav_lander::noise::NoiseParams;
 use radnav_lander::pattern::PatternParams;
 use radnav_lander::schedule::ScheduleParams;
-use radnav_lander::terrain::{Plane, Terrain};
-use radnav_lander::trajectory::TrajectoryParams;
 use radnav_lander::trial::{PairCrt, Trial, TrialMethod, TrialSetup};
 
 const PRINTED: [f64; 3] = [2438.0, 1829.0, 1463.0];
@@ -220,22 +216,19 @@ fn residues_outside_zero_to_l_are_errors() {
     }
 }
 
-/// The paper scenario (level plane, axis beams) with the rotation half-wavelengths `l`
+/// The preset `paper-2mps` with axis beams, with the rotation half-wavelengths `l`
 /// and the resolver `resolver`.
 fn paper_with(l: &[f64], resolver: ResolverParams) -> DescentParams {
     let mut schedule = ScheduleParams::seed_printed();
     schedule.rotation_half_wavelengths_m = l.to_vec();
     DescentParams {
-        beams: BeamSet::default(),
         schedule,
-        trajectory: TrajectoryParams::default(),
-        terrain: Terrain::Plane(Plane::level()),
         pattern: PatternParams::Axis,
-        noise: NoiseParams::default(),
         processing: ProcessingParams {
             resolver,
             ..ProcessingParams::default()
         },
+        ..DescentParams::paper_2mps()
     }
 }
 

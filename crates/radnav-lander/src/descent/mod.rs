@@ -43,6 +43,7 @@ use radnav_core::InstrumentVector;
 
 pub(crate) mod kernel;
 mod params;
+mod presets;
 mod records;
 
 pub use params::{DescentParams, ProcessingParams, ResolverParams, SurfaceMethod};
@@ -883,14 +884,11 @@ fn resolve_on_prediction(
 mod tests {
     use super::*;
     use crate::ambiguity::{AmbiguityError, Resolution, Status, MAX_FREQS as RES_MAX};
-    use crate::beams::BeamSet;
     use crate::fastmath::{floor_exact as floor_fast, wrap_fast};
     use crate::noise::NoiseParams;
     use crate::noise::RangeNoise;
     use crate::pattern::{Omega, SideVectors};
-    use crate::schedule::ScheduleParams;
     use crate::terrain::{HeightMap, Plane};
-    use crate::trajectory::TrajectoryParams;
 
     /// A private, SPEC A.4 (a)-literal seed resolver for these tests only (the library's
     /// resolvers live in `ambiguity`; this one is an independent transcription of the
@@ -1101,15 +1099,12 @@ mod tests {
         }
     }
 
+    /// The preset `paper-2mps` with `noise` and `pattern`.
     fn paper(noise: NoiseParams, pattern: PatternParams) -> DescentParams {
         DescentParams {
-            beams: BeamSet::default(),
-            schedule: ScheduleParams::seed_printed(),
-            trajectory: TrajectoryParams::default(),
-            terrain: Terrain::Plane(Plane::level()),
             pattern,
             noise,
-            processing: ProcessingParams::default(),
+            ..DescentParams::paper_2mps()
         }
     }
 

@@ -527,39 +527,16 @@ pub fn shard_runs(descents: u64, i: u64, n: u64) -> Result<Range<u64>, TrialErro
 mod tests {
     use super::*;
     use crate::ambiguity::{Observation, Resolver, Status};
-    use crate::beams::BeamSet;
-    use crate::descent::ProcessingParams;
-    use crate::noise::{wrap, NoiseParams, RangeNoise};
-    use crate::pattern::PatternParams;
-    use crate::pattern::{Omega, SideVectors};
-    use crate::schedule::ScheduleParams;
-    use crate::terrain::Plane;
-    use crate::trajectory::TrajectoryParams;
+    use crate::noise::{wrap, RangeNoise};
     use fast::{seed_n2, SlotObserver};
     use radnav_core::rng::{Stream, StreamId};
 
+    /// The preset `paper-2mps` at σ_rel = `sigma_rel` and `rate` m/s.
     pub(super) fn paper(sigma_rel: f64, rate: f64) -> DescentParams {
-        DescentParams {
-            beams: BeamSet::default(),
-            schedule: ScheduleParams::seed_printed(),
-            trajectory: TrajectoryParams {
-                descent_rate_mps: rate,
-                ..Default::default()
-            },
-            terrain: Terrain::Plane(Plane::level()),
-            pattern: PatternParams::FiveDirection {
-                omega: Omega::Uniform {
-                    lo: 7f64.to_radians(),
-                    hi: 8f64.to_radians(),
-                },
-                vectors: SideVectors::Unit,
-            },
-            noise: NoiseParams {
-                range: RangeNoise::Relative { sigma_rel },
-                ..NoiseParams::default()
-            },
-            processing: ProcessingParams::default(),
-        }
+        let mut p = DescentParams::paper_2mps();
+        p.trajectory.descent_rate_mps = rate;
+        p.noise.range = RangeNoise::Relative { sigma_rel };
+        p
     }
 
     /// The oracle: the fast path and the general engine count exactly the same on the
