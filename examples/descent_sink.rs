@@ -7,8 +7,8 @@
 //!
 //! Run: `cargo run --example descent_sink`
 
-use radnav_io::presets::preset;
-use radnav_io::scenario::Scenario;
+use radnav_io::lander::presets::preset;
+use radnav_io::lander::scenario::Scenario;
 use radnav_lander::descent::{
     standard_resolver, CycleRecord, Descent, DescentSink, SlotRecord, SlotStatus,
 };

@@ -276,11 +276,11 @@ fn assert_toml_finite(path: &str, v: &toml::Value) {
     }
 }
 
-/// Lander scenario TOML (`radnav_io::scenario`): parse, then the checks `simulate` and
-/// `montecarlo` run before flying (`to_params`). An accepted scenario has only finite
-/// numbers and writes back to TOML that parses to the same scenario.
+/// Lander scenario TOML (`radnav_io::lander::scenario`): parse, then the checks
+/// `simulate` and `montecarlo` run before flying (`to_params`). An accepted scenario has
+/// only finite numbers and writes back to TOML that parses to the same scenario.
 pub fn lander_scenario(data: &[u8]) {
-    use radnav_io::scenario::Scenario;
+    use radnav_io::lander::scenario::Scenario;
     let Some(text) = input_text(data, LANDER_TEMPLATES, true) else {
         return;
     };
@@ -358,11 +358,11 @@ pub fn transit_scenario(data: &[u8]) {
     }
 }
 
-/// Height-map CSV (`radnav_io::heightmap`): an accepted map is rows × columns of finite
-/// heights, at least one node.
+/// Height-map CSV (`radnav_io::lander::heightmap`): an accepted map is rows × columns of
+/// finite heights, at least one node.
 pub fn heightmap(data: &[u8]) {
     let Some(text) = text(data) else { return };
-    match radnav_io::heightmap::parse_height_map_csv(text, "fuzz.csv") {
+    match radnav_io::lander::heightmap::parse_height_map_csv(text, "fuzz.csv") {
         Err(e) => assert_message("height map", &e),
         Ok((h, rows, cols)) => {
             assert!(

@@ -14,8 +14,8 @@ use crate::study::{Study, StudyFile};
 use anyhow::{anyhow, bail, Context};
 use clap::builder::PossibleValuesParser;
 use clap::Args;
-use radnav_io::presets::{preset, PRESETS};
-use radnav_io::scenario::Scenario;
+use radnav_io::lander::presets::{preset, PRESETS};
+use radnav_io::lander::scenario::Scenario;
 use radnav_io::simulate::SimulationOutput;
 use radnav_io::svg::{Plot, Series, Style};
 use radnav_lander::ambiguity::probability::{

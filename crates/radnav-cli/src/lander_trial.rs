@@ -4,9 +4,9 @@
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use radnav_io::presets::{preset, DEFAULT_PRESET};
-use radnav_io::scenario::Scenario;
-use radnav_io::trial_summary::{trial_summary, TrialLabel};
+use radnav_io::lander::presets::{preset, DEFAULT_PRESET};
+use radnav_io::lander::scenario::Scenario;
+use radnav_io::lander::trial_summary::{trial_summary, TrialLabel};
 use radnav_lander::noise::RangeNoise;
 use radnav_lander::trial::{
     shard_runs, Trial, TrialCounts, TrialMethod, TrialRunner, TrialSetup, BATCH_DESCENTS,
@@ -936,7 +936,7 @@ fn run_status(dir: &Path, ckpt_dir: &Path, as_json: bool) -> anyhow::Result<Exit
     Ok(ExitCode::SUCCESS)
 }
 
-/// The summary (`radnav_io::trial_summary`) of a configuration's counters.
+/// The summary (`radnav_io::lander::trial_summary`) of a configuration's counters.
 fn summarize(
     c: &RunConfig,
     counts: &TrialCounts,

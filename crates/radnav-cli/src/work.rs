@@ -1,12 +1,12 @@
 //! Work bounds at the command line: `--dry-run`, `--allow-large` and the `--threads` cap
-//! (SPEC section 6). The limits and estimates are `radnav_io::bounds`.
+//! (SPEC section 6). The limits and estimates are `radnav_io::lander::bounds`.
 
 use anyhow::Context;
 use clap::Args;
-use radnav_io::bounds::{
+use radnav_io::lander::bounds::{
     check, human_bytes, Work, WorkEstimate, HARD_MAX_SLOTS, MAX_OUTPUT_BYTES, MAX_SLOTS_PER_DESCENT,
 };
-use radnav_io::scenario::Scenario;
+use radnav_io::lander::scenario::Scenario;
 use radnav_lander::descent::DescentParams;
 use serde_json::{json, Value};
 use std::process::ExitCode;

@@ -11,7 +11,7 @@ use common::{radnav, repo, tmpdir};
 
 /// The paper-2mps preset with `from` replaced by `to`, written into `dir` as `name`.
 fn variant(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let mut text = radnav_io::presets::preset("paper-2mps")
+    let mut text = radnav_io::lander::presets::preset("paper-2mps")
         .unwrap()
         .text
         .to_string();

@@ -1,6 +1,6 @@
 //! Check scenario files and print each one's error (or "ok"):
 //! `cargo run -p radnav-io --example check_scenario -- FILE...`
-use radnav_io::scenario::Scenario;
+use radnav_io::lander::scenario::Scenario;
 use std::path::Path;
 
 fn main() {

@@ -2,8 +2,10 @@
 //! accumulates error statistics by altitude band and keeps what the figures need; then
 //! [`SimulationOutput::finish`] writes the figures (SVG) and `summary.json`.
 
-use crate::csv::{write_estimate, write_measurement, ESTIMATE_HEADER, MEASUREMENT_HEADER};
-use crate::scenario::Scenario;
+use crate::lander::descent_csv::{
+    write_estimate, write_measurement, ESTIMATE_HEADER, MEASUREMENT_HEADER,
+};
+use crate::lander::scenario::Scenario;
 use crate::svg::{Plot, Series, Style};
 use radnav_lander::descent::{
     CycleRecord, Descent, DescentOutcome, DescentSink, SlotRecord, SlotStatus,

@@ -2,7 +2,7 @@
 //! descent parameters; every bad file fails with the error listed in
 //! tests/scenarios/expected_errors.txt (file name, then the exact message).
 
-use radnav_io::scenario::Scenario;
+use radnav_io::lander::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::Path;
 

@@ -6,9 +6,9 @@ use numpy::prelude::*;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use radnav_io::columns::{Column, ColumnSink, Table};
-use radnav_io::presets::preset;
-use radnav_io::scenario::Scenario;
+use radnav_io::lander::columns::{Column, ColumnSink, Table};
+use radnav_io::lander::presets::preset;
+use radnav_io::lander::scenario::Scenario;
 use radnav_io::simulate::SimulationOutput;
 use radnav_lander::ambiguity::crt::Ratios;
 use radnav_lander::ambiguity::{
@@ -623,7 +623,7 @@ fn rust_resolve_loop_ns(
 /// The names of the built-in lander presets.
 #[pyfunction]
 fn preset_names() -> Vec<&'static str> {
-    radnav_io::presets::PRESETS.iter().map(|p| p.name).collect()
+    radnav_io::lander::presets::PRESETS.iter().map(|p| p.name).collect()
 }
 
 /// A built-in lander preset's TOML text.
@@ -756,11 +756,11 @@ fn simulate<'py>(
         let params = sc
             .to_params(&text, &name, &base)
             .map_err(|e| chain_msg("", &e))?;
-        let est = radnav_io::bounds::WorkEstimate::of(&params)
+        let est = radnav_io::lander::bounds::WorkEstimate::of(&params)
             .ok_or_else(|| format!("scenario {name}: invalid trajectory"))?;
-        radnav_io::bounds::check(
+        radnav_io::lander::bounds::check(
             &est,
-            radnav_io::bounds::Work::Simulate,
+            radnav_io::lander::bounds::Work::Simulate,
             &sc,
             &text,
             &name,

@@ -1,16 +1,16 @@
 //! `lander.montecarlo`: the statistical trial (SPEC A.4, A.7) on the library's
 //! `TrialRunner`, with the GIL released, Ctrl-C checked between rounds of batches, an
 //! optional progress bar on stderr, and the command line's `--json` summary
-//! (`radnav_io::trial_summary`).
+//! (`radnav_io::lander::trial_summary`).
 
 use crate::lander::scenario_source;
 use crate::{chain_msg, json_to_py, value_error};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use radnav_io::bounds::{check, Work, WorkEstimate};
-use radnav_io::scenario::Scenario;
-use radnav_io::trial_summary::{trial_summary, TrialLabel};
+use radnav_io::lander::bounds::{check, Work, WorkEstimate};
+use radnav_io::lander::scenario::Scenario;
+use radnav_io::lander::trial_summary::{trial_summary, TrialLabel};
 use radnav_lander::noise::RangeNoise;
 use radnav_lander::trial::{shard_runs, Trial, TrialMethod, TrialRunner, TrialSetup};
 use std::ops::ControlFlow;

@@ -1,11 +1,11 @@
 //! The descent's CSV tables as columns in memory: one column per field of
-//! `measurements.csv` and `estimates.csv` ([`crate::csv`]), in the same order, under the
+//! `measurements.csv` and `estimates.csv` ([`crate::lander::descent_csv`]), in the same order, under the
 //! same names and with the same values (for the Python package's `lander.simulate`).
 //! A cell the CSV leaves empty (no return, not resolved, no estimate) is NaN in a number
 //! column and "" in a text column; `slot`, `beam`, `cycle` and `resolution_error` are
 //! integers, the labels (`frequency`, `status`, `paired_with`) text.
 
-use crate::csv::{ESTIMATE_HEADER, MEASUREMENT_HEADER};
+use crate::lander::descent_csv::{ESTIMATE_HEADER, MEASUREMENT_HEADER};
 use radnav_core::SPEED_OF_LIGHT_MPS;
 use radnav_lander::descent::{CycleRecord, DescentSink, SlotRecord};
 use radnav_lander::schedule::Schedule;
@@ -104,8 +104,8 @@ fn opt(v: Option<f64>) -> Cell {
     Cell::F(v.unwrap_or(f64::NAN))
 }
 
-/// A descent sink collecting both tables (the values of [`crate::csv::write_measurement`]
-/// and [`crate::csv::write_estimate`]).
+/// A descent sink collecting both tables (the values of [`crate::lander::descent_csv::write_measurement`]
+/// and [`crate::lander::descent_csv::write_estimate`]).
 #[derive(Debug, Clone)]
 pub struct ColumnSink {
     /// The rows of `measurements.csv`, one per slot.
@@ -194,9 +194,9 @@ impl DescentSink for ColumnSink {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::csv::{write_estimate, write_measurement};
-    use crate::presets::preset;
-    use crate::scenario::Scenario;
+    use crate::lander::descent_csv::{write_estimate, write_measurement};
+    use crate::lander::presets::preset;
+    use crate::lander::scenario::Scenario;
     use radnav_lander::descent::{standard_resolver, Descent};
     use std::path::Path;
 

@@ -12,7 +12,7 @@
 //! row widths and costs (within about 10 % for the presets); they scale linearly with the
 //! slots.
 
-use crate::scenario::{fmt_num, locate_key, Scenario, ScenarioError};
+use crate::lander::scenario::{fmt_num, locate_key, Scenario, ScenarioError};
 use radnav_lander::descent::{DescentParams, ResolverParams};
 use radnav_lander::schedule::Schedule;
 use radnav_lander::terrain::Terrain;
@@ -185,7 +185,7 @@ pub fn check(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::presets::PRESETS;
+    use crate::lander::presets::PRESETS;
     use std::path::Path;
 
     fn estimate(text: &str) -> (Scenario, WorkEstimate) {

@@ -6,7 +6,7 @@
 //! the key. The presets in `scenarios/` at the repository root are complete examples;
 //! `radnav lander preset NAME` prints one.
 
-use crate::heightmap::load_height_map_csv;
+use crate::lander::heightmap::load_height_map_csv;
 use radnav_lander::beams::BeamSet;
 use radnav_lander::descent::{DescentParams, ProcessingParams, ResolverParams, SurfaceMethod};
 use radnav_lander::noise::{NoiseParams, RangeNoise};
