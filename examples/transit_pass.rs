@@ -12,7 +12,7 @@ use radnav_transit::scenario::Scenario;
 use std::error::Error;
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let scenario = Scenario::preset("paper")?;
+    let scenario = Scenario::paper();
     // Pass 0 of seed 1: the same numbers on every machine and thread count.
     let pass = simulate_scenario(&scenario, 1, 0)?;
     let truth = &pass.truth;

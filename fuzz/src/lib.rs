@@ -304,24 +304,24 @@ pub fn lander_scenario(data: &[u8]) {
 
 /// The element files a transit scenario's `[orbit]` may name: the presets' embedded ones.
 fn embedded_elements(p: &str) -> Result<(String, String), String> {
-    radnav_transit::scenario::EMBEDDED_ELEMENTS
+    radnav_io::transit::presets::EMBEDDED_ELEMENTS
         .iter()
         .find(|(k, _)| *k == p)
         .map(|(k, v)| (v.to_string(), k.to_string()))
         .ok_or_else(|| format!("no element file {p:?}"))
 }
 
-/// Transit scenario TOML (`radnav_transit::scenario`): parse (which validates), then
+/// Transit scenario TOML (`radnav_io::transit::scenario`): parse (which validates), then
 /// what `simulate` builds from it. An accepted scenario re-validates, its beams, echo
 /// model and velocity exist and are finite, and an orbit's track either builds or fails
 /// with a message.
 pub fn transit_scenario(data: &[u8]) {
-    use radnav_transit::scenario::Scenario;
+    use radnav_io::transit::scenario::from_toml_with;
     let Some(text) = input_text(data, TRANSIT_TEMPLATES, true) else {
         return;
     };
     let text = text.as_str();
-    match Scenario::from_toml_with(text, "fuzz.toml", &embedded_elements) {
+    match from_toml_with(text, "fuzz.toml", &embedded_elements) {
         Err(e) => assert_message("transit scenario", &e.to_string()),
         Ok(s) => {
             if let Err(e) = s.validate() {

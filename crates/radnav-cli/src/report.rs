@@ -323,7 +323,7 @@ fn signals_study(seed: u64) -> anyhow::Result<Study> {
     use radnav_transit::chain::{process, ChainConfig, FilterKind};
     use radnav_transit::pass::{simulate_scenario, StraightPass};
     use radnav_transit::scenario::Scenario;
-    let s = Scenario::preset("paper")?;
+    let s = Scenario::paper();
     let sim = simulate_scenario(&s, seed, 0)?;
     let pass = StraightPass::from_scenario(&s)?;
     let cfg = ChainConfig::from_scenario(&s);

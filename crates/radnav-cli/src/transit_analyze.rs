@@ -93,9 +93,12 @@ fn load(opts: &AnalyzeOptions) -> anyhow::Result<Scenario> {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("reading scenario {}", p.display()))?;
-            Ok(Scenario::from_toml(&text, &p.display().to_string())?)
+            Ok(radnav_io::transit::scenario::from_toml(
+                &text,
+                &p.display().to_string(),
+            )?)
         }
-        None => Ok(Scenario::preset(&opts.preset)?),
+        None => Ok(radnav_io::transit::presets::preset(&opts.preset)?),
     }
 }
 

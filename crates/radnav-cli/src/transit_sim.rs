@@ -4,6 +4,7 @@
 use crate::staging::StagedDir;
 use anyhow::{bail, Context};
 use clap::Args;
+use radnav_io::transit::{echoes_csv, presets, scenario as scenario_file, truth_json};
 use radnav_transit::chain::{process, ChainConfig, ChainOutput, FilterKind};
 use radnav_transit::geometry::BeamOffsets;
 use radnav_transit::montecarlo;
@@ -40,9 +41,9 @@ impl ScenarioArgs {
     fn load(&self) -> anyhow::Result<Scenario> {
         match (&self.preset, &self.scenario) {
             // An [orbit]'s element file is relative to the scenario file.
-            (_, Some(path)) => Ok(Scenario::from_file(path)?),
-            (Some(name), None) => Ok(Scenario::preset(name)?),
-            (None, None) => Ok(Scenario::preset("paper")?),
+            (_, Some(path)) => Ok(scenario_file::from_file(path)?),
+            (Some(name), None) => Ok(presets::preset(name)?),
+            (None, None) => Ok(presets::preset("paper")?),
         }
     }
 }
@@ -146,30 +147,9 @@ fn read_truth(
 ) -> anyhow::Result<montecarlo::TrackTruth> {
     let p = path.display();
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {p}"))?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{p}: not JSON"))?;
-    let num = |key: &str| -> anyhow::Result<f64> {
-        match v.get(key) {
-            None => bail!("{p}: field `{key}` is missing"),
-            Some(x) => x
-                .as_f64()
-                .filter(|x| x.is_finite())
-                .with_context(|| format!("{p}: field `{key}` is not a finite number: {x}")),
-        }
-    };
-    let times = v
-        .get("times_s")
-        .with_context(|| format!("{p}: field `times_s` is missing"))?
-        .as_array()
-        .filter(|a| a.len() == 6)
-        .with_context(|| format!("{p}: field `times_s` must be an array of 6 numbers"))?;
-    let mut times_s = [0.0; 6];
-    for (k, x) in times.iter().enumerate() {
-        times_s[k] = x
-            .as_f64()
-            .filter(|x| x.is_finite())
-            .with_context(|| format!("{p}: field `times_s[{k}]` is not a finite number: {x}"))?;
-    }
+    let v = truth_json::TruthJson::parse(&text, &p.to_string())?;
+    let num = |key: &str| v.number(key);
+    let times_s = v.times_s()?;
     let close = |a: f64, b: f64, rel: f64| (a - b).abs() <= rel * a.abs().max(b.abs());
     let th = num("threshold")?;
     if !close(th, threshold, 1e-9) {
@@ -194,7 +174,7 @@ fn read_truth(
         );
     }
     if args.scenario.preset.is_some() || args.scenario.scenario.is_some() {
-        if let Some(name) = v.get("scenario") {
+        if let Some(name) = v.scenario() {
             if name.as_str() != Some(scenario_name) {
                 bail!("{p}: field `scenario` is {name} but the processing scenario is `{scenario_name}`");
             }
@@ -209,15 +189,7 @@ fn read_truth(
             );
         }
     }
-    let truth = montecarlo::TrackTruth {
-        times_s,
-        l_mps: num("l_mps")?,
-        m_mps: num("m_mps")?,
-        v_f_mps: num("v_f_mps")?,
-        mu_deg: num("mu_deg")?,
-        r_m: num("r_m")?,
-    };
-    Ok(truth)
+    Ok(v.track_truth()?)
 }
 
 /// Refuses a truth whose crossing times are further than the shortest true pulse
@@ -257,26 +229,17 @@ pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     let stage = StagedDir::new(&args.out)?;
     let dir = stage.path();
     let csv_path = args.out.join("echoes.csv");
-    let mut csv = String::with_capacity(p.channels[0].len() * 48);
-    csv.push_str("t_s,ch1,ch2,ch3\n");
-    for k in 0..p.channels[0].len() {
-        let t = p.t0_s + k as f64 * p.dt_s;
-        let _ = writeln!(
-            csv,
-            "{t:.9},{},{},{}",
-            p.channels[0][k], p.channels[1][k], p.channels[2][k]
-        );
-    }
+    let csv = echoes_csv::to_csv(
+        p.t0_s,
+        p.dt_s,
+        [&p.channels[0], &p.channels[1], &p.channels[2]],
+    );
     std::fs::write(dir.join("echoes.csv"), csv)
         .with_context(|| format!("writing {}", csv_path.display()))?;
     let truth_path = args.out.join("truth.json");
-    let mut truth = serde_json::to_value(&p.truth)?;
-    truth["scenario"] = json!(s.name);
-    truth["seed"] = json!(args.seed);
-    truth["pass"] = json!(args.pass);
     std::fs::write(
         dir.join("truth.json"),
-        serde_json::to_string_pretty(&truth)? + "\n",
+        truth_json::to_string(&p.truth, &s.name, args.seed, args.pass)?,
     )
     .with_context(|| format!("writing {}", truth_path.display()))?;
     stage.commit()?;
@@ -304,75 +267,8 @@ pub fn simulate(args: SimulateArgs) -> anyhow::Result<ExitCode> {
 fn read_echoes(path: &Path) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    parse_echoes(&text, &path.display().to_string())
-}
-
-/// Parse an echoes CSV (`t_s,ch1,ch2,ch3`, uniform sampling): the first time, the
-/// sampling interval and the three channels. Errors name `name` and the line.
-pub fn parse_echoes(text: &str, name: &str) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
-    let mut lines = text.lines().enumerate();
-    let header = lines.next().map(|(_, l)| l.trim()).unwrap_or("");
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    if cols != ["t_s", "ch1", "ch2", "ch3"] {
-        bail!(
-            "{}: line 1: header must be `t_s,ch1,ch2,ch3`, got `{header}`",
-            name
-        );
-    }
-    let mut t = Vec::new();
-    let mut ch: [Vec<f64>; 3] = Default::default();
-    for (i, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let vals: Vec<&str> = line.split(',').map(str::trim).collect();
-        if vals.len() != 4 {
-            bail!(
-                "{}: line {}: expected 4 values, got {}",
-                name,
-                i + 1,
-                vals.len()
-            );
-        }
-        let mut row = [0.0; 4];
-        for (j, v) in vals.iter().enumerate() {
-            row[j] = v
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .with_context(|| {
-                    format!(
-                        "{}: line {}: `{}` in column {} is not a finite number",
-                        name,
-                        i + 1,
-                        v,
-                        cols[j]
-                    )
-                })?;
-        }
-        t.push(row[0]);
-        for c in 0..3 {
-            ch[c].push(row[c + 1]);
-        }
-    }
-    if t.len() < 3 {
-        bail!("{}: fewer than 3 samples", name);
-    }
-    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if dt.is_nan() || dt <= 0.0 {
-        bail!("{}: times must increase", name);
-    }
-    for (k, &tk) in t.iter().enumerate() {
-        let want = t[0] + k as f64 * dt;
-        if (tk - want).abs() > 1e-3 * dt {
-            bail!(
-                "{}: line {}: time {tk} is off the uniform grid (expected {want}; sampling must be uniform)",
-                name,
-                k + 2
-            );
-        }
-    }
-    Ok((t[0], dt, ch))
+    let e = echoes_csv::parse(&text, &path.display().to_string())?;
+    Ok((e.t0_s, e.dt_s, e.channels))
 }
 
 pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
@@ -423,7 +319,7 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
         plot_path = Some(path.display().to_string());
     }
     let tr = &out.track;
-    let mut v = radnav_io::transit_process::process_json(&out, kind, cfg.threshold)?;
+    let mut v = radnav_io::transit::process_json::process_json(&out, kind, cfg.threshold)?;
     if let Some(p) = &plot_path {
         v["plot"] = json!(p);
     }

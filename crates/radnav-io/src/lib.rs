@@ -14,7 +14,15 @@
 //!     tables as columns in memory;
 //!   - [`lander::trial_summary`]: the summary of a statistical trial
 //!     (`lander montecarlo --json`);
-//! - [`transit_process`]: the result of processing a transit pass (`transit process --json`);
+//! - [`transit`] (Part B):
+//!   - [`transit::scenario`]: TOML scenario files (`[pass]` or `[orbit]`), errors with
+//!     file, line and key;
+//!   - [`transit::presets`]: the built-in scenarios (`scenarios/transit-*.toml` and their
+//!     element files, embedded);
+//!   - [`transit::echoes_csv`]: `echoes.csv`, the sampled channels of a pass;
+//!   - [`transit::truth_json`]: `truth.json`, the truth of a simulated pass;
+//!   - [`transit::process_json`]: the result of processing a pass
+//!     (`transit process --json`);
 //! - figures and sinks shared by both:
 //!   - [`svg`]: a small self-contained SVG line/scatter plot (axes, ticks, labels, legend;
 //!     no fonts needed to write it, generic `sans-serif` to show it);
@@ -26,4 +34,4 @@
 pub mod lander;
 pub mod simulate;
 pub mod svg;
-pub mod transit_process;
+pub mod transit;

@@ -13,10 +13,10 @@ use radnav_transit::errors::{
 use radnav_transit::geometry::{BeamOffsets, CrossingTimes};
 use radnav_transit::lsq::{solve_lsq, LsqOptions};
 use radnav_transit::pass::simulate_scenario;
+use radnav_io::transit::{presets, scenario as scenario_file, truth_json};
 use radnav_transit::scenario::Scenario;
 use radnav_transit::solve::{check_closure, closed_form, ChannelPair};
 use rayon::prelude::*;
-use serde_json::json;
 use std::path::Path;
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -245,15 +245,15 @@ fn solve<'py>(
 fn load_scenario(preset: &str, scenario: Option<&str>) -> Result<(Scenario, String), String> {
     match scenario {
         Some(s) if s.contains('\n') || s.contains('=') => Ok((
-            Scenario::from_toml(s, "<text>").map_err(|e| chain_msg("", &e))?,
+            scenario_file::from_toml(s, "<text>").map_err(|e| chain_msg("", &e))?,
             "<text>".into(),
         )),
         Some(path) => Ok((
-            Scenario::from_file(Path::new(path)).map_err(|e| chain_msg("", &e))?,
+            scenario_file::from_file(Path::new(path)).map_err(|e| chain_msg("", &e))?,
             path.to_string(),
         )),
         None => Ok((
-            Scenario::preset(preset).map_err(|e| chain_msg("", &e))?,
+            presets::preset(preset).map_err(|e| chain_msg("", &e))?,
             format!("preset {preset}"),
         )),
     }
@@ -272,10 +272,8 @@ fn simulate<'py>(
     let (p, truth) = detached(py, || {
         let (s, _) = load_scenario(preset, scenario)?;
         let p = simulate_scenario(&s, seed, pass_index).map_err(|e| chain_msg("", &e))?;
-        let mut truth = serde_json::to_value(&p.truth).map_err(|e| e.to_string())?;
-        truth["scenario"] = json!(s.name);
-        truth["seed"] = json!(seed);
-        truth["pass"] = json!(pass_index);
+        let truth = truth_json::to_json(&p.truth, &s.name, seed, pass_index)
+            .map_err(|e| e.to_string())?;
         Ok((p, truth))
     })?;
     let n = p.channels[0].len();
@@ -377,7 +375,7 @@ fn process<'py>(
         let refs = [&ch[..n], &ch[n..2 * n], &ch[2 * n..]];
         let out =
             chain_process(refs, t0, dt, offsets, kind, &cfg).map_err(|e| chain_msg("", &e))?;
-        let v = radnav_io::transit_process::process_json(&out, kind, cfg.threshold)
+        let v = radnav_io::transit::process_json::process_json(&out, kind, cfg.threshold)
             .map_err(|e| e.to_string())?;
         let mut filtered = Vec::with_capacity(3 * n);
         for c in &out.channels {

@@ -937,7 +937,7 @@ mod tests {
     #[test]
     fn noise_free_pass_gives_the_truth() {
         // With (almost) no noise every filter choice must return the simulated track.
-        let mut s = Scenario::preset("paper").unwrap();
+        let mut s = Scenario::paper();
         s.signal.snr = 1.0e6;
         let p = simulate_scenario(&s, 1, 0).unwrap();
         let cfg = ChainConfig::from_scenario(&s);
@@ -990,7 +990,7 @@ mod tests {
             l in 3000.0f64..8000.0, m in -3000.0f64..3000.0, y0 in -2000.0f64..2000.0,
             airy in proptest::bool::ANY,
         ) {
-            let mut s = Scenario::preset("paper").unwrap();
+            let mut s = Scenario::paper();
             s.signal.snr = 1.0e6;
             s.signal.sample_rate_hz = 100.0;
             s.pass.t_start_s = -8.0;
@@ -1012,7 +1012,7 @@ mod tests {
         // A transmit beam centred on the radio axis tilts each channel's product pattern
         // toward the axis: the contours are no longer circles about the beam centres, and
         // the B.2 solution (which assumes them) is biased even without noise.
-        let mut s = Scenario::preset("paper").unwrap();
+        let mut s = Scenario::paper();
         s.signal.snr = 1.0e6;
         let (even_v, even_mu) = noise_free_vf_error(&s);
         s.beams.transmit_theta_3db_deg = Some(1.5);
@@ -1025,7 +1025,7 @@ mod tests {
 
     #[test]
     fn noise_sigma_estimate_is_close() {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let p = simulate_scenario(&s, 2, 0).unwrap();
         let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
         let est = estimate_noise_sigma(ch).unwrap();
@@ -1051,7 +1051,7 @@ mod tests {
                 .unwrap_or(d)
         };
         let n = env("MEASURE_N", 40.0) as u64;
-        let mut s = Scenario::preset("paper").unwrap();
+        let mut s = Scenario::paper();
         s.signal.snr = env("MEASURE_SNR", s.signal.snr);
         s.processing.threshold = env("MEASURE_TH", s.processing.threshold);
         let sp = StraightPass::from_scenario(&s).unwrap();
@@ -1206,7 +1206,7 @@ mod tests {
         // On the preset the threshold from the noisy maximum shortens every duration; the
         // calibrated times must not be (mean over the three channels of one pass within
         // a third of the σ of a duration), and the same data give the same calibration.
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let p = simulate_scenario(&s, 4, 0).unwrap();
         let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
         let cfg = ChainConfig::from_scenario(&s);
@@ -1262,7 +1262,7 @@ mod tests {
     fn noise_sigma_estimate_is_unbiased_over_passes() {
         // One pass's estimate has a standard error near 1.5 %; the mean of 30 is good to
         // 0.3 %, so a 1.5 % bias (a selection that cuts the noise's tails) shows.
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let sp = crate::pass::StraightPass::from_scenario(&s).unwrap();
         let n = 30;
         let mean = (0..n)
@@ -1278,7 +1278,7 @@ mod tests {
 
     #[test]
     fn bad_inputs_are_errors() {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let cfg = ChainConfig::from_scenario(&s);
         let z = vec![0.0; 100];
         let off = s.offsets().unwrap();

@@ -864,7 +864,7 @@ mod tests {
     use crate::echo::{bessel_j1, EchoModel};
 
     fn paper() -> (Scenario, StraightPass) {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let p = StraightPass::from_scenario(&s).unwrap();
         (s, p)
     }
@@ -1239,7 +1239,7 @@ mod efficiency_tests {
     /// Per quantity (t_A … t_F, V_f, μ, R): (name, RMS error, mean error, bound σ) of the
     /// ML fit over `n` passes of `paper` at `snr_factor` × its SNR, seed `seed`.
     fn ml_errors(snr_factor: f64, n: u64, seed: u64) -> Vec<(String, f64, f64, f64)> {
-        let mut s = Scenario::preset("paper").unwrap();
+        let mut s = Scenario::paper();
         s.signal.snr *= snr_factor;
         let p = StraightPass::from_scenario(&s).unwrap();
         let f = s.processing.threshold;
@@ -1322,7 +1322,7 @@ mod efficiency_tests {
         assert!(ok, "{}", report.join("; "));
         // The criterion discriminates: against the bound of a model with the beam width
         // unknown (V_f's 2.8× larger) the same errors are far outside it.
-        let mut s = Scenario::preset("paper").unwrap();
+        let mut s = Scenario::paper();
         s.signal.snr *= 10.0;
         let p = StraightPass::from_scenario(&s).unwrap();
         let wide = CrbOptions {
@@ -1359,7 +1359,7 @@ mod print_tests {
     #[test]
     #[ignore]
     fn print_paper_bound() {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         for (snr, th) in [(14.0, 0.5), (140.0, 0.5), (14.0, 0.7), (56.0, 0.5)] {
             let mut s = s.clone();
             s.signal.snr = snr;

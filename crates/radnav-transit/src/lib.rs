@@ -11,7 +11,9 @@
 //! - [`lsq`]: weighted Gauss–Newton on all six times, covariance and χ² (SPEC B.2);
 //! - [`topocentric`]: site and radio axis → ENU position/velocity, az/el, ECEF (SPEC B.3);
 //! - [`errors`]: Jacobian error propagation and the straight-line error E_t (SPEC B.4);
-//! - [`echo`], [`pass`], [`scenario`]: echo simulation of a pass (SPEC B.5);
+//! - [`echo`], [`pass`]: echo simulation of a pass (SPEC B.5); [`scenario`]: the
+//!   parameters of a pass and the presets (`Scenario::paper()`, `iss()`, `debris()`);
+//!   their files are read by radnav-io;
 //! - [`orbit`]: a pass from a real orbit (TLE/OMM through SGP4, TEME → ECEF → ENU →
 //!   antenna frame) for the echo model, so the straight-line error is measured (SPEC B.4–B.5);
 //! - [`chain`]: from echoes to the track (threshold, filters, crossings; SPEC B.6–B.7);

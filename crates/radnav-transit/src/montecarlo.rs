@@ -664,7 +664,7 @@ mod tests {
 
     #[test]
     fn pass_z_against_the_chain_output() {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let p = crate::pass::simulate_scenario(&s, 3, 0).unwrap();
         let cfg = ChainConfig::from_scenario(&s);
         let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
@@ -689,7 +689,7 @@ mod tests {
 
     #[test]
     fn deterministic_and_filters_help() {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let a = run(&s, 4, 11, &FilterKind::MAIN, |_| {}).unwrap();
         let b = run(&s, 4, 11, &FilterKind::MAIN, |_| {}).unwrap();
         for k in ["raw", "narrow", "wide", "dual", "imm"] {
@@ -714,7 +714,7 @@ mod tests {
     #[test]
     #[ignore]
     fn dual_beats_single_filters_on_paper() {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         for seed in [1, 2] {
             let r = run(&s, 100, seed, &FilterKind::MAIN, |_| {}).unwrap();
             let d = |k: &str| r.filters[k].measured_duration_rel_err_rms;
@@ -732,7 +732,7 @@ mod tests {
     #[test]
     #[ignore]
     fn tune() {
-        let mut s = Scenario::preset("paper").unwrap();
+        let mut s = Scenario::paper();
         let n: usize = std::env::var("TUNE_N")
             .ok()
             .and_then(|v| v.parse().ok())

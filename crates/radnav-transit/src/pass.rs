@@ -855,7 +855,7 @@ mod tests {
     fn noise_free_times_match_the_circle_forward_model() {
         // Independent check: B.1's circles of radius R = D·tan θ_R with the straight track
         // give the same times to the small-angle order (offsets/D)².
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let p = StraightPass::from_scenario(&s).unwrap();
         let level = s.processing.threshold * p.peak();
         let t = p.noise_free_times(level).unwrap();
@@ -881,7 +881,7 @@ mod tests {
 
     #[test]
     fn simulation_is_deterministic_per_seed() {
-        let s = Scenario::preset("paper").unwrap();
+        let s = Scenario::paper();
         let a = simulate_scenario(&s, 5, 0).unwrap();
         let b = simulate_scenario(&s, 5, 0).unwrap();
         let c = simulate_scenario(&s, 6, 0).unwrap();
@@ -896,7 +896,7 @@ mod orbit_tests {
     use super::*;
 
     fn iss(theta_deg: f64) -> Scenario {
-        let mut s = Scenario::preset("iss").unwrap();
+        let mut s = Scenario::iss().unwrap();
         let k = theta_deg / s.beams.theta_3db_deg;
         s.beams.theta_3db_deg = theta_deg;
         s.beams.a_m *= k;
@@ -908,7 +908,7 @@ mod orbit_tests {
 
     #[test]
     fn orbit_pass_truth_is_the_tangent_at_the_pointing_time() {
-        let s = Scenario::preset("iss").unwrap();
+        let s = Scenario::iss().unwrap();
         let p = OrbitPass::from_scenario(&s).unwrap();
         // The scenario's derived straight track is the pass's tangent.
         assert_eq!(p.tangent.velocity_mps, [s.pass.l_mps, s.pass.m_mps]);

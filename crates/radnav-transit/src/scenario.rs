@@ -1,24 +1,22 @@
-//! Transit-pass scenarios (TOML) and the built-in presets (SPEC B.5–B.7).
+//! The parameters of a transit pass (SPEC B.5–B.7) and the built-in presets.
 //!
 //! A scenario fixes the radar (beam pattern and width, beam offsets), the pass (slant
 //! range, radial velocity, picture-plane track, time window), the signal (SNR, sampling
-//! rate) and the processing (threshold, filters, sequential test). Unknown keys are
-//! errors; parse errors name the key and the line (from the `toml` parser).
+//! rate) and the processing (threshold, filters, sequential test). [`Scenario::validate`]
+//! checks every value's domain and names the parameter by its dotted key
+//! (`signal.snr`). Files are read by `radnav_io::transit::scenario`, which maps those keys
+//! to the file's lines.
 //!
-//! The preset `paper` is `scenarios/transit-paper.toml`, embedded at build time; its
-//! comments document every choice.
+//! A scenario has either a straight picture-plane track (SPEC B.1) or an orbit (a TLE/OMM
+//! element set over a site, [`crate::orbit`]). For an orbit the pass is found and the radio
+//! axis pointed when the scenario is built ([`OrbitScenario::resolve`]); the scenario's
+//! `pass` then holds the tangent straight track at the pointing time
+//! ([`PassSection::tangent`]: the straight-line approximation of the pass, what the
+//! processing assumes), and `orbit` what the simulation uses.
 //!
-//! A scenario has either a `[pass]` section (SPEC B.1's straight picture-plane track) or
-//! an `[orbit]` section (a TLE/OMM element set over a site, [`crate::orbit`]). For an orbit
-//! the element file is read (relative to the scenario file, see [`Scenario::from_file`]),
-//! the pass found and the radio axis pointed when the scenario is loaded; the scenario's
-//! `pass` then holds the tangent straight track at the pointing time (the straight-line
-//! approximation of the pass: what the processing assumes), and `orbit` what the
-//! simulation uses. The presets `iss` and `debris` are `scenarios/transit-iss.toml` and
-//! `scenarios/transit-debris.toml` with their element files embedded.
-
-use serde::Deserialize;
-use std::path::Path;
+//! The presets are [`Scenario::paper`], [`Scenario::iss`] and [`Scenario::debris`]; the
+//! files `scenarios/transit-{paper,iss,debris}.toml` hold the same values with comments
+//! on every choice, and radnav-io's tests hold the two equal.
 
 use crate::echo::{BeamPattern, EchoModel, Illumination};
 use crate::geometry::{BeamOffsets, PlaneVector};
@@ -28,29 +26,6 @@ use crate::orbit::{
 use crate::pass::tangent_track;
 use crate::signal_error::{finite, invalid, positive, SignalError};
 use crate::topocentric::Site;
-
-/// The text of the preset `paper`.
-pub const PAPER_TOML: &str = include_str!("../../../scenarios/transit-paper.toml");
-/// The text of the preset `iss` (an ISS pass over a site; SPEC B.5 orbit pass).
-pub const ISS_TOML: &str = include_str!("../../../scenarios/transit-iss.toml");
-/// The text of the preset `debris` (a debris object rising through 30°).
-pub const DEBRIS_TOML: &str = include_str!("../../../scenarios/transit-debris.toml");
-
-/// Element files embedded for the presets, by their path relative to `scenarios/`.
-pub const EMBEDDED_ELEMENTS: [(&str, &str); 3] = [
-    (
-        "elements/iss-2008.tle",
-        include_str!("../../../scenarios/elements/iss-2008.tle"),
-    ),
-    (
-        "elements/iss-2008.omm.json",
-        include_str!("../../../scenarios/elements/iss-2008.omm.json"),
-    ),
-    (
-        "elements/vallado-leo.tle",
-        include_str!("../../../scenarios/elements/vallado-leo.tle"),
-    ),
-];
 
 /// The speed of light, m/s: the bound of every speed in a scenario.
 pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
@@ -70,12 +45,8 @@ pub const MAX_SEARCH_SPAN_MIN: f64 = 43_200.0;
 /// The site height lies in [−11 km, 100 km].
 pub const SITE_HEIGHT_RANGE_M: (f64, f64) = (-11_000.0, 100_000.0);
 
-/// Names of the built-in presets.
-pub const PRESETS: [&str; 3] = ["paper", "iss", "debris"];
-
 /// Beam pattern family.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PatternKind {
     /// exp(−2·ln2·(θ/θ_3dB)²).
     #[default]
@@ -84,12 +55,10 @@ pub enum PatternKind {
     Airy,
 }
 
-/// `[beams]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The radar's receive (and transmit) beams (the file's `[beams]`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct BeamsSection {
     /// Receive pattern family.
-    #[serde(default)]
     pub pattern: PatternKind,
     /// Full half-power width of each receive beam, degrees.
     pub theta_3db_deg: f64,
@@ -98,30 +67,17 @@ pub struct BeamsSection {
     /// Beam-centre offset b along OX in the picture plane, m.
     pub b_m: f64,
     /// Transmit pattern: absent for even illumination.
-    #[serde(default)]
     pub transmit_theta_3db_deg: Option<f64>,
     /// Transmit pattern family (with `transmit_theta_3db_deg`).
-    #[serde(default)]
     pub transmit_pattern: PatternKind,
 }
 
-/// Reads an element file named as in the scenario: (text, name for errors), or a message.
-pub type ElementReader<'a> = dyn Fn(&str) -> Result<(String, String), String> + 'a;
-
-fn read_file(p: &Path) -> Result<(String, String), String> {
-    std::fs::read_to_string(p)
-        .map(|t| (t, p.display().to_string()))
-        .map_err(|e| format!("cannot read {}: {e}", p.display()))
-}
-
-/// `[pass]`: a straight picture-plane track.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A straight picture-plane track (SPEC B.1; the file's `[pass]`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct PassSection {
     /// Slant range D of the picture plane at t = 0, m.
     pub slant_range_m: f64,
     /// Radial velocity V_D (range rate, positive receding), m/s.
-    #[serde(default)]
     pub radial_velocity_mps: f64,
     /// Picture-plane velocity l along OX, m/s.
     pub l_mps: f64,
@@ -136,16 +92,13 @@ pub struct PassSection {
     /// End of the recording, s.
     pub t_end_s: f64,
     /// 1-σ noise of the measured slant range, m.
-    #[serde(default)]
     pub sigma_range_m: f64,
     /// 1-σ noise of the measured radial velocity, m/s.
-    #[serde(default)]
     pub sigma_radial_velocity_mps: f64,
 }
 
 /// Which point of an orbit pass the radio axis is pointed at.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PointingKind {
     /// The closest approach of the first pass culminating above `min_peak_elevation_deg`.
     #[default]
@@ -156,70 +109,50 @@ pub enum PointingKind {
     Elevation,
 }
 
-/// `[orbit]`: a pass from a real orbit over a site (instead of `[pass]`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A pass from a real orbit over a site, instead of a straight track (the file's
+/// `[orbit]`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct OrbitSection {
     /// TLE (2- or 3-line) or OMM JSON file, relative to the scenario file.
     pub elements_file: String,
     /// Object name or NORAD number (required when the file holds several sets).
-    #[serde(default)]
     pub object: Option<String>,
     /// Site WGS84 latitude, degrees.
     pub latitude_deg: f64,
     /// Site longitude, degrees east.
     pub longitude_deg: f64,
     /// Site height above the ellipsoid, m.
-    #[serde(default)]
     pub height_m: f64,
     /// Where the radio axis points.
-    #[serde(default)]
     pub pointing: PointingKind,
     /// With `pointing = "time"`: minutes after the element set's epoch.
-    #[serde(default)]
     pub pointing_time_min: Option<f64>,
     /// With `pointing = "elevation"`: the rising elevation, degrees.
-    #[serde(default)]
     pub pointing_elevation_deg: Option<f64>,
     /// Pass search start, minutes after the epoch.
-    #[serde(default)]
     pub search_start_min: f64,
     /// Pass search length, minutes.
-    #[serde(default = "one_day_min")]
     pub search_span_min: f64,
     /// Least culmination elevation of an accepted pass, degrees.
-    #[serde(default = "ten")]
     pub min_peak_elevation_deg: f64,
     /// UT1 − UTC for the Earth's rotation angle, s (IERS Bulletin A's DUT1; 0 takes
     /// UT1 = UTC).
-    #[serde(default)]
     pub ut1_minus_utc_s: f64,
     /// Picture-plane point (X0, Y0) of the object at the pointing time, m.
-    #[serde(default)]
     pub offset_x_m: f64,
     /// See `offset_x_m`.
-    #[serde(default)]
     pub offset_y_m: f64,
     /// Start of the recording, s from the pointing time.
     pub t_start_s: f64,
     /// End of the recording, s from the pointing time.
     pub t_end_s: f64,
     /// 1-σ noise of the measured slant range, m.
-    #[serde(default)]
     pub sigma_range_m: f64,
     /// 1-σ noise of the measured radial velocity, m/s.
-    #[serde(default)]
     pub sigma_radial_velocity_mps: f64,
 }
 
-fn one_day_min() -> f64 {
-    1440.0
-}
-fn ten() -> f64 {
-    10.0
-}
-
-/// A resolved `[orbit]`: the section, its element set and the pointing found.
+/// A resolved orbit: the section, its element set and the pointing found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OrbitScenario {
     /// The section as written.
@@ -254,12 +187,10 @@ impl OrbitScenario {
         .map_err(|e| invalid("orbit", e.to_string()))
     }
 
-    fn resolve(
-        section: OrbitSection,
-        source_name: &str,
-        read: &ElementReader<'_>,
-    ) -> Result<(Self, OrbitTrack), SignalError> {
-        let o = &section;
+    /// Check the section's values (each error names its key) and the pointing they ask
+    /// for; done before the element file is read.
+    pub fn check(section: &OrbitSection) -> Result<Pointing, SignalError> {
+        let o = section;
         for (k, v) in [
             ("orbit.latitude_deg", o.latitude_deg),
             ("orbit.longitude_deg", o.longitude_deg),
@@ -327,16 +258,28 @@ impl OrbitScenario {
                 ))
             }
         };
-        let (text, file_name) = read(&o.elements_file).map_err(|e| SignalError::Scenario {
-            source_name: source_name.to_string(),
-            message: format!("orbit.elements_file {:?}: {e}", o.elements_file),
-        })?;
+        Ok(pointing)
+    }
+
+    /// Resolve a checked section ([`Self::check`] gave `pointing`) against the element
+    /// sets in `text` (named `file_name` in errors; parsed by
+    /// [`crate::orbit::parse_element_sets`]): the set is selected by `object`, given its
+    /// UT1 − UTC, the pass found and the axis pointed. `source_name` names the scenario in
+    /// errors. Returns the resolved orbit and the radar's track of it.
+    pub fn resolve(
+        section: OrbitSection,
+        pointing: Pointing,
+        text: &str,
+        file_name: &str,
+        source_name: &str,
+    ) -> Result<(Self, OrbitTrack), SignalError> {
+        let o = &section;
         let scen_err = |e: crate::orbit::OrbitError| SignalError::Scenario {
             source_name: source_name.to_string(),
             message: format!("orbit: {e}"),
         };
-        let sets = parse_element_sets(&text, &file_name).map_err(scen_err)?;
-        let set = select(sets, o.object.as_deref(), &file_name)
+        let sets = parse_element_sets(text, file_name).map_err(scen_err)?;
+        let set = select(sets, o.object.as_deref(), file_name)
             .map_err(scen_err)?
             .with_ut1_minus_utc(o.ut1_minus_utc_s)
             .map_err(|e| match e {
@@ -373,26 +316,40 @@ impl OrbitScenario {
     }
 }
 
-/// `[signal]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+impl PassSection {
+    /// The tangent straight track of an orbit pass at the pointing time (SPEC B.1's track
+    /// as the first-order expansion of the motion), with the recording window and range
+    /// noise of `section`.
+    pub fn tangent(section: &OrbitSection, track: &OrbitTrack) -> Result<Self, SignalError> {
+        let (point, vel, d, vd) = tangent_track(track)?;
+        Ok(Self {
+            slant_range_m: d,
+            radial_velocity_mps: vd,
+            l_mps: vel[0],
+            m_mps: vel[1],
+            x0_m: point[0],
+            y0_m: point[1],
+            t_start_s: section.t_start_s,
+            t_end_s: section.t_end_s,
+            sigma_range_m: section.sigma_range_m,
+            sigma_radial_velocity_mps: section.sigma_radial_velocity_mps,
+        })
+    }
+}
+
+/// The echo signal: SNR, sampling and noise (the file's `[signal]`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct SignalSection {
     /// Peak amplitude over the noise σ per quadrature component.
     pub snr: f64,
     /// Sampling rate f_s, Hz.
     pub sample_rate_hz: f64,
     /// Noise σ per quadrature component, signal units (amplitude A = snr·σ).
-    #[serde(default = "one")]
     pub noise_sigma: f64,
 }
 
-fn one() -> f64 {
-    1.0
-}
-
-/// `[processing]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The processing: threshold, filters, sequential test (the file's `[processing]`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct ProcessingSection {
     /// Threshold as a fraction of the largest peak over the three channels.
     pub threshold: f64,
@@ -428,155 +385,7 @@ pub struct Scenario {
     pub processing: ProcessingSection,
 }
 
-/// The file layout: `[pass]` or `[orbit]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ScenarioFile {
-    #[serde(default)]
-    name: String,
-    beams: BeamsSection,
-    #[serde(default)]
-    pass: Option<PassSection>,
-    #[serde(default)]
-    orbit: Option<OrbitSection>,
-    signal: SignalSection,
-    processing: ProcessingSection,
-}
-
-/// The 1-based line of the dotted key `path` (`pass.l_mps`) in a scenario's text.
-fn line_of_key(text: &str, path: &str) -> Option<usize> {
-    let mut table = String::new();
-    for (i, raw) in text.lines().enumerate() {
-        let l = raw.trim();
-        if l.starts_with('#') || l.is_empty() {
-            continue;
-        }
-        if l.starts_with('[') {
-            if let Some(end) = l.find(']') {
-                table = l[1..end].trim().to_string();
-            }
-            continue;
-        }
-        if let Some(eq) = l.find('=') {
-            let key = l[..eq].trim();
-            if !table.is_empty() && format!("{table}.{key}") == path {
-                return Some(i + 1);
-            }
-        }
-    }
-    None
-}
-
-/// A value error of a scenario file, with the file's name and the key's line (keys
-/// derived from an `[orbit]` have no line).
-fn locate(e: SignalError, text: &str, source_name: &str) -> SignalError {
-    match e {
-        SignalError::Invalid { what, reason } => SignalError::Scenario {
-            source_name: source_name.to_string(),
-            message: match line_of_key(text, &what) {
-                Some(n) => format!("line {n}: {what}: {reason}"),
-                None => format!("{what}: {reason}"),
-            },
-        },
-        other => other,
-    }
-}
-
 impl Scenario {
-    /// Parse and check a scenario; `source_name` names it in errors. An `[orbit]`'s
-    /// element file is read relative to the current directory (see [`Self::from_file`]).
-    pub fn from_toml(text: &str, source_name: &str) -> Result<Self, SignalError> {
-        Self::from_toml_with(text, source_name, &|p| read_file(Path::new(p)))
-    }
-
-    /// Read and check a scenario file; an `[orbit]`'s element file is relative to it.
-    pub fn from_file(path: &Path) -> Result<Self, SignalError> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SignalError::Scenario {
-            source_name: name.clone(),
-            message: format!("cannot read: {e}"),
-        })?;
-        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::from_toml_with(&text, &name, &|p| read_file(&dir.join(p)))
-    }
-
-    /// Parse and check a scenario, reading element files with `read` (path as written →
-    /// (text, name for errors), or a message).
-    pub fn from_toml_with(
-        text: &str,
-        source_name: &str,
-        read: &ElementReader<'_>,
-    ) -> Result<Self, SignalError> {
-        let f: ScenarioFile = toml::from_str(text).map_err(|e| SignalError::Scenario {
-            source_name: source_name.to_string(),
-            message: e.to_string(),
-        })?;
-        let (pass, orbit) = match (f.pass, f.orbit) {
-            (Some(p), None) => (p, None),
-            (None, Some(o)) => {
-                let (o, track) = OrbitScenario::resolve(o, source_name, read)
-                    .map_err(|e| locate(e, text, source_name))?;
-                let (point, vel, d, vd) = tangent_track(&track)?;
-                let sec = &o.section;
-                let p = PassSection {
-                    slant_range_m: d,
-                    radial_velocity_mps: vd,
-                    l_mps: vel[0],
-                    m_mps: vel[1],
-                    x0_m: point[0],
-                    y0_m: point[1],
-                    t_start_s: sec.t_start_s,
-                    t_end_s: sec.t_end_s,
-                    sigma_range_m: sec.sigma_range_m,
-                    sigma_radial_velocity_mps: sec.sigma_radial_velocity_mps,
-                };
-                (p, Some(o))
-            }
-            (Some(_), Some(_)) => {
-                return Err(SignalError::Scenario {
-                    source_name: source_name.to_string(),
-                    message: "give either [pass] (a straight track) or [orbit], not both".into(),
-                })
-            }
-            (None, None) => {
-                return Err(SignalError::Scenario {
-                    source_name: source_name.to_string(),
-                    message: "missing [pass] (a straight track) or [orbit] (a real orbit)".into(),
-                })
-            }
-        };
-        let s = Scenario {
-            name: f.name,
-            beams: f.beams,
-            pass,
-            orbit,
-            signal: f.signal,
-            processing: f.processing,
-        };
-        s.validate().map_err(|e| locate(e, text, source_name))?;
-        Ok(s)
-    }
-
-    /// A built-in preset by name.
-    pub fn preset(name: &str) -> Result<Self, SignalError> {
-        let embedded = |p: &str| {
-            EMBEDDED_ELEMENTS
-                .iter()
-                .find(|(k, _)| *k == p)
-                .map(|(k, v)| (v.to_string(), format!("scenarios/{k}")))
-                .ok_or_else(|| format!("no embedded element file {p:?}"))
-        };
-        match name {
-            "paper" => Self::from_toml(PAPER_TOML, "preset paper"),
-            "iss" => Self::from_toml_with(ISS_TOML, "preset iss", &embedded),
-            "debris" => Self::from_toml_with(DEBRIS_TOML, "preset debris", &embedded),
-            _ => Err(invalid(
-                "preset",
-                format!("unknown preset {name:?}; known: {}", PRESETS.join(", ")),
-            )),
-        }
-    }
-
     /// Check every value's domain; errors name the key.
     pub fn validate(&self) -> Result<(), SignalError> {
         let b = &self.beams;
@@ -781,186 +590,202 @@ impl Scenario {
     }
 }
 
+/// The element file of the preset `iss` (`scenarios/elements/iss-2008.tle`).
+const ISS_ELEMENTS: &str = include_str!("../../../scenarios/elements/iss-2008.tle");
+/// The element file of the preset `debris` (`scenarios/elements/vallado-leo.tle`).
+const DEBRIS_ELEMENTS: &str = include_str!("../../../scenarios/elements/vallado-leo.tle");
+
+/// The receive beams of the presets: Gaussian, 1° wide, even illumination.
+fn preset_beams(offset_m: f64) -> BeamsSection {
+    BeamsSection {
+        pattern: PatternKind::Gaussian,
+        theta_3db_deg: 1.0,
+        a_m: offset_m,
+        b_m: offset_m,
+        transmit_theta_3db_deg: None,
+        transmit_pattern: PatternKind::Gaussian,
+    }
+}
+
+/// The signal of the presets: SNR 14 (23 dB) sampled at 500 Hz, unit noise σ.
+fn preset_signal() -> SignalSection {
+    SignalSection {
+        snr: 14.0,
+        sample_rate_hz: 500.0,
+        noise_sigma: 1.0,
+    }
+}
+
+/// The processing of the presets with the filter pair (q_narrow, q_wide), σ²/s³.
+fn preset_processing(q_narrow: f64, q_wide: f64) -> ProcessingSection {
+    ProcessingSection {
+        threshold: 0.5,
+        hysteresis_sigmas: 3.0,
+        q_narrow,
+        q_wide,
+        alpha: 1e-4,
+        beta: 1e-4,
+        imm_switch_prob: 1e-3,
+    }
+}
+
+/// An orbit section over the presets' site (50° N, 30.5° E, 180 m), searched over the
+/// element set's first day.
+fn preset_orbit(elements_file: &str, t_half_s: f64) -> OrbitSection {
+    OrbitSection {
+        elements_file: elements_file.to_string(),
+        object: None,
+        latitude_deg: 50.0,
+        longitude_deg: 30.5,
+        height_m: 180.0,
+        pointing: PointingKind::Closest,
+        pointing_time_min: None,
+        pointing_elevation_deg: None,
+        search_start_min: 0.0,
+        search_span_min: 1440.0,
+        min_peak_elevation_deg: 20.0,
+        ut1_minus_utc_s: 0.0,
+        offset_x_m: 0.0,
+        offset_y_m: 0.0,
+        t_start_s: -t_half_s,
+        t_end_s: t_half_s,
+        sigma_range_m: 15.0,
+        sigma_radial_velocity_mps: 0.5,
+    }
+}
+
+impl Scenario {
+    /// The preset `paper` (`scenarios/transit-paper.toml`): a straight pass at 1000 km,
+    /// 6000 m/s along OX and 2000 m/s along OY through (0, 1000) m, beams 1° wide with
+    /// offsets a = b = 4000 m, SNR 14 at 500 Hz, threshold 0.5 of the peak.
+    pub fn paper() -> Self {
+        Self {
+            name: "paper".to_string(),
+            beams: preset_beams(4000.0),
+            pass: PassSection {
+                slant_range_m: 1.0e6,
+                radial_velocity_mps: 0.0,
+                l_mps: 6000.0,
+                m_mps: 2000.0,
+                x0_m: 0.0,
+                y0_m: 1000.0,
+                t_start_s: -4.0,
+                t_end_s: 4.0,
+                sigma_range_m: 15.0,
+                sigma_radial_velocity_mps: 0.5,
+            },
+            orbit: None,
+            signal: preset_signal(),
+            processing: preset_processing(0.3, 1000.0),
+        }
+    }
+
+    /// The preset `iss` (`scenarios/transit-iss.toml`): the ISS (a 2008 TLE) at its first
+    /// closest approach culminating above 20° over the site, passing 300 m off the axis
+    /// along OY, beam offsets 1700 m, a ±3 s record. The pass search runs SGP4, so this
+    /// can fail only as [`OrbitScenario::resolve`] does.
+    pub fn iss() -> Result<Self, SignalError> {
+        let orbit = OrbitSection {
+            offset_y_m: 300.0,
+            ..preset_orbit("elements/iss-2008.tle", 3.0)
+        };
+        Self::preset_with_orbit(
+            "iss",
+            preset_beams(1700.0),
+            orbit,
+            ISS_ELEMENTS,
+            preset_processing(14.0, 46000.0),
+        )
+    }
+
+    /// The preset `debris` (`scenarios/transit-debris.toml`): DELTA 1 DEB of Vallado's
+    /// LEO verification set, pointed where its first pass culminating above 40° rises
+    /// through 30°, beam offsets 2400 m, a ±4 s record.
+    pub fn debris() -> Result<Self, SignalError> {
+        let orbit = OrbitSection {
+            object: Some("DELTA 1 DEB".to_string()),
+            pointing: PointingKind::Elevation,
+            pointing_elevation_deg: Some(30.0),
+            min_peak_elevation_deg: 40.0,
+            ..preset_orbit("elements/vallado-leo.tle", 4.0)
+        };
+        Self::preset_with_orbit(
+            "debris",
+            preset_beams(2400.0),
+            orbit,
+            DEBRIS_ELEMENTS,
+            preset_processing(0.3, 1000.0),
+        )
+    }
+
+    /// An orbit preset: its element file is named `scenarios/<elements_file>` in errors
+    /// and element sources, as the embedded files of radnav-io's presets are.
+    fn preset_with_orbit(
+        name: &str,
+        beams: BeamsSection,
+        section: OrbitSection,
+        elements: &str,
+        processing: ProcessingSection,
+    ) -> Result<Self, SignalError> {
+        let source_name = format!("preset {name}");
+        let file_name = format!("scenarios/{}", section.elements_file);
+        let pointing = OrbitScenario::check(&section)?;
+        let (orbit, track) =
+            OrbitScenario::resolve(section, pointing, elements, &file_name, &source_name)?;
+        let s = Self {
+            name: name.to_string(),
+            beams,
+            pass: PassSection::tangent(&orbit.section, &track)?,
+            orbit: Some(orbit),
+            signal: preset_signal(),
+            processing,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn paper_preset_parses_and_validates() {
-        let s = Scenario::preset("paper").unwrap();
-        assert_eq!(s.name, "paper");
-        assert!(s.echo_model().is_ok());
-        assert!(Scenario::preset("nope").is_err());
+    fn presets_validate() {
+        Scenario::paper().validate().unwrap();
+        for s in [Scenario::iss().unwrap(), Scenario::debris().unwrap()] {
+            let o = s.orbit.as_ref().unwrap();
+            assert!(o.pass.is_some(), "{}", s.name);
+            assert!(s.pass.l_mps.hypot(s.pass.m_mps) > 4000.0, "{}", s.name);
+            assert!(
+                s.pass.slant_range_m > 3.0e5 && s.pass.slant_range_m < 1.0e6,
+                "{}",
+                s.name
+            );
+        }
     }
 
+    /// Values out of their domain are refused naming the parameter.
     #[test]
-    fn errors_name_key_and_line() {
-        let bad = PAPER_TOML.replacen("snr =", "snrr =", 1);
-        let e = Scenario::from_toml(&bad, "x.toml").unwrap_err().to_string();
-        assert!(e.contains("snrr") && e.contains("line"), "{e}");
-        let bad = PAPER_TOML.replacen("theta_3db_deg =", "theta_3db_deg = \"wide\" #", 1);
-        let e = Scenario::from_toml(&bad, "x.toml").unwrap_err().to_string();
-        assert!(e.contains("line") && e.contains("x.toml"), "{e}");
-        let mut s = Scenario::preset("paper").unwrap();
+    fn validate_names_the_parameter() {
+        let mut s = Scenario::paper();
         s.signal.snr = -1.0;
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("signal.snr"), "{e}");
-    }
-
-    /// Absurd velocities and geometry, an inverted filter pair and an unbounded pass
-    /// search are refused with the file, the key's line and the key.
-    #[test]
-    fn degenerate_values_are_refused_naming_the_key() {
-        for (from, to, want) in [
-            (
-                "l_mps = 6000.0",
-                "l_mps = 1e300",
-                "line 24: pass.l_mps: must be below the speed of light",
-            ),
-            (
-                "m_mps = 2000.0",
-                "m_mps = 3e8",
-                "line 25: pass.m_mps: must be below",
-            ),
-            (
-                "radial_velocity_mps = 0.0",
-                "radial_velocity_mps = -3e8",
-                "line 23: pass.radial_velocity_mps: must be below",
-            ),
-            (
-                "slant_range_m = 1.0e6",
-                "slant_range_m = 1e300",
-                "line 22: pass.slant_range_m: at most 1e9 m",
-            ),
-            (
-                "y0_m = 1000.0",
-                "y0_m = 1e300",
-                "line 27: pass.y0_m: 1e300 m exceeds the slant range",
-            ),
-            (
-                "\nq_narrow = 0.3",
-                "\nq_narrow = 2000.0",
-                "line 54: processing.q_narrow: must be below processing.q_wide",
-            ),
-            (
-                "q_wide = 1000.0",
-                "q_wide = 0.3",
-                "processing.q_narrow: must be below processing.q_wide",
-            ),
-            (
-                "q_wide = 1000.0",
-                "q_wide = 1e300",
-                "line 55: processing.q_wide: at most 1e12",
-            ),
-            ("snr = 14.0", "snr = 1e300", "signal.snr: at most 1e6"),
-            (
-                "noise_sigma = 1.0",
-                "noise_sigma = 1e300",
-                "signal.noise_sigma: must lie in",
-            ),
-            (
-                "theta_3db_deg = 1.0",
-                "theta_3db_deg = 1e300",
-                "line 10: beams.theta_3db_deg: at most 90",
-            ),
-        ] {
-            assert!(PAPER_TOML.contains(from), "{from}");
-            let bad = PAPER_TOML.replacen(from, to, 1);
-            let e = Scenario::from_toml(&bad, "x.toml")
-                .expect_err(to)
-                .to_string();
-            assert!(e.starts_with("scenario x.toml: "), "{e}");
-            assert!(e.contains(want), "{to}: {e}");
-        }
-        let mut s = Scenario::preset("paper").unwrap();
+        let mut s = Scenario::paper();
         (s.pass.l_mps, s.pass.m_mps) = (2.2e8, 2.2e8);
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("pass.l_mps: the picture-plane speed"), "{e}");
-        let tle = EMBEDDED_ELEMENTS[0].1;
-        let ok = |_: &str| Ok((tle.to_string(), "iss.tle".to_string()));
-        let bad = ISS_TOML.replace("search_span_min = 1440.0", "search_span_min = 1e300");
-        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("orbit.search_span_min: at most 43200"), "{e}");
-    }
-
-    #[test]
-    fn orbit_presets_resolve_and_derive_the_tangent_track() {
-        for name in ["iss", "debris"] {
-            let s = Scenario::preset(name).unwrap();
-            let o = s.orbit.as_ref().unwrap();
-            assert!(o.pass.is_some(), "{name}");
-            assert!(s.pass.l_mps.hypot(s.pass.m_mps) > 4000.0, "{name}");
-            assert!(
-                s.pass.slant_range_m > 3.0e5 && s.pass.slant_range_m < 1.0e6,
-                "{name}"
-            );
-        }
-        // From the file: the element file is relative to the scenario file.
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/transit-iss.toml");
-        let f = Scenario::from_file(&path).unwrap();
-        assert_eq!(f, Scenario::preset("iss").unwrap().with_source_of(&f));
-    }
-
-    impl Scenario {
-        /// The preset with the element source names of `other` (paths differ).
-        fn with_source_of(mut self, other: &Scenario) -> Scenario {
-            if let (Some(a), Some(b)) = (self.orbit.as_mut(), other.orbit.as_ref()) {
-                a.elements.source = b.elements.source.clone();
-            }
-            self
-        }
-    }
-
-    #[test]
-    fn orbit_scenario_errors_name_file_line_and_key() {
-        let tle = EMBEDDED_ELEMENTS[0].1;
-        let corrupt = tle.replace("15.72125391563537", "15.72125391563538");
-        let read = |_: &str| Ok((corrupt.clone(), "iss-bad.tle".to_string()));
-        let e = Scenario::from_toml_with(ISS_TOML, "x.toml", &read)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("x.toml") && e.contains("iss-bad.tle: line 3") && e.contains("checksum"),
-            "{e}"
-        );
-        let missing = |p: &str| Err(format!("cannot read {p}"));
-        let e = Scenario::from_toml_with(ISS_TOML, "x.toml", &missing)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("orbit.elements_file") && e.contains("iss-2008.tle"),
-            "{e}"
-        );
-        let ok = |_: &str| Ok((tle.to_string(), "iss.tle".to_string()));
-        let bad = ISS_TOML.replace("pointing = \"closest\"", "pointing = \"time\"");
-        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("orbit.pointing"), "{e}");
-        let bad = ISS_TOML.replace("latitude_deg = 50.0", "latitude_deg = 95.0");
-        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
-            .unwrap_err()
-            .to_string();
+        let mut s = Scenario::paper();
+        s.processing.q_narrow = 2000.0;
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("processing.q_narrow: must be below"), "{e}");
+        let mut o = preset_orbit("x.tle", 3.0);
+        o.latitude_deg = 95.0;
+        let e = OrbitScenario::check(&o).unwrap_err().to_string();
         assert!(e.contains("orbit.latitude_deg"), "{e}");
-        let bad = ISS_TOML.replace(
-            "min_peak_elevation_deg = 20.0",
-            "min_peak_elevation_deg = 89.5",
-        );
-        let e = Scenario::from_toml_with(&bad, "x.toml", &ok)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("no pass"), "{e}");
-        let both = format!(
-            "{PAPER_TOML}\n{}",
-            &ISS_TOML[ISS_TOML.find("[orbit]").unwrap()..ISS_TOML.find("[signal]").unwrap()]
-        );
-        let e = Scenario::from_toml_with(&both, "x.toml", &ok)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("not both"), "{e}");
-        let neither = PAPER_TOML.replace("[pass]", "[passs]");
-        assert!(Scenario::from_toml(&neither, "x.toml").is_err());
+        let mut o = preset_orbit("x.tle", 3.0);
+        o.pointing = PointingKind::Time;
+        let e = OrbitScenario::check(&o).unwrap_err().to_string();
+        assert!(e.contains("orbit.pointing"), "{e}");
     }
 }

@@ -1,7 +1,7 @@
 use super::*;
 
 fn paper() -> Scenario {
-    Scenario::preset("paper").unwrap()
+    Scenario::paper()
 }
 
 #[test]
