@@ -445,7 +445,8 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
     let n = args.passes;
     // A pass counter for a person watching, not for logs (as the progress bars).
     let show = std::io::stderr().is_terminal();
-    let summary = montecarlo::run(&s, n, args.seed, &FilterKind::ALL, |i| {
+    let params = montecarlo::MonteCarloParams::from_scenario(&s)?;
+    let summary = montecarlo::run(&params, n, args.seed, &FilterKind::ALL, |i| {
         if show && ((i + 1) % 10 == 0 || i + 1 == n) {
             note_part!("\rpass {}/{}", i + 1, n);
             if i + 1 == n {

@@ -522,7 +522,8 @@ pub fn filters(
     let mut rows = Vec::new();
     for &th in thresholds {
         let sc = with_window_for(s, th)?;
-        let sum = montecarlo::run(&sc, passes, seed, &FilterKind::MAIN, |_| {})?;
+        let params = montecarlo::MonteCarloParams::from_scenario(&sc)?;
+        let sum = montecarlo::run(&params, passes, seed, &FilterKind::MAIN, |_| {})?;
         for k in FilterKind::MAIN {
             let name = k.name();
             let Some(f) = sum.filters.get(name) else {

@@ -1097,8 +1097,15 @@ mod tests {
         assert_eq!((none.n, none.times, none.v_f), (2, None, None));
         assert_eq!(EfficiencyAcc::default().stats(Some(&b)).times, None);
         // The Monte Carlo carries the scenario's bound and each filter's ratios.
-        let sum = crate::montecarlo::run(&s, 2, 3, &[crate::chain::FilterKind::NarrowRts], |_| {})
-            .unwrap();
+        let params = crate::montecarlo::MonteCarloParams::from_scenario(&s).unwrap();
+        let sum = crate::montecarlo::run(
+            &params,
+            2,
+            3,
+            &[crate::chain::FilterKind::NarrowRts],
+            |_| {},
+        )
+        .unwrap();
         assert_eq!(sum.crb.as_ref(), Some(&b));
         assert_eq!(sum.crb_error, None);
         let f = &sum.filters["narrow-rts"];

@@ -24,10 +24,51 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crate::chain::{process, ChainConfig, ChainOutput, FilterKind};
-use crate::crb::{scenario_bound, Efficiency, EfficiencyAcc, PassBound};
-use crate::pass::{ScenarioPass, Truth};
+use crate::crb::{pass_bound, CrbOptions, Efficiency, EfficiencyAcc, PassBound};
+use crate::geometry::BeamOffsets;
+use crate::pass::{ScenarioPass, StraightPass, Truth};
 use crate::scenario::Scenario;
 use crate::signal_error::SignalError;
+
+/// What a Monte Carlo run simulates and how it processes each pass.
+#[derive(Debug, Clone)]
+pub struct MonteCarloParams {
+    /// A name for the summary.
+    pub name: String,
+    /// The pass simulated (straight or from an orbit).
+    pub pass: ScenarioPass,
+    /// The straight pass whose Cramér–Rao bound the errors are set against: the pass
+    /// itself, or an orbit's tangent straight track (the orbit's curvature is a model
+    /// error, not noise).
+    pub bound_pass: StraightPass,
+    /// The beam offsets the track is solved with.
+    pub offsets: BeamOffsets,
+    /// The processing; its threshold fraction is also the truth's.
+    pub chain: ChainConfig,
+    /// SNR of the echoes (for the summary).
+    pub snr: f64,
+    /// 1-σ noise of the measured slant range, m.
+    pub sigma_range_m: f64,
+    /// 1-σ noise of the measured radial velocity, m/s.
+    pub sigma_radial_velocity_mps: f64,
+}
+
+impl MonteCarloParams {
+    /// The run of scenario `s`: its pass, offsets, processing (noise σ estimated) and
+    /// measurement noise.
+    pub fn from_scenario(s: &Scenario) -> Result<Self, SignalError> {
+        Ok(Self {
+            name: s.name.clone(),
+            pass: ScenarioPass::from_scenario(s)?,
+            bound_pass: StraightPass::from_scenario(s)?,
+            offsets: s.offsets()?,
+            chain: ChainConfig::from_scenario(s),
+            snr: s.signal.snr,
+            sigma_range_m: s.pass.sigma_range_m,
+            sigma_radial_velocity_mps: s.pass.sigma_radial_velocity_mps,
+        })
+    }
+}
 
 /// Error statistics of one filter choice.
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
@@ -360,8 +401,8 @@ pub struct Summary {
     pub threshold: f64,
     /// Per filter choice.
     pub filters: BTreeMap<&'static str, FilterStats>,
-    /// The Cramér–Rao bound of the scenario's (straight or tangent) pass
-    /// ([`crate::crb::scenario_bound`]); `None` with `crb_error` when it cannot be computed.
+    /// The Cramér–Rao bound of [`MonteCarloParams::bound_pass`] at the threshold
+    /// ([`crate::crb::pass_bound`]); `None` with `crb_error` when it cannot be computed.
     pub crb: Option<PassBound>,
     /// Why the bound could not be computed.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -407,20 +448,18 @@ struct PassRecords {
 }
 
 fn one_pass(
-    sp: &ScenarioPass,
-    scenario: &Scenario,
-    offsets: crate::geometry::BeamOffsets,
-    cfg: &ChainConfig,
+    params: &MonteCarloParams,
     seed: u64,
     i: usize,
     filters: &[FilterKind],
 ) -> Result<PassRecords, SignalError> {
-    let p = sp.simulate(
+    let (offsets, cfg) = (params.offsets, &params.chain);
+    let p = params.pass.simulate(
         seed,
         i as u64,
-        scenario.processing.threshold,
-        scenario.pass.sigma_range_m,
-        scenario.pass.sigma_radial_velocity_mps,
+        cfg.threshold,
+        params.sigma_range_m,
+        params.sigma_radial_velocity_mps,
     )?;
     let tr = &p.truth;
     let ch = [&p.channels[0][..], &p.channels[1][..], &p.channels[2][..]];
@@ -456,20 +495,17 @@ fn one_pass(
     })
 }
 
-/// Run `passes` passes of `scenario` with `seed` through `filters`; `progress` is called
+/// Run `passes` passes of `params` with `seed` through `filters`; `progress` is called
 /// after each pass with the number of passes finished before it (0, 1, …; passes run on
 /// all cores, so they finish out of order).
 pub fn run(
-    scenario: &Scenario,
+    params: &MonteCarloParams,
     passes: usize,
     seed: u64,
     filters: &[FilterKind],
     mut progress: impl FnMut(usize),
 ) -> Result<Summary, SignalError> {
     let start = Instant::now();
-    let sp = ScenarioPass::from_scenario(scenario)?;
-    let offsets = scenario.offsets()?;
-    let cfg = ChainConfig::from_scenario(scenario);
     let mut acc: Vec<Acc> = filters.iter().map(|_| Acc::default()).collect();
     let mut samples = 0u64;
     // Passes are independent: simulate and process them on all cores, then accumulate in
@@ -483,13 +519,13 @@ pub fn run(
         let (tx, rx) = std::sync::mpsc::channel();
         for _ in 0..workers {
             let tx = tx.clone();
-            let (sp, cfg, next) = (&sp, &cfg, &next);
+            let next = &next;
             scope.spawn(move || loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 if i >= passes {
                     break;
                 }
-                let r = one_pass(sp, scenario, offsets, cfg, seed, i, filters);
+                let r = one_pass(params, seed, i, filters);
                 let stop = r.is_err();
                 if tx.send((i, r)).is_err() || stop {
                     break;
@@ -550,7 +586,11 @@ pub fn run(
         }
     }
     let wall_s = start.elapsed().as_secs_f64();
-    let bound = scenario_bound(scenario);
+    let bound = pass_bound(
+        &params.bound_pass,
+        params.chain.threshold,
+        CrbOptions::default(),
+    );
     let rms = |s: f64, n: usize| {
         if n > 0 {
             (s / n as f64).sqrt()
@@ -595,14 +635,14 @@ pub fn run(
         );
     }
     Ok(Summary {
-        scenario: scenario.name.clone(),
+        scenario: params.name.clone(),
         seed,
         passes,
         samples,
         wall_s,
         samples_per_s: samples as f64 / wall_s.max(1e-12),
-        snr: scenario.signal.snr,
-        threshold: scenario.processing.threshold,
+        snr: params.snr,
+        threshold: params.chain.threshold,
         filters: map,
         crb_error: bound.as_ref().err().map(|e| e.to_string()),
         crb: bound.ok(),
@@ -690,8 +730,9 @@ mod tests {
     #[test]
     fn deterministic_and_filters_help() {
         let s = Scenario::paper();
-        let a = run(&s, 4, 11, &FilterKind::MAIN, |_| {}).unwrap();
-        let b = run(&s, 4, 11, &FilterKind::MAIN, |_| {}).unwrap();
+        let p = MonteCarloParams::from_scenario(&s).unwrap();
+        let a = run(&p, 4, 11, &FilterKind::MAIN, |_| {}).unwrap();
+        let b = run(&p, 4, 11, &FilterKind::MAIN, |_| {}).unwrap();
         for k in ["raw", "narrow", "wide", "dual", "imm"] {
             assert_eq!(
                 a.filters[k].duration_rel_err_rms,
@@ -716,7 +757,8 @@ mod tests {
     fn dual_beats_single_filters_on_paper() {
         let s = Scenario::paper();
         for seed in [1, 2] {
-            let r = run(&s, 100, seed, &FilterKind::MAIN, |_| {}).unwrap();
+            let p = MonteCarloParams::from_scenario(&s).unwrap();
+            let r = run(&p, 100, seed, &FilterKind::MAIN, |_| {}).unwrap();
             let d = |k: &str| r.filters[k].measured_duration_rel_err_rms;
             assert!(
                 d("dual") <= 1.1 * d("narrow").min(d("wide")),
@@ -753,7 +795,8 @@ mod tests {
         if let Some(v) = std::env::var("TUNE_TH").ok().and_then(|v| v.parse().ok()) {
             s.processing.threshold = v;
         }
-        let r = run(&s, n, 1, &FilterKind::ALL, |_| {}).unwrap();
+        let p = MonteCarloParams::from_scenario(&s).unwrap();
+        let r = run(&p, n, 1, &FilterKind::ALL, |_| {}).unwrap();
         println!(
             "qn {} qw {} ab {} snr {} th {}  wall {:.2}s",
             s.processing.q_narrow,
