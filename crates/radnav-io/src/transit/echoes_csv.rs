@@ -20,20 +20,17 @@ pub struct Echoes {
     pub channels: [Vec<f64>; 3],
 }
 
-/// The CSV text of channels sampled from `t0_s` every `dt_s`: times with 9 decimals (ns),
-/// samples as the shortest text that reads back to the same `f64`.
+/// The CSV text of channels sampled from `t0_s` every `dt_s` (of equal lengths; rows stop
+/// at the shortest): times with 9 decimals (ns), samples as the shortest text that reads
+/// back to the same `f64`.
 pub fn to_csv(t0_s: f64, dt_s: f64, channels: [&[f64]; 3]) -> String {
-    let n = channels[0].len();
-    let mut csv = String::with_capacity(n * 48);
+    let [c1, c2, c3] = channels;
+    let mut csv = String::with_capacity(c1.len() * 48);
     csv.push_str(HEADER);
     csv.push('\n');
-    for k in 0..n {
+    for (k, ((a, b), c)) in c1.iter().zip(c2).zip(c3).enumerate() {
         let t = t0_s + k as f64 * dt_s;
-        let _ = writeln!(
-            csv,
-            "{t:.9},{},{},{}",
-            channels[0][k], channels[1][k], channels[2][k]
-        );
+        let _ = writeln!(csv, "{t:.9},{a},{b},{c}");
     }
     csv
 }
