@@ -276,11 +276,11 @@ fn assert_toml_finite(path: &str, v: &toml::Value) {
     }
 }
 
-/// Lander scenario TOML (`radnav_io::scenario`): parse, then the checks `simulate` and
-/// `montecarlo` run before flying (`to_params`). An accepted scenario has only finite
-/// numbers and writes back to TOML that parses to the same scenario.
+/// Lander scenario TOML (`radnav_io::lander::scenario`): parse, then the checks
+/// `simulate` and `montecarlo` run before flying (`to_params`). An accepted scenario has
+/// only finite numbers and writes back to TOML that parses to the same scenario.
 pub fn lander_scenario(data: &[u8]) {
-    use radnav_io::scenario::Scenario;
+    use radnav_io::lander::scenario::Scenario;
     let Some(text) = input_text(data, LANDER_TEMPLATES, true) else {
         return;
     };
@@ -304,24 +304,24 @@ pub fn lander_scenario(data: &[u8]) {
 
 /// The element files a transit scenario's `[orbit]` may name: the presets' embedded ones.
 fn embedded_elements(p: &str) -> Result<(String, String), String> {
-    radnav_transit::scenario::EMBEDDED_ELEMENTS
+    radnav_io::transit::presets::EMBEDDED_ELEMENTS
         .iter()
         .find(|(k, _)| *k == p)
         .map(|(k, v)| (v.to_string(), k.to_string()))
         .ok_or_else(|| format!("no element file {p:?}"))
 }
 
-/// Transit scenario TOML (`radnav_transit::scenario`): parse (which validates), then
+/// Transit scenario TOML (`radnav_io::transit::scenario`): parse (which validates), then
 /// what `simulate` builds from it. An accepted scenario re-validates, its beams, echo
 /// model and velocity exist and are finite, and an orbit's track either builds or fails
 /// with a message.
 pub fn transit_scenario(data: &[u8]) {
-    use radnav_transit::scenario::Scenario;
+    use radnav_io::transit::scenario::from_toml_with;
     let Some(text) = input_text(data, TRANSIT_TEMPLATES, true) else {
         return;
     };
     let text = text.as_str();
-    match Scenario::from_toml_with(text, "fuzz.toml", &embedded_elements) {
+    match from_toml_with(text, "fuzz.toml", &embedded_elements) {
         Err(e) => assert_message("transit scenario", &e.to_string()),
         Ok(s) => {
             if let Err(e) = s.validate() {
@@ -358,11 +358,11 @@ pub fn transit_scenario(data: &[u8]) {
     }
 }
 
-/// Height-map CSV (`radnav_io::heightmap`): an accepted map is rows × columns of finite
-/// heights, at least one node.
+/// Height-map CSV (`radnav_io::lander::heightmap`): an accepted map is rows × columns of
+/// finite heights, at least one node.
 pub fn heightmap(data: &[u8]) {
     let Some(text) = text(data) else { return };
-    match radnav_io::heightmap::parse_height_map_csv(text, "fuzz.csv") {
+    match radnav_io::lander::heightmap::parse_height_map_csv(text, "fuzz.csv") {
         Err(e) => assert_message("height map", &e),
         Ok((h, rows, cols)) => {
             assert!(

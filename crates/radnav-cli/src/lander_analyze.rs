@@ -16,8 +16,8 @@ use anyhow::{anyhow, bail, Context};
 use clap::builder::PossibleValuesParser;
 use clap::Args;
 use radnav_io::figures::{self, DescentFigure, FigureName, Reproduction};
-use radnav_io::presets::{preset, PRESETS};
-use radnav_io::scenario::Scenario;
+use radnav_io::lander::presets::{preset, PRESETS};
+use radnav_io::lander::scenario::Scenario;
 use radnav_io::simulate::SimulationOutput;
 use radnav_io::svg::{palette, Plot, Series, Shape, Style};
 use radnav_lander::ambiguity::probability::{

@@ -7,8 +7,8 @@
 //! scenario is the seed's descent ([`Reproduction`]): the same plot of another scenario is
 //! radnav's own and carries the plain name.
 
-use crate::presets::preset;
-use crate::scenario::Scenario;
+use crate::lander::presets::preset;
+use crate::lander::scenario::Scenario;
 use radnav_lander::descent::DescentParams;
 use std::path::Path;
 

@@ -2,9 +2,11 @@
 //! accumulates error statistics by altitude band and keeps what the figures need; then
 //! [`SimulationOutput::finish`] writes the figures (SVG) and `summary.json`.
 
-use crate::csv::{write_estimate, write_measurement, ESTIMATE_HEADER, MEASUREMENT_HEADER};
 use crate::figures::{reproduction, DescentFigure, Reproduction};
-use crate::scenario::Scenario;
+use crate::lander::descent_csv::{
+    write_estimate, write_measurement, ESTIMATE_HEADER, MEASUREMENT_HEADER,
+};
+use crate::lander::scenario::Scenario;
 use crate::svg::{palette, Plot, Series, Shape, Style};
 use radnav_lander::ambiguity::SeedResolver;
 use radnav_lander::descent::{
