@@ -387,6 +387,7 @@ fn unambiguous_range_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             .map_or("none".to_string(), |x| format!("{x}")),
     );
     Ok(Study {
+        assessment: None,
         name: "unambiguous-range".into(),
         system: "lander".into(),
         title: "n_max and the unambiguous range of each frequency pair and the triple".into(),
@@ -764,6 +765,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "formula_kind",
     ];
     Ok(Study {
+        assessment: None,
         name: "success".into(),
         system: "lander".into(),
         title: "Ambiguity failure probability against noise and altitude: formula and Monte Carlo"
@@ -1103,6 +1105,7 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "residue_disagreement_max_m",
     ];
     Ok(Study {
+        assessment: None,
         name: "descent".into(),
         system: "lander".into(),
         title: "Descents at 2 m/s and 50 m/s: resolved range and its error by altitude (seed \

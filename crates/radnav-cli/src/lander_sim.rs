@@ -6,12 +6,10 @@ use crate::staging::StagedDir;
 use anyhow::{anyhow, Context};
 use clap::builder::PossibleValuesParser;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use radnav_io::presets::{preset, DEFAULT_PRESET, PRESETS};
 use radnav_io::scenario::Scenario;
 use radnav_io::simulate::SimulationOutput;
 use radnav_lander::descent::{standard_resolver, CycleRecord, Descent, DescentSink, SlotRecord};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -68,17 +66,17 @@ pub fn run_preset(args: &PresetArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Forwards records to the output files and moves the progress bar.
+/// Forwards records to the output files and moves the progress line.
 struct WithProgress<'a> {
     out: &'a mut SimulationOutput,
-    bar: &'a ProgressBar,
+    bar: &'a crate::progress::Progress,
 }
 
 impl DescentSink for WithProgress<'_> {
     fn slot(&mut self, r: &SlotRecord) {
         self.out.slot(r);
         if r.index % 1024 == 0 {
-            self.bar.set_position(r.index);
+            self.bar.set(r.index);
         }
     }
     fn cycle(&mut self, c: &CycleRecord) {
@@ -126,20 +124,11 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
         scenario.instrument.carrier_mhz * 1e6,
     )
     .with_context(|| format!("cannot write to {}", out_dir.display()))?;
-    let bar = ProgressBar::with_draw_target(
-        Some(descent.slot_count()),
-        if std::io::stderr().is_terminal() {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
+    let bar = crate::progress::Progress::stderr(
+        &format!("lander simulate {}", scenario.name),
+        descent.slot_count(),
+        "slots",
     );
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} slots ({eta})")
-            .map_err(|e| anyhow!("progress template: {e}"))?
-            .progress_chars("=> "),
-    );
-    bar.set_message(format!("descent {}", scenario.name));
     let outcome = descent.run(
         scenario.seed,
         0,
@@ -148,7 +137,7 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
             bar: &bar,
         },
     )?;
-    bar.finish_and_clear();
+    bar.finish(descent.slot_count());
     let summary = out
         .finish(&descent, &outcome, &scenario, scenario.seed, &name)
         .with_context(|| format!("cannot write to {}", out_dir.display()))?;

@@ -3,7 +3,6 @@
 
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use radnav_io::presets::{preset, DEFAULT_PRESET};
 use radnav_io::scenario::Scenario;
 use radnav_io::trial_summary::{trial_summary, TrialLabel};
@@ -13,7 +12,6 @@ use radnav_lander::trial::{
 };
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
-use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -526,29 +524,17 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
             part.counts = old.counts;
         }
     }
-    let pb = if std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(
-            Some(runs.end - runs.start),
-            ProgressDrawTarget::stderr_with_hz(4),
-        )
-    } else {
-        ProgressBar::hidden()
-    };
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} descents  {per_sec}  elapsed {elapsed}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    pb.set_position(part.next_run - runs.start);
+    let pb =
+        crate::progress::Progress::stderr("lander montecarlo", runs.end - runs.start, "descents")
+            .resumed_at(part.next_run - runs.start);
     let start_run = part.next_run;
     let t0 = Instant::now();
     let wall_before = part.wall_s;
     let mut io_err: Option<anyhow::Error> = None;
     let mut stopped = false;
     let mut counts = std::mem::replace(&mut part.counts, trial.empty_counts());
-    let next = runner.run(part.next_run..runs.end, &mut counts, &mut |acc, next| {
-        pb.set_position(next - runs.start);
+    let ran = runner.run(part.next_run..runs.end, &mut counts, &mut |acc, next| {
+        pb.set(next - runs.start);
         if let Some(cp) = &a.checkpoint {
             let snapshot = Partial {
                 next_run: next,
@@ -573,8 +559,15 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
             }
         }
         ControlFlow::Continue(())
-    })?;
-    pb.finish_and_clear();
+    });
+    let next = match ran {
+        Ok(next) => next,
+        Err(e) => {
+            pb.finish(part.next_run - runs.start);
+            return Err(e.into());
+        }
+    };
+    pb.finish(next - runs.start);
     if let Some(e) = io_err {
         return Err(e);
     }

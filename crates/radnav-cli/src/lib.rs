@@ -40,22 +40,13 @@ macro_rules! note {
     }};
 }
 
-/// `eprint!` that never panics (progress counters).
-macro_rules! note_part {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let mut e = std::io::stderr();
-        let _ = write!(e, $($arg)*);
-        let _ = e.flush();
-    }};
-}
-
 pub mod filter;
 pub mod jsonl;
 pub mod lander;
 pub mod lander_analyze;
 pub mod lander_sim;
 pub mod lander_trial;
+pub mod progress;
 pub mod report;
 pub mod staging;
 pub mod study;

@@ -7,6 +7,61 @@ use anyhow::Context;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
+/// How a study's measurement compares with the seed's claim (the report's `verdict`
+/// column and `report.json`'s `verdict` field).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The seed's claim holds within the stated margin.
+    Reproduced,
+    /// The claim's shape or trend holds but its numbers do not, or holds under other
+    /// conditions than the seed states.
+    Differs,
+    /// The measurement contradicts the claim.
+    NotReproduced,
+    /// The seed makes no claim that this study could check (a comparison radnav adds).
+    NoClaim,
+}
+
+impl Verdict {
+    /// Every verdict, in the order of the report's legend.
+    pub const ALL: [Verdict; 4] = [
+        Verdict::Reproduced,
+        Verdict::Differs,
+        Verdict::NotReproduced,
+        Verdict::NoClaim,
+    ];
+
+    /// The verdict as written in the report and its JSON: `reproduced`, `differs`,
+    /// `not reproduced`, `no claim`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Reproduced => "reproduced",
+            Verdict::Differs => "differs",
+            Verdict::NotReproduced => "not reproduced",
+            Verdict::NoClaim => "no claim",
+        }
+    }
+}
+
+/// A verdict with its one-line reason (a sentence with the deciding numbers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessment {
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Why, in one line: the seed's figure against radnav's.
+    pub reason: String,
+}
+
+impl Assessment {
+    /// An assessment.
+    pub fn new(verdict: Verdict, reason: impl Into<String>) -> Self {
+        Self {
+            verdict,
+            reason: reason.into(),
+        }
+    }
+}
+
 /// A named file produced by a study (an SVG figure or a CSV table).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyFile {
@@ -41,12 +96,16 @@ pub struct Study {
     pub difference: String,
     /// Parameters used (SNR, passes, seed, …), reported beside the rows.
     pub parameters: Value,
+    /// The verdict against the seed, when the study makes it (`None`: the report
+    /// decides from the rows).
+    pub assessment: Option<Assessment>,
 }
 
 impl Study {
-    /// The `--json` summary: `{"study": NAME, "rows": [...], ...}`.
+    /// The `--json` summary: `{"study": NAME, "rows": [...], ...}`, with `verdict` and
+    /// `verdict_reason` when the study assesses itself.
     pub fn to_json(&self) -> Value {
-        json!({
+        let mut j = json!({
             "study": self.name,
             "system": self.system,
             "title": self.title,
@@ -61,7 +120,12 @@ impl Study {
             "seed_claim": self.seed_claim,
             "measured": self.measured,
             "difference": self.difference,
-        })
+        });
+        if let Some(a) = &self.assessment {
+            j["verdict"] = json!(a.verdict.as_str());
+            j["verdict_reason"] = json!(a.reason);
+        }
+        j
     }
 
     /// Write the figures and tables into `dir` (created if missing; files of the same

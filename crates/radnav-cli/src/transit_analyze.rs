@@ -6,7 +6,7 @@
 //! a short table.
 
 use crate::staging::StagedDir;
-use crate::study::{Study, StudyFile};
+use crate::study::{Assessment, Study, StudyFile, Verdict};
 use anyhow::{bail, Context};
 use clap::Args;
 use radnav_io::svg::{Plot, Series, Style};
@@ -27,6 +27,7 @@ pub const STUDIES: &[&str] = &[
     "threshold",
     "filters",
     "interpolation",
+    "signals",
 ];
 
 /// Options of a study. [`Default`]: preset `paper`, seed 1, and a budget under which each
@@ -61,7 +62,7 @@ impl Default for AnalyzeOptions {
 /// `radnav transit analyze` arguments.
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
-    /// sensitivity | beamwidth | threshold | filters | interpolation.
+    /// sensitivity | beamwidth | threshold | filters | interpolation | signals.
     study: String,
     /// Print the study as one compact JSON line (last on stdout): {"study", "rows", ...}.
     #[arg(long)]
@@ -119,6 +120,7 @@ pub fn study(name: &str, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "beamwidth" => beamwidth()?,
         "threshold" => threshold(&s, opts)?,
         "filters" => filters(&s, opts)?,
+        "signals" => signals(&s, opts)?,
         _ => interpolation(&s, opts)?,
     };
     st.name = name.to_string();
@@ -264,28 +266,34 @@ fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             .find(|r| r.spacing == sp && r.method == m && (r.timing_rel_err - d).abs() < 1e-12)
             .context("missing sensitivity row")
     };
-    let mut plot = Plot::new(
-        "Relative errors of V_f, μ and R against the relative timing error",
-        "relative timing error σ_t / T̄, %",
-        "relative error (RMS), %",
-    );
     let base = find("base", "mc", 0.0)?;
-    plot.subtitle = format!(
-        "seed 001 Fig. 1 — {}: a = {} m, b = {} m, V_f = {:.0} m/s, μ = {:.1}°; lines: first order, circles: MC ({} draws)",
-        s.name,
-        base.a_m,
-        base.b_m,
-        track.speed_mps(),
-        mu_deg,
-        opts.trials
-    );
     type Field = fn(&analysis::SensitivityRow) -> f64;
     let quantities: [(&str, Field, &str); 3] = [
         ("V_f", |r| r.v_f_rel_err, BLUE),
         ("μ", |r| r.mu_rel_err, RED),
         ("R", |r| r.r_rel_err, GREEN),
     ];
-    for (q, f, colour) in quantities {
+    // One panel per quantity: V_f's and R's errors are within 2 % of each other, so on
+    // one set of axes one pair of lines would hide the other.
+    let mut panels = Vec::new();
+    for (k, (q, f, colour)) in quantities.into_iter().enumerate() {
+        let mut plot = Plot::new(
+            format!("Relative error of {q} against the relative timing error"),
+            "relative timing error σ_t / T̄, %",
+            format!("{q}: relative error (RMS), %"),
+        );
+        if k == 0 {
+            plot.subtitle = format!(
+                "seed 001 Fig. 1 — {}: a = {} m, b = {} m, V_f = {:.0} m/s, μ = {:.1}°; lines: first order, circles: MC ({} draws)",
+                s.name,
+                base.a_m,
+                base.b_m,
+                track.speed_mps(),
+                mu_deg,
+                opts.trials
+            );
+        }
+        plot.height = SENSITIVITY_PANEL_HEIGHT;
         for (sp, style, label) in [
             ("base", Style::Line, "a, b"),
             ("doubled", Style::Dashed, "2a, 2b"),
@@ -309,13 +317,37 @@ fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
                 colour,
             ));
         }
+        panels.push(plot.to_svg());
     }
     let one = find("base", "mc", 0.01)?;
     let one_d = find("doubled", "mc", 0.01)?;
     let lin = find("base", "linear", 0.01)?;
     let tenth = find("base", "mc", 0.001)?;
+    let linearity = (one.v_f_rel_err / tenth.v_f_rel_err / 10.0 - 1.0).abs();
+    let lowered = one_d.v_f_rel_err < one.v_f_rel_err
+        && one_d.mu_rel_err < one.mu_rel_err
+        && one_d.r_rel_err < one.r_rel_err;
+    let assessment = if linearity < 0.1 && lowered {
+        Assessment::new(
+            Verdict::Reproduced,
+            format!(
+                "linear to {:.1} % up to 1 % timing error; doubled spacing lowers V_f's error {:.2}×",
+                100.0 * linearity,
+                one.v_f_rel_err / one_d.v_f_rel_err
+            ),
+        )
+    } else {
+        Assessment::new(
+            Verdict::Differs,
+            format!(
+                "{:.1} % from linear at 1 % timing error; doubled spacing lowers every error: {lowered}",
+                100.0 * linearity
+            ),
+        )
+    };
     let row_json = to_rows(&rows)?;
     Ok(Study {
+        assessment: Some(assessment),
         title: "Relative errors of V_f, μ and R against relative timing error (seed 001 Fig. 1)"
             .into(),
         seed_claim: "Seed 001 Fig. 1: the relative errors of V_f, μ and R grow linearly with the relative timing error up to 1 %, and doubling the beam spacing (a, b → 2a, 2b) lowers them. (The figure's numbers are not legible in the seed; only its shape can be compared.)".into(),
@@ -352,8 +384,8 @@ fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         }),
         figures: vec![file(
             "sensitivity.svg",
-            "Relative errors of V_f, μ and R (RMS) against the relative timing error, base and doubled beam spacing; lines first-order, circles Monte Carlo.",
-            plot.to_svg(),
+            "Relative errors of V_f, μ and R (RMS, one panel each) against the relative timing error, base and doubled beam spacing; lines first-order, circles Monte Carlo.",
+            stack_svgs(&panels),
         )],
         tables: vec![file(
             "sensitivity.csv",
@@ -363,6 +395,38 @@ fn sensitivity(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         rows: row_json,
         ..Study::default()
     })
+}
+
+/// Height of each of the sensitivity figure's three panels, px.
+const SENSITIVITY_PANEL_HEIGHT: f64 = 330.0;
+
+/// SVG figures stacked top to bottom into one. Each part's clip path is renamed so that
+/// the ids stay unique in the combined document.
+fn stack_svgs(parts: &[String]) -> String {
+    let attr = |svg: &str, name: &str| -> f64 {
+        let key = format!(" {name}=\"");
+        svg.find(&key)
+            .and_then(|i| {
+                let rest = &svg[i + key.len()..];
+                rest[..rest.find('"')?].parse().ok()
+            })
+            .unwrap_or(0.0)
+    };
+    let width = parts.iter().map(|p| attr(p, "width")).fold(0.0, f64::max);
+    let mut body = String::new();
+    let mut y = 0.0;
+    for (k, p) in parts.iter().enumerate() {
+        let h = attr(p, "height");
+        let inner = p
+            .replacen("<svg ", &format!("<svg x=\"0\" y=\"{y}\" "), 1)
+            .replace("id=\"plot\"", &format!("id=\"plot-{k}\""))
+            .replace("url(#plot)", &format!("url(#plot-{k})"));
+        body.push_str(&inner);
+        y += h;
+    }
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{y}\" viewBox=\"0 0 {width} {y}\">\n{body}</svg>\n"
+    )
 }
 
 fn analysis_radius(s: &Scenario) -> anyhow::Result<f64> {
@@ -433,8 +497,24 @@ fn beamwidth() -> anyhow::Result<Study> {
         .filter(|r| r.e_t.abs() <= 1e-4)
         .map(|r| r.beam_width_deg)
         .fold(0.0f64, f64::max);
+    // "Narrower than two degrees" holds if |E_t| reaches 1e-4 within a grid step of 2°.
+    let assessment = if (1.75..=2.0).contains(&limit) {
+        Assessment::new(
+            Verdict::Reproduced,
+            format!(
+                "|E_t| = {:.3e} at 2°: the 1e-4 limit lies just below two degrees",
+                two.e_t.abs()
+            ),
+        )
+    } else {
+        Assessment::new(
+            Verdict::Differs,
+            format!("|E_t| ≤ 1e-4 up to {limit}°, not up to two degrees"),
+        )
+    };
     let row_json = to_rows(&rows)?;
     Ok(Study {
+        assessment: Some(assessment),
         title: "Straight-line approximation error E_t against beam width (seed 001 Fig. 2)".into(),
         seed_claim: "Seed 001 Fig. 2 and eq. 13: E_t = (Q/2 − tan(Q/2))/tan(Q/2); for beams narrower than two degrees the approximation error does not exceed the required relative timing error of 1e-4.".into(),
         measured: format!(
@@ -578,8 +658,32 @@ fn threshold(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             opts.passes * sel.len()
         )
     };
+    // The seed's one legible statement: R's error grows with the threshold. Judged at
+    // the higher SNR, where every threshold gives a track.
+    let tracked: Vec<&analysis::ThresholdRow> = rows
+        .iter()
+        .filter(|r| r.snr == snrs[1] && r.passes > 0 && r.r_rel_err.is_finite())
+        .collect();
+    let assessment = match (tracked.first(), tracked.last()) {
+        (Some(a), Some(b)) if b.r_rel_err > a.r_rel_err => Assessment::new(
+            Verdict::Reproduced,
+            format!(
+                "trend only (the seed's curves are illegible): R's error grows from {} at threshold {:.1} to {} at {:.1} (SNR {})",
+                pct(a.r_rel_err), a.threshold, pct(b.r_rel_err), b.threshold, snrs[1]
+            ),
+        ),
+        (Some(a), Some(b)) => Assessment::new(
+            Verdict::Differs,
+            format!(
+                "R's error does not grow with the threshold: {} at {:.1}, {} at {:.1} (SNR {})",
+                pct(a.r_rel_err), a.threshold, pct(b.r_rel_err), b.threshold, snrs[1]
+            ),
+        ),
+        _ => Assessment::new(Verdict::Differs, format!("no threshold gives a track at SNR {}", snrs[1])),
+    };
     let row_json = to_rows(&rows)?;
     Ok(Study {
+        assessment: Some(assessment),
         title: "Relative errors of V_f, Y0 and R against threshold level (seed 001 Fig. 3)".into(),
         seed_claim: "Seed 001 Fig. 3: the relative errors of V_f and Y0 depend on the choice of the registration threshold, and the error of the beam radius R grows with it; a start threshold with a signal-to-noise ratio above 0.8 is advised (conclusion 5).".into(),
         measured: format!(
@@ -627,6 +731,10 @@ const FILTER_HEADER: &[&str] = &[
     "switches_per_pass",
 ];
 
+/// Horizontal spacing of the filters' markers within a threshold's cluster (threshold
+/// units) in the `filters` figures.
+const FILTER_DODGE: f64 = 0.022;
+
 fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
     let ths = [0.1, 0.7];
     let snrs = [s.signal.snr, HIGH_SNR_FACTOR * s.signal.snr];
@@ -646,48 +754,64 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             "log10 of the RMS relative duration error",
         );
         plot.subtitle = format!(
-            "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; solid: radnav, dashed: the seed, orange: the Cramér–Rao bound",
+            "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; circles: radnav, bars: the seed, orange dashes: the Cramér–Rao bound",
             s.name,
             20.0 * snr.log10(),
             opts.passes
         );
+        // Two thresholds only: each is a cluster of one marker per filter, side by side,
+        // with no line between the thresholds (nothing was measured in between).
         plot.x_range = Some((0.0, 0.8));
         let colours = [GREY, BLUE, GREEN, RED, PURPLE];
-        for (k, c) in FilterKind::MAIN.iter().zip(colours) {
+        let n = FilterKind::MAIN.len() as f64;
+        let dodge = |k: usize| FILTER_DODGE * (k as f64 - 0.5 * (n - 1.0));
+        for (k, (kind, c)) in FilterKind::MAIN.iter().zip(colours).enumerate() {
             let pts: Vec<(f64, f64)> = rows
                 .iter()
-                .filter(|r| r.filter == k.name() && r.snr == snr)
-                .map(|r| (r.threshold, r.duration_rel_err_rms.log10()))
+                .filter(|r| r.filter == kind.name() && r.snr == snr)
+                .map(|r| (r.threshold + dodge(k), r.duration_rel_err_rms.log10()))
                 .collect();
             let missing = pts.iter().filter(|p| !p.1.is_finite()).count();
             let label = if missing > 0 {
-                format!("{} ({missing} cell without a track)", k.name())
+                format!("{} ({missing} cell without a track)", kind.name())
             } else {
-                k.name().to_string()
+                kind.name().to_string()
             };
-            plot.series
-                .push(Series::new(label, pts.clone(), Style::Line, c));
-            plot.series.push(Series::new("", pts, Style::Markers, c));
-            let seed_pts: Vec<(f64, f64)> = SEED_FILTER_TABLE
+            plot.series.push(Series::new(label, pts, Style::Markers, c));
+            // The seed's value: a short bar at the filter's place in the cluster.
+            let mut seed_pts = Vec::new();
+            for (t, _, v) in SEED_FILTER_TABLE
                 .iter()
-                .filter(|(_, f, _)| *f == k.name())
-                .map(|(t, _, v)| (*t, v.log10()))
-                .collect();
+                .filter(|(_, f, _)| *f == kind.name())
+            {
+                let x = t + dodge(k);
+                let y = v.log10();
+                seed_pts.extend([(x - 0.4 * FILTER_DODGE, y), (x + 0.4 * FILTER_DODGE, y)]);
+                seed_pts.push((f64::NAN, f64::NAN));
+            }
             if !seed_pts.is_empty() {
                 plot.series.push(Series::new(
-                    format!("{} (seed)", k.name()),
+                    format!("{} (seed)", kind.name()),
                     seed_pts,
-                    Style::Dashed,
+                    Style::Line,
                     c,
                 ));
             }
         }
-        plot.series.extend(crb_lines(
-            s,
-            &[snr],
-            &ths,
-            &[("duration", |b| b.duration_rel_sigma_rms.log10(), ORANGE)],
-            Style::Line,
+        // The Cramér–Rao bound of each threshold, across its cluster.
+        let half = 0.5 * (n + 1.0) * FILTER_DODGE;
+        let mut bound = Vec::new();
+        for (t, b) in threshold_curve(&with_snr(s, snr), &ths) {
+            if let Ok(b) = b {
+                let y = b.duration_rel_sigma_rms.log10();
+                bound.extend([(t - half, y), (t + half, y), (f64::NAN, f64::NAN)]);
+            }
+        }
+        plot.series.push(Series::new(
+            format!("duration Cramér–Rao bound, SNR {snr}"),
+            bound,
+            Style::Dashed,
+            ORANGE,
         ));
         plot.to_svg()
     };
@@ -731,8 +855,28 @@ fn filters(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
     let ratio =
         |snr: f64, t: f64| cell(snr, t, "dual") / cell(snr, t, "narrow").min(cell(snr, t, "wide"));
     let (lo, hi) = (snrs[0], snrs[1]);
+    let gains = [ratio(lo, 0.7), ratio(hi, 0.1), ratio(hi, 0.7)];
+    let best = gains
+        .iter()
+        .copied()
+        .filter(|g| g.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    // The seed's switched pair is 80–250× better than its better single filter
+    // (4 % → 0.05 %, 0.5 % → 0.01 %): a tenth is a generous margin for "reproduced".
+    let assessment = if best <= 0.1 {
+        Assessment::new(
+            Verdict::Reproduced,
+            format!("dual filter's duration error down to {best:.2}× the better single filter's (seed: about 0.01×)"),
+        )
+    } else {
+        Assessment::new(
+            Verdict::NotReproduced,
+            format!("dual filter's duration error is at best {best:.2}× the better single filter's, not the seed's 0.01× (0.05 % against 4 %)"),
+        )
+    };
     let row_json = to_rows(&rows)?;
     Ok(Study {
+        assessment: Some(assessment),
         title: "Relative duration errors by filter at thresholds 0.1 and 0.7 (seed 001 table)".into(),
         seed_claim: "Seed 001 (after Fig. 6), a real low-sensitivity recording: relative timing errors of the durations at threshold 0.1 — raw 8 %, narrow filter 4 %, wide filter 5 %, both with the sequential test 0.05 %; at 0.7 — 8 %, 2 %, 0.5 %, 0.01 %.".into(),
         measured: format!(
@@ -881,8 +1025,16 @@ fn interpolation(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         get("noisy", "linear", preset_n),
         get("noisy", "lagrange3", preset_n),
     );
+    let assessment = Assessment::new(
+        Verdict::Differs,
+        format!(
+            "step reaches the seed's 0.0417 at {n_step} samples per pulse, where linear gives {:.1e}, not 5.0e-6",
+            get("noise-free", "linear", n_step)
+        ),
+    );
     let row_json = to_rows(&rows)?;
     Ok(Study {
+        assessment: Some(assessment),
         title: "RMS duration error of step, linear and Lagrange crossing interpolation (SPEC B.7)".into(),
         seed_claim: "Seed 001 (SPEC B.7): the RMS error of the durations is 5.0493e-6 with linear interpolation against 0.0417 with the step method, and a polynomial of degree one is enough. The seed states neither the sampling nor the noise.".into(),
         measured,
@@ -908,6 +1060,158 @@ fn interpolation(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             csv(INTERP_HEADER, &row_json)?,
         )],
         rows: row_json,
+        ..Study::default()
+    })
+}
+
+// ------------------------------------------------------------------------------------
+// signals
+
+const SIGNALS_HEADER: &[&str] = &[
+    "filter",
+    "v_f_mps",
+    "v_f_true_mps",
+    "v_f_rel_err",
+    "mu_deg",
+    "mu_true_deg",
+    "mu_err_deg",
+    "r_m",
+    "r_true_m",
+    "switches",
+];
+
+/// The filters of seed 001 Fig. 6's panels, in the seed's order.
+const SIGNAL_FILTERS: [FilterKind; 3] = [FilterKind::Narrow, FilterKind::Wide, FilterKind::Dual];
+
+/// Seed 001 Fig. 6: the model signal (noise-free, from the beam pattern and the true
+/// track), and the noisy signal after the narrow filter, the wide filter and the two with
+/// Wald's test, each with the crossings found and the true ones.
+fn signals(s: &Scenario, opts: &AnalyzeOptions) -> anyhow::Result<Study> {
+    use radnav_transit::chain::{process, ChainConfig};
+    use radnav_transit::geometry::Channel;
+    use radnav_transit::pass::{simulate_scenario, ScenarioPass};
+    let sim = simulate_scenario(s, opts.seed, 0)?;
+    let pass = ScenarioPass::from_scenario(s)?;
+    let noise_free = |ch: Channel, t: f64| match &pass {
+        ScenarioPass::Straight(p) => p.noise_free(ch, t),
+        ScenarioPass::Orbit(p) => p.noise_free(ch, t),
+    };
+    let cfg = ChainConfig::from_scenario(s);
+    let offsets = s.offsets()?;
+    let refs = [
+        &sim.channels[0][..],
+        &sim.channels[1][..],
+        &sim.channels[2][..],
+    ];
+    let n = sim.channels[0].len();
+    let step = (n / 1500).max(1);
+    let truth = &sim.truth;
+    let mut model = Plot::new(
+        "Model signal: beam pattern along the true track (noise-free)",
+        "time t (s)",
+        "envelope (signal units)",
+    );
+    model.subtitle = format!(
+        "seed 001 Fig. 6 a — {}, peak {:.3}, threshold {} of it (dashed)",
+        s.name, truth.peak, truth.threshold
+    );
+    for (c, (ch, colour)) in Channel::ALL.iter().zip([BLUE, GREEN, PURPLE]).enumerate() {
+        let pts: Vec<(f64, f64)> = (0..n)
+            .step_by(step)
+            .map(|k| {
+                let t = sim.t0_s + k as f64 * sim.dt_s;
+                (t, noise_free(*ch, t))
+            })
+            .collect();
+        model.series.push(Series::new(
+            format!("channel {}", c + 1),
+            pts,
+            Style::Line,
+            colour,
+        ));
+    }
+    let t_end = sim.t0_s + (n.saturating_sub(1)) as f64 * sim.dt_s;
+    let level = truth.threshold * truth.peak;
+    model.series.push(Series::new(
+        "threshold",
+        vec![(sim.t0_s, level), (t_end, level)],
+        Style::Dashed,
+        GREY,
+    ));
+    let mut figures = vec![file(
+        "signals-model.svg",
+        "Fig. 6 a — the model signal of the three channels, from the beam pattern and the true track, with the threshold.",
+        model.to_svg(),
+    )];
+    let mut rows = Vec::new();
+    let mut dual = None;
+    for (kind, panel) in SIGNAL_FILTERS.iter().zip(["b", "c", "d"]) {
+        let out = process(refs, sim.t0_s, sim.dt_s, offsets, *kind, &cfg)?;
+        figures.push(file(
+            &format!("signals-{}.svg", kind.name()),
+            &format!(
+                "Fig. 6 {panel} — the noisy envelope (grey) and the {} filter's output (colour) per channel, the threshold (dashed), the crossings found (red) and the true crossings (black, dashed).",
+                kind.name()
+            ),
+            crate::transit_sim::plot_svg(&refs, sim.t0_s, sim.dt_s, &out, Some(&truth.times_s)),
+        ));
+        let tr = &out.track;
+        rows.push(json!({
+            "filter": kind.name(),
+            "v_f_mps": tr.v_f_mps, "v_f_true_mps": truth.v_f_mps,
+            "v_f_rel_err": tr.v_f_mps / truth.v_f_mps - 1.0,
+            "mu_deg": tr.mu_deg, "mu_true_deg": truth.mu_deg,
+            "mu_err_deg": tr.mu_deg - truth.mu_deg,
+            "r_m": tr.r_m, "r_true_m": truth.r_m,
+            "switches": out.switches(),
+        }));
+        if *kind == FilterKind::Dual {
+            dual = Some(out);
+        }
+    }
+    let dual = dual.context("the dual filter's panel")?;
+    let tr = &dual.track;
+    let v_f_err = tr.v_f_mps / truth.v_f_mps - 1.0;
+    let mu_err = tr.mu_deg - truth.mu_deg;
+    let (a_m, b_m) = (truth.a_m, truth.b_m);
+    Ok(Study {
+        assessment: Some(Assessment::new(
+            Verdict::NoClaim,
+            format!(
+                "Fig. 6 shows signals, no numbers; here the dual filter's track has V_f {:+.2} % and μ {mu_err:+.2}° from the truth",
+                100.0 * v_f_err
+            ),
+        )),
+        title: "Echo signals: model, and noisy after the narrow, wide and dual filters (seed 001 Fig. 6)".into(),
+        seed_claim: "Seed 001 Fig. 6: a model signal, a real signal recorded at low sensitivity, and the same signal after the narrow filter, after the wide filter and after the two with the sequential test; the track is recovered from the filtered signal.".into(),
+        measured: format!(
+            "One simulated pass of {} (SNR {}, seed {}) at threshold {}: with the dual filter V_f {:.1} m/s against {:.1} m/s true ({:+.2} %), μ {:.2}° against {:.2}° ({mu_err:+.2}°), {} switches between the filters.",
+            s.name,
+            s.signal.snr,
+            opts.seed,
+            cfg.threshold,
+            tr.v_f_mps,
+            truth.v_f_mps,
+            100.0 * v_f_err,
+            tr.mu_deg,
+            truth.mu_deg,
+            dual.switches()
+        ),
+        difference: "The seed's Fig. 6 b is a real recording; here the noisy signal is simulated (Rician envelope, SPEC B.5) at the stated SNR, so only the shape of the processing can be compared.".into(),
+        parameters: json!({
+            "pass": 0,
+            "threshold": cfg.threshold,
+            "a_m": a_m,
+            "b_m": b_m,
+            "filters": SIGNAL_FILTERS.iter().map(|k| k.name()).collect::<Vec<_>>(),
+        }),
+        figures,
+        tables: vec![file(
+            "signals.csv",
+            "The track of the pass from each filter beside the truth.",
+            csv(SIGNALS_HEADER, &rows)?,
+        )],
+        rows,
         ..Study::default()
     })
 }
@@ -972,6 +1276,7 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<ExitCode> {
         "beamwidth" => BEAM_HEADER,
         "threshold" => THRESH_HEADER,
         "filters" => FILTER_HEADER,
+        "signals" => SIGNALS_HEADER,
         _ => INTERP_HEADER,
     };
     let cols: Vec<&str> = table_header

@@ -209,3 +209,46 @@ fn montecarlo_json_summary() {
         .unwrap();
     assert!(dual < raw, "dual {dual} raw {raw}");
 }
+
+#[test]
+fn montecarlo_progress_in_a_log_is_whole_lines_without_carriage_returns() {
+    // stderr is a pipe here, as in a log: one whole line per second of work, never `\r`.
+    let out = output(&[
+        "transit",
+        "montecarlo",
+        "--preset",
+        "paper",
+        "--passes",
+        "40",
+        "--seed",
+        "2",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains('\r'), "carriage return in a log: {err:?}");
+    let wall = last_json(&out.stdout)["wall_s"].as_f64().unwrap();
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("radnav: transit montecarlo: "))
+        .collect();
+    if wall > 1.5 {
+        assert!(
+            !lines.is_empty(),
+            "no progress line in {wall:.1} s: {err:?}"
+        );
+        assert!(
+            lines.len() as f64 <= wall + 2.0,
+            "{} lines in {wall:.1} s",
+            lines.len()
+        );
+        assert!(
+            lines.last().unwrap().contains("40/40 passes (100 %)"),
+            "{err}"
+        );
+    }
+}
