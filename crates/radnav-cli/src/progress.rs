@@ -244,8 +244,9 @@ mod tests {
             .split('\r')
             .filter(|s| !s.is_empty())
             .collect();
-        // From 1.0 s every 250 ms up to 3.4 s, then the final draw.
-        assert_eq!(draws.len(), 11, "{text:?}");
+        // From 1.0 s on the first tick at least 250 ms after the last draw (the 100 ms
+        // ticks make it every 300 ms) up to 3.4 s: nine draws, then the final one.
+        assert_eq!(draws.len(), 10, "{text:?}");
         assert_eq!(
             draws[0],
             "radnav: demo: 10/100 passes (10 %), 10.0 passes/s, elapsed 1 s, ETA 9 s"

@@ -494,21 +494,32 @@ fn trial_study(args: &ReportArgs) -> anyhow::Result<Study> {
         );
     }
     let errors = v["resolution_errors"].as_u64().unwrap_or(0);
-    let assessment = if errors == 0 {
+    let predicted = v["by_pair"]["f1f2"]["predicted_errors"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    // Zero errors where SPEC A.4 predicts fewer than three says nothing either way: the
+    // verdict then rests on the full trial, quoted (and marked so).
+    let assessment = if errors > 0 {
         Assessment::new(
-            Verdict::Reproduced,
+            Verdict::NotReproduced,
             format!(
-                "no resolution error in {} measurements of {descents} descents",
+                "{errors} resolution errors in {} measurements of {descents} descents, not zero; {predicted:.1} predicted on (f1,f2) by SPEC A.4",
                 v["measurements"]
+            ),
+        )
+    } else if predicted < 3.0 {
+        Assessment::new(
+            Verdict::NotReproduced,
+            format!(
+                "no error in this run's {descents} descents, where SPEC A.4 predicts {predicted:.2}: too few to tell; the full 200 000-descent trial finds 1 323 (quoted, docs/REPRODUCTION.md)"
             ),
         )
     } else {
         Assessment::new(
-            Verdict::NotReproduced,
+            Verdict::Reproduced,
             format!(
-                "{errors} resolution errors in {} measurements of {descents} descents, not zero; {:.1} predicted on (f1,f2) by SPEC A.4",
-                v["measurements"],
-                v["by_pair"]["f1f2"]["predicted_errors"].as_f64().unwrap_or(f64::NAN)
+                "no resolution error in {} measurements of {descents} descents, where SPEC A.4 predicts {predicted:.1}",
+                v["measurements"]
             ),
         )
     };

@@ -78,16 +78,18 @@ const HEADLESS: &[&str] = &[
     "--disable-extensions",
     "--no-first-run",
     "--hide-scrollbars",
+    "--allow-file-access-from-files",
     "--virtual-time-budget=10000",
 ];
 
-/// Run the browser on `index` at `width` px with `extra` flags; its stdout.
-fn chromium(browser: &Path, index: &Path, width: u32, height: u32, extra: &[String]) -> String {
+/// Run the browser on `page` in a window of `width` × `height` px with `extra` flags;
+/// its stdout.
+fn chromium(browser: &Path, page: &Path, width: u32, height: u32, extra: &[String]) -> String {
     let out = std::process::Command::new(browser)
         .args(HEADLESS)
         .arg(format!("--window-size={width},{height}"))
         .args(extra)
-        .arg(format!("file://{}", index.display()))
+        .arg(format!("file://{}", page.display()))
         .output()
         .unwrap_or_else(|e| panic!("cannot run {}: {e}", browser.display()));
     assert!(
@@ -97,6 +99,34 @@ fn chromium(browser: &Path, index: &Path, width: u32, height: u32, extra: &[Stri
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A page beside index.html that shows it in a frame `width` px wide (headless Chromium
+/// will not make a window narrower than 500 px) and copies the frame's check results into
+/// its own `#radnav-check`, where `--dump-dom` sees them.
+fn frame_page(dir: &Path, width: u32) -> PathBuf {
+    let page = dir.join(format!("frame-{width}.html"));
+    std::fs::write(
+        &page,
+        format!(
+            r#"<!DOCTYPE html><html><head><meta charset="utf-8"><style>body{{margin:0}}iframe{{border:0;display:block}}</style></head><body>
+<iframe id="frame" src="index.html" style="width:{width}px;height:2400px"></iframe>
+<div id="radnav-check"></div>
+<script>
+document.getElementById('frame').addEventListener('load', function () {{
+  var src = this.contentDocument.getElementById('radnav-check');
+  var dst = document.getElementById('radnav-check');
+  for (var i = 0; i < src.attributes.length; i++) {{
+    var a = src.attributes[i];
+    if (a.name.indexOf('data-') === 0) {{ dst.setAttribute(a.name, a.value); }}
+  }}
+}});
+</script></body></html>
+"#
+        ),
+    )
+    .unwrap();
+    page
 }
 
 /// `html` without the blocks from `open` to `close`.
@@ -175,7 +205,9 @@ fn report_opens_in_a_headless_browser_with_every_figure_loaded() {
     std::fs::create_dir_all(&shots).unwrap();
     let studies = summary["studies"].as_array().unwrap().len();
     for width in [400u32, 1400] {
-        let dom = chromium(&browser, &index, width, 900, &["--dump-dom".to_string()]);
+        let page = frame_page(dir, width);
+        let window = width + 20;
+        let dom = chromium(&browser, &page, window, 900, &["--dump-dom".to_string()]);
         let attr = |name: &str| {
             check_attr(&dom, name)
                 .unwrap_or_else(|| panic!("the page's load check did not run; DOM: {dom:.2000}"))
@@ -220,8 +252,8 @@ fn report_opens_in_a_headless_browser_with_every_figure_loaded() {
         let _ = std::fs::remove_file(&png);
         chromium(
             &browser,
-            &index,
-            width,
+            &page,
+            window,
             2400,
             &[format!("--screenshot={}", png.display())],
         );
@@ -234,7 +266,7 @@ fn report_opens_in_a_headless_browser_with_every_figure_loaded() {
         );
         // The PNG's width (IHDR) is the window's.
         let w = u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]);
-        assert_eq!(w, width, "screenshot width");
+        assert_eq!(w, window, "screenshot width");
     }
     use std::io::Write as _;
     let _ = writeln!(
@@ -408,7 +440,11 @@ const REQUIRED_FIGURES: &[&str] = &[
     "fig-transit-threshold-0",
     "fig-transit-filters-0",
     "fig-transit-interpolation-0",
+    // seed 001 Fig. 6: the model signal, then the narrow, wide and dual filter panels.
     "fig-transit-signals-0",
+    "fig-transit-signals-1",
+    "fig-transit-signals-2",
+    "fig-transit-signals-3",
 ];
 
 #[test]
