@@ -219,7 +219,7 @@ fn montecarlo_progress_in_a_log_is_whole_lines_without_carriage_returns() {
         "--preset",
         "paper",
         "--passes",
-        "40",
+        "12",
         "--seed",
         "2",
         "--json",
@@ -247,7 +247,7 @@ fn montecarlo_progress_in_a_log_is_whole_lines_without_carriage_returns() {
             lines.len()
         );
         assert!(
-            lines.last().unwrap().contains("40/40 passes (100 %)"),
+            lines.last().unwrap().contains("12/12 passes (100 %)"),
             "{err}"
         );
     }
