@@ -348,6 +348,7 @@ fn unambiguous_range_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
             .map_or("none".to_string(), |x| format!("{x}")),
     );
     Ok(Study {
+        assessment: None,
         name: "unambiguous-range".into(),
         system: "lander".into(),
         title: "n_max and the unambiguous range of each frequency pair and the triple".into(),
@@ -731,6 +732,7 @@ fn success_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "formula_kind",
     ];
     Ok(Study {
+        assessment: None,
         name: "success".into(),
         system: "lander".into(),
         title: "Ambiguity failure probability against noise and altitude: formula and Monte Carlo"
@@ -1122,6 +1124,7 @@ fn descent_study(opts: &AnalyzeOptions) -> anyhow::Result<Study> {
         "residue_disagreement_max_m",
     ];
     Ok(Study {
+        assessment: None,
         name: "descent".into(),
         system: "lander".into(),
         title: "Descents at 2 m/s and 50 m/s: residues, the scan's fractional parts, resolved \

@@ -274,9 +274,21 @@ pub const SEED001_FIG6A_MODEL_SIGNAL: FigureName = seed(
     "001:6",
     "Model signal: beam pattern along the true track (noise-free)",
 );
-/// Seed 001 Fig. 6 b, c: the noisy and the filtered signals.
-pub const SEED001_FIG6BC_PROCESSED_SIGNALS: FigureName = seed(
-    "seed001_fig6bc_processed_signals.svg",
+/// Seed 001 Fig. 6 b: the noisy signal after the narrow filter.
+pub const SEED001_FIG6B_NARROW: FigureName = seed(
+    "seed001_fig6b_narrow_filter.svg",
+    "001:6",
+    "Noisy envelope and narrow-filter output per channel, threshold and crossings",
+);
+/// Seed 001 Fig. 6 c: the noisy signal after the wide filter.
+pub const SEED001_FIG6C_WIDE: FigureName = seed(
+    "seed001_fig6c_wide_filter.svg",
+    "001:6",
+    "Noisy envelope and wide-filter output per channel, threshold and crossings",
+);
+/// Seed 001 Fig. 6 d: the noisy signal after the two filters with the sequential test.
+pub const SEED001_FIG6D_DUAL: FigureName = seed(
+    "seed001_fig6d_dual_filter.svg",
     "001:6",
     "Noisy envelope and dual-filter output per channel, threshold and crossings",
 );
@@ -324,7 +336,9 @@ pub const FIGURES: &[FigureName] = &[
     SEED001_FIG2_BEAMWIDTH,
     SEED001_FIG3_THRESHOLD,
     SEED001_FIG6A_MODEL_SIGNAL,
-    SEED001_FIG6BC_PROCESSED_SIGNALS,
+    SEED001_FIG6B_NARROW,
+    SEED001_FIG6C_WIDE,
+    SEED001_FIG6D_DUAL,
     FILTERS,
     FILTERS_SNR_LOW,
     INTERPOLATION,
