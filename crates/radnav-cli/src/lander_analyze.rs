@@ -874,6 +874,7 @@ fn fly(preset_name: &str, seed: u64, figures: &[&str]) -> anyhow::Result<Flown> 
     let noise = params.noise.range;
     let mut bands = BandAccumulator::new(&edges, move |d, l| noise.sigma_m(d, l))?;
     let descent = Descent::new(params, &standard_resolver)
+        .map_err(crate::params::scenario_error)
         .with_context(|| format!("preset {preset_name}"))?;
     let dir = temp_dir();
     let result = (|| -> anyhow::Result<(Value, Vec<(String, String)>)> {

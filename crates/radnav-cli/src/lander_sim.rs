@@ -116,8 +116,9 @@ pub fn run_simulate(args: &SimulateArgs) -> anyhow::Result<ExitCode> {
     {
         return Ok(code);
     }
-    let descent =
-        Descent::new(params, &standard_resolver).with_context(|| format!("scenario {name}"))?;
+    let descent = Descent::new(params, &standard_resolver)
+        .map_err(crate::params::scenario_error)
+        .with_context(|| format!("scenario {name}"))?;
     let out_dir = &args.out;
     let stage = StagedDir::new(out_dir)?;
     let mut out = SimulationOutput::create(

@@ -1,6 +1,7 @@
 //! `radnav lander montecarlo` and `radnav lander merge`: the statistical trial (SPEC A.4,
 //! A.7) — wiring, files, progress; the trial itself is `radnav_lander::trial`.
 
+use crate::params::scenario_error;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -303,7 +304,7 @@ impl Partial {
         }
         if let Some(s) = &self.shard {
             let (i, k) = parse_shard(s)?;
-            let want = shard_runs(n, i, k)?;
+            let want = shard_runs(n, i, k).map_err(scenario_error)?;
             if want != (a..b) {
                 bail!(
                     "shard {s} of {n} descents is descents {}..{}, the file says {a}..{b}",
@@ -418,7 +419,7 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
     let n_desc = match &a.shard {
         Some(s) => {
             let (i, n) = parse_shard(s)?;
-            let r = shard_runs(a.descents, i, n)?;
+            let r = shard_runs(a.descents, i, n).map_err(scenario_error)?;
             r.end - r.start
         }
         None => a.descents,
@@ -439,6 +440,7 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
         params: params.clone(),
         method,
     })
+    .map_err(scenario_error)
     .context("setting up the trial")?;
     let config = RunConfig {
         scenario: label,
@@ -453,11 +455,11 @@ pub fn run_montecarlo(a: &MontecarloArgs) -> anyhow::Result<ExitCode> {
     let runs = match &a.shard {
         Some(s) => {
             let (i, n) = parse_shard(s)?;
-            shard_runs(a.descents, i, n)?
+            shard_runs(a.descents, i, n).map_err(scenario_error)?
         }
         None => 0..a.descents,
     };
-    let runner = TrialRunner::new(&trial, a.seed, threads)?;
+    let runner = TrialRunner::new(&trial, a.seed, threads).map_err(scenario_error)?;
     let mut part = Partial {
         format: FORMAT.into(),
         trial_id: config.trial_id(),

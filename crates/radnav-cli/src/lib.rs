@@ -56,6 +56,7 @@ pub mod lander;
 pub mod lander_analyze;
 pub mod lander_sim;
 pub mod lander_trial;
+pub mod params;
 pub mod report;
 pub mod staging;
 pub mod study;

@@ -248,3 +248,45 @@ fn tempdir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// A scenario whose rotation has a pair with no common step cannot be flown by the pair
+/// CRT: the refusal names the scenario key to change, as the scenario checks do.
+#[test]
+fn crt_refusal_names_the_scenario_key() {
+    let dir = tempdir("crt-refusal");
+    let text = radnav_io::presets::preset("paper-50mps")
+        .unwrap()
+        .text
+        .replace(
+            "rotation_half_wavelengths_m = [2438.0, 1829.0, 1463.0]",
+            "rotation_half_wavelengths_m = [2438.0, 1829.0, 1414.2]",
+        );
+    assert!(text.contains("1414.2"));
+    let path = dir.join("irrational.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = radnav()
+        .args([
+            "lander",
+            "montecarlo",
+            "--scenario",
+            path.to_str().unwrap(),
+            "--descents",
+            "8",
+            "--seed",
+            "1",
+            "--method",
+            "crt",
+        ])
+        .assert()
+        .failure()
+        .get_output()
+        .stderr
+        .clone();
+    let err = String::from_utf8(out).unwrap();
+    assert!(
+        err.contains("setting up the trial: instrument.rotation_half_wavelengths_m: ")
+            && err.contains(" : 1414.2 m is not close to a ratio of integers ≤ 12"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -15,6 +15,7 @@ use radnav_lander::schedule::ScheduleParams;
 use radnav_lander::sim_error::SimError;
 use radnav_lander::terrain::{Plane, Terrain};
 use radnav_lander::trajectory::TrajectoryParams;
+use radnav_lander::Param;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -45,6 +46,56 @@ pub struct ScenarioError {
     pub key: String,
     /// What is wrong.
     pub message: String,
+}
+
+/// The scenario file's key of a library parameter: where a user changes it. Parameters
+/// that no scenario key sets (a resolver's `sigma_rel`, a trial's thread count) keep the
+/// library's name ([`Param::name`]).
+pub fn scenario_key(param: Param) -> &'static str {
+    match param {
+        Param::Beams => "instrument.psi_deg",
+        Param::PatternOmega | Param::PatternOmegaRange => "pattern.omega_min_deg",
+        Param::SlotS => "instrument.slot_ms",
+        Param::RotationHalfWavelengths | Param::HalfWavelengths => {
+            "instrument.rotation_half_wavelengths_m"
+        }
+        Param::FinalHalfWavelength => "instrument.final_half_wavelength_m",
+        Param::SwitchRange => "instrument.switch_range_m",
+        Param::Tilt => "trajectory.tilt_deg",
+        Param::TerrainSlope => "terrain.slope_deg",
+        Param::ResolverMethod => "processing.resolver.method",
+        Param::MaxRange | Param::UnambiguousRange => "processing.resolver.max_range_m",
+        Param::K => "processing.resolver.k",
+        Param::Delta => "processing.resolver.delta",
+        Param::FailureRate => "processing.resolver.failure_rate",
+        Param::StartAltitude => "trajectory.start_altitude_m",
+        Param::EndAltitude => "trajectory.end_altitude_m",
+        Param::DescentRate => "trajectory.descent_rate_mps",
+        Param::Deceleration => "trajectory.deceleration_mps2",
+        Param::HorizontalVelocity => "trajectory.horizontal_velocity_mps",
+        Param::TerrainSpacing => "terrain.spacing_m",
+        Param::TerrainOrigin => "terrain.origin_m",
+        Param::NoiseSigmaRel => "noise.range.sigma_rel",
+        Param::NoiseSigma => "noise.range.sigma_m",
+        Param::NoiseSnr => "noise.range.snr_db_at_reference",
+        Param::NoiseReferenceRange => "noise.range.reference_range_m",
+        Param::RangeRateSigma => "noise.range_rate_sigma_mps",
+        Param::DropoutProbability => "noise.dropout_probability",
+        Param::Resolver => "processing.resolver",
+        Param::PriorRateSigma => "processing.resolver.prior_rate_sigma_mps",
+        Param::SurfaceMethod => "processing.surface_method",
+        other => other.name(),
+    }
+}
+
+/// A library error of a scenario's descent or trial as a user reads it: a value error as
+/// `key: reason` with the parameter's scenario key ([`scenario_key`]), any other error
+/// as the library words it.
+pub fn scenario_message(e: &radnav_lander::Error) -> String {
+    match e.invalid_parameter() {
+        Some((param, reason)) => format!("{}: {reason}", scenario_key(param)),
+        None => e.to_string(),
+    }
 }
 
 /// The whole scenario file. Field names are the TOML keys.
@@ -623,10 +674,10 @@ impl Scenario {
             key: key.to_string(),
             message,
         };
-        let from_sim = |e: SimError| match e {
-            SimError::InvalidParameter { param, reason } => at(param, reason),
-            SimError::InvalidHeightMap(m) => at("terrain.file", format!("height map: {m}")),
-            other => at("(file)", other.to_string()),
+        let from_sim = |e: SimError| match (e.invalid_parameter(), &e) {
+            (Some((param, reason)), _) => at(scenario_key(param), reason.to_string()),
+            (None, SimError::InvalidHeightMap(m)) => at("terrain.file", format!("height map: {m}")),
+            (None, other) => at("(file)", other.to_string()),
         };
         let i = &self.instrument;
         let angles: Vec<(f64, f64)> = i

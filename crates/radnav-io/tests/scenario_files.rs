@@ -61,3 +61,67 @@ fn bad_files_fail_with_their_expected_errors() {
     }
     assert_eq!(seen, exp.len(), "every expected error has its file");
 }
+
+/// Each library parameter that a scenario sets maps to a key of the scenario files: a
+/// key that the good files and the presets hold, so that an error of the simulation's
+/// own checks can point at its line.
+#[test]
+fn scenario_parameters_map_to_file_keys() {
+    use radnav_io::scenario::{locate_key, scenario_key};
+    use radnav_lander::Param;
+    let mut texts: Vec<String> = radnav_io::presets::PRESETS
+        .iter()
+        .map(|p| p.text.to_string())
+        .collect();
+    for e in std::fs::read_dir(dir()).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        if name.starts_with("good_") && name.ends_with(".toml") {
+            texts.push(std::fs::read_to_string(dir().join(name)).unwrap());
+        }
+    }
+    // The absolute range-noise model, which no good file uses.
+    texts.push(texts[0].replace(
+        "model = \"relative\"\nsigma_rel = 0.01",
+        "model = \"absolute\"\nsigma_m = 1.0",
+    ));
+    for p in [
+        Param::Beams,
+        Param::PatternOmega,
+        Param::PatternOmegaRange,
+        Param::SlotS,
+        Param::RotationHalfWavelengths,
+        Param::FinalHalfWavelength,
+        Param::SwitchRange,
+        Param::StartAltitude,
+        Param::EndAltitude,
+        Param::DescentRate,
+        Param::Deceleration,
+        Param::HorizontalVelocity,
+        Param::Tilt,
+        Param::TerrainSlope,
+        Param::TerrainSpacing,
+        Param::TerrainOrigin,
+        Param::NoiseSigmaRel,
+        Param::NoiseSigma,
+        Param::NoiseSnr,
+        Param::NoiseReferenceRange,
+        Param::RangeRateSigma,
+        Param::DropoutProbability,
+        Param::Resolver,
+        Param::ResolverMethod,
+        Param::PriorRateSigma,
+        Param::SurfaceMethod,
+        Param::HalfWavelengths,
+        Param::MaxRange,
+        Param::UnambiguousRange,
+        Param::K,
+        Param::Delta,
+        Param::FailureRate,
+    ] {
+        let key = scenario_key(p);
+        assert!(
+            texts.iter().any(|t| locate_key(t, key).is_some()),
+            "{p:?}: no file has the key {key}"
+        );
+    }
+}

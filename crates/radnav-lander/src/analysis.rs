@@ -32,6 +32,7 @@
 use crate::ambiguity::crt::Ratios;
 use crate::ambiguity::{AmbiguityError, Observation, Resolver, SeedResolver, Status};
 use crate::descent::{DescentSink, SlotRecord};
+use crate::error::Param;
 use radnav_core::rng::{Stream, StreamId};
 use radnav_core::stats::{clopper_pearson, StatsError};
 use thiserror::Error;
@@ -50,10 +51,27 @@ pub enum AnalysisError {
     Stats(#[from] StatsError),
     /// A parameter of the analysis itself is unusable.
     #[error("invalid analysis parameter {param}: {reason}")]
-    InvalidParameter { param: &'static str, reason: String },
+    InvalidParameter {
+        /// The parameter.
+        param: Param,
+        /// Why it is refused, with the value.
+        reason: String,
+    },
 }
 
-fn bad(param: &'static str, reason: String) -> AnalysisError {
+impl AnalysisError {
+    /// The parameter a value error names and why it is refused, here or in the nested
+    /// resolver error; `None` for other errors.
+    pub fn invalid_parameter(&self) -> Option<(Param, &str)> {
+        match self {
+            AnalysisError::InvalidParameter { param, reason } => Some((*param, reason)),
+            AnalysisError::Ambiguity(e) => e.invalid_parameter(),
+            AnalysisError::Stats(_) => None,
+        }
+    }
+}
+
+fn bad(param: Param, reason: String) -> AnalysisError {
     AnalysisError::InvalidParameter { param, reason }
 }
 
@@ -120,7 +138,7 @@ pub fn unambiguous_range(
 ) -> Result<UnambiguousRange, AnalysisError> {
     if freqs.len() < 2 {
         return Err(bad(
-            "freqs",
+            Param::Freqs,
             format!("need at least two frequencies, got {}", freqs.len()),
         ));
     }
@@ -128,7 +146,7 @@ pub fn unambiguous_range(
     for &i in freqs {
         let li = *l_m.get(i).ok_or_else(|| {
             bad(
-                "freqs",
+                Param::Freqs,
                 format!("frequency f{} but only {} given", i + 1, l_m.len()),
             )
         })?;
@@ -140,7 +158,7 @@ pub fn unambiguous_range(
         .iter()
         .enumerate()
         .max_by_key(|(_, g)| **g)
-        .ok_or_else(|| bad("freqs", "no ratios".into()))?;
+        .ok_or_else(|| bad(Param::Freqs, "no ratios".into()))?;
     let lcm = ratios.gamma.iter().fold(1i64, |a, &g| a / gcd(a, g) * g);
     let n_max = lcm / gmax;
     let (n_max_seed_formula, seed_scan) = if let [l1, l2] = l[..] {
@@ -193,7 +211,7 @@ pub fn unambiguous_ranges(
     let n = rotation_l_m.len();
     if n < 2 {
         return Err(bad(
-            "rotation_half_wavelengths_m",
+            Param::RotationHalfWavelengths,
             format!("need at least two frequencies, got {n}"),
         ));
     }
@@ -263,24 +281,24 @@ pub fn monte_carlo_failures(
     let l = resolver.half_wavelengths_m();
     if sigmas_m.len() != l.len() {
         return Err(bad(
-            "sigmas_m",
+            Param::Sigmas,
             format!("{} sigmas for {} frequencies", sigmas_m.len(), l.len()),
         ));
     }
     if let Some(s) = sigmas_m.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
         return Err(bad(
-            "sigmas_m",
+            Param::Sigmas,
             format!("must be finite and positive, got {s}"),
         ));
     }
     if !(range_m.is_finite() && range_m > 0.0) {
         return Err(bad(
-            "range_m",
+            Param::Range,
             format!("must be finite and positive, got {range_m}"),
         ));
     }
     if trials == 0 {
-        return Err(bad("trials", "must be at least 1".into()));
+        return Err(bad(Param::Trials, "must be at least 1".into()));
     }
     let mut rng = Stream::new(seed, run, MC_STREAM);
     let nf = l.len();
@@ -381,7 +399,7 @@ impl<F: Fn(f64, f64) -> f64> BandAccumulator<F> {
             || edges_m.windows(2).any(|w| w[1] <= w[0])
         {
             return Err(bad(
-                "edges_m",
+                Param::BandEdges,
                 format!("need at least two finite, increasing edges, got {edges_m:?}"),
             ));
         }

@@ -39,7 +39,7 @@ pub mod beams;
 pub mod descent;
 pub mod error;
 pub(crate) mod fastmath;
-pub mod linalg;
+pub(crate) mod linalg;
 pub mod noise;
 pub mod pattern;
 pub mod schedule;
@@ -50,4 +50,52 @@ pub mod trajectory;
 pub mod trial;
 pub mod velocity;
 
-pub use error::LanderError;
+pub use ambiguity::{
+    AmbiguityError, CrtResolver, MlResolver, Observation, PairCrt, Prior, Resolution, Resolver,
+    SeedResolver, Status,
+};
+pub use analysis::AnalysisError;
+pub use beams::BeamSet;
+pub use descent::{
+    standard_resolver, CycleRecord, Descent, DescentOutcome, DescentParams, DescentSink,
+    SlotRecord, SlotStatus,
+};
+pub use error::{Error, LanderError, Param};
+pub use sim_error::SimError;
+pub use surface::{lsq_plane, seed_normal, SeedVariant, SurfaceEstimate};
+pub use trial::{Trial, TrialCounts, TrialError, TrialMethod, TrialRunner, TrialSetup};
+pub use velocity::{solve_velocity, VelocitySolution};
+
+/// The names most programs need, for a glob import: beams and the velocity and surface
+/// solutions, the resolvers and their observation and answer, the descent engine with
+/// its sink and records, the statistical trial, and [`Param`]. The crate's [`Error`]
+/// stays out of it, so that the preludes of several radnav crates glob-import together.
+///
+/// ```
+/// use radnav_lander::prelude::*;
+///
+/// let seed = SeedResolver::new(2438.0, 1829.0, 4, 7300.0, 0.05)?;
+/// let r = seed.resolve(&Observation {
+///     residues_m: &[3000.0 % 2438.0, 3000.0 % 1829.0],
+///     sigmas_m: None,
+///     prior: None,
+/// })?;
+/// assert!((r.range_m - 3000.0).abs() < 1e-9);
+/// # Ok::<(), radnav_lander::Error>(())
+/// ```
+pub mod prelude {
+    pub use crate::ambiguity::{
+        CrtResolver, MlResolver, Observation, PairCrt, Prior, Resolution, Resolver, SeedResolver,
+        Status,
+    };
+    pub use crate::beams::BeamSet;
+    pub use crate::descent::{
+        standard_resolver, CycleRecord, Descent, DescentOutcome, DescentParams, DescentSink,
+        SlotRecord, SlotStatus,
+    };
+    pub use crate::surface::{lsq_plane, seed_normal, SeedVariant, SurfaceEstimate};
+    pub use crate::trial::{Trial, TrialCounts, TrialMethod, TrialRunner, TrialSetup};
+    pub use crate::velocity::{solve_velocity, VelocitySolution};
+    pub use crate::Param;
+    pub use radnav_core::InstrumentVector;
+}

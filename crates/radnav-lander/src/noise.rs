@@ -9,6 +9,7 @@
 //! - Range-rate noise N(0, σ_v²), default σ_v = 0.05 m/s.
 //! - Dropout: each slot's return is lost with probability p.
 
+use crate::error::Param;
 use crate::sim_error::SimError;
 
 /// The range-noise model.
@@ -94,13 +95,13 @@ impl NoiseParams {
             RangeNoise::None => {}
             RangeNoise::Relative { sigma_rel } if !(nonneg(sigma_rel) && sigma_rel < 1.0) => {
                 return Err(SimError::param(
-                    "noise.range.sigma_rel",
+                    Param::NoiseSigmaRel,
                     format!("must be in [0, 1), got {sigma_rel}"),
                 ))
             }
             RangeNoise::Absolute { sigma_m } if !nonneg(sigma_m) => {
                 return Err(SimError::param(
-                    "noise.range.sigma_m",
+                    Param::NoiseSigma,
                     format!("must be finite and ≥ 0, got {sigma_m}"),
                 ))
             }
@@ -109,14 +110,11 @@ impl NoiseParams {
                 reference_range_m,
             } => {
                 if !snr_db_at_reference.is_finite() {
-                    return Err(SimError::param(
-                        "noise.range.snr_db_at_reference",
-                        "must be finite",
-                    ));
+                    return Err(SimError::param(Param::NoiseSnr, "must be finite"));
                 }
                 if !(reference_range_m.is_finite() && reference_range_m > 0.0) {
                     return Err(SimError::param(
-                        "noise.range.reference_range_m",
+                        Param::NoiseReferenceRange,
                         format!("must be finite and > 0, got {reference_range_m}"),
                     ));
                 }
@@ -125,13 +123,13 @@ impl NoiseParams {
         }
         if !nonneg(self.range_rate_sigma_mps) {
             return Err(SimError::param(
-                "noise.range_rate_sigma_mps",
+                Param::RangeRateSigma,
                 format!("must be finite and ≥ 0, got {}", self.range_rate_sigma_mps),
             ));
         }
         if !(0.0..=1.0).contains(&self.dropout_probability) {
             return Err(SimError::param(
-                "noise.dropout_probability",
+                Param::DropoutProbability,
                 format!("must be in [0, 1], got {}", self.dropout_probability),
             ));
         }

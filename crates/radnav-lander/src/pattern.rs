@@ -12,6 +12,7 @@
 //! +0.78 % and the range rate by −0.8·(1 − cos ω) ≈ −0.68 %; neither the seed nor radnav
 //! corrects it by default.
 
+use crate::error::Param;
 use crate::sim_error::SimError;
 use radnav_core::rng::Stream;
 use radnav_core::InstrumentVector;
@@ -62,12 +63,12 @@ impl PatternParams {
             PatternParams::Axis => Ok(()),
             PatternParams::FiveDirection { omega, .. } => match omega {
                 Omega::Fixed(w) if !ok(w) => Err(SimError::param(
-                    "pattern.omega_deg",
+                    Param::PatternOmega,
                     format!("must be in [0, 45)°, got {}°", w.to_degrees()),
                 )),
                 Omega::Uniform { lo, hi } if !(ok(lo) && ok(hi) && lo <= hi) => {
                     Err(SimError::param(
-                        "pattern.omega_min_deg",
+                        Param::PatternOmegaRange,
                         format!(
                             "need 0 ≤ omega_min_deg ≤ omega_max_deg < 45, got {}°, {}°",
                             lo.to_degrees(),
@@ -100,7 +101,7 @@ pub fn five_directions(
     vectors: SideVectors,
 ) -> Result<[InstrumentVector; 5], SimError> {
     let ex = InstrumentVector::new(1.0, 0.0, 0.0);
-    let bad = || SimError::param("instrument.psi_deg", "a beam along ±X has no side vectors");
+    let bad = || SimError::param(Param::Beams, "a beam along ±X has no side vectors");
     let (e1, e2) = match vectors {
         SideVectors::Unit => {
             let e1 = u.cross(ex).normalize().ok_or_else(bad)?;

@@ -8,6 +8,7 @@
 //! moment the instrument steps its frequency), so the switch takes effect at the next
 //! cycle. Slot k starts — and is time-stamped — at t_k = k·T_slot.
 
+use crate::error::Param;
 use crate::sim_error::SimError;
 
 /// The largest number of modulation frequencies (rotation plus final).
@@ -55,14 +56,14 @@ impl Schedule {
     pub fn new(p: &ScheduleParams, n_beams: usize) -> Result<Self, SimError> {
         if !(p.slot_s.is_finite() && p.slot_s > 0.0) {
             return Err(SimError::param(
-                "instrument.slot_ms",
+                Param::SlotS,
                 format!("must be finite and > 0, got {} ms", p.slot_s * 1e3),
             ));
         }
         let m = p.rotation_half_wavelengths_m.len();
         if !(2..MAX_FREQS).contains(&m) {
             return Err(SimError::param(
-                "instrument.rotation_half_wavelengths_m",
+                Param::RotationHalfWavelengths,
                 format!("need 2 to {} rotation frequencies, got {m}", MAX_FREQS - 1),
             ));
         }
@@ -70,7 +71,7 @@ impl Schedule {
         for (i, &l) in p.rotation_half_wavelengths_m.iter().enumerate() {
             if !(l.is_finite() && l > 0.0) {
                 return Err(SimError::param(
-                    "instrument.rotation_half_wavelengths_m",
+                    Param::RotationHalfWavelengths,
                     format!(
                         "half-wavelength {} must be finite and > 0, got {l} m",
                         i + 1
@@ -82,7 +83,7 @@ impl Schedule {
         if let Some(l) = p.final_half_wavelength_m {
             if !(l.is_finite() && l > 0.0) {
                 return Err(SimError::param(
-                    "instrument.final_half_wavelength_m",
+                    Param::FinalHalfWavelength,
                     format!("must be finite and > 0, got {l} m"),
                 ));
             }
@@ -90,12 +91,12 @@ impl Schedule {
         }
         if !(p.switch_range_m.is_finite() && p.switch_range_m >= 0.0) {
             return Err(SimError::param(
-                "instrument.switch_range_m",
+                Param::SwitchRange,
                 format!("must be finite and ≥ 0, got {} m", p.switch_range_m),
             ));
         }
         if n_beams == 0 {
-            return Err(SimError::param("instrument.psi_deg", "no beams"));
+            return Err(SimError::param(Param::Beams, "no beams"));
         }
         Ok(Self {
             slot_s: p.slot_s,

@@ -1,18 +1,19 @@
 //! The error type of the descent simulation (truth, schedule, noise, engine).
 
 use crate::ambiguity::AmbiguityError;
+use crate::error::Param;
 use crate::LanderError;
 use thiserror::Error;
 
 /// What can go wrong when a descent simulation is set up or run. Parameter errors name
-/// the parameter (by its scenario-file key where there is one) and say why.
+/// the parameter ([`Param`]; a scenario loader reports it by its file key) and say why.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
     /// A parameter is out of its domain.
     #[error("{param}: {reason}")]
     InvalidParameter {
-        /// The parameter, named as in the scenario file (e.g. `trajectory.descent_rate_mps`).
-        param: &'static str,
+        /// The parameter.
+        param: Param,
         /// Why it is invalid, with the value.
         reason: String,
     },
@@ -29,10 +30,20 @@ pub enum SimError {
 
 impl SimError {
     /// Shorthand for [`SimError::InvalidParameter`].
-    pub fn param(param: &'static str, reason: impl Into<String>) -> Self {
+    pub fn param(param: Param, reason: impl Into<String>) -> Self {
         SimError::InvalidParameter {
             param,
             reason: reason.into(),
+        }
+    }
+
+    /// The parameter a value error names and why it is refused, here or in the nested
+    /// resolver error; `None` for other errors.
+    pub fn invalid_parameter(&self) -> Option<(Param, &str)> {
+        match self {
+            SimError::InvalidParameter { param, reason } => Some((*param, reason)),
+            SimError::Ambiguity(e) => e.invalid_parameter(),
+            SimError::InvalidHeightMap(_) | SimError::Lander(_) => None,
         }
     }
 }

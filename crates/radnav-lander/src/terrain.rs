@@ -13,6 +13,7 @@
 //!   each in constant time, whatever the heights or slopes. Rays that leave the grid
 //!   give no return. Boulders, craters and slopes are studied with it.
 
+use crate::error::Param;
 use crate::sim_error::SimError;
 use crate::trajectory::GroundVector;
 
@@ -44,7 +45,7 @@ impl Plane {
         let lim = 89.0f64.to_radians();
         if !(a_rad.is_finite() && b_rad.is_finite()) || a_rad.abs() >= lim || b_rad.abs() >= lim {
             return Err(SimError::param(
-                "terrain.slope_deg",
+                Param::TerrainSlope,
                 format!(
                     "slopes must be finite and within ±89°, got ({}, {})°",
                     a_rad.to_degrees(),
@@ -54,7 +55,7 @@ impl Plane {
         }
         let normal = GroundVector::new(1.0, a_rad.tan(), b_rad.tan())
             .normalize()
-            .ok_or_else(|| SimError::param("terrain.slope_deg", "degenerate slope"))?;
+            .ok_or_else(|| SimError::param(Param::TerrainSlope, "degenerate slope"))?;
         Ok(Self { normal })
     }
 
@@ -110,12 +111,12 @@ impl HeightMap {
         }
         if !(spacing_m.is_finite() && spacing_m > 0.0) {
             return Err(SimError::param(
-                "terrain.spacing_m",
+                Param::TerrainSpacing,
                 format!("must be finite and > 0, got {spacing_m}"),
             ));
         }
         if !(origin_m[0].is_finite() && origin_m[1].is_finite()) {
-            return Err(SimError::param("terrain.origin_m", "must be finite"));
+            return Err(SimError::param(Param::TerrainOrigin, "must be finite"));
         }
         if let Some((k, h)) = heights.iter().enumerate().find(|(_, h)| !h.is_finite()) {
             return Err(SimError::InvalidHeightMap(format!(

@@ -15,6 +15,7 @@
 //! The descent ends when x reaches the end altitude; a deceleration that would stop the
 //! fall above it is rejected when the trajectory is built.
 
+use crate::error::Param;
 use crate::sim_error::SimError;
 use radnav_core::frame::{Frame, FrameVector};
 use radnav_core::InstrumentVector;
@@ -66,7 +67,7 @@ impl Attitude {
         let lim = 89.0f64.to_radians();
         let bad = || {
             SimError::param(
-                "trajectory.tilt_deg",
+                Param::Tilt,
                 format!(
                     "attitude tilt must be finite and within ±89°, got ({}, {})°",
                     a_rad.to_degrees(),
@@ -157,7 +158,7 @@ impl Trajectory {
     /// Check the parameters and build the trajectory. Errors name the offending parameter.
     pub fn new(params: TrajectoryParams) -> Result<Self, SimError> {
         let p = params;
-        let check = |ok: bool, param: &'static str, what: &str, v: f64| {
+        let check = |ok: bool, param: Param, what: &str, v: f64| {
             if ok {
                 Ok(())
             } else {
@@ -168,40 +169,40 @@ impl Trajectory {
         let e = p.end_altitude_m;
         check(
             s.is_finite() && s > 0.0,
-            "trajectory.start_altitude_m",
+            Param::StartAltitude,
             "must be finite and > 0",
             s,
         )?;
         check(
             e.is_finite() && e >= 0.0,
-            "trajectory.end_altitude_m",
+            Param::EndAltitude,
             "must be finite and ≥ 0",
             e,
         )?;
         check(
             s > e,
-            "trajectory.start_altitude_m",
+            Param::StartAltitude,
             "must be above the end altitude",
             s,
         )?;
         let v = p.descent_rate_mps;
         check(
             v.is_finite() && v > 0.0,
-            "trajectory.descent_rate_mps",
+            Param::DescentRate,
             "must be finite and > 0 (falling)",
             v,
         )?;
         let a = p.deceleration_mps2;
         check(
             a.is_finite() && a >= 0.0,
-            "trajectory.deceleration_mps2",
+            Param::Deceleration,
             "must be finite and ≥ 0",
             a,
         )?;
         for h in p.horizontal_velocity_mps {
             check(
                 h.is_finite(),
-                "trajectory.horizontal_velocity_mps",
+                Param::HorizontalVelocity,
                 "must be finite",
                 h,
             )?;
@@ -215,7 +216,7 @@ impl Trajectory {
             let disc = v0 * v0 - 2.0 * a * drop;
             if disc <= 0.0 {
                 return Err(SimError::param(
-                    "trajectory.deceleration_mps2",
+                    Param::Deceleration,
                     format!(
                         "{a} m/s² stops the fall {:.3} m above the end altitude",
                         drop - v0 * v0 / (2.0 * a)

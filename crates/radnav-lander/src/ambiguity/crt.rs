@@ -49,6 +49,7 @@
 //! n_i·L_i + B_i, whose spread is 2·(τ_eff − margin) < 2·τ_eff: so D̂ is within that
 //! spread of a range congruent to B_i modulo L_i, for every i, and lies in [0, D̃].
 
+use crate::error::Param;
 use crate::fastmath::{rint_small, rint_to_int};
 use radnav_core::integer::{gcd, mod_inv};
 
@@ -94,7 +95,7 @@ impl Ratios {
     /// Ratios `gamma` given for half-wavelengths `l_m`.
     pub fn from_gamma(l_m: &[f64], gamma: &[i64]) -> Result<Self, AmbiguityError> {
         let bad = |reason: String| AmbiguityError::InvalidParameter {
-            param: "ratios",
+            param: Param::Ratios,
             reason,
         };
         if gamma.len() != l_m.len() {
@@ -192,7 +193,7 @@ impl Ratios {
             }
         }
         best.ok_or_else(|| AmbiguityError::InvalidParameter {
-            param: "half_wavelengths_m",
+            param: Param::HalfWavelengths,
             reason: match widest {
                 Some(w) => format!(
                     "the integer ratios {:?} of {l_m:?} m (step {:.3} m) have the unambiguous \
@@ -347,7 +348,7 @@ impl CrtResolver {
     /// near-equal moduli, or a bound past their lcm, are refused), and integer ratios
     /// whose lcm·M exceeds the bound exist ([`Ratios::find`]).
     pub fn new(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
-        check_half_wavelengths(l_m, "half_wavelengths_m")?;
+        check_half_wavelengths(l_m, Param::HalfWavelengths)?;
         check_max_range(max_range_m)?;
         check_unambiguous(l_m, max_range_m)?;
         let ratios = Ratios::find(l_m, max_range_m)?;
@@ -361,12 +362,12 @@ impl CrtResolver {
         ratios: Ratios,
         max_range_m: f64,
     ) -> Result<Self, AmbiguityError> {
-        check_half_wavelengths(l_m, "half_wavelengths_m")?;
+        check_half_wavelengths(l_m, Param::HalfWavelengths)?;
         check_max_range(max_range_m)?;
         check_unambiguous(l_m, max_range_m)?;
         if ratios.lcm_m <= max_range_m {
             return Err(AmbiguityError::InvalidParameter {
-                param: "ratios",
+                param: Param::Ratios,
                 reason: format!(
                     "the ratios {:?} (step {:.3} m) have the unambiguous range lcm·M = {:.1} m, \
                      not above the range bound max_range_m = {max_range_m} m",
@@ -376,7 +377,7 @@ impl CrtResolver {
         }
         if ratios.gamma.len() != l_m.len() {
             return Err(AmbiguityError::InvalidParameter {
-                param: "ratios",
+                param: Param::Ratios,
                 reason: format!(
                     "{} ratios for {} half-wavelengths",
                     ratios.gamma.len(),

@@ -34,15 +34,18 @@
 //! property tests in `tests/resolver_integrity.rs` check this on every route (bucket
 //! table, fast scan, fixed-size CRT, ml fast path and walk) with adversarial inputs.
 
+use crate::error::Param;
 use thiserror::Error;
 
 pub mod crt;
 pub mod ml;
+mod pair_crt;
 pub mod probability;
 pub mod seed;
 
 pub use crt::{CrtFix, CrtResolver};
 pub use ml::MlResolver;
+pub use pair_crt::{common_step_m, PairCrt};
 pub use seed::{SeedParams, SeedResolver};
 
 /// The largest number of frequencies a resolver handles (fixed-size, no allocation).
@@ -122,10 +125,26 @@ impl Resolution {
 pub enum AmbiguityError {
     /// The configuration is unusable (named parameter and why).
     #[error("invalid resolver parameter {param}: {reason}")]
-    InvalidParameter { param: &'static str, reason: String },
+    InvalidParameter {
+        /// The parameter.
+        param: Param,
+        /// Why it is refused, with the value.
+        reason: String,
+    },
     /// The observation does not fit the resolver (count, range or finiteness of a value).
     #[error("invalid observation: {0}")]
     InvalidObservation(String),
+}
+
+impl AmbiguityError {
+    /// The parameter a configuration error names and why it is refused; `None` for an
+    /// invalid observation.
+    pub fn invalid_parameter(&self) -> Option<(Param, &str)> {
+        match self {
+            AmbiguityError::InvalidParameter { param, reason } => Some((*param, reason)),
+            AmbiguityError::InvalidObservation(_) => None,
+        }
+    }
 }
 
 /// A range-ambiguity resolver (SPEC A.4). Implementations are cheap to call (no
@@ -143,7 +162,7 @@ pub(crate) fn check_max_range(max_range_m: f64) -> Result<(), AmbiguityError> {
         Ok(())
     } else {
         Err(AmbiguityError::InvalidParameter {
-            param: "max_range_m",
+            param: Param::MaxRange,
             reason: format!("must be finite and positive, got {max_range_m}"),
         })
     }
@@ -227,7 +246,7 @@ pub(crate) fn check_unambiguous(l_m: &[f64], max_range_m: f64) -> Result<(), Amb
                 .map(|(m, l)| format!("{m}·{l} m"))
                 .collect();
             Err(AmbiguityError::InvalidParameter {
-                param: "half_wavelengths_m with max_range_m",
+                param: Param::UnambiguousRange,
                 reason: format!(
                     "the unambiguous range of the half-wavelengths {l_m:?} m is {:.1} m \
                      (their residues repeat within {:.3} m at {}), not above the range \
@@ -246,7 +265,7 @@ pub(crate) fn check_unambiguous(l_m: &[f64], max_range_m: f64) -> Result<(), Amb
 
 /// Check a set of half-wavelengths: at least two, at most [`MAX_FREQS`], each finite and
 /// positive. `param` names the parameter in the error.
-pub(crate) fn check_half_wavelengths(l: &[f64], param: &'static str) -> Result<(), AmbiguityError> {
+pub(crate) fn check_half_wavelengths(l: &[f64], param: Param) -> Result<(), AmbiguityError> {
     if l.len() < 2 {
         return Err(AmbiguityError::InvalidParameter {
             param,

@@ -32,10 +32,11 @@
 
 use super::crt::Ratios;
 use super::{check_half_wavelengths, AmbiguityError, MAX_FREQS};
+use crate::error::Param;
 use radnav_core::integer::gcd;
 use radnav_core::special::{normal_cdf, normal_sf};
 
-fn check_sigma(s: f64, what: &'static str) -> Result<(), AmbiguityError> {
+fn check_sigma(s: f64, what: Param) -> Result<(), AmbiguityError> {
     if s.is_finite() && s > 0.0 {
         Ok(())
     } else {
@@ -70,9 +71,9 @@ pub fn pair_failure_probability(
     sigma1_m: f64,
     sigma2_m: f64,
 ) -> Result<f64, AmbiguityError> {
-    check_sigma(step_m, "step_m")?;
-    check_sigma(sigma1_m, "sigma1_m")?;
-    check_sigma(sigma2_m, "sigma2_m")?;
+    check_sigma(step_m, Param::Step)?;
+    check_sigma(sigma1_m, Param::Sigma1)?;
+    check_sigma(sigma2_m, Param::Sigma2)?;
     Ok(2.0 * normal_sf(step_m / (2.0 * sigma1_m.hypot(sigma2_m))))
 }
 
@@ -84,7 +85,7 @@ pub fn bootstrap_success_lower_bound(
     sigmas_m: &[f64],
     max_range_m: f64,
 ) -> Result<f64, AmbiguityError> {
-    check_half_wavelengths(l_m, "half_wavelengths_m")?;
+    check_half_wavelengths(l_m, Param::HalfWavelengths)?;
     let ratios = Ratios::find(l_m, max_range_m)?;
     bootstrap_success_lower_bound_with(&ratios, sigmas_m)
 }
@@ -97,12 +98,12 @@ pub fn bootstrap_success_lower_bound_with(
     let n = ratios.gamma.len();
     if sigmas_m.len() != n {
         return Err(AmbiguityError::InvalidParameter {
-            param: "sigmas_m",
+            param: Param::Sigmas,
             reason: format!("{} sigmas for {n} frequencies", sigmas_m.len()),
         });
     }
     for &s in sigmas_m {
-        check_sigma(s, "sigmas_m")?;
+        check_sigma(s, Param::Sigmas)?;
     }
     let gamma = &ratios.gamma;
     // Reference: largest min gcd, as the CRT.

@@ -28,6 +28,7 @@
 //!    reproduces the seed, which treats the four ranges as simultaneous).
 
 use crate::ambiguity::{MlResolver, Observation, Prior, Resolver, SeedResolver};
+use crate::error::Param;
 use crate::fastmath::round_fast;
 use crate::noise::wrap;
 use crate::pattern::{five_directions, Omega, PatternParams};
@@ -68,7 +69,7 @@ pub fn standard_resolver(p: &ResolverParams, l_m: &[f64]) -> Result<BoxedResolve
         } => {
             let [l1, l2] = l_m else {
                 return Err(SimError::param(
-                    "processing.resolver.method",
+                    Param::ResolverMethod,
                     format!("seed pairs two frequencies, got {}", l_m.len()),
                 ));
             };
@@ -137,7 +138,7 @@ impl ResolverTable {
                 .and_then(Option::as_ref),
             Self::Joint(_) => None,
         }
-        .ok_or_else(|| SimError::param("processing.resolver", "missing pair resolver"))
+        .ok_or_else(|| SimError::param(Param::Resolver, "missing pair resolver"))
     }
 
     /// The `ml` resolver of frequency `f` with the older frequencies in `mask`.
@@ -149,7 +150,7 @@ impl ResolverTable {
                 .and_then(Option::as_ref),
             Self::Pairs(_) => None,
         }
-        .ok_or_else(|| SimError::param("processing.resolver", "missing ml resolver"))
+        .ok_or_else(|| SimError::param(Param::Resolver, "missing ml resolver"))
     }
 }
 
@@ -200,7 +201,7 @@ impl Descent {
         let n_beams = params.beams.len();
         if n_beams > MAX_BEAMS {
             return Err(SimError::param(
-                "instrument.psi_deg",
+                Param::Beams,
                 format!("at most {MAX_BEAMS} beams, got {n_beams}"),
             ));
         }
@@ -213,7 +214,7 @@ impl Descent {
         ) && n_beams != 4
         {
             return Err(SimError::param(
-                "processing.surface_method",
+                Param::SurfaceMethod,
                 format!("the seed's normal needs exactly 4 beams, the set has {n_beams}"),
             ));
         }
@@ -225,7 +226,7 @@ impl Descent {
             } => {
                 if !(prior_rate_sigma_mps.is_finite() && prior_rate_sigma_mps > 0.0) {
                     return Err(SimError::param(
-                        "processing.resolver.prior_rate_sigma_mps",
+                        Param::PriorRateSigma,
                         format!("must be finite and > 0, got {prior_rate_sigma_mps}"),
                     ));
                 }
@@ -275,7 +276,7 @@ impl Descent {
         let slots = (trajectory.end_time_s() / schedule.slot_s()).ceil();
         if slots.is_nan() || slots > MAX_DESCENT_SLOTS as f64 {
             return Err(SimError::param(
-                "trajectory.descent_rate_mps",
+                Param::DescentRate,
                 format!(
                     "the descent needs {slots:e} slots ({:e} s in {} ms slots), beyond 2^53",
                     trajectory.end_time_s(),
@@ -990,10 +991,7 @@ mod tests {
             [l1, l2],
         ) = (*p, l)
         else {
-            return Err(SimError::param(
-                "processing.resolver",
-                "the oracle is seed-only",
-            ));
+            return Err(SimError::param(Param::Resolver, "the oracle is seed-only"));
         };
         Ok(Box::new(SpecSeed {
             l: [*l1, *l2],
@@ -1069,7 +1067,7 @@ mod tests {
                 [l1, l2],
             ) = (*p, l)
             else {
-                return Err(SimError::param("processing.resolver", "seed only"));
+                return Err(SimError::param(Param::Resolver, "seed only"));
             };
             Ok(Box::new(StrictPrior(SeedResolver::new(
                 *l1,

@@ -60,6 +60,7 @@ use crate::descent::kernel::{
     measure, pairing, plane_range, start_range_m, BeamDirections, Pairing,
 };
 use crate::descent::MAX_BEAMS;
+use crate::error::Param;
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
 use crate::fastmath::floor_small as floor_nonneg;
 use crate::fastmath::{rint_to_int, round_fast};
@@ -663,7 +664,7 @@ impl Trial {
             }
             Pairing::Pair { .. } | Pairing::Joint => {}
         }
-        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let missing = || SimError::param(Param::Resolver, "missing pair resolver");
         let fp = self.fast[fo][f].as_ref().ok_or_else(missing)?;
         let pf = if self.pair_idx[fo][f] < self.n_rotation {
             pair_failure_probability(self.step_m[fo][f], sigma_old, sigma)
@@ -1018,9 +1019,9 @@ impl Trial {
                     )
                 {
                     let (f, fo, l) = (f0, fo0, len[f0]);
-                    let fp = self.fast[fo][f].as_ref().ok_or_else(|| {
-                        SimError::param("processing.resolver", "missing pair resolver")
-                    })?;
+                    let fp = self.fast[fo][f]
+                        .as_ref()
+                        .ok_or_else(|| SimError::param(Param::Resolver, "missing pair resolver"))?;
                     let idx = self.pair_idx[fo][f];
                     // n2 per lane, and whether the lane resolved (the seed may fail)
                     let mut n2 = [0i64; W];
@@ -1061,11 +1062,9 @@ impl Trial {
                             }
                         }
                         _ => {
-                            return Err(SimError::param(
-                                "processing.resolver",
-                                "missing pair resolver",
+                            return Err(
+                                SimError::param(Param::Resolver, "missing pair resolver").into()
                             )
-                            .into())
                         }
                     }
                     if O::ACTIVE {

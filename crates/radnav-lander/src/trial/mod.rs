@@ -57,6 +57,7 @@ use crate::descent::{
     SlotRecord, SlotStatus, MAX_BEAMS,
 };
 
+use crate::error::Param;
 use crate::schedule::MAX_FREQS;
 use crate::sim_error::SimError;
 use crate::terrain::Terrain;
@@ -68,16 +69,15 @@ use thiserror::Error;
 
 mod counts;
 mod fast;
-mod pair_crt;
 mod prediction;
 mod simd;
 
+pub use crate::ambiguity::{common_step_m, PairCrt};
 pub use counts::{
     BandCounts, BeamCounts, PairCounts, TrialCounts, BAND_M, N_BANDS, P_SCALE, SQ_SCALE,
 };
 pub use fast::LANES;
-pub use pair_crt::{common_step_m, PairCrt};
-pub use prediction::{erfc, pair_failure_probability};
+pub use prediction::pair_failure_probability;
 
 use counts::{band_index, count_resolution};
 use fast::{FastGeom, FastPair, LazySeed};
@@ -95,14 +95,26 @@ pub enum TrialError {
     /// A trial parameter is out of its domain.
     #[error("{param}: {reason}")]
     InvalidParameter {
-        /// The parameter (CLI flag or scenario key).
-        param: &'static str,
+        /// The parameter.
+        param: Param,
         /// Why.
         reason: String,
     },
     /// Partial results that cannot be merged.
     #[error("cannot merge: {0}")]
     Merge(String),
+}
+
+impl TrialError {
+    /// The parameter a value error names and why it is refused, here or in the nested
+    /// scenario error; `None` for other errors.
+    pub fn invalid_parameter(&self) -> Option<(Param, &str)> {
+        match self {
+            TrialError::InvalidParameter { param, reason } => Some((*param, reason)),
+            TrialError::Sim(e) => e.invalid_parameter(),
+            TrialError::Merge(_) => None,
+        }
+    }
 }
 
 /// The resolution method of a trial (SPEC A.4).
@@ -190,7 +202,7 @@ fn factory(
             match *l {
                 [l1, l2] => Ok((l1, l2)),
                 _ => Err(SimError::param(
-                    "processing.resolver",
+                    Param::Resolver,
                     format!("a pair resolver takes two frequencies, got {}", l.len()),
                 )),
             }
@@ -211,9 +223,7 @@ fn factory(
             }
             (TrialMethod::Crt, _) => {
                 let (l1, l2) = pair()?;
-                Ok(Box::new(PairCrt::new(l1, l2).map_err(|e| {
-                    SimError::param("processing.resolver", e.to_string())
-                })?))
+                Ok(Box::new(PairCrt::new(l1, l2)?))
             }
             _ => standard_resolver(p, l),
         }
@@ -259,7 +269,9 @@ impl Trial {
                 let (l1, l2) = (sch.half_wavelength_m(old), sch.half_wavelength_m(new));
                 step_m[old][new] = match common_step_m(l1, l2) {
                     Ok(v) => v.2,
-                    Err(e) if setup.method != TrialMethod::Ml => return Err(e),
+                    Err(e) if setup.method != TrialMethod::Ml => {
+                        return Err(SimError::from(e).into())
+                    }
                     Err(_) => f64::NAN,
                 };
                 let fp = match setup.method {
@@ -452,7 +464,7 @@ impl<'a> TrialRunner<'a> {
             .num_threads(threads)
             .build()
             .map_err(|e| TrialError::InvalidParameter {
-                param: "--threads",
+                param: Param::Threads,
                 reason: e.to_string(),
             })?;
         let threads = pool.current_num_threads();
@@ -515,7 +527,7 @@ impl<'a> TrialRunner<'a> {
 pub fn shard_runs(descents: u64, i: u64, n: u64) -> Result<Range<u64>, TrialError> {
     if n == 0 || i >= n {
         return Err(TrialError::InvalidParameter {
-            param: "--shard",
+            param: Param::Shard,
             reason: format!("need I/N with 0 ≤ I < N, got {i}/{n}"),
         });
     }
@@ -536,6 +548,7 @@ mod tests {
     use crate::terrain::Plane;
     use crate::trajectory::TrajectoryParams;
     use fast::{seed_n2, SlotObserver};
+    use prediction::erfc;
     use radnav_core::rng::{Stream, StreamId};
 
     pub(super) fn paper(sigma_rel: f64, rate: f64) -> DescentParams {

@@ -147,6 +147,7 @@ use super::{
     check_half_wavelengths, check_max_range, check_observation, check_unambiguous, AmbiguityError,
     Observation, Resolution, Resolver, Status, MAX_FREQS,
 };
+use crate::error::Param;
 use fast::{walk_free_reach, FastTable};
 use radnav_core::special::chi2_isf;
 use std::sync::Arc;
@@ -258,12 +259,12 @@ impl MlResolver {
     /// A resolver for half-wavelengths `l_m` (2 to [`MAX_FREQS`]) and range bound D̃
     /// `max_range_m`, with the default failure rate and relative sigma.
     pub fn new(l_m: &[f64], max_range_m: f64) -> Result<Self, AmbiguityError> {
-        check_half_wavelengths(l_m, "half_wavelengths_m")?;
+        check_half_wavelengths(l_m, Param::HalfWavelengths)?;
         check_max_range(max_range_m)?;
         let l_max = l_m.iter().fold(0.0f64, |a, &x| a.max(x));
         if max_range_m + l_max > MAX_ML_RANGE_M {
             return Err(AmbiguityError::InvalidParameter {
-                param: "max_range_m",
+                param: Param::MaxRange,
                 reason: format!(
                     "the range bound {max_range_m} m plus the largest half-wavelength {l_max} m \
                      must not exceed {MAX_ML_RANGE_M:e} m"
@@ -277,7 +278,7 @@ impl MlResolver {
             + 1.0;
         if count > MAX_ML_CANDIDATES as f64 {
             return Err(AmbiguityError::InvalidParameter {
-                param: "max_range_m",
+                param: Param::MaxRange,
                 reason: format!(
                     "{max_range_m} m spans {count} candidate vectors, more than {MAX_ML_CANDIDATES}"
                 ),
@@ -325,7 +326,7 @@ impl MlResolver {
     pub fn with_failure_rate(self, rate: f64) -> Result<Self, AmbiguityError> {
         if !(rate > 0.0 && rate < 1.0) {
             return Err(AmbiguityError::InvalidParameter {
-                param: "failure_rate",
+                param: Param::FailureRate,
                 reason: format!("must lie in (0, 1), got {rate}"),
             });
         }
@@ -355,13 +356,13 @@ impl MlResolver {
     ) -> Result<Self, AmbiguityError> {
         if !(sigma_rel.is_finite() && sigma_rel > 0.0) {
             return Err(AmbiguityError::InvalidParameter {
-                param: "sigma_rel",
+                param: Param::SigmaRel,
                 reason: format!("must be finite and positive, got {sigma_rel}"),
             });
         }
         if !(min_range_m.is_finite() && min_range_m > 0.0) {
             return Err(AmbiguityError::InvalidParameter {
-                param: "min_sigma_range_m",
+                param: Param::MinSigmaRange,
                 reason: format!("must be finite and positive, got {min_range_m}"),
             });
         }
@@ -372,7 +373,7 @@ impl MlResolver {
         );
         if !(s_lo >= MIN_ML_SIGMA_M && s_hi <= MAX_ML_SIGMA_M) {
             return Err(AmbiguityError::InvalidParameter {
-                param: "sigma_rel",
+                param: Param::SigmaRel,
                 reason: format!(
                     "the relative sigmas σ_rel·D = {s_lo:e} … {s_hi:e} m (σ_rel = {sigma_rel}, \
                      D from {min_range_m} m to the bound) must lie in \

@@ -46,6 +46,7 @@ mod accel;
 #[cfg(test)]
 mod tests;
 
+use crate::error::Param;
 use crate::fastmath::floor_exact;
 pub(crate) use accel::BucketRows;
 use accel::{BucketTable, GRID_MAX};
@@ -194,10 +195,10 @@ impl SeedResolver {
         max_range_m: f64,
         delta: f64,
     ) -> Result<Self, AmbiguityError> {
-        check_half_wavelengths(&[l1_m, l2_m], "half_wavelengths_m")?;
+        check_half_wavelengths(&[l1_m, l2_m], Param::HalfWavelengths)?;
         if k < -1 {
             return Err(AmbiguityError::InvalidParameter {
-                param: "k",
+                param: Param::K,
                 reason: format!("must be an integer ≥ -1, got {k}"),
             });
         }
@@ -205,7 +206,7 @@ impl SeedResolver {
         check_unambiguous(&[l1_m, l2_m], max_range_m)?;
         if !(delta > 0.0 && delta < 1.0) {
             return Err(AmbiguityError::InvalidParameter {
-                param: "delta",
+                param: Param::Delta,
                 reason: format!("must lie in (0, 1), got {delta}"),
             });
         }
@@ -214,7 +215,7 @@ impl SeedResolver {
         let limit = MAX_SEED_CANDIDATES as f64;
         if q1 > limit || q2 > limit {
             return Err(AmbiguityError::InvalidParameter {
-                param: "max_range_m",
+                param: Param::MaxRange,
                 reason: format!(
                     "{max_range_m} m is more than {MAX_SEED_CANDIDATES} half-wavelengths"
                 ),
@@ -229,7 +230,7 @@ impl SeedResolver {
                 .and_then(|v| v.checked_add(q2))
                 .filter(|&v| v <= MAX_SEED_CANDIDATES)
                 .ok_or_else(|| AmbiguityError::InvalidParameter {
-                    param: "k",
+                    param: Param::K,
                     reason: format!(
                         "k = {k} gives more than {MAX_SEED_CANDIDATES} candidates for D̃ = {max_range_m} m"
                     ),
@@ -240,7 +241,7 @@ impl SeedResolver {
         let den = l1_m + k_f * l2_m;
         if den == 0.0 || !den.is_finite() {
             return Err(AmbiguityError::InvalidParameter {
-                param: "k",
+                param: Param::K,
                 reason: format!(
                     "L1 + k·L2 = {den} (k = {k}, L1 = {l1_m}, L2 = {l2_m}): no scan possible"
                 ),

@@ -1,11 +1,9 @@
-//! Pairwise robust CRT, the trial's `crt` method (SPEC A.4 (b) for two frequencies).
+//! Pairwise robust CRT, the statistical trial's `crt` method (SPEC A.4 (b) for two
+//! frequencies).
 
-use super::{TrialError, SEED_MAX_RANGE_M};
-use crate::ambiguity::{
-    AmbiguityError, Observation, Resolution, Resolver, Status, MAX_FREQS as RES_MAX,
-};
+use super::{AmbiguityError, Observation, Resolution, Resolver, SeedParams, Status, MAX_FREQS};
+use crate::error::Param;
 use crate::fastmath::round_half_away_small;
-use crate::sim_error::SimError;
 use radnav_core::integer::near_ratio;
 
 /// The near-integer ratio L1 : L2 ≈ p : q (coprime, q ≤ 12, relative mismatch below
@@ -13,9 +11,9 @@ use radnav_core::integer::near_ratio;
 /// 2438 : 1829 = 4 : 3; 365.8 m for 1829 : 1463 = 5 : 4; 487.7 m for 1463 : 2438 = 3 : 5).
 /// The printed half-wavelengths are only close to the ratios; the mean of the two steps
 /// is used (they differ by 0.17 m out of 609 for (f1,f2)).
-pub fn common_step_m(l1_m: f64, l2_m: f64) -> Result<(i64, i64, f64), TrialError> {
-    near_ratio(l1_m, l2_m, 12, 1e-3).ok_or_else(|| TrialError::InvalidParameter {
-        param: "instrument.rotation_half_wavelengths_m",
+pub fn common_step_m(l1_m: f64, l2_m: f64) -> Result<(i64, i64, f64), AmbiguityError> {
+    near_ratio(l1_m, l2_m, 12, 1e-3).ok_or_else(|| AmbiguityError::InvalidParameter {
+        param: Param::HalfWavelengths,
         reason: format!("{l1_m} m : {l2_m} m is not close to a ratio of integers ≤ 12"),
     })
 }
@@ -41,22 +39,29 @@ pub struct PairCrt {
 }
 
 impl PairCrt {
-    /// A resolver for older `l1_m`, newer `l2_m`, for ranges up to the trial's bound
-    /// [`SEED_MAX_RANGE_M`]: refused (an error with the numbers) when the pair's
-    /// unambiguous range does not exceed it — equal or near-equal half-wavelengths, or an
-    /// lcm p·q·M at or below the bound — since ranges past the lcm would be answered
-    /// modulo it.
-    pub fn new(l1_m: f64, l2_m: f64) -> Result<Self, TrialError> {
-        crate::ambiguity::check_unambiguous(&[l1_m, l2_m], SEED_MAX_RANGE_M)
-            .map_err(SimError::from)?;
+    /// A resolver for older `l1_m`, newer `l2_m`, for ranges up to the seed's bound
+    /// D̃ = [`SeedParams::PAPER`]`.max_range_m` (the statistical trial's); see
+    /// [`Self::with_max_range`].
+    pub fn new(l1_m: f64, l2_m: f64) -> Result<Self, AmbiguityError> {
+        Self::with_max_range(l1_m, l2_m, SeedParams::PAPER.max_range_m)
+    }
+
+    /// A resolver for older `l1_m`, newer `l2_m`, for ranges up to `max_range_m`:
+    /// refused (an error with the numbers) when the pair's unambiguous range does not
+    /// exceed the bound — equal or near-equal half-wavelengths, or an lcm p·q·M at or
+    /// below it — since ranges past the lcm would be answered modulo it.
+    pub fn with_max_range(l1_m: f64, l2_m: f64, max_range_m: f64) -> Result<Self, AmbiguityError> {
+        super::check_half_wavelengths(&[l1_m, l2_m], Param::HalfWavelengths)?;
+        super::check_max_range(max_range_m)?;
+        super::check_unambiguous(&[l1_m, l2_m], max_range_m)?;
         let (p, q, m) = common_step_m(l1_m, l2_m)?;
         let lcm_m = (p * q) as f64 * m;
-        if lcm_m <= SEED_MAX_RANGE_M {
-            return Err(TrialError::InvalidParameter {
-                param: "instrument.rotation_half_wavelengths_m",
+        if lcm_m <= max_range_m {
+            return Err(AmbiguityError::InvalidParameter {
+                param: Param::HalfWavelengths,
                 reason: format!(
                     "{l1_m} m : {l2_m} m ≈ {p} : {q} has the unambiguous range p·q·M = \
-                     {lcm_m:.1} m, not above the range bound {SEED_MAX_RANGE_M} m"
+                     {lcm_m:.1} m, not above the range bound {max_range_m} m"
                 ),
             });
         }
@@ -103,7 +108,7 @@ impl PairCrt {
     /// `round` when its table (r = −R ..= R) covers the residues; other x (|r| > R, NaN) by
     /// `solve`.
     #[inline]
-    pub fn solve_n2(&self, b1: f64, b2: f64) -> i64 {
+    pub(crate) fn solve_n2(&self, b1: f64, b2: f64) -> i64 {
         match self.table_n2(b1, b2) {
             (n2, true) => n2,
             _ => self.solve(b1, b2).1,
@@ -158,7 +163,7 @@ impl Resolver for PairCrt {
             )));
         }
         let (n1, n2, margin) = self.solve(r[0], r[1]);
-        let mut n = [0i64; RES_MAX];
+        let mut n = [0i64; MAX_FREQS];
         n[0] = n1;
         n[1] = n2;
         Ok(Resolution {
