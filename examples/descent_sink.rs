@@ -7,11 +7,8 @@
 //!
 //! Run: `cargo run --example descent_sink`
 
-use radnav_io::presets::preset;
-use radnav_io::scenario::Scenario;
-use radnav_lander::descent::{
-    standard_resolver, CycleRecord, Descent, DescentSink, SlotRecord, SlotStatus,
-};
+use radnav_io::prelude::*;
+use radnav_lander::prelude::*;
 use std::error::Error;
 use std::path::Path;
 

@@ -5,9 +5,8 @@
 //!
 //! Run: `cargo run --example resolve_epoch`
 
-use radnav_lander::ambiguity::{
-    AmbiguityError, CrtResolver, MlResolver, Observation, Prior, Resolution, Resolver, SeedResolver,
-};
+use radnav_lander::prelude::*;
+use radnav_lander::AmbiguityError;
 
 /// The seed's printed half-wavelengths of f1, f2, f3, m.
 const L: [f64; 3] = [2438.0, 1829.0, 1463.0];

@@ -6,8 +6,8 @@
 //!
 //! Run: `cargo run --example transit_pass`
 
-use radnav_transit::chain::{process, ChainConfig, FilterKind};
 use radnav_transit::pass::simulate_scenario;
+use radnav_transit::prelude::*;
 use radnav_transit::scenario::Scenario;
 use std::error::Error;
 

@@ -70,4 +70,49 @@ pub mod pass;
 pub mod scenario;
 pub mod signal_error;
 
+pub use chain::{process, ChainConfig, ChainOutput, FilterKind, TrackEstimate};
 pub use error::TransitError;
+pub use geometry::{BeamOffsets, Beams, CrossingTimes, PlaneVector, Track};
+pub use lsq::{solve_lsq, LsqSolution};
+pub use orbit::OrbitError;
+pub use signal_error::SignalError;
+pub use solve::{closed_form, ClosedForm};
+
+/// The one error type of the crate: each module's error as a variant, for a caller of
+/// several of them. [`std::error::Error::source`] reaches the nested errors (a signal
+/// chain's filter or track-solution error).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The track solution and its geometry ([`TransitError`]).
+    #[error(transparent)]
+    Transit(#[from] TransitError),
+    /// Echo simulation and the signal chain ([`SignalError`]).
+    #[error(transparent)]
+    Signal(#[from] SignalError),
+    /// Element sets, SGP4 and pass search ([`OrbitError`]).
+    #[error(transparent)]
+    Orbit(#[from] OrbitError),
+}
+
+/// The names most programs need, for a glob import: the beam geometry and crossing
+/// times, the closed-form and least-squares track solutions, and the signal chain. The
+/// crate's [`Error`] stays out of it, so that it glob-imports beside other preludes.
+///
+/// ```
+/// use radnav_transit::prelude::*;
+///
+/// // Beam offsets a = 300 m, b = 400 m; the six crossing times of a track at
+/// // 1000 m/s through beams of radius 800 m.
+/// let offsets = BeamOffsets::new(300.0, 400.0)?;
+/// let times = CrossingTimes::new([-0.3416, 1.1416, -0.3416, 1.1416, -1.1416, 0.3416])?;
+/// let sol = closed_form(offsets, times, 0.0, 0.0)?;
+/// assert!((sol.v_f_mps() - 1000.0).abs() < 1.0);
+/// # Ok::<(), radnav_transit::Error>(())
+/// ```
+pub mod prelude {
+    pub use crate::chain::{process, ChainConfig, ChainOutput, FilterKind, TrackEstimate};
+    pub use crate::geometry::{BeamOffsets, Beams, CrossingTimes, PlaneVector, Track};
+    pub use crate::lsq::{solve_lsq, LsqSolution};
+    pub use crate::solve::{closed_form, ClosedForm};
+}
