@@ -31,7 +31,7 @@ pub mod trial_summary;
 pub use presets::{preset, Preset, DEFAULT_PRESET, PRESETS};
 pub use scenario::{scenario_key, scenario_message, Scenario, ScenarioError};
 pub use simulate::SimulationOutput;
-pub use trial_summary::{trial_summary, TrialLabel, TrialSummaryError};
+pub use trial_summary::{TrialLabel, TrialSummaryError};
 
 /// The one error type of the crate: each module's error as a variant, for a caller that
 /// reads scenarios, writes outputs and summarises trials with one `?`.

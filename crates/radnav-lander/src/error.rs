@@ -1,6 +1,6 @@
-//! The errors of the landing-radar library: [`Error`], the crate's one error type, with
-//! each module's error nested in it, and [`Param`], the typed name of a parameter that a
-//! value error refuses.
+//! The errors of the landing-radar library: [`Error`](enum@Error), the crate's one
+//! error type, with each module's error nested in it, and [`Param`], the typed name of a
+//! parameter that a value error refuses.
 
 use crate::ambiguity::AmbiguityError;
 use crate::analysis::AnalysisError;

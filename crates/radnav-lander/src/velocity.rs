@@ -1,8 +1,7 @@
 //! The velocity vector from beam range rates (SPEC A.5).
 //!
 //! Least squares over the valid beams: minimise Φ = Σ_i ((V, u_i) + V_i)², i.e. solve
-//! (Σ u_i u_iᵀ) V = −Σ V_i u_i (Cholesky of the 3×3 normal matrix, see
-//! [`crate::linalg`]). For the seed's symmetric four-beam set this reduces to
+//! (Σ u_i u_iᵀ) V = −Σ V_i u_i (Cholesky of the 3×3 normal matrix). For the seed's symmetric four-beam set this reduces to
 //!
 //! ```text
 //! v_x = (V1 + V2 + V3 + V4) / (4 sin ψ)
