@@ -68,6 +68,7 @@ use crate::descent::kernel::{
     SlotBody, Switches, Tracks,
 };
 use crate::descent::MAX_BEAMS;
+use crate::error::Param;
 // ⌊v⌋ for 0 ≤ v < 2⁵¹, exactly (the 2⁵²+2⁵¹ rounding trick corrected by one)
 use crate::fastmath::floor_small as floor_nonneg;
 use crate::fastmath::{rint_to_int, round_fast};
@@ -957,7 +958,7 @@ impl<const W: usize, F: Fn(f64, f64) -> f64 + Copy, O: SlotObserver> LaneSlots<'
     ) -> Result<(), TrialError> {
         let t = self.trial;
         let idx = t.pair_idx[fo][f];
-        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let missing = || SimError::param(Param::Resolver, "missing pair resolver");
         let fp = t.fast[fo][f].as_ref().ok_or_else(missing)?;
         // n2 per lane, and whether the lane resolved (the seed may fail): filled in
         // place (a returned array costs copies in the slot loop)
@@ -1250,15 +1251,13 @@ impl<const W: usize, O: SlotObserver> Decider for LaneDecider<'_, W, O> {
             }
             Pairing::Pair { older } => older,
             Pairing::Joint => {
-                return Err(SimError::param(
-                    "processing.resolver",
-                    "the fast path pairs two frequencies",
+                return Err(
+                    SimError::param(Param::Resolver, "the fast path pairs two frequencies").into(),
                 )
-                .into())
             }
         };
         let t = self.trial;
-        let missing = || SimError::param("processing.resolver", "missing pair resolver");
+        let missing = || SimError::param(Param::Resolver, "missing pair resolver");
         let fp = t.fast[fo][f].as_ref().ok_or_else(missing)?;
         let pf = if t.pair_idx[fo][f] < t.n_rotation {
             pair_failure_probability(t.step_m[fo][f], self.sigma_old[w], self.m.sigma[w])
