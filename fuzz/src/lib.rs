@@ -407,13 +407,17 @@ pub fn elements(data: &[u8]) {
     }
 }
 
-/// Echoes CSV (`radnav transit process FILE`): an accepted file is three channels of
+/// Echoes CSV (`radnav transit process FILE`, `radnav_io::transit::echoes_csv`): an accepted file is three channels of
 /// finite samples on a uniform grid with a positive, finite step.
 pub fn echoes(data: &[u8]) {
     let Some(text) = text(data) else { return };
-    match radnav_cli::transit_sim::parse_echoes(text, "fuzz.csv") {
+    match radnav_io::transit::echoes_csv::parse(text, "fuzz.csv") {
         Err(e) => assert_message("echoes", &format!("{e:#}")),
-        Ok((t0, dt, ch)) => {
+        Ok(radnav_io::transit::echoes_csv::Echoes {
+            t0_s: t0,
+            dt_s: dt,
+            channels: ch,
+        }) => {
             assert_finite("t0", t0);
             assert_finite("dt", dt);
             assert!(dt > 0.0, "a non-positive sampling interval {dt} accepted");
