@@ -423,12 +423,14 @@ fn empty_shard_text_summary_is_finite() {
         "paper-50mps",
         "--descents",
         "2",
+        "--seed",
+        "1",
         "--shard",
         "0/5",
         "--threads",
         "1",
     ]);
-    assert!(out.status.success());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("0 descents"), "{text}");
     for bad in ["NaN", "inf", "null"] {

@@ -678,7 +678,10 @@ fn rust_resolve_loop_ns(
 /// The names of the built-in lander presets.
 #[pyfunction]
 fn preset_names() -> Vec<&'static str> {
-    radnav_io::lander::presets::PRESETS.iter().map(|p| p.name).collect()
+    radnav_io::lander::presets::PRESETS
+        .iter()
+        .map(|p| p.name)
+        .collect()
 }
 
 /// A built-in lander preset's TOML text.

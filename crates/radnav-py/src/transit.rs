@@ -6,6 +6,7 @@ use numpy::prelude::*;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use radnav_io::transit::{presets, scenario as scenario_file, truth_json};
 use radnav_transit::chain::{process as chain_process, ChainConfig, FilterKind};
 use radnav_transit::errors::{
     closed_form_derived_covariance, derived_values, lsq_derived_covariance, sigmas, Reference,
@@ -13,7 +14,6 @@ use radnav_transit::errors::{
 use radnav_transit::geometry::{BeamOffsets, CrossingTimes};
 use radnav_transit::lsq::{solve_lsq, LsqOptions};
 use radnav_transit::pass::simulate_scenario;
-use radnav_io::transit::{presets, scenario as scenario_file, truth_json};
 use radnav_transit::scenario::Scenario;
 use radnav_transit::solve::{check_closure, closed_form, ChannelPair};
 use rayon::prelude::*;
@@ -272,8 +272,8 @@ fn simulate<'py>(
     let (p, truth) = detached(py, || {
         let (s, _) = load_scenario(preset, scenario)?;
         let p = simulate_scenario(&s, seed, pass_index).map_err(|e| chain_msg("", &e))?;
-        let truth = truth_json::to_json(&p.truth, &s.name, seed, pass_index)
-            .map_err(|e| e.to_string())?;
+        let truth =
+            truth_json::to_json(&p.truth, &s.name, seed, pass_index).map_err(|e| e.to_string())?;
         Ok((p, truth))
     })?;
     let n = p.channels[0].len();
