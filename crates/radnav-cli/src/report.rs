@@ -67,7 +67,7 @@ pub struct Section {
 
 /// One study placed in the report.
 pub struct Item {
-    /// The seed's figure or table in words (e.g. "Fig. 4–7", "table after Fig. 6").
+    /// The seed's figure or table in words (e.g. "Fig. 1, 3–7", "table after Fig. 6").
     pub seed_ref: String,
     /// The seed figures the study stands for, as `SEED:FIGURE` (`000:4`, `001:table`).
     pub seed_figures: Vec<String>,
@@ -158,8 +158,8 @@ const PLAN: &[Planned] = &[
         system: "lander",
         name: "descent",
         runner: Runner::LanderAnalyze,
-        seed_ref: "Fig. 4–7",
-        seed_figures: &["000:4", "000:5", "000:6", "000:7"],
+        seed_ref: "Fig. 1, 3–7",
+        seed_figures: &["000:1", "000:3", "000:4", "000:5", "000:6", "000:7"],
     },
     Planned {
         system: "lander",

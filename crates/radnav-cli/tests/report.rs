@@ -346,6 +346,20 @@ fn every_study_has_a_verdict_and_reproduce_commands_that_regenerate_its_files() 
                 "{name}: seed figure {f}"
             );
         }
+        // Every file named after a seed figure (`seedSSS_figN…`) is listed in seed_figures.
+        for file in st["files"].as_array().into_iter().flatten() {
+            let base = file.as_str().unwrap().rsplit('/').next().unwrap();
+            let Some(rest) = base.strip_prefix("seed") else {
+                continue;
+            };
+            let (seed, fig) = rest.split_once("_fig").unwrap();
+            let n: String = fig.chars().take_while(char::is_ascii_digit).collect();
+            let id = format!("{seed}:{n}");
+            assert!(
+                figs.iter().any(|f| f.as_str() == Some(id.as_str())),
+                "{name}: {base} reproduces {id}, not in seed_figures {figs:?}"
+            );
+        }
         let cmds = st["reproduce"]
             .as_array()
             .unwrap_or_else(|| panic!("{name}: no reproduce"));
@@ -358,7 +372,7 @@ fn every_study_has_a_verdict_and_reproduce_commands_that_regenerate_its_files() 
     }
     assert_eq!(
         studies.iter().find(|s| s["study"] == "descent").unwrap()["seed_figures"],
-        serde_json::json!(["000:4", "000:5", "000:6", "000:7"])
+        serde_json::json!(["000:1", "000:3", "000:4", "000:5", "000:6", "000:7"])
     );
 
     // Every command, exactly as printed, from a directory of its own with `radnav` on PATH.

@@ -430,7 +430,11 @@ fn empty_shard_text_summary_is_finite() {
         "--threads",
         "1",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("0 descents"), "{text}");
     for bad in ["NaN", "inf", "null"] {
