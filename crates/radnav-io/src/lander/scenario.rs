@@ -49,8 +49,8 @@ pub struct ScenarioError {
 }
 
 /// The scenario file's key of a library parameter: where a user changes it. Parameters
-/// that no scenario key sets (a resolver's `sigma_rel`, a trial's thread count) keep the
-/// library's name ([`Param::name`]).
+/// whose library name ([`Param::name`]) is already their key, and those that no scenario
+/// key sets (a resolver's `sigma_rel`, a trial's thread count), keep the library's name.
 pub fn scenario_key(param: Param) -> &'static str {
     match param {
         Param::Beams => "instrument.psi_deg",
@@ -68,22 +68,8 @@ pub fn scenario_key(param: Param) -> &'static str {
         Param::K => "processing.resolver.k",
         Param::Delta => "processing.resolver.delta",
         Param::FailureRate => "processing.resolver.failure_rate",
-        Param::StartAltitude => "trajectory.start_altitude_m",
-        Param::EndAltitude => "trajectory.end_altitude_m",
-        Param::DescentRate => "trajectory.descent_rate_mps",
-        Param::Deceleration => "trajectory.deceleration_mps2",
-        Param::HorizontalVelocity => "trajectory.horizontal_velocity_mps",
-        Param::TerrainSpacing => "terrain.spacing_m",
-        Param::TerrainOrigin => "terrain.origin_m",
-        Param::NoiseSigmaRel => "noise.range.sigma_rel",
-        Param::NoiseSigma => "noise.range.sigma_m",
-        Param::NoiseSnr => "noise.range.snr_db_at_reference",
-        Param::NoiseReferenceRange => "noise.range.reference_range_m",
-        Param::RangeRateSigma => "noise.range_rate_sigma_mps",
-        Param::DropoutProbability => "noise.dropout_probability",
-        Param::Resolver => "processing.resolver",
-        Param::PriorRateSigma => "processing.resolver.prior_rate_sigma_mps",
-        Param::SurfaceMethod => "processing.surface_method",
+        // The trajectory, terrain origin and spacing, noise, resolver and surface
+        // parameters: the library's name is the file's key.
         other => other.name(),
     }
 }
