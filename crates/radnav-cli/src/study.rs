@@ -1,147 +1,54 @@
-//! One analysis study (`radnav transit analyze <study>`, `radnav lander analyze <study>`):
-//! the rows behind a figure, the figure itself, the CSV of the same numbers, and the notes
-//! that compare it with the seed. `radnav report` gathers studies into one page, so a
-//! study is a value first and files second.
+//! What the analysis commands and `radnav report` share: the studies' errors worded with
+//! the command line's flags, and a study printed for a terminal.
 
-use anyhow::Context;
-use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use radnav_studies::{Error, Study, StudyOption};
 
-/// How a study's measurement compares with the seed's claim (the report's `verdict`
-/// column and `report.json`'s `verdict` field).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    /// The seed's claim holds within the stated margin.
-    Reproduced,
-    /// The claim's shape or trend holds but its numbers do not, or holds under other
-    /// conditions than the seed states.
-    Differs,
-    /// The measurement contradicts the claim.
-    NotReproduced,
-    /// The seed makes no claim that this study could check (a comparison radnav adds).
-    NoClaim,
-}
-
-impl Verdict {
-    /// Every verdict, in the order of the report's legend.
-    pub const ALL: [Verdict; 4] = [
-        Verdict::Reproduced,
-        Verdict::Differs,
-        Verdict::NotReproduced,
-        Verdict::NoClaim,
-    ];
-
-    /// The verdict as written in the report and its JSON: `reproduced`, `differs`,
-    /// `not reproduced`, `no claim`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Verdict::Reproduced => "reproduced",
-            Verdict::Differs => "differs",
-            Verdict::NotReproduced => "not reproduced",
-            Verdict::NoClaim => "no claim",
-        }
+/// The flag that sets a study option.
+pub fn option_flag(option: StudyOption) -> &'static str {
+    match option {
+        StudyOption::Study => "STUDY",
+        StudyOption::Trials => "--trials",
+        StudyOption::Passes => "--passes",
+        StudyOption::Preset => "--preset",
+        StudyOption::Descents => "--descents",
+        StudyOption::Only => "--only",
+        _ => "an option",
     }
 }
 
-/// A verdict with its one-line reason (a sentence with the deciding numbers).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Assessment {
-    /// The verdict.
-    pub verdict: Verdict,
-    /// Why, in one line: the seed's figure against radnav's.
-    pub reason: String,
-}
-
-impl Assessment {
-    /// An assessment.
-    pub fn new(verdict: Verdict, reason: impl Into<String>) -> Self {
-        Self {
-            verdict,
-            reason: reason.into(),
+/// A study error as the command line reports it: an option by its flag, a descent's
+/// parameter by its scenario key ([`crate::params::scenario_error`]), anything else as
+/// the library words it.
+pub fn study_error(e: Error) -> anyhow::Error {
+    match e {
+        Error::InvalidOption { option, reason } => {
+            anyhow::anyhow!("{}: {reason}", option_flag(option))
         }
+        Error::Lander(e) => crate::params::scenario_error(e),
+        other => anyhow::Error::new(other),
     }
 }
 
-/// A named file produced by a study (an SVG figure or a CSV table).
-#[derive(Debug, Clone, PartialEq)]
-pub struct StudyFile {
-    /// File name, no directory (e.g. `sensitivity.svg`).
-    pub name: String,
-    /// Caption for the report (what is plotted, against what).
-    pub caption: String,
-    /// File contents (SVG or CSV text).
-    pub contents: String,
-}
-
-/// The result of one study.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Study {
-    /// Study name as typed on the command line (e.g. `sensitivity`).
-    pub name: String,
-    /// Which system: `"transit"` or `"lander"`.
-    pub system: String,
-    /// Human title (e.g. "Relative errors of V_f, μ and R against timing error").
-    pub title: String,
-    /// One JSON object per plotted point (`--json` prints `{"study", "rows"}`).
-    pub rows: Vec<Value>,
-    /// SVG figures.
-    pub figures: Vec<StudyFile>,
-    /// CSV tables (the numbers behind the figures).
-    pub tables: Vec<StudyFile>,
-    /// The seed's claim for this study (for the report), with the seed figure named.
-    pub seed_claim: String,
-    /// What radnav measured, in one or two sentences with numbers.
-    pub measured: String,
-    /// Why the two differ (or "agrees" with the margin), for the report.
-    pub difference: String,
-    /// Parameters used (SNR, passes, seed, …), reported beside the rows.
-    pub parameters: Value,
-    /// The verdict against the seed, when the study makes it (`None`: the report
-    /// decides from the rows).
-    pub assessment: Option<Assessment>,
-}
-
-impl Study {
-    /// The `--json` summary: `{"study": NAME, "rows": [...], ...}`, with `verdict` and
-    /// `verdict_reason` when the study assesses itself.
-    pub fn to_json(&self) -> Value {
-        let mut j = json!({
-            "study": self.name,
-            "system": self.system,
-            "title": self.title,
-            "rows": self.rows,
-            "parameters": self.parameters,
-            "files": self
-                .figures
-                .iter()
-                .chain(&self.tables)
-                .map(|f| f.name.clone())
-                .collect::<Vec<_>>(),
-            "seed_claim": self.seed_claim,
-            "measured": self.measured,
-            "difference": self.difference,
-        });
-        if let Some(a) = &self.assessment {
-            j["verdict"] = json!(a.verdict.as_str());
-            j["verdict_reason"] = json!(a.reason);
-        }
-        j
-    }
-
-    /// Write the figures and tables into `dir` (created if missing; files of the same
-    /// name replaced). Returns the paths written.
-    pub fn write(&self, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create output directory {}", dir.display()))?;
-        let mut written = Vec::new();
-        for f in self.figures.iter().chain(&self.tables) {
-            let path = dir.join(&f.name);
-            std::fs::write(&path, &f.contents)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            written.push(path);
-        }
-        Ok(written)
-    }
+/// A study for a terminal: the title, the `columns` of its rows (all when empty) as an
+/// aligned table, and the seed's claim, the measurement and the difference.
+pub fn text_summary(s: &Study, columns: &[&str]) -> String {
+    let all: Vec<&str> = s.rows.columns.iter().map(String::as_str).collect();
+    let cols = if columns.is_empty() {
+        &all[..]
+    } else {
+        columns
+    };
+    format!(
+        "{} — {}\n{}verdict:  {} ({})\nseed:     {}\nmeasured: {}\nnote:     {}\n",
+        s.name,
+        s.title,
+        s.rows.to_text(cols),
+        s.assessment.verdict.as_str(),
+        s.assessment.reason,
+        s.seed_claim,
+        s.measured,
+        s.difference
+    )
 }
 
 #[cfg(test)]
@@ -149,30 +56,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn json_has_study_and_rows_and_files_are_written() {
-        let s = Study {
-            name: "demo".into(),
-            system: "transit".into(),
-            rows: vec![json!({"x": 1.0})],
-            figures: vec![StudyFile {
-                name: "demo.svg".into(),
-                caption: "c".into(),
-                contents: "<svg/>".into(),
-            }],
-            tables: vec![StudyFile {
-                name: "demo.csv".into(),
-                caption: "c".into(),
-                contents: "x\n1\n".into(),
-            }],
-            ..Study::default()
-        };
-        let j = s.to_json();
-        assert_eq!(j["study"], "demo");
-        assert_eq!(j["rows"][0]["x"], 1.0);
-        let dir = std::env::temp_dir().join(format!("radnav-study-{}", std::process::id()));
-        let paths = s.write(&dir).unwrap();
-        assert_eq!(paths.len(), 2);
-        assert_eq!(std::fs::read_to_string(&paths[1]).unwrap(), "x\n1\n");
-        std::fs::remove_dir_all(&dir).unwrap();
+    fn an_option_error_names_the_flag() {
+        let e = radnav_studies::lander::study(
+            "success",
+            &radnav_studies::lander::Options {
+                trials: 0,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert_eq!(study_error(e).to_string(), "--trials: must be at least 1");
     }
 }

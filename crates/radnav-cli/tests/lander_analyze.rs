@@ -353,3 +353,42 @@ fn json_files_are_only_the_files_written() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The descent study draws its figures in memory: it needs no temporary directory, and
+/// a run without one (TMPDIR under /dev/null, where no directory can be made) gives the same figures as a run with one.
+#[test]
+fn descent_figures_need_no_temporary_directory() {
+    let with_tmp = analyze_json(&["descent", "--seed", "3"]);
+    let out = radnav()
+        .args(["lander", "analyze", "descent", "--seed", "3", "--json"])
+        .env("TMPDIR", "/dev/null/radnav-no-tmp")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let without: Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(with_tmp["rows"], without["rows"]);
+    assert_eq!(with_tmp["verdict"], without["verdict"]);
+}
+
+/// Every printed number is finite: the terminal table of each study holds no NaN.
+#[test]
+fn text_tables_print_no_nan() {
+    for study in ["unambiguous-range", "success", "descent"] {
+        let out = radnav()
+            .args(["lander", "analyze", study, "--trials", "200"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{study}");
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(
+            !text.contains("NaN") && !text.contains("inf"),
+            "{study}: {text}"
+        );
+        assert!(text.contains("verdict:"), "{study}: {text}");
+    }
+}

@@ -75,5 +75,5 @@ pub mod prelude {
     pub use crate::lander::presets::{preset, Preset, DEFAULT_PRESET};
     pub use crate::lander::scenario::{Scenario, ScenarioError};
     pub use crate::lander::trial_summary::{trial_summary, TrialLabel};
-    pub use crate::simulate::SimulationOutput;
+    pub use crate::simulate::{DescentRecorder, SimulationOutput};
 }

@@ -425,23 +425,58 @@ fn auto_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
 impl Plot {
     /// Render to SVG text.
     pub fn to_svg(&self) -> String {
-        let (w, h) = (self.width, self.height);
+        self.render("plot", None)
+    }
+
+    /// Plots stacked top to bottom in one SVG document, as wide as the widest; each
+    /// panel is a nested `<svg>` with its own clip path (`plot-0`, `plot-1`, …), so the
+    /// ids stay unique in the combined document.
+    pub fn stack(plots: &[Plot]) -> String {
+        let mut body = String::new();
+        let mut y = 0.0;
+        let mut width: f64 = 0.0;
+        for (k, p) in plots.iter().enumerate() {
+            body.push_str(&p.render(&format!("plot-{k}"), Some(y)));
+            y += p.rendered_height();
+            width = width.max(p.width);
+        }
+        format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{y}\" viewBox=\"0 0 {width} {y}\">\n{body}</svg>\n"
+        )
+    }
+
+    /// Rows of legend entries below the x-axis label.
+    fn legend_rows(&self) -> usize {
         let (ml, mr) = (84.0, 24.0);
-        let mt = if self.subtitle.is_empty() { 44.0 } else { 62.0 };
-        // The legend sits below the x-axis label, entries flowing left to right.
         let entry_w = |label: &str| 44.0 + label.chars().count() as f64 * 6.4;
         let mut legend_rows = 0usize;
         let mut flow = f64::INFINITY;
         for s in self.series.iter().filter(|s| !s.label.is_empty()) {
             // Room for the notes appended below ("1 in k shown", "off scale").
             let ew = entry_w(&s.label) + 150.0;
-            if flow + ew > w - ml - mr {
+            if flow + ew > self.width - ml - mr {
                 legend_rows += 1;
                 flow = 0.0;
             }
             flow += ew;
         }
-        let extra = legend_rows as f64 * 18.0;
+        legend_rows
+    }
+
+    /// The drawn height: [`Plot::height`] and the legend's rows.
+    fn rendered_height(&self) -> f64 {
+        self.height + self.legend_rows() as f64 * 18.0
+    }
+
+    /// The SVG of the plot with clip path `clip_id`; `at_y`: nested in a stack at that
+    /// height.
+    fn render(&self, clip_id: &str, at_y: Option<f64>) -> String {
+        let (w, h) = (self.width, self.height);
+        let (ml, mr) = (84.0, 24.0);
+        let mt = if self.subtitle.is_empty() { 44.0 } else { 62.0 };
+        // The legend sits below the x-axis label, entries flowing left to right.
+        let entry_w = |label: &str| 44.0 + label.chars().count() as f64 * 6.4;
+        let extra = self.legend_rows() as f64 * 18.0;
         let h = h + extra;
         let mb = 60.0 + extra;
         let (pw, ph) = (w - ml - mr, h - mt - mb);
@@ -462,9 +497,10 @@ impl Plot {
         let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| mt + ph - (y - y0) / (y1 - y0) * ph;
         let mut o = String::new();
+        let at = at_y.map_or(String::new(), |y| format!(r#"x="0" y="{y}" "#));
         let _ = writeln!(
             o,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif">"#
+            r#"<svg {at}xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif">"#
         );
         let _ = writeln!(o, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
         let _ = writeln!(
@@ -533,7 +569,7 @@ impl Plot {
         // Data, clipped to the plot area.
         let _ = writeln!(
             o,
-            r#"<defs><clipPath id="plot"><rect x="{ml}" y="{mt}" width="{pw}" height="{ph}"/></clipPath></defs>"#
+            r#"<defs><clipPath id="{clip_id}"><rect x="{ml}" y="{mt}" width="{pw}" height="{ph}"/></clipPath></defs>"#
         );
         let shapes = self.shapes();
         // (layer, svg) per series: 0 dot clouds, 1 lines, 2 markers (drawn in that order).
@@ -577,7 +613,7 @@ impl Plot {
                     }
                     let _ = writeln!(
                         g,
-                        r#"<path clip-path="url(#plot)" d="{d}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
+                        r#"<path clip-path="url(#{clip_id})" d="{d}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
                         s.color
                     );
                     1
@@ -728,6 +764,25 @@ impl Plot {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stack_nests_each_panel_with_its_own_clip_path() {
+        let mut a = Plot::new("a", "x", "y");
+        a.series.push(Series::new(
+            "s",
+            vec![(0.0, 1.0), (1.0, 2.0)],
+            Style::Line,
+            palette::BLUE,
+        ));
+        let b = a.clone();
+        let svg = Plot::stack(&[a.clone(), b]);
+        assert_eq!(svg.matches("<svg ").count(), 3);
+        assert!(svg.contains("id=\"plot-0\"") && svg.contains("id=\"plot-1\""));
+        assert!(svg.contains("url(#plot-1)") && !svg.contains("id=\"plot\""));
+        let h = a.rendered_height();
+        assert!(svg.contains(&format!("<svg x=\"0\" y=\"{h}\" ")), "{svg}");
+        assert!(svg.contains(&format!("height=\"{}\"", 2.0 * h)));
+    }
 
     #[test]
     fn ticks_are_nice() {

@@ -1,6 +1,7 @@
 //! Part B's files: transit scenarios and presets, the echoes CSV, the truth JSON and the
 //! processing result's JSON.
 
+pub mod echo_figure;
 pub mod echoes_csv;
 pub mod presets;
 pub mod process_json;
