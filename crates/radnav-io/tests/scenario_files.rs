@@ -84,40 +84,24 @@ fn scenario_parameters_map_to_file_keys() {
         "model = \"relative\"\nsigma_rel = 0.01",
         "model = \"absolute\"\nsigma_m = 1.0",
     ));
-    for p in [
-        Param::Beams,
-        Param::PatternOmega,
-        Param::PatternOmegaRange,
-        Param::SlotS,
-        Param::RotationHalfWavelengths,
-        Param::FinalHalfWavelength,
-        Param::SwitchRange,
-        Param::StartAltitude,
-        Param::EndAltitude,
-        Param::DescentRate,
-        Param::Deceleration,
-        Param::HorizontalVelocity,
-        Param::Tilt,
-        Param::TerrainSlope,
-        Param::TerrainSpacing,
-        Param::TerrainOrigin,
-        Param::NoiseSigmaRel,
-        Param::NoiseSigma,
-        Param::NoiseSnr,
-        Param::NoiseReferenceRange,
-        Param::RangeRateSigma,
-        Param::DropoutProbability,
-        Param::Resolver,
-        Param::ResolverMethod,
-        Param::PriorRateSigma,
-        Param::SurfaceMethod,
-        Param::HalfWavelengths,
-        Param::MaxRange,
-        Param::UnambiguousRange,
-        Param::K,
-        Param::Delta,
-        Param::FailureRate,
-    ] {
+    // The parameters no scenario file sets: a resolver's or a study's constructor
+    // arguments, and the trial's command-line options.
+    let not_in_files = [
+        Param::Ratios,
+        Param::SigmaRel,
+        Param::MinSigmaRange,
+        Param::Sigmas,
+        Param::Step,
+        Param::Sigma1,
+        Param::Sigma2,
+        Param::Freqs,
+        Param::Range,
+        Param::Trials,
+        Param::BandEdges,
+        Param::Threads,
+        Param::Shard,
+    ];
+    for p in Param::ALL.into_iter().filter(|p| !not_in_files.contains(p)) {
         let key = scenario_key(p);
         assert!(
             texts.iter().any(|t| locate_key(t, key).is_some()),

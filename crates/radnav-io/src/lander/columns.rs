@@ -5,10 +5,10 @@
 //! column and "" in a text column; `slot`, `beam`, `cycle` and `resolution_error` are
 //! integers, the labels (`frequency`, `status`, `paired_with`) text.
 
-use crate::lander::descent_csv::{ESTIMATE_HEADER, MEASUREMENT_HEADER};
-use radnav_core::SPEED_OF_LIGHT_MPS;
+use crate::lander::descent_csv::{
+    estimate_fields, measurement_fields, Field, ESTIMATE_HEADER, MEASUREMENT_HEADER,
+};
 use radnav_lander::descent::{CycleRecord, DescentSink, SlotRecord};
-use radnav_lander::schedule::Schedule;
 
 /// One column of a table.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,13 +44,6 @@ pub struct Table {
     pub columns: Vec<(&'static str, Column)>,
 }
 
-/// One cell of a row being added.
-enum Cell {
-    F(f64),
-    I(i64),
-    S(&'static str),
-}
-
 impl Table {
     fn new(header: &'static str, kinds: &[u8]) -> Self {
         let columns = header
@@ -81,15 +74,17 @@ impl Table {
             .map(|(_, c)| c)
     }
 
-    fn push(&mut self, row: &[Cell]) {
+    fn push(&mut self, row: &[Field]) {
         debug_assert_eq!(row.len(), self.columns.len());
-        for ((_, col), cell) in self.columns.iter_mut().zip(row) {
-            match (col, cell) {
-                (Column::F64(v), Cell::F(x)) => v.push(*x),
-                (Column::I64(v), Cell::I(x)) => v.push(*x),
-                (Column::Str(v), Cell::S(x)) => v.push(x),
-                // The kinds of a row are fixed by the code below, column by column.
-                _ => unreachable!("cell kind does not match its column"),
+        for ((_, col), field) in self.columns.iter_mut().zip(row) {
+            match (col, *field) {
+                (Column::F64(v), Field::Num(x)) => v.push(x.unwrap_or(f64::NAN)),
+                (Column::F64(v), Field::OptInt(n)) => v.push(n.map_or(f64::NAN, |n| n as f64)),
+                (Column::I64(v), Field::Int(n)) => v.push(n),
+                (Column::Str(v), Field::Text(t)) => v.push(t),
+                // The kinds below are those of descent_csv's fields, column by column
+                // (the test holds them equal).
+                _ => unreachable!("field kind does not match its column"),
             }
         }
     }
@@ -99,10 +94,6 @@ impl Table {
 const MEASUREMENT_KINDS: &[u8; 20] = b"iffisffffffsffsfifff";
 /// Column kinds of `estimates.csv`.
 const ESTIMATE_KINDS: &[u8; 18] = b"iffsffffffffffffff";
-
-fn opt(v: Option<f64>) -> Cell {
-    Cell::F(v.unwrap_or(f64::NAN))
-}
 
 /// A descent sink collecting both tables (the values of [`crate::lander::descent_csv::write_measurement`]
 /// and [`crate::lander::descent_csv::write_estimate`]).
@@ -128,66 +119,12 @@ impl ColumnSink {
 
 impl DescentSink for ColumnSink {
     fn slot(&mut self, r: &SlotRecord) {
-        let err = match (r.range_m, r.true_range_m) {
-            (Some(a), Some(b)) => Some(a - b),
-            _ => None,
-        };
-        let carrier_hz = self.carrier_hz;
-        self.measurements.push(&[
-            Cell::I(r.index as i64),
-            Cell::F(r.t_s),
-            Cell::F(r.altitude_m),
-            Cell::I(r.beam as i64 + 1),
-            Cell::S(Schedule::label(r.freq)),
-            Cell::F(r.half_wavelength_m),
-            opt(r.true_range_m),
-            opt(r.axis_range_m),
-            opt(r.residue_m),
-            opt(r.range_m),
-            opt(err),
-            Cell::S(r.status.as_str()),
-            opt(r.n.map(|n| n as f64)),
-            opt(r.n_true.map(|n| n as f64)),
-            Cell::S(r.paired_with.map_or("", Schedule::label)),
-            Cell::F(if r.margin.is_finite() {
-                r.margin
-            } else {
-                f64::NAN
-            }),
-            Cell::I(i64::from(r.resolution_error)),
-            opt(r.true_range_rate_mps),
-            opt(r.range_rate_mps),
-            opt(r
-                .range_rate_mps
-                .map(|v| -2.0 * v * carrier_hz / SPEED_OF_LIGHT_MPS)),
-        ]);
+        self.measurements
+            .push(&measurement_fields(r, self.carrier_hz));
     }
 
     fn cycle(&mut self, c: &CycleRecord) {
-        let v = c.velocity_mps.map(|v| v.to_array());
-        let tv = c.true_velocity_mps.to_array();
-        let s = c.surface;
-        let ta = c.true_angles_rad();
-        self.estimates.push(&[
-            Cell::I(c.cycle as i64),
-            Cell::F(c.t_s),
-            Cell::F(c.altitude_m),
-            Cell::S(Schedule::label(c.freq)),
-            opt(v.map(|v| v[0])),
-            opt(v.map(|v| v[1])),
-            opt(v.map(|v| v[2])),
-            Cell::F(tv[0]),
-            Cell::F(tv[1]),
-            Cell::F(tv[2]),
-            opt(c.error_velocity_mps),
-            opt(s.map(|s| s.theta_xy_rad.to_degrees())),
-            opt(s.map(|s| s.theta_xz_rad.to_degrees())),
-            opt(ta.map(|a| a.0.to_degrees())),
-            opt(ta.map(|a| a.1.to_degrees())),
-            opt(s.map(|s| s.height_m)),
-            opt(c.true_height_m),
-            opt(s.map(|s| s.planarity)),
-        ]);
+        self.estimates.push(&estimate_fields(c));
     }
 }
 
