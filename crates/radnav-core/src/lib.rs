@@ -1,19 +1,21 @@
 //! # radnav-core
 //!
 //! Shared foundations of radnav: typed reference frames and 3-vectors, physical
-//! constants, random streams, special functions, integer helpers and streaming
-//! statistics.
+//! constants, random streams, special functions, integer helpers, altitude bands and
+//! streaming statistics.
 //!
 //! Everything here is SI: metres, seconds, radians, metres per second.
 
 #![deny(clippy::undocumented_unsafe_blocks)]
 
+pub mod bands;
 pub mod frame;
 pub mod integer;
 pub mod rng;
 pub mod special;
 pub mod stats;
 
+pub use bands::{Bands, Ends, Moments};
 pub use frame::{Frame, FrameVector, Instrument, InstrumentVector};
 pub use rng::{Stream, StreamId};
 /// The crate's one error type: the statistics functions' (the only fallible ones).

@@ -143,6 +143,9 @@ pub enum StatsError {
     /// k > n or n = 0, or a confidence outside (0, 1).
     #[error("invalid binomial interval request: {0}")]
     InvalidInterval(String),
+    /// Band edges that are not at least two finite, strictly increasing values.
+    #[error("invalid band edges: {0}")]
+    InvalidBands(String),
 }
 
 fn check_binomial(k: u64, n: u64, confidence: f64) -> Result<(), StatsError> {

@@ -33,6 +33,7 @@ use crate::ambiguity::crt::Ratios;
 use crate::ambiguity::{AmbiguityError, Observation, Resolver, SeedResolver, Status};
 use crate::descent::{DescentSink, SlotRecord};
 use crate::error::Param;
+use radnav_core::bands::{Bands, Ends, Moments};
 use radnav_core::rng::{Stream, StreamId};
 use radnav_core::stats::{clopper_pearson, StatsError};
 use thiserror::Error;
@@ -372,12 +373,10 @@ struct BandAcc {
     slots: u64,
     measurements: u64,
     errors: u64,
-    n_ok: u64,
-    sum: f64,
-    sum_sq: f64,
-    max_abs: f64,
-    sigma_sq: f64,
-    n_sigma: u64,
+    /// Resolved − true range of the correctly resolved slots.
+    error: Moments,
+    /// The noise model's σ of the same slots.
+    sigma: Moments,
     disagree_max: f64,
     pairs: u64,
 }
@@ -385,7 +384,7 @@ struct BandAcc {
 /// A [`DescentSink`] that gathers range errors by altitude band (see [`BandSummary`]).
 /// `sigma_m` gives the noise model's σ for (true range, half-wavelength).
 pub struct BandAccumulator<F: Fn(f64, f64) -> f64> {
-    edges: Vec<f64>,
+    bands: Bands,
     acc: Vec<BandAcc>,
     last_eps: Vec<Option<f64>>,
     sigma_m: F,
@@ -394,34 +393,16 @@ pub struct BandAccumulator<F: Fn(f64, f64) -> f64> {
 impl<F: Fn(f64, f64) -> f64> BandAccumulator<F> {
     /// Bands between consecutive `edges_m` (strictly increasing, finite, at least two).
     pub fn new(edges_m: &[f64], sigma_m: F) -> Result<Self, AnalysisError> {
-        if edges_m.len() < 2
-            || edges_m.iter().any(|e| !e.is_finite())
-            || edges_m.windows(2).any(|w| w[1] <= w[0])
-        {
-            return Err(bad(
-                Param::BandEdges,
-                format!("need at least two finite, increasing edges, got {edges_m:?}"),
-            ));
-        }
+        let bands = Bands::new(edges_m, Ends::Closed).map_err(|e| match e {
+            StatsError::InvalidBands(reason) => bad(Param::BandEdges, reason),
+            other => bad(Param::BandEdges, other.to_string()),
+        })?;
         Ok(Self {
-            edges: edges_m.to_vec(),
-            acc: vec![BandAcc::default(); edges_m.len() - 1],
+            acc: vec![BandAcc::default(); bands.len()],
+            bands,
             last_eps: Vec::new(),
             sigma_m,
         })
-    }
-
-    fn band(&self, alt: f64) -> Option<usize> {
-        let n = self.edges.len();
-        if !(alt >= self.edges[0] && alt <= self.edges[n - 1]) {
-            return None;
-        }
-        Some(
-            self.edges
-                .iter()
-                .rposition(|e| alt >= *e)
-                .map_or(0, |i| i.min(n - 2)),
-        )
     }
 
     /// The band summaries, bottom band first.
@@ -430,18 +411,22 @@ impl<F: Fn(f64, f64) -> f64> BandAccumulator<F> {
             .iter()
             .enumerate()
             .map(|(i, a)| {
-                let nan_if_empty = |x: f64, n: u64| if n == 0 { f64::NAN } else { x };
+                let (lo_m, hi_m) = self.bands.range(i);
                 BandSummary {
-                    lo_m: self.edges[i],
-                    hi_m: self.edges[i + 1],
+                    lo_m,
+                    hi_m,
                     slots: a.slots,
                     measurements: a.measurements,
                     resolution_errors: a.errors,
-                    range_err_rms_m: nan_if_empty((a.sum_sq / a.n_ok as f64).sqrt(), a.n_ok),
-                    range_err_max_m: nan_if_empty(a.max_abs, a.n_ok),
-                    range_err_mean_m: nan_if_empty(a.sum / a.n_ok as f64, a.n_ok),
-                    noise_rms_m: nan_if_empty((a.sigma_sq / a.n_sigma as f64).sqrt(), a.n_sigma),
-                    residue_disagreement_max_m: nan_if_empty(a.disagree_max, a.pairs),
+                    range_err_rms_m: a.error.rms(),
+                    range_err_max_m: a.error.max_abs(),
+                    range_err_mean_m: a.error.mean(),
+                    noise_rms_m: a.sigma.rms(),
+                    residue_disagreement_max_m: if a.pairs == 0 {
+                        f64::NAN
+                    } else {
+                        a.disagree_max
+                    },
                     pair_resolutions: a.pairs,
                 }
             })
@@ -458,7 +443,7 @@ impl<F: Fn(f64, f64) -> f64> DescentSink for BandAccumulator<F> {
         if r.residue_m.is_some() {
             self.last_eps[r.beam] = Some(r.epsilon_m);
         }
-        let Some(b) = self.band(r.altitude_m) else {
+        let Some(b) = self.bands.index(r.altitude_m) else {
             return;
         };
         let sigma = r
@@ -471,14 +456,9 @@ impl<F: Fn(f64, f64) -> f64> DescentSink for BandAccumulator<F> {
             if r.resolution_error {
                 a.errors += 1;
             } else {
-                let e = range - truth;
-                a.n_ok += 1;
-                a.sum += e;
-                a.sum_sq += e * e;
-                a.max_abs = a.max_abs.max(e.abs());
+                a.error.push(range - truth);
                 if let Some(s) = sigma {
-                    a.sigma_sq += s * s;
-                    a.n_sigma += 1;
+                    a.sigma.push(s);
                 }
             }
             if let (Some(_), Some(p)) = (r.paired_with, prev) {

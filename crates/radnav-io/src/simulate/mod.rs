@@ -9,7 +9,8 @@ mod record;
 mod summary;
 
 pub use plots::DescentPlot;
-pub use record::{BandStats, DescentRecorder, Moments, BAND_EDGES_M};
+pub use radnav_core::bands::Moments;
+pub use record::{BandStats, DescentRecorder, BAND_EDGES_M};
 pub use summary::Simulated;
 
 use crate::lander::descent_csv::{

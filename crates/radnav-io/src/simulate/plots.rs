@@ -413,7 +413,7 @@ impl DescentRecorder {
                     .with_shape(shapes[k]),
                 );
             }
-            if v[0].n > 0 {
+            if v[0].count() > 0 {
                 let (lo, hi) = f.v_err[0]
                     .iter()
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.0), b.max(q.0)));

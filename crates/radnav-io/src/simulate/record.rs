@@ -2,6 +2,7 @@
 //! points the figures need.
 
 use crate::figures::{reproduction, Reproduction};
+use radnav_core::bands::{Bands, Ends, Moments};
 use radnav_lander::descent::{CycleRecord, Descent, DescentSink, SlotRecord};
 use radnav_lander::noise::RangeNoise;
 use serde_json::{json, Value};
@@ -11,48 +12,12 @@ pub const BAND_EDGES_M: [f64; 9] = [
     0.0, 50.0, 100.0, 200.0, 600.0, 1000.0, 2000.0, 3000.0, 4000.0,
 ];
 
-/// Streaming moments of one quantity.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Moments {
-    /// Count.
-    pub n: u64,
-    sum: f64,
-    sum_sq: f64,
-    max_abs: f64,
-}
-
-impl Moments {
-    /// Add one value.
-    pub fn push(&mut self, x: f64) {
-        self.n += 1;
-        self.sum += x;
-        self.sum_sq += x * x;
-        self.max_abs = self.max_abs.max(x.abs());
+/// A band statistic as JSON: {n, mean, rms, max_abs}, nulls when empty.
+pub(super) fn moments_json(m: &Moments) -> Value {
+    if m.count() == 0 {
+        return json!({"n": 0, "mean": null, "rms": null, "max_abs": null});
     }
-    /// Mean (NaN when empty).
-    pub fn mean(&self) -> f64 {
-        self.sum / self.n as f64
-    }
-    /// The standard error of the mean, √(variance / n) (NaN with fewer than two values).
-    pub fn std_error(&self) -> f64 {
-        if self.n < 2 {
-            return f64::NAN;
-        }
-        let n = self.n as f64;
-        let var = (self.sum_sq - self.sum * self.sum / n).max(0.0) / (n - 1.0);
-        (var / n).sqrt()
-    }
-    /// Root mean square (NaN when empty).
-    pub fn rms(&self) -> f64 {
-        (self.sum_sq / self.n as f64).sqrt()
-    }
-    /// JSON object {n, mean, rms, max_abs} (nulls when empty).
-    pub fn to_json(&self) -> Value {
-        if self.n == 0 {
-            return json!({"n": 0, "mean": null, "rms": null, "max_abs": null});
-        }
-        json!({"n": self.n, "mean": self.mean(), "rms": self.rms(), "max_abs": self.max_abs})
-    }
+    json!({"n": m.count(), "mean": m.mean(), "rms": m.rms(), "max_abs": m.max_abs()})
 }
 
 /// Statistics of one altitude band.
@@ -83,8 +48,11 @@ pub struct BandStats {
     pub height_error_m: Moments,
 }
 
-pub(super) fn band_of(alt: f64) -> usize {
-    BAND_EDGES_M.iter().rposition(|e| alt >= *e).unwrap_or(0)
+/// The summary's bands: [`BAND_EDGES_M`], open-ended (the top band has no upper edge).
+pub(super) fn summary_bands() -> Bands {
+    let mut edges = BAND_EDGES_M.to_vec();
+    edges.push(f64::INFINITY);
+    Bands::new(&edges, Ends::Open).expect("BAND_EDGES_M increase")
 }
 
 /// The (altitude, resolved range) points of one (older, newer) frequency pair.
@@ -130,6 +98,7 @@ pub struct DescentRecorder {
     pub(super) bands: Vec<BandStats>,
     pub(super) overall: BandStats,
     pub(super) fig: FigureData,
+    pub(super) band_of: Bands,
 }
 
 impl DescentRecorder {
@@ -142,6 +111,7 @@ impl DescentRecorder {
             bands: vec![BandStats::default(); BAND_EDGES_M.len()],
             overall: BandStats::default(),
             fig: FigureData::default(),
+            band_of: summary_bands(),
         }
     }
 
@@ -154,7 +124,7 @@ impl DescentRecorder {
 impl DescentSink for DescentRecorder {
     fn slot(&mut self, r: &SlotRecord) {
         let alt = r.altitude_m;
-        let b = band_of(alt);
+        let b = self.band_of.index(alt).unwrap_or(0);
         let sigma = r
             .true_range_m
             .map(|d| self.noise.sigma_m(d, r.half_wavelength_m));
@@ -232,7 +202,7 @@ impl DescentSink for DescentRecorder {
 
     fn cycle(&mut self, c: &CycleRecord) {
         let alt = c.altitude_m;
-        let b = band_of(alt);
+        let b = self.band_of.index(alt).unwrap_or(0);
         let tv = c.true_velocity_mps.to_array();
         let ve = c.velocity_mps.map(|v| {
             let v = v.to_array();

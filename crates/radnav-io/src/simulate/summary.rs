@@ -1,7 +1,7 @@
 //! The summary of a simulated descent (`summary.json`).
 
 use super::plots::DescentPlot;
-use super::record::{BandStats, DescentRecorder, BAND_EDGES_M};
+use super::record::{moments_json, BandStats, DescentRecorder, BAND_EDGES_M};
 use crate::lander::scenario::Scenario;
 use radnav_lander::descent::{Descent, DescentOutcome, SlotStatus};
 use radnav_lander::schedule::Schedule;
@@ -14,19 +14,19 @@ fn band_json(lo: f64, hi: Option<f64>, s: &BandStats) -> Value {
         "slots": s.slots,
         "resolved": s.resolved,
         "resolution_errors": s.resolution_errors,
-        "range_error_m": s.range_error_m.to_json(),
-        "range_error_relative": s.range_error_rel.to_json(),
-        "range_error_vs_axis_m": s.range_error_axis_m.to_json(),
-        "range_error_vs_axis_relative": s.range_error_axis_rel.to_json(),
-        "noise_model_rms_m": if s.noise_sigma_m.n > 0 { json!(s.noise_sigma_m.rms()) } else { Value::Null },
+        "range_error_m": moments_json(&s.range_error_m),
+        "range_error_relative": moments_json(&s.range_error_rel),
+        "range_error_vs_axis_m": moments_json(&s.range_error_axis_m),
+        "range_error_vs_axis_relative": moments_json(&s.range_error_axis_rel),
+        "noise_model_rms_m": if s.noise_sigma_m.count() > 0 { json!(s.noise_sigma_m.rms()) } else { Value::Null },
         "velocity_error_mps": {
-            "x": s.velocity_error_mps[0].to_json(),
-            "y": s.velocity_error_mps[1].to_json(),
-            "z": s.velocity_error_mps[2].to_json(),
+            "x": moments_json(&s.velocity_error_mps[0]),
+            "y": moments_json(&s.velocity_error_mps[1]),
+            "z": moments_json(&s.velocity_error_mps[2]),
         },
-        "theta_xy_error_deg": s.angle_error_deg[0].to_json(),
-        "theta_xz_error_deg": s.angle_error_deg[1].to_json(),
-        "height_error_m": s.height_error_m.to_json(),
+        "theta_xy_error_deg": moments_json(&s.angle_error_deg[0]),
+        "theta_xz_error_deg": moments_json(&s.angle_error_deg[1]),
+        "height_error_m": moments_json(&s.height_error_m),
     })
 }
 
@@ -101,9 +101,9 @@ impl DescentRecorder {
         let calibrated = descent.params().processing.calibrate_pattern;
         let v = &self.overall.velocity_error_mps;
         let velocity_bias = json!({
-            "x": v[0].to_json()["mean"],
-            "y": v[1].to_json()["mean"],
-            "z": v[2].to_json()["mean"],
+            "x": moments_json(&v[0])["mean"],
+            "y": moments_json(&v[1])["mean"],
+            "z": moments_json(&v[2])["mean"],
             "standard_error": [finite_or_null(v[0].std_error()), finite_or_null(v[1].std_error()), finite_or_null(v[2].std_error())],
             "calibrate_pattern": calibrated,
             "cause": velocity_bias_cause(calibrated),

@@ -382,9 +382,38 @@ pub(super) fn count_resolution(
     }
 }
 
-/// Altitude band of `alt_m`.
+/// Altitude band of `alt_m`: the band of `radnav_core::bands::Bands::uniform(BAND_M,
+/// N_BANDS)` (open-ended), computed by division because it runs once per slot (a test
+/// holds the two equal at every edge).
 #[inline]
 pub(super) fn band_index(alt_m: f64) -> usize {
     let i = (alt_m.max(0.0) / BAND_M) as usize;
     i.min(N_BANDS - 1)
+}
+
+#[cfg(test)]
+mod band_tests {
+    use super::*;
+    use radnav_core::bands::Bands;
+
+    #[test]
+    fn band_index_is_the_uniform_bands_rule() {
+        let bands = Bands::uniform(BAND_M, N_BANDS).unwrap();
+        let mut xs = vec![-1.0, -0.0, 0.0, 1e-300, 1e9, f64::INFINITY];
+        for i in 0..=N_BANDS {
+            let edge = i as f64 * BAND_M;
+            xs.extend([edge, edge + 1e-9, edge - 1e-9, edge + 0.5, edge - 0.5]);
+            let (mut up, mut down) = (edge, edge);
+            for _ in 0..16 {
+                up = f64::from_bits(up.to_bits() + 1);
+                if down > 0.0 {
+                    down = f64::from_bits(down.to_bits() - 1);
+                }
+                xs.extend([up, down]);
+            }
+        }
+        for x in xs {
+            assert_eq!(Some(band_index(x)), bands.index(x), "{x:e}");
+        }
+    }
 }
