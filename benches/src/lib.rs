@@ -8,6 +8,8 @@
 //! * `drivers/`: binaries that time the same work by the thread's CPU time (so a loaded
 //!   machine does not inflate the figure) or run a bare loop for cachegrind —
 //!   `cargo run --release -p radnav-bench --bin NAME`;
+//! * [`tables`]: the measured tables of the docs, as Markdown, one subcommand each of the
+//!   `tables` binary — `cargo run --release -p radnav-bench --bin tables -- --list`;
 //! * `compare/`: the numpy trial and the FilterPy filters, the independent
 //!   implementations radnav is timed against (`bench_trial.sh`, `kalman_benchmarks.sh`).
 //!
@@ -18,3 +20,4 @@
 
 pub mod cpu;
 pub mod epochs;
+pub mod tables;

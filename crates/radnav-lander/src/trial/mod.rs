@@ -690,36 +690,6 @@ mod tests {
         assert_eq!(checked, 750_000);
     }
 
-    /// Timing of the fast path against the general engine (release build):
-    /// `cargo test --release -p radnav-lander --lib trial::tests::timing -- --ignored --nocapture`.
-    #[test]
-    #[ignore]
-    fn timing_fast_vs_general() {
-        let t = Trial::new(TrialSetup {
-            params: paper(0.01, 2.0),
-            method: TrialMethod::Seed,
-        })
-        .unwrap();
-        let n = 8;
-        let slots = (n * t.descent().slot_count()) as f64;
-        let mut acc = t.empty_counts();
-        let t0 = std::time::Instant::now();
-        for r in 0..n {
-            t.fly(3, r, &mut acc).unwrap();
-        }
-        let fast = t0.elapsed().as_secs_f64() * 1e9 / slots;
-        let mut acc2 = t.empty_counts();
-        let t0 = std::time::Instant::now();
-        for r in 0..n {
-            t.fly_general(3, r, &mut acc2).unwrap();
-        }
-        let general = t0.elapsed().as_secs_f64() * 1e9 / slots;
-        assert_eq!(acc, acc2);
-        eprintln!(
-            "fast path {fast:.1} ns/slot, general engine {general:.1} ns/slot (wall, 1 thread)"
-        );
-    }
-
     #[test]
     fn paper_descent_counts_follow_the_schedule() {
         let t = Trial::new(TrialSetup {

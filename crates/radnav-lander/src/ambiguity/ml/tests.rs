@@ -761,8 +761,8 @@ fn integrity_with_sigmas_at_the_issue_settings() {
 
 /// Without sigmas (relative model): zero wrong fixes at 1 % and 2 % with the default
 /// σ_rel = 2 % assumed, and at 3 % with a 50 m prior when the model is told 3 %. (Told
-/// only 2 % at 3 % noise the guarantee does not hold: `integrity_report` measures
-/// 1–2 wrong fixes per 2e5 epochs there.) Fix rates as measured (docs/ml-integrity.md);
+/// only 2 % at 3 % noise the guarantee does not hold: the bench's `ml-integrity` table,
+/// docs/tables/ml-integrity.md, measures about 30 wrong fixes per 2e5 epochs there.) Fix rates as measured (docs/ml-integrity.md);
 /// probability of a spurious failure as for the test above (E[P_wrong; fixed] ≈ 1e-7
 /// per epoch → < 3 % over the 3e5 epochs).
 #[test]
@@ -807,85 +807,5 @@ fn integrity_without_sigmas() {
         println!("{st:?}: fixed {f:.5}, wrong {w}, E[P_wrong; fixed] {est:.2e}");
         assert_eq!(w, 0, "{st:?}");
         assert!(f >= min_fix, "{st:?}: fixed {f}");
-    }
-}
-
-/// The tables of docs/ml-integrity.md (slow): run with
-/// `ML_TRIALS=1000000 cargo test --release -p radnav-lander --lib ambiguity::ml::tests::integrity_report -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn integrity_report() {
-    let trials: usize = env_or("ML_TRIALS", 1_000_000);
-    let rate: f64 = env_or("ML_PF", DEFAULT_FAILURE_RATE);
-    let p20: Option<fn(f64) -> f64> = Some(|_| 20.0);
-    let p50: Option<fn(f64) -> f64> = Some(|_| 50.0);
-    let p100: Option<fn(f64) -> f64> = Some(|_| 100.0);
-    let p3: Option<fn(f64) -> f64> = Some(|d| 0.03 * d + 1.0);
-    let mut rows = Vec::new();
-    for l in [&L3[..], &L3C[..]] {
-        for (rel, prior, pname) in [
-            (0.01, NO_PRIOR, "none"),
-            (0.02, NO_PRIOR, "none"),
-            (0.03, p20, "20 m"),
-            (0.03, p50, "50 m"),
-            (0.03, p100, "100 m"),
-            (0.03, p3, "3 %·D"),
-        ] {
-            for given in [true, false] {
-                for d_hi in [7300.0, 4500.0] {
-                    let st = Setting {
-                        l: match l.len() {
-                            3 if l[0] == L3[0] => &L3,
-                            _ => &L3C,
-                        },
-                        rel,
-                        prior,
-                        given,
-                        assumed: 0.02,
-                        d_hi,
-                    };
-                    let (f, w, est) = integrity_mc(st, rate, trials, 99);
-                    let row = format!(
-                        "| {} | {:.0} % | {pname} | {} | {d_hi} | {:.3} % | {w} | {est:.1e} |",
-                        if l[0] == L3[0] { "printed" } else { "exact c" },
-                        rel * 100.0,
-                        if given { "given" } else { "relative 2 %" },
-                        f * 100.0
-                    );
-                    println!("{row}");
-                    rows.push(row);
-                }
-            }
-        }
-    }
-}
-
-/// Without sigmas, no prior: fix rate and wrong fixes against the assumed σ_rel
-/// (docs/ml-integrity.md, "Choosing the assumed σ_rel"). Run:
-/// `cargo test --release -p radnav-lander --lib ambiguity::ml::tests::integrity_vs_assumed_sigma -- --ignored --nocapture`.
-#[test]
-#[ignore]
-fn integrity_vs_assumed_sigma() {
-    let trials: usize = env_or("ML_TRIALS", 200_000);
-    for assumed in [0.01, 0.015, 0.02] {
-        for rel in [0.01, 0.02] {
-            for d_hi in [7300.0, 4500.0] {
-                let st = Setting {
-                    l: &L3,
-                    rel,
-                    prior: NO_PRIOR,
-                    given: false,
-                    assumed,
-                    d_hi,
-                };
-                let (f, w, est) = integrity_mc(st, DEFAULT_FAILURE_RATE, trials, 99);
-                println!(
-                    "| {:.1} % | {:.0} % | {d_hi} | {:.3} % | {w} | {est:.1e} |",
-                    assumed * 100.0,
-                    rel * 100.0,
-                    f * 100.0
-                );
-            }
-        }
     }
 }
