@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent oracle for radnav-transit's orbit pass (crates/radnav-transit/src/orbit.rs).
+"""Independent oracle for radnav-transit's orbit pass (crates/radnav-transit/src/orbit/).
 
 Everything here is written from the textbook formulas, not from the Rust code:
 
