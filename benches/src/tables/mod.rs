@@ -128,12 +128,14 @@ pub fn usage() -> String {
 
 /// Runs the table named by `words[0]` with the options that follow, returning the
 /// Markdown document: the title, the command, the description, then the tables.
+/// `--list` (or `--help`) returns the usage text; no name, an unknown name or a bad
+/// option is an error carrying it.
 pub fn run(words: &[String]) -> Result<String, String> {
     let Some(name) = words.first() else {
         return Err(usage());
     };
     if name == "--list" || name == "--help" || name == "-h" {
-        return Err(usage());
+        return Ok(usage());
     }
     let table = TABLES
         .iter()
@@ -163,4 +165,64 @@ pub fn run(words: &[String]) -> Result<String, String> {
 /// A Markdown table's header and separator rows.
 pub(crate) fn header(cols: &[&str]) -> String {
     format!("| {} |\n|{}\n", cols.join(" | "), "---|".repeat(cols.len()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn words(w: &[&str]) -> Vec<String> {
+        w.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn names_are_unique_kebab_case_and_listed() {
+        let list = usage();
+        for (i, t) in TABLES.iter().enumerate() {
+            assert!(
+                t.name.chars().all(|c| c.is_ascii_lowercase() || c == '-'),
+                "{}",
+                t.name
+            );
+            assert!(
+                TABLES[i + 1..].iter().all(|u| u.name != t.name),
+                "{}",
+                t.name
+            );
+            assert!(list.contains(t.name), "{}", t.name);
+        }
+    }
+
+    #[test]
+    fn options_default_and_bad_ones_are_errors_naming_them() {
+        let t = TABLES.iter().find(|t| t.name == "ml-integrity").unwrap();
+        let a = parse(t, &words(&["--trials", "7"])).unwrap();
+        assert_eq!(a.get::<usize>("trials").unwrap(), 7);
+        assert_eq!(a.get::<u64>("seed").unwrap(), 99);
+        let e = parse(t, &words(&["--trails", "7"])).err().unwrap();
+        assert!(e.contains("--trails"), "{e}");
+        let e = parse(t, &words(&["--trials"])).err().unwrap();
+        assert!(e.contains("needs a value"), "{e}");
+        let e = parse(t, &words(&["7"])).err().unwrap();
+        assert!(e.contains("expected --key"), "{e}");
+        let a = parse(t, &words(&["--trials", "many"])).unwrap();
+        assert!(a.get::<usize>("trials").err().unwrap().contains("many"));
+        assert!(run(&words(&["no-such-table"])).is_err());
+        assert!(run(&[]).is_err());
+        assert!(run(&words(&["--list"])).unwrap().contains("ml-integrity"));
+    }
+
+    #[test]
+    fn the_document_starts_with_its_command() {
+        let doc = run(&words(&["ml-assumed-sigma", "--trials", "50"])).unwrap();
+        let cmd = "cargo run --release -p radnav-bench --bin tables -- ml-assumed-sigma --trials 50 --seed 99";
+        assert!(doc.starts_with("# "), "{doc}");
+        assert!(doc.contains(&format!("```sh\n{cmd}\n```")), "{doc}");
+        // Twelve rows after the header and separator.
+        assert_eq!(
+            doc.lines().filter(|l| l.starts_with("| ")).count(),
+            13,
+            "{doc}"
+        );
+    }
 }
