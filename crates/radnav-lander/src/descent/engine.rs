@@ -12,7 +12,7 @@ use crate::ambiguity::{Observation, Prior};
 use crate::fastmath::round_fast;
 use crate::sim_error::SimError;
 
-/// The engine's side of [`kernel::fly`]: per slot the truth, the draws, the
+/// The engine's side of [`kernel::fly`](super::kernel::fly): per slot the truth, the draws, the
 /// measurement and its resolution reported to the sink, per cycle the switch event and
 /// the estimates.
 pub(super) struct EngineSlots<'a> {

@@ -178,7 +178,7 @@ pub struct Trial {
     final_f: Option<usize>,
     /// M per (old, new) rotation pair.
     step_m: [[f64; MAX_FREQS]; MAX_FREQS],
-    /// Fast-path pairs [old][new].
+    /// Fast-path pairs, indexed \[old\]\[new\].
     fast: Vec<Vec<Option<FastPair>>>,
     /// [`Self::pair_index`] for every (old, new), precomputed (no division in the loop).
     pair_idx: [[usize; MAX_FREQS]; MAX_FREQS],

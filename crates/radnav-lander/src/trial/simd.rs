@@ -18,7 +18,7 @@ use super::{FastGeom, Trial, TrialCounts, TrialError};
 use crate::ambiguity::seed::BucketRows;
 
 /// Whether to run the AVX2 builds: the CPU has AVX2 (and, in tests, the baseline build
-/// is not being checked, see [`FORCE_GENERIC`]).
+/// is not being checked, see `FORCE_GENERIC`).
 #[cfg(target_arch = "x86_64")]
 #[inline]
 fn use_avx2() -> bool {

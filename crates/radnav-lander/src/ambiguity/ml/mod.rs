@@ -248,7 +248,7 @@ pub struct MlResolver {
     /// Whether the fit test also blocks a prior-aided decision (see
     /// [`MlResolver::with_prior_fit_test`]).
     prior_fit_test: bool,
-    /// The fast path's tables (sigmas given, 2 to [`FAST_MAX_FREQS`] frequencies).
+    /// The fast path's tables (sigmas given, 2 to [`FAST_MAX_FREQS`](fast::FAST_MAX_FREQS) frequencies).
     fast: Option<Arc<FastTable>>,
     /// The walk cannot visit more than NEAR_CAP vectors while its reach D̃ + e is at
     /// most this, m, whatever the residues (see [`walk_free_reach`]).
