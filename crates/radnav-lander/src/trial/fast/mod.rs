@@ -34,9 +34,10 @@
 //! lanes) goes lane by lane through `kernel::resolve_lanes`, the code the engine and the
 //! scalar path run (`slot_per_lane`). The SPEC A.4 prediction
 //! of the common case is not evaluated in the slot loop but queued and evaluated
-//! [`QUEUE`](queue::QUEUE) values at a time in flat, branch-free loops ([`PfQueue`]), with the erfc
-//! table index and the fixed-point value computed without float→int conversions
-//! ([`int_bits`](queue::int_bits), [`floor_u63`](queue::floor_u63); exact on their ranges, the scalar functions outside).
+//! [`QUEUE`](queue::QUEUE) values at a time in flat, branch-free loops ([`PfQueue`]),
+//! with the erfc table index and the fixed-point value computed without float→int
+//! conversions ([`int_bits`], [`floor_u63`](queue::floor_u63); exact on their ranges, the
+//! scalar functions outside).
 //!
 //! Lane-parallel pieces besides the queue (tested bit for bit against their scalar
 //! originals): the normal draws ([`StreamLanes`]: the W xoshiro streams stepped as
