@@ -447,7 +447,7 @@ fn u64_at(v: &serde_json::Value, ptr: &str) -> u64 {
 /// at least the "other" and "final" ones, and one counter per altitude band), a finite
 /// non-negative wall time, and it writes back to JSON that parses to the same value.
 pub fn partial(data: &[u8]) {
-    use radnav_cli::lander_trial::parse_partial;
+    use radnav_io::lander::trial_file::parse_partial;
     let Some(text) = input_text(data, PARTIAL_TEMPLATES, false) else {
         return;
     };

@@ -4,7 +4,7 @@
 //! The inputs are the fuzz seed corpus's genuine files (written by `montecarlo`) with
 //! one field changed.
 
-use radnav_cli::lander_trial::{parse_partial, Partial};
+use radnav_io::lander::trial_file::{parse_partial, Partial};
 use serde_json::{json, Value};
 
 mod common;
@@ -29,7 +29,7 @@ fn changed(f: impl FnOnce(&mut Value)) -> String {
 /// Refused, with a message naming the file, the check that failed and `what` it found.
 fn assert_refused(text: &str, what: &str) {
     let e = parse_partial(text, "p.json").expect_err("a corrupt partial result was accepted");
-    let m = format!("{e:#}");
+    let m = format!("{:#}", anyhow::Error::new(e));
     assert!(
         m.contains("p.json") && m.contains("check failed") && m.contains(what),
         "the message should name the file, the check and {what:?}: {m}"

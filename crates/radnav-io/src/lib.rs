@@ -14,6 +14,8 @@
 //!     tables as columns in memory;
 //!   - [`lander::trial_summary`]: the summary of a statistical trial
 //!     (`lander montecarlo --json`);
+//!   - [`lander::trial_file`]: the trial's partial results and checkpoints (format,
+//!     checksum, identity and slice checks, merge of parts, a sharded run's status);
 //! - [`transit`] (Part B):
 //!   - [`transit::scenario`]: TOML scenario files (`[pass]` or `[orbit]`), errors with
 //!     file, line and key;
@@ -40,6 +42,7 @@ pub mod svg;
 pub mod transit;
 
 use lander::scenario::ScenarioError;
+use lander::trial_file::{MergeError, ResumeError, TrialFileError};
 use lander::trial_summary::TrialSummaryError;
 
 /// The one error type of the crate: each module's error as a variant, for a caller that
@@ -53,6 +56,16 @@ pub enum Error {
     /// A trial summary cannot be made from its counters ([`TrialSummaryError`]).
     #[error(transparent)]
     TrialSummary(#[from] TrialSummaryError),
+    /// A partial result or checkpoint is unreadable or fails a check
+    /// ([`TrialFileError`]: file and check).
+    #[error(transparent)]
+    TrialFile(#[from] TrialFileError),
+    /// Parts do not merge into their trial ([`MergeError`]).
+    #[error(transparent)]
+    TrialMerge(#[from] MergeError),
+    /// A checkpoint does not continue the run ([`ResumeError`]).
+    #[error(transparent)]
+    TrialResume(#[from] ResumeError),
     /// Reading or writing a file failed.
     #[error(transparent)]
     Io(#[from] std::io::Error),

@@ -1,5 +1,5 @@
 //! Part A's files: descent scenarios and presets, the work bounds, height maps, the
-//! descent's CSV tables and the trial summary.
+//! descent's CSV tables, the trial summary and the trial's partial-result files.
 
 pub mod bounds;
 pub mod columns;
@@ -7,4 +7,5 @@ pub mod descent_csv;
 pub mod heightmap;
 pub mod presets;
 pub mod scenario;
+pub mod trial_file;
 pub mod trial_summary;
