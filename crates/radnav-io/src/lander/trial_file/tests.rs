@@ -32,7 +32,9 @@ fn part(descents: u64, label: &str, flown: u64) -> Partial {
     p.counts.descents = flown;
     p.counts.switches = flown;
     p.slots_simulated = 7 * flown;
-    p.wall_s = 0.1 + 1.0 / 3.0;
+    // A float that parses back to its value only by correct rounding (serde_json's
+    // `float_roundtrip`): the checksum of the content read back depends on it.
+    p.wall_s = 985.6906946328695;
     p
 }
 
