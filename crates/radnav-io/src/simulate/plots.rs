@@ -94,381 +94,37 @@ impl DescentRecorder {
         descent: &Descent,
         tag: &str,
     ) -> Vec<(DescentFigure, Result<Plot, String>)> {
-        let f = &self.fig;
-        let r = self.reproduction;
-        let title = |kind: DescentFigure, extra: &str| {
-            let n = kind.name(r);
-            let mut t = format!("{}{extra}", n.title);
-            if let Some(s) = n.seed_reference() {
-                t.push_str(&format!(" ({s})"));
-            }
-            t
-        };
-        let alt = "true altitude (m)";
-        let span = f.range.iter().chain(&f.wrong_range).map(|p| p.0).fold(
-            None,
-            |acc: Option<(f64, f64)>, a| {
-                Some(acc.map_or((a, a), |(lo, hi)| (lo.min(a), hi.max(a))))
-            },
-        );
-        let top = f
-            .truth
-            .iter()
-            .map(|p| p.0)
-            .fold(descent.params().trajectory.start_altitude_m, f64::max);
-        // The pattern bias the error figures state: mean (pattern-mean − axis)/axis range.
-        let bias_pct = {
-            let e = mean_y(&f.axis_rel_error_pct) - mean_y(&f.rel_error_pct);
-            if e.is_finite() {
-                format!(
-                    "{:.2} % {}",
-                    e.abs(),
-                    if e >= 0.0 { "below" } else { "above" }
-                )
-            } else {
-                "n/a".into()
-            }
-        };
-        let truth_note = format!(
-            "errors against the beam-pattern-mean range; the geometric beam-axis range lies {bias_pct} it"
-        );
-        let neg: Vec<(f64, f64)> = f.sigma.iter().map(|p| (p.0, -p.1)).collect();
-        let err_plot =
-            |kind: DescentFigure, extra: &str, lo: f64, hi: f64| -> Result<Plot, String> {
-                let e = window(&f.error, lo, hi);
-                let wrong = window(&f.wrong_error, lo, hi);
-                if e.is_empty() && wrong.is_empty() {
-                    return Err(no_slots_between(lo, hi, span));
-                }
-                let mut p = Plot::new(title(kind, extra), alt, "resolved range − true range (m)");
-                p.subtitle = format!("{tag}; all beams; {truth_note}");
-                let s = window(&f.sigma, lo, hi);
-                let bins = 60;
-                let m_pattern = binned_mean(&f.error, lo, hi, bins);
-                let m_axis = binned_mean(&f.axis_error, lo, hi, bins);
-                p.y_range = Some(sym_range(&e, &[s.clone(), m_axis.clone()].concat()));
-                p.x_range = Some((lo, hi));
-                p.series.push(
-                    Series::new(
-                        "resolved − pattern-mean range (correctly resolved)",
-                        e,
-                        Style::Dots,
-                        palette::BLUE,
-                    )
-                    .with_shape(Shape::Circle),
-                );
-                p.series.push(Series::new(
-                    "its mean (altitude bins)",
-                    m_pattern,
-                    Style::Line,
-                    palette::BLACK,
-                ));
-                p.series.push(Series::new(
-                    "mean of resolved − geometric beam-axis range",
-                    m_axis,
-                    Style::Line,
-                    palette::ORANGE,
-                ));
-                p.series.push(Series::new(
-                    "±1σ of the noise model",
-                    s,
-                    Style::Dashed,
-                    palette::GREY,
-                ));
-                p.series.push(Series::new(
-                    "",
-                    window(&neg, lo, hi),
-                    Style::Dashed,
-                    palette::GREY,
-                ));
-                p.series.push(
-                    Series::new(
-                        format!("resolution errors ({})", wrong.len()),
-                        wrong,
-                        Style::Markers,
-                        palette::VERMILLION,
-                    )
-                    .with_shape(Shape::Diamond),
-                );
-                Ok(p)
-            };
-        let lo_zoom = (top - 500.0).max(0.0);
-        let mut out = Vec::new();
-
-        // Residues on every frequency (seed 000 Fig. 1).
-        out.push((DescentFigure::Residues, {
-            let mut p = Plot::new(title(DescentFigure::Residues, ""), alt, "residue B = (D + ε) mod L (m)");
-            p.subtitle = format!(
-                "{tag}; all beams; while the range is below a half-wavelength the residue is the range itself, so the frequencies coincide there"
-            );
-            for (k, pts) in f.residues.iter().enumerate() {
-                if pts.is_empty() {
-                    continue;
-                }
-                p.series.push(Series::new(
-                    format!("{} (L = {} m)", Schedule::label(k), descent.schedule().half_wavelength_m(k)),
-                    pts.clone(),
-                    Style::Dots,
-                    palette::SERIES[k % palette::SERIES.len()],
-                ));
-            }
-            if p.is_empty() {
-                Err("no residue was measured".to_string())
-            } else {
-                Ok(p)
-            }
-        }));
-
-        // Fractional parts of the seed's scan near 4000 m (seed 000 Fig. 3).
-        out.push((
-            DescentFigure::FractionalParts,
-            self.fractional_parts(descent, tag, &title),
-        ));
-
-        // Resolved range (seed 000 Fig. 4; Fig. 7 at 50 m/s).
-        out.push((DescentFigure::Range, {
-            if f.range.is_empty() && f.wrong_range.is_empty() {
-                Err(no_slots_between(0.0, top, span))
-            } else {
-                let mut p = Plot::new(title(DescentFigure::Range, ""), alt, "slant range (m)");
-                p.subtitle = format!("{tag}; all beams");
-                p.series.push(
-                    Series::new(
-                        "resolved range",
-                        f.range.clone(),
-                        Style::Dots,
-                        palette::BLUE,
-                    )
-                    .with_shape(Shape::Circle),
-                );
-                p.series.push(Series::new(
-                    "true range, beam-pattern mean (beam 1)",
-                    f.truth.clone(),
-                    Style::Line,
-                    palette::BLACK,
-                ));
-                p.series.push(Series::new(
-                    format!(
-                        "true range, geometric beam axis (beam 1; {bias_pct} the pattern mean)"
-                    ),
-                    f.axis_truth.clone(),
-                    Style::Dashed,
-                    palette::BLACK,
-                ));
-                p.series.push(
-                    Series::new(
-                        format!("wrong resolutions ({})", f.wrong_range.len()),
-                        f.wrong_range.clone(),
-                        Style::Markers,
-                        palette::VERMILLION,
-                    )
-                    .with_shape(Shape::Diamond),
-                );
-                Ok(p)
-            }
-        }));
-
-        // Resolved range over the top 500 m by frequency pair (seed 000 Fig. 5).
-        out.push((DescentFigure::RangeByPair, {
-            let extra = if r == Reproduction::Seed2mps {
-                String::new()
-            } else {
-                format!(" ({lo_zoom:.0}–{top:.0} m)")
-            };
-            let mut p = Plot::new(title(DescentFigure::RangeByPair, &extra), alt, "slant range (m)");
-            p.subtitle = format!("{tag}; all beams; colour: the frequency pair a range was resolved from (older first)");
-            p.x_range = Some((lo_zoom, top.max(lo_zoom + 1.0)));
-            // The seed's colours by hue (f1,f2 red, f2,f3 green, f3,f1 blue), from the
-            // colour-blind-safe palette.
-            let colour = |key: (usize, usize)| match key {
-                (0, 1) => palette::VERMILLION,
-                (1, 2) => palette::BLUISH_GREEN,
-                (2, 0) => palette::BLUE,
-                _ => palette::REDDISH_PURPLE,
-            };
-            let mut pairs: Vec<&PairPoints> = f.by_pair.iter().collect();
-            pairs.sort_by_key(|(k, _)| *k);
-            for (key, pts) in pairs {
-                let w = window(pts, lo_zoom, top);
-                if w.is_empty() {
-                    continue;
-                }
-                let label = if key.0 == key.1 {
-                    format!("{} alone", Schedule::label(key.1))
-                } else {
-                    format!("{},{}", Schedule::label(key.0), Schedule::label(key.1))
-                };
-                p.series.push(Series::new(label, w, Style::Dots, colour(*key)));
-            }
-            if p.is_empty() {
-                Err(no_slots_between(lo_zoom, top, span))
-            } else {
-                p.series.push(Series::new(
-                    "true range, beam-pattern mean (beam 1)",
-                    window(&f.truth, lo_zoom, top),
-                    Style::Line,
-                    palette::BLACK,
-                ));
-                p.series.push(Series::new(
-                    "true range, geometric beam axis (beam 1)",
-                    window(&f.axis_truth, lo_zoom, top),
-                    Style::Dashed,
-                    palette::BLACK,
-                ));
-                p.series.push(
-                    Series::new(
-                        "wrong resolutions",
-                        window(&f.wrong_range, lo_zoom, top),
-                        Style::Markers,
-                        palette::BLACK,
-                    )
-                    .with_shape(Shape::Diamond),
-                );
-                Ok(p)
-            }
-        }));
-
-        out.push((
-            DescentFigure::RangeError,
-            err_plot(DescentFigure::RangeError, "", 0.0, top.max(1.0)),
-        ));
-        out.push((
-            DescentFigure::RangeErrorTop,
-            err_plot(
-                DescentFigure::RangeErrorTop,
-                &format!(" ({lo_zoom:.0}–{top:.0} m)"),
-                lo_zoom,
-                top.max(1.0),
+        let fr = Frame::new(self, descent, tag);
+        let (top, lo_zoom) = (fr.top, fr.lo_zoom);
+        vec![
+            (DescentFigure::Residues, fr.residues()),
+            (
+                DescentFigure::FractionalParts,
+                self.fractional_parts(descent, tag, &|k, e| fr.title(k, e)),
             ),
-        ));
-        out.push((
-            DescentFigure::RangeErrorLow,
-            err_plot(DescentFigure::RangeErrorLow, "", 0.0, 200.0),
-        ));
-
-        out.push((DescentFigure::RelativeRangeError, {
-            if f.rel_error_pct.is_empty() {
-                Err(no_slots_between(0.0, top, span))
-            } else {
-                let mut p = Plot::new(
-                    title(DescentFigure::RelativeRangeError, ""),
-                    alt,
-                    "(resolved − true) / true range (%)",
-                );
-                p.subtitle = format!("{tag}; correctly resolved slots, all beams; {truth_note}");
-                let m_axis = binned_mean(&f.axis_rel_error_pct, 0.0, top, 60);
-                p.y_range = Some(sym_range(&f.rel_error_pct, &m_axis));
-                p.series.push(
-                    Series::new(
-                        "relative to the pattern-mean range",
-                        f.rel_error_pct.clone(),
-                        Style::Dots,
-                        palette::BLUE,
-                    )
-                    .with_shape(Shape::Circle),
-                );
-                p.series.push(Series::new(
-                    "its mean (altitude bins)",
-                    binned_mean(&f.rel_error_pct, 0.0, top, 60),
-                    Style::Line,
-                    palette::BLACK,
-                ));
-                p.series.push(Series::new(
-                    "mean relative to the geometric beam-axis range",
-                    m_axis,
-                    Style::Line,
-                    palette::ORANGE,
-                ));
-                Ok(p)
-            }
-        }));
-
-        out.push((DescentFigure::VelocityError, {
-            let comp = ["x", "y", "z"];
-            let colors = [palette::BLUE, palette::VERMILLION, palette::BLUISH_GREEN];
-            let shapes = [Shape::Circle, Shape::Square, Shape::TriangleUp];
-            let mut p = Plot::new(
-                title(DescentFigure::VelocityError, ""),
-                alt,
-                "estimated − true velocity (m/s)",
-            );
-            let v = &self.overall.velocity_error_mps;
-            let calibrated = descent.params().processing.calibrate_pattern;
-            p.subtitle = format!(
-                "{tag}; least squares over each cycle's range rates (SPEC A.5); mean errors x {:+.4}, y {:+.4}, z {:+.4} m/s",
-                v[0].mean(),
-                v[1].mean(),
-                v[2].mean(),
-            );
-            let all_v: Vec<(f64, f64)> = f.v_err.iter().flatten().copied().collect();
-            p.y_range = Some(sym_range(&all_v, &[]));
-            for k in [1, 2, 0] {
-                p.series.push(
-                    Series::new(
-                        format!("v{} error", comp[k]),
-                        f.v_err[k].clone(),
-                        Style::Dots,
-                        colors[k],
-                    )
-                    .with_shape(shapes[k]),
-                );
-            }
-            if v[0].count() > 0 {
-                let (lo, hi) = f.v_err[0]
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.0), b.max(q.0)));
-                p.series.push(Series::new(
-                    format!(
-                        "vx mean error {:+.4} ± {:.4} m/s: {}",
-                        v[0].mean(),
-                        v[0].std_error(),
-                        if calibrated {
-                            "noise (pattern calibration on)"
-                        } else {
-                            "the beam pattern's −0.68 % range-rate bias, uncorrected (calibrate_pattern = false)"
-                        }
-                    ),
-                    vec![(lo, v[0].mean()), (hi, v[0].mean())],
-                    Style::Line,
-                    palette::BLACK,
-                ));
-            }
-            if all_v.is_empty() {
-                Err("no cycle had a velocity solution".to_string())
-            } else {
-                Ok(p)
-            }
-        }));
-
-        out.push((DescentFigure::AngleError, {
-            let mut p = Plot::new(
-                title(DescentFigure::AngleError, ""),
-                alt,
-                "estimated − true angle (deg)",
-            );
-            p.subtitle = format!("{tag}; normal from the cycle's four ranges (SPEC A.6)");
-            let all_a: Vec<(f64, f64)> = f.a_err.iter().flatten().copied().collect();
-            p.y_range = Some(sym_range(&all_a, &[]));
-            p.series.push(
-                Series::new("θxy error", f.a_err[0].clone(), Style::Dots, palette::BLUE)
-                    .with_shape(Shape::Circle),
-            );
-            p.series.push(
-                Series::new(
-                    "θxz error",
-                    f.a_err[1].clone(),
-                    Style::Dots,
-                    palette::VERMILLION,
-                )
-                .with_shape(Shape::Square),
-            );
-            if all_a.is_empty() {
-                Err("no cycle had a surface estimate with a true normal".to_string())
-            } else {
-                Ok(p)
-            }
-        }));
-        out
+            (DescentFigure::Range, fr.range()),
+            (DescentFigure::RangeByPair, fr.range_by_pair()),
+            (
+                DescentFigure::RangeError,
+                fr.range_error(DescentFigure::RangeError, "", 0.0, top.max(1.0)),
+            ),
+            (
+                DescentFigure::RangeErrorTop,
+                fr.range_error(
+                    DescentFigure::RangeErrorTop,
+                    &format!(" ({lo_zoom:.0}–{top:.0} m)"),
+                    lo_zoom,
+                    top.max(1.0),
+                ),
+            ),
+            (
+                DescentFigure::RangeErrorLow,
+                fr.range_error(DescentFigure::RangeErrorLow, "", 0.0, 200.0),
+            ),
+            (DescentFigure::RelativeRangeError, fr.relative_range_error()),
+            (DescentFigure::VelocityError, fr.velocity_error()),
+            (DescentFigure::AngleError, fr.angle_error()),
+        ]
     }
 
     /// Seed 000 Fig. 3: the fractional parts δ = n̄1 − ⌊n̄1 + ½⌋ of formula (8) for every
@@ -570,5 +226,440 @@ impl DescentRecorder {
             .with_shape(Shape::Diamond),
         );
         Ok(plot)
+    }
+}
+
+/// The y-axis label every descent figure shares.
+const ALT: &str = "true altitude (m)";
+
+/// What the descent figures share: the recorder's points, the descent, the caption tag
+/// and the quantities several figures state.
+struct Frame<'a> {
+    rec: &'a DescentRecorder,
+    descent: &'a Descent,
+    tag: &'a str,
+    /// The altitudes of the resolved slots, lowest and highest.
+    span: Option<(f64, f64)>,
+    /// The top of the descent, m.
+    top: f64,
+    /// The lower edge of the top-500-m zoom, m.
+    lo_zoom: f64,
+    /// "x.xx % below/above": where the beam-axis range lies against the pattern mean.
+    bias_pct: String,
+    /// The subtitle's note on the two truths.
+    truth_note: String,
+    /// −σ of the noise model (the lower dashed line).
+    neg: Vec<(f64, f64)>,
+}
+
+impl<'a> Frame<'a> {
+    fn new(rec: &'a DescentRecorder, descent: &'a Descent, tag: &'a str) -> Self {
+        let f = &rec.fig;
+        let span = f.range.iter().chain(&f.wrong_range).map(|p| p.0).fold(
+            None,
+            |acc: Option<(f64, f64)>, a| {
+                Some(acc.map_or((a, a), |(lo, hi)| (lo.min(a), hi.max(a))))
+            },
+        );
+        let top = f
+            .truth
+            .iter()
+            .map(|p| p.0)
+            .fold(descent.params().trajectory.start_altitude_m, f64::max);
+        // The pattern bias the error figures state: mean (pattern-mean − axis)/axis range.
+        let bias_pct = {
+            let e = mean_y(&f.axis_rel_error_pct) - mean_y(&f.rel_error_pct);
+            if e.is_finite() {
+                format!(
+                    "{:.2} % {}",
+                    e.abs(),
+                    if e >= 0.0 { "below" } else { "above" }
+                )
+            } else {
+                "n/a".into()
+            }
+        };
+        let truth_note = format!(
+            "errors against the beam-pattern-mean range; the geometric beam-axis range lies {bias_pct} it"
+        );
+        Self {
+            rec,
+            descent,
+            tag,
+            span,
+            top,
+            lo_zoom: (top - 500.0).max(0.0),
+            bias_pct,
+            truth_note,
+            neg: f.sigma.iter().map(|p| (p.0, -p.1)).collect(),
+        }
+    }
+
+    /// A figure's title: its name's title, `extra`, and the seed figure it reproduces.
+    fn title(&self, kind: DescentFigure, extra: &str) -> String {
+        let n = kind.name(self.rec.reproduction);
+        let mut t = format!("{}{extra}", n.title);
+        if let Some(s) = n.seed_reference() {
+            t.push_str(&format!(" ({s})"));
+        }
+        t
+    }
+
+    /// Residues on every frequency (seed 000 Fig. 1).
+    fn residues(&self) -> Result<Plot, String> {
+        let f = &self.rec.fig;
+        let (tag, alt) = (self.tag, ALT);
+        let descent = self.descent;
+        let mut p = Plot::new(
+            self.title(DescentFigure::Residues, ""),
+            alt,
+            "residue B = (D + ε) mod L (m)",
+        );
+        p.subtitle = format!(
+            "{tag}; all beams; while the range is below a half-wavelength the residue is the range itself, so the frequencies coincide there"
+        );
+        for (k, pts) in f.residues.iter().enumerate() {
+            if pts.is_empty() {
+                continue;
+            }
+            p.series.push(Series::new(
+                format!(
+                    "{} (L = {} m)",
+                    Schedule::label(k),
+                    descent.schedule().half_wavelength_m(k)
+                ),
+                pts.clone(),
+                Style::Dots,
+                palette::SERIES[k % palette::SERIES.len()],
+            ));
+        }
+        if p.is_empty() {
+            Err("no residue was measured".to_string())
+        } else {
+            Ok(p)
+        }
+    }
+
+    /// Resolved range (seed 000 Fig. 4; Fig. 7 at 50 m/s).
+    fn range(&self) -> Result<Plot, String> {
+        let f = &self.rec.fig;
+        let (tag, top, span, alt) = (self.tag, self.top, self.span, ALT);
+        let bias_pct = &self.bias_pct;
+        if f.range.is_empty() && f.wrong_range.is_empty() {
+            Err(no_slots_between(0.0, top, span))
+        } else {
+            let mut p = Plot::new(self.title(DescentFigure::Range, ""), alt, "slant range (m)");
+            p.subtitle = format!("{tag}; all beams");
+            p.series.push(
+                Series::new(
+                    "resolved range",
+                    f.range.clone(),
+                    Style::Dots,
+                    palette::BLUE,
+                )
+                .with_shape(Shape::Circle),
+            );
+            p.series.push(Series::new(
+                "true range, beam-pattern mean (beam 1)",
+                f.truth.clone(),
+                Style::Line,
+                palette::BLACK,
+            ));
+            p.series.push(Series::new(
+                format!("true range, geometric beam axis (beam 1; {bias_pct} the pattern mean)"),
+                f.axis_truth.clone(),
+                Style::Dashed,
+                palette::BLACK,
+            ));
+            p.series.push(
+                Series::new(
+                    format!("wrong resolutions ({})", f.wrong_range.len()),
+                    f.wrong_range.clone(),
+                    Style::Markers,
+                    palette::VERMILLION,
+                )
+                .with_shape(Shape::Diamond),
+            );
+            Ok(p)
+        }
+    }
+
+    /// Resolved range over the top 500 m by frequency pair (seed 000 Fig. 5).
+    fn range_by_pair(&self) -> Result<Plot, String> {
+        let f = &self.rec.fig;
+        let (tag, top, span, alt) = (self.tag, self.top, self.span, ALT);
+        let (r, lo_zoom) = (self.rec.reproduction, self.lo_zoom);
+        let extra = if r == Reproduction::Seed2mps {
+            String::new()
+        } else {
+            format!(" ({lo_zoom:.0}–{top:.0} m)")
+        };
+        let mut p = Plot::new(
+            self.title(DescentFigure::RangeByPair, &extra),
+            alt,
+            "slant range (m)",
+        );
+        p.subtitle = format!(
+            "{tag}; all beams; colour: the frequency pair a range was resolved from (older first)"
+        );
+        p.x_range = Some((lo_zoom, top.max(lo_zoom + 1.0)));
+        // The seed's colours by hue (f1,f2 red, f2,f3 green, f3,f1 blue), from the
+        // colour-blind-safe palette.
+        let colour = |key: (usize, usize)| match key {
+            (0, 1) => palette::VERMILLION,
+            (1, 2) => palette::BLUISH_GREEN,
+            (2, 0) => palette::BLUE,
+            _ => palette::REDDISH_PURPLE,
+        };
+        let mut pairs: Vec<&PairPoints> = f.by_pair.iter().collect();
+        pairs.sort_by_key(|(k, _)| *k);
+        for (key, pts) in pairs {
+            let w = window(pts, lo_zoom, top);
+            if w.is_empty() {
+                continue;
+            }
+            let label = if key.0 == key.1 {
+                format!("{} alone", Schedule::label(key.1))
+            } else {
+                format!("{},{}", Schedule::label(key.0), Schedule::label(key.1))
+            };
+            p.series
+                .push(Series::new(label, w, Style::Dots, colour(*key)));
+        }
+        if p.is_empty() {
+            Err(no_slots_between(lo_zoom, top, span))
+        } else {
+            p.series.push(Series::new(
+                "true range, beam-pattern mean (beam 1)",
+                window(&f.truth, lo_zoom, top),
+                Style::Line,
+                palette::BLACK,
+            ));
+            p.series.push(Series::new(
+                "true range, geometric beam axis (beam 1)",
+                window(&f.axis_truth, lo_zoom, top),
+                Style::Dashed,
+                palette::BLACK,
+            ));
+            p.series.push(
+                Series::new(
+                    "wrong resolutions",
+                    window(&f.wrong_range, lo_zoom, top),
+                    Style::Markers,
+                    palette::BLACK,
+                )
+                .with_shape(Shape::Diamond),
+            );
+            Ok(p)
+        }
+    }
+
+    /// Range error between altitudes `lo` and `hi`, with ±1σ of the noise model and the
+    /// mean error against the geometric beam-axis range.
+    fn range_error(
+        &self,
+        kind: DescentFigure,
+        extra: &str,
+        lo: f64,
+        hi: f64,
+    ) -> Result<Plot, String> {
+        let f = &self.rec.fig;
+        let (tag, span, alt, truth_note) = (self.tag, self.span, ALT, &self.truth_note);
+        let e = window(&f.error, lo, hi);
+        let wrong = window(&f.wrong_error, lo, hi);
+        if e.is_empty() && wrong.is_empty() {
+            return Err(no_slots_between(lo, hi, span));
+        }
+        let mut p = Plot::new(
+            self.title(kind, extra),
+            alt,
+            "resolved range − true range (m)",
+        );
+        p.subtitle = format!("{tag}; all beams; {truth_note}");
+        let s = window(&f.sigma, lo, hi);
+        let bins = 60;
+        let m_pattern = binned_mean(&f.error, lo, hi, bins);
+        let m_axis = binned_mean(&f.axis_error, lo, hi, bins);
+        p.y_range = Some(sym_range(&e, &[s.clone(), m_axis.clone()].concat()));
+        p.x_range = Some((lo, hi));
+        p.series.push(
+            Series::new(
+                "resolved − pattern-mean range (correctly resolved)",
+                e,
+                Style::Dots,
+                palette::BLUE,
+            )
+            .with_shape(Shape::Circle),
+        );
+        p.series.push(Series::new(
+            "its mean (altitude bins)",
+            m_pattern,
+            Style::Line,
+            palette::BLACK,
+        ));
+        p.series.push(Series::new(
+            "mean of resolved − geometric beam-axis range",
+            m_axis,
+            Style::Line,
+            palette::ORANGE,
+        ));
+        p.series.push(Series::new(
+            "±1σ of the noise model",
+            s,
+            Style::Dashed,
+            palette::GREY,
+        ));
+        p.series.push(Series::new(
+            "",
+            window(&self.neg, lo, hi),
+            Style::Dashed,
+            palette::GREY,
+        ));
+        p.series.push(
+            Series::new(
+                format!("resolution errors ({})", wrong.len()),
+                wrong,
+                Style::Markers,
+                palette::VERMILLION,
+            )
+            .with_shape(Shape::Diamond),
+        );
+        Ok(p)
+    }
+
+    /// Relative range error against altitude.
+    fn relative_range_error(&self) -> Result<Plot, String> {
+        let f = &self.rec.fig;
+        let (tag, top, span, alt) = (self.tag, self.top, self.span, ALT);
+        let truth_note = &self.truth_note;
+        if f.rel_error_pct.is_empty() {
+            Err(no_slots_between(0.0, top, span))
+        } else {
+            let mut p = Plot::new(
+                self.title(DescentFigure::RelativeRangeError, ""),
+                alt,
+                "(resolved − true) / true range (%)",
+            );
+            p.subtitle = format!("{tag}; correctly resolved slots, all beams; {truth_note}");
+            let m_axis = binned_mean(&f.axis_rel_error_pct, 0.0, top, 60);
+            p.y_range = Some(sym_range(&f.rel_error_pct, &m_axis));
+            p.series.push(
+                Series::new(
+                    "relative to the pattern-mean range",
+                    f.rel_error_pct.clone(),
+                    Style::Dots,
+                    palette::BLUE,
+                )
+                .with_shape(Shape::Circle),
+            );
+            p.series.push(Series::new(
+                "its mean (altitude bins)",
+                binned_mean(&f.rel_error_pct, 0.0, top, 60),
+                Style::Line,
+                palette::BLACK,
+            ));
+            p.series.push(Series::new(
+                "mean relative to the geometric beam-axis range",
+                m_axis,
+                Style::Line,
+                palette::ORANGE,
+            ));
+            Ok(p)
+        }
+    }
+
+    /// Velocity error components against altitude.
+    fn velocity_error(&self) -> Result<Plot, String> {
+        let f = &self.rec.fig;
+        let (tag, alt) = (self.tag, ALT);
+        let descent = self.descent;
+        let comp = ["x", "y", "z"];
+        let colors = [palette::BLUE, palette::VERMILLION, palette::BLUISH_GREEN];
+        let shapes = [Shape::Circle, Shape::Square, Shape::TriangleUp];
+        let mut p = Plot::new(
+            self.title(DescentFigure::VelocityError, ""),
+            alt,
+            "estimated − true velocity (m/s)",
+        );
+        let v = &self.rec.overall.velocity_error_mps;
+        let calibrated = descent.params().processing.calibrate_pattern;
+        p.subtitle = format!(
+            "{tag}; least squares over each cycle's range rates (SPEC A.5); mean errors x {:+.4}, y {:+.4}, z {:+.4} m/s",
+            v[0].mean(),
+            v[1].mean(),
+            v[2].mean(),
+        );
+        let all_v: Vec<(f64, f64)> = f.v_err.iter().flatten().copied().collect();
+        p.y_range = Some(sym_range(&all_v, &[]));
+        for k in [1, 2, 0] {
+            p.series.push(
+                Series::new(
+                    format!("v{} error", comp[k]),
+                    f.v_err[k].clone(),
+                    Style::Dots,
+                    colors[k],
+                )
+                .with_shape(shapes[k]),
+            );
+        }
+        if v[0].count() > 0 {
+            let (lo, hi) = f.v_err[0]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
+                    (a.min(q.0), b.max(q.0))
+                });
+            p.series.push(Series::new(
+                format!(
+                    "vx mean error {:+.4} ± {:.4} m/s: {}",
+                    v[0].mean(),
+                    v[0].std_error(),
+                    if calibrated {
+                        "noise (pattern calibration on)"
+                    } else {
+                        "the beam pattern's −0.68 % range-rate bias, uncorrected (calibrate_pattern = false)"
+                    }
+                ),
+                vec![(lo, v[0].mean()), (hi, v[0].mean())],
+                Style::Line,
+                palette::BLACK,
+            ));
+        }
+        if all_v.is_empty() {
+            Err("no cycle had a velocity solution".to_string())
+        } else {
+            Ok(p)
+        }
+    }
+
+    /// Surface-angle errors against altitude.
+    fn angle_error(&self) -> Result<Plot, String> {
+        let f = &self.rec.fig;
+        let (tag, alt) = (self.tag, ALT);
+        let mut p = Plot::new(
+            self.title(DescentFigure::AngleError, ""),
+            alt,
+            "estimated − true angle (deg)",
+        );
+        p.subtitle = format!("{tag}; normal from the cycle's four ranges (SPEC A.6)");
+        let all_a: Vec<(f64, f64)> = f.a_err.iter().flatten().copied().collect();
+        p.y_range = Some(sym_range(&all_a, &[]));
+        p.series.push(
+            Series::new("θxy error", f.a_err[0].clone(), Style::Dots, palette::BLUE)
+                .with_shape(Shape::Circle),
+        );
+        p.series.push(
+            Series::new(
+                "θxz error",
+                f.a_err[1].clone(),
+                Style::Dots,
+                palette::VERMILLION,
+            )
+            .with_shape(Shape::Square),
+        );
+        if all_a.is_empty() {
+            Err("no cycle had a surface estimate with a true normal".to_string())
+        } else {
+            Ok(p)
+        }
     }
 }

@@ -11,6 +11,7 @@ use radnav_lander::ambiguity::probability::{
 };
 use radnav_lander::ambiguity::{CrtResolver, MlResolver, Resolver, SeedResolver};
 use radnav_lander::analysis::monte_carlo_failures;
+use radnav_lander::noise::RangeNoise;
 use serde_json::json;
 
 const STUDY: &str = "lander/success";
@@ -88,154 +89,210 @@ struct Method {
     shape: Shape,
 }
 
-/// Run the study.
-pub fn study(opts: &Options) -> Result<Study, Error> {
-    if opts.trials == 0 {
-        return Err(Error::option(StudyOption::Trials, "must be at least 1"));
-    }
-    let (sc, params) = load_preset(&opts.preset, opts.seed)?;
-    let l = params.schedule.rotation_half_wavelengths_m.clone();
-    if l.len() < 2 {
-        return Err(Error::unsuitable(
-            STUDY,
-            format!("preset {} has fewer than two rotation frequencies", sc.name),
-        ));
-    }
-    let (k, delta, dmax) = seed_settings(&params);
-    let pair = [l[0], l[1]];
-    let methods = [
-        Method {
-            name: "seed",
-            resolver: Box::new(SeedResolver::new(pair[0], pair[1], k, dmax, delta)?),
-            // δ decides, but the printed L move its boundaries off ±M/2 and 4 of the 16
-            // lattice points are empty: a little above the formula at moderate noise,
-            // below it at high noise (docs/analysis-lander.md)
-            formula_kind: "approximate",
-            freqs: "f1,f2",
-            color: palette::BLUE,
-            shape: Shape::Circle,
-        },
-        Method {
-            name: "crt",
-            resolver: Box::new(CrtResolver::new(&pair, dmax)?),
-            formula_kind: "exact",
-            freqs: "f1,f2",
-            color: palette::BLUISH_GREEN,
-            shape: Shape::Square,
-        },
-        Method {
-            name: "ml",
-            resolver: Box::new(MlResolver::new(&l, dmax)?),
-            formula_kind: "upper bound",
-            freqs: if l.len() == 3 { "f1,f2,f3" } else { "rotation" },
-            color: palette::VERMILLION,
-            shape: Shape::TriangleUp,
-        },
-    ];
-    let step = radnav_lander::ambiguity::crt::Ratios::find(&pair, dmax)?.step_m;
-    let formula = |m: &Method, sig: &[f64]| -> Result<f64, Error> {
-        Ok(if m.name == "ml" {
-            // 1 − P_IB cannot be resolved below a few ulps of 1 in f64: report 2ε there,
-            // still an upper bound.
-            (1.0 - bootstrap_success_lower_bound(&l, sig, dmax)?).max(ML_BOUND_FLOOR)
-        } else {
-            pair_failure_probability(step, sig[0], sig[1])?
-        })
-    };
-    let ux = params.beams.u(0).x();
-    if ux.is_nan() || ux >= 0.0 {
-        return Err(Error::unsuitable(
-            STUDY,
-            format!(
-                "beam 1 of preset {} does not point toward the ground",
-                sc.name
-            ),
-        ));
-    }
-    let slant = |h: f64| h / -ux; // level ground, beam 1's axis (SPEC A.3)
-    let h0 = params.trajectory.start_altitude_m;
-    let d_ref = slant(h0);
-    let sigma_rels = [
-        0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.04, 0.05, 0.06, 0.08,
-    ];
-    let noise = params.noise.range;
-    let switch = params.schedule.switch_range_m;
-    let mut altitudes: Vec<f64> = [
-        600.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 3500.0, 4000.0,
-    ]
-    .into_iter()
-    .filter(|h| *h < h0)
-    .collect();
-    altitudes.push(h0);
-    // (x_kind, x, range, sigmas)
-    let mut points: Vec<(&'static str, f64, f64, Vec<f64>)> = Vec::new();
-    for &s in &sigma_rels {
-        points.push(("sigma_rel", s, d_ref, vec![s * d_ref; l.len()]));
-    }
-    for &h in &altitudes {
-        let d = slant(h);
-        let sig: Vec<f64> = l.iter().map(|li| noise.sigma_m(d, *li)).collect();
-        if sig.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+/// A point of the sweep: (x_kind, x, true range, σ per frequency).
+type Point = (&'static str, f64, f64, Vec<f64>);
+
+/// The preset's sweep: what every stage of the study reads.
+struct Sweep {
+    preset: String,
+    /// The rotation half-wavelengths, m.
+    l: Vec<f64>,
+    /// The (f1, f2) pair.
+    pair: [f64; 2],
+    k: i64,
+    delta: f64,
+    dmax: f64,
+    /// The pair's common step M, m.
+    step: f64,
+    /// Beam 1's x component (negative: toward the ground).
+    ux: f64,
+    /// The start altitude, m.
+    h0: f64,
+    /// Beam 1's slant range at the start altitude, where σ_rel is swept, m.
+    d_ref: f64,
+    noise: RangeNoise,
+    switch: f64,
+    sigma_rels: Vec<f64>,
+    altitudes: Vec<f64>,
+    methods: [Method; 3],
+}
+
+impl Sweep {
+    /// The preset's sweep: its resolvers, noise model and points.
+    fn new(opts: &Options) -> Result<Self, Error> {
+        let (sc, params) = load_preset(&opts.preset, opts.seed)?;
+        let l = params.schedule.rotation_half_wavelengths_m.clone();
+        if l.len() < 2 {
+            return Err(Error::unsuitable(
+                STUDY,
+                format!("preset {} has fewer than two rotation frequencies", sc.name),
+            ));
+        }
+        let (k, delta, dmax) = seed_settings(&params);
+        let pair = [l[0], l[1]];
+        let methods = [
+            Method {
+                name: "seed",
+                resolver: Box::new(SeedResolver::new(pair[0], pair[1], k, dmax, delta)?),
+                // δ decides, but the printed L move its boundaries off ±M/2 and 4 of the 16
+                // lattice points are empty: a little above the formula at moderate noise,
+                // below it at high noise (docs/analysis-lander.md)
+                formula_kind: "approximate",
+                freqs: "f1,f2",
+                color: palette::BLUE,
+                shape: Shape::Circle,
+            },
+            Method {
+                name: "crt",
+                resolver: Box::new(CrtResolver::new(&pair, dmax)?),
+                formula_kind: "exact",
+                freqs: "f1,f2",
+                color: palette::BLUISH_GREEN,
+                shape: Shape::Square,
+            },
+            Method {
+                name: "ml",
+                resolver: Box::new(MlResolver::new(&l, dmax)?),
+                formula_kind: "upper bound",
+                freqs: if l.len() == 3 { "f1,f2,f3" } else { "rotation" },
+                color: palette::VERMILLION,
+                shape: Shape::TriangleUp,
+            },
+        ];
+        let step = radnav_lander::ambiguity::crt::Ratios::find(&pair, dmax)?.step_m;
+        let ux = params.beams.u(0).x();
+        if ux.is_nan() || ux >= 0.0 {
             return Err(Error::unsuitable(
                 STUDY,
                 format!(
-                    "preset {}: the range-noise model gives σ = {:?} m at {d:.0} m; the \
-                     study needs positive noise",
-                    sc.name, sig
+                    "beam 1 of preset {} does not point toward the ground",
+                    sc.name
                 ),
             ));
         }
-        points.push(("altitude_m", h, d, sig));
-    }
-    let mut rows = Vec::new();
-    for (pi, (kind, x, d, sig)) in points.iter().enumerate() {
-        for (mi, m) in methods.iter().enumerate() {
-            let sig_m = &sig[..m.resolver.half_wavelengths_m().len()];
-            let c = monte_carlo_failures(
-                m.resolver.as_ref(),
-                *d,
-                sig_m,
-                opts.trials,
-                opts.seed,
-                (pi * methods.len() + mi) as u64,
-            )?;
-            let (lo, hi) = c.ci95()?;
-            rows.push(Row {
-                x_kind: kind,
-                x: *x,
-                method: m.name,
-                frequencies: m.freqs,
-                range_m: *d,
-                sigma_m: sig_m[0],
-                trials: c.trials,
-                failures: c.wrong,
-                flagged: c.flagged,
-                undetected_failures: c.wrong_fixed,
-                p_fail_mc: c.p_fail(),
-                ci95_lo: lo,
-                ci95_hi: hi,
-                p_fail_formula: formula(m, sig_m)?,
-                formula_kind: m.formula_kind,
-            });
-        }
+        let h0 = params.trajectory.start_altitude_m;
+        let d_ref = h0 / -ux;
+        let sigma_rels = vec![
+            0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.04, 0.05, 0.06, 0.08,
+        ];
+        let noise = params.noise.range;
+        let switch = params.schedule.switch_range_m;
+        let mut altitudes: Vec<f64> = [
+            600.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 3500.0, 4000.0,
+        ]
+        .into_iter()
+        .filter(|h| *h < h0)
+        .collect();
+        altitudes.push(h0);
+        Ok(Sweep {
+            preset: sc.name,
+            l,
+            pair,
+            k,
+            delta,
+            dmax,
+            step,
+            ux,
+            h0,
+            d_ref,
+            noise,
+            switch,
+            sigma_rels,
+            altitudes,
+            methods,
+        })
     }
 
-    // Figures: log10 of the failure probability, formulas as curves, Monte Carlo as
-    // markers with their 95 % intervals.
-    let floor = -10.0;
-    let lg = |p: f64| {
-        if p > 0.0 {
-            p.log10().max(floor - 1.0)
-        } else {
-            floor - 1.0
+    /// The sweep's points: (x_kind, x, true range, σ per frequency).
+    fn points(&self) -> Result<Vec<Point>, Error> {
+        let mut points: Vec<Point> = Vec::new();
+        for &s in &self.sigma_rels {
+            points.push((
+                "sigma_rel",
+                s,
+                self.d_ref,
+                vec![s * self.d_ref; self.l.len()],
+            ));
         }
-    };
-    let make_plot = |kind: &str, title: &str, x_label: &str, curve_x: Vec<f64>| {
+        for &h in &self.altitudes {
+            let d = self.slant(h);
+            let sig: Vec<f64> = self.l.iter().map(|li| self.noise.sigma_m(d, *li)).collect();
+            if sig.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+                return Err(Error::unsuitable(
+                    STUDY,
+                    format!(
+                        "preset {}: the range-noise model gives σ = {:?} m at {d:.0} m; the \
+                         study needs positive noise",
+                        self.preset, sig
+                    ),
+                ));
+            }
+            points.push(("altitude_m", h, d, sig));
+        }
+        Ok(points)
+    }
+
+    /// The Monte Carlo of every method at every point, beside its formula.
+    fn rows(&self, opts: &Options) -> Result<Vec<Row>, Error> {
+        let mut rows = Vec::new();
+        for (pi, (kind, x, d, sig)) in self.points()?.iter().enumerate() {
+            for (mi, m) in self.methods.iter().enumerate() {
+                let sig_m = &sig[..m.resolver.half_wavelengths_m().len()];
+                let c = monte_carlo_failures(
+                    m.resolver.as_ref(),
+                    *d,
+                    sig_m,
+                    opts.trials,
+                    opts.seed,
+                    (pi * self.methods.len() + mi) as u64,
+                )?;
+                let (lo, hi) = c.ci95()?;
+                rows.push(Row {
+                    x_kind: kind,
+                    x: *x,
+                    method: m.name,
+                    frequencies: m.freqs,
+                    range_m: *d,
+                    sigma_m: sig_m[0],
+                    trials: c.trials,
+                    failures: c.wrong,
+                    flagged: c.flagged,
+                    undetected_failures: c.wrong_fixed,
+                    p_fail_mc: c.p_fail(),
+                    ci95_lo: lo,
+                    ci95_hi: hi,
+                    p_fail_formula: self.formula(m, sig_m)?,
+                    formula_kind: m.formula_kind,
+                });
+            }
+        }
+        Ok(rows)
+    }
+
+    /// A failure-probability figure over the points of `kind`: log10 of the probability,
+    /// formulas as curves over `curve_x`, Monte Carlo as markers with their 95 % intervals.
+    fn plot(
+        &self,
+        rows: &[Row],
+        trials: u64,
+        kind: &str,
+        title: &str,
+        x_label: &str,
+        curve_x: Vec<f64>,
+    ) -> Plot {
+        let floor = -10.0;
+        let lg = |p: f64| {
+            if p > 0.0 {
+                p.log10().max(floor - 1.0)
+            } else {
+                floor - 1.0
+            }
+        };
         let mut p = Plot::new(title, x_label, "log10 failure probability");
         p.subtitle = format!(
             "{}: formulas (lines) and Monte Carlo (markers, {} trials per point, bars: 95 % \
              Clopper–Pearson intervals)",
-            sc.name, opts.trials
+            self.preset, trials
         );
         // Formula curves.
         let curve = |m: &Method| -> Vec<(f64, f64)> {
@@ -243,25 +300,25 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
                 .iter()
                 .filter_map(|&x| {
                     let sig: Vec<f64> = if kind == "sigma_rel" {
-                        vec![x * d_ref; l.len()]
+                        vec![x * self.d_ref; self.l.len()]
                     } else {
-                        let d = slant(x);
-                        l.iter().map(|li| noise.sigma_m(d, *li)).collect()
+                        let d = self.slant(x);
+                        self.l.iter().map(|li| self.noise.sigma_m(d, *li)).collect()
                     };
                     let n = m.resolver.half_wavelengths_m().len();
-                    formula(m, &sig[..n]).ok().map(|f| (x, lg(f)))
+                    self.formula(m, &sig[..n]).ok().map(|f| (x, lg(f)))
                 })
                 .collect()
         };
         p.series.push(Series::new(
             "pair formula 2Q(M/(2√(σ1²+σ2²))), f1,f2: exact for crt, ≈ for seed",
-            curve(&methods[1]),
+            curve(&self.methods[1]),
             Style::Line,
             palette::BLACK,
         ));
         p.series.push(Series::new(
             "1 − P_IB (integer bootstrapping), f1,f2,f3: bound for ml",
-            curve(&methods[2]),
+            curve(&self.methods[2]),
             Style::Dashed,
             palette::VERMILLION,
         ));
@@ -269,7 +326,7 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
         // with the same trials), drawn once as a grey tick.
         let mut zero_ticks = Vec::new();
         let mut zero_count = 0usize;
-        for m in &methods {
+        for m in &self.methods {
             let mut bars = Vec::new();
             let mut pts = Vec::new();
             for r in rows
@@ -302,7 +359,7 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
             p.series.push(Series::new(
                 format!(
                     "no failure in {} trials: 95 % upper bound ({zero_count} method·points)",
-                    opts.trials
+                    trials
                 ),
                 zero_ticks,
                 Style::Line,
@@ -311,93 +368,136 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
         }
         p.y_range = Some((floor, 0.2));
         p
-    };
+    }
+
+    /// What was measured and how it differs from the seed and SPEC A.4, in sentences
+    /// with the deciding numbers.
+    fn sentences(&self, rows: &[Row], opts: &Options) -> (String, String) {
+        let h0 = self.h0;
+        let get = |kind: &str, x: f64, m: &str| -> Option<&Row> {
+            rows.iter()
+                .find(|r| r.x_kind == kind && r.method == m && r.x == x)
+        };
+        let crt_rows: Vec<&Row> = rows.iter().filter(|r| r.method == "crt").collect();
+        let crt_inside = crt_rows.iter().filter(|r| r.formula_inside_ci()).count();
+        let bound_violations: Vec<String> = rows
+            .iter()
+            .filter(|r| r.method != "crt" && r.ci95_lo > r.p_fail_formula)
+            .map(|r| format!("{} at {} = {}", r.method, r.x_kind, r.x))
+            .collect();
+        let desc = |r: Option<&Row>| -> String {
+            r.map_or("n/a".into(), |r| {
+                format!(
+                    "{} {}/{} = {} [{}, {}] vs formula {}",
+                    r.method,
+                    r.failures,
+                    r.trials,
+                    fmt_g(r.p_fail_mc),
+                    fmt_g(r.ci95_lo),
+                    fmt_g(r.ci95_hi),
+                    fmt_g(r.p_fail_formula),
+                )
+            })
+        };
+        let s_hi = 0.05;
+        let measured = format!(
+            "At σ_rel = {s_hi} (D = {:.0} m, σ = {:.0} m per residue): {}; {}; {}. With the \
+             preset's own noise at {:.0} m altitude: {}; {}; {}. Monte Carlo with {} trials \
+             per point and method, seed {}.",
+            self.d_ref,
+            s_hi * self.d_ref,
+            desc(get("sigma_rel", s_hi, "crt")),
+            desc(get("sigma_rel", s_hi, "seed")),
+            desc(get("sigma_rel", s_hi, "ml")),
+            self.h0,
+            desc(get("altitude_m", h0, "crt")),
+            desc(get("altitude_m", h0, "seed")),
+            desc(get("altitude_m", h0, "ml")),
+            opts.trials,
+            opts.seed
+        );
+        let difference = format!(
+            "crt on (f1, f2): the exact pair formula lies inside the 95 % interval at {crt_inside} \
+             of {} points (about 95 % are expected to). seed on (f1, f2): the formula is a bound, \
+             not exact as the SPEC says — the scan's 12 candidates occupy only 12 of the 16 δ \
+             lattice points, so some errors beyond M/2 still decide right. ml on (f1, f2, f3): 1 − P_IB \
+             bounds its failures from above; counted here are wrong integers whether or not the \
+             ratio test flagged them (`undetected_failures` are the unflagged ones). {} The \
+             seed reports no failure curve; its trial (SPEC A.7.3) claims zero errors at \
+             σ_rel = 0.01, where the formula gives {} per (f1, f2) resolution at {:.0} m — \
+             too rare for {} trials, see `radnav lander montecarlo`.",
+            crt_rows.len(),
+            if bound_violations.is_empty() {
+                "No Monte Carlo interval lies above its bound.".to_string()
+            } else {
+                format!(
+                    "The bound is exceeded (interval entirely above it) at: {}.",
+                    bound_violations.join(", ")
+                )
+            },
+            fmt_g(
+                get("altitude_m", h0, "crt").map_or(f64::NAN, |r| r.p_fail_formula)
+            ),
+            self.h0,
+            opts.trials
+        );
+        (measured, difference)
+    }
+
+    /// 1 − P_IB for `ml` (an upper bound on its failures), the pair formula for the
+    /// others, at the residues' σ `sig`.
+    fn formula(&self, m: &Method, sig: &[f64]) -> Result<f64, Error> {
+        Ok(if m.name == "ml" {
+            // 1 − P_IB cannot be resolved below a few ulps of 1 in f64: report 2ε there,
+            // still an upper bound.
+            (1.0 - bootstrap_success_lower_bound(&self.l, sig, self.dmax)?).max(ML_BOUND_FLOOR)
+        } else {
+            pair_failure_probability(self.step, sig[0], sig[1])?
+        })
+    }
+
+    /// Beam 1's slant range at altitude `h` over level ground (SPEC A.3).
+    fn slant(&self, h: f64) -> f64 {
+        h / -self.ux
+    }
+}
+
+/// Run the study.
+pub fn study(opts: &Options) -> Result<Study, Error> {
+    if opts.trials == 0 {
+        return Err(Error::option(StudyOption::Trials, "must be at least 1"));
+    }
+    let sw = Sweep::new(opts)?;
+    let rows = sw.rows(opts)?;
     let dense = |lo: f64, hi: f64, n: usize| -> Vec<f64> {
         (0..=n)
             .map(|i| lo + (hi - lo) * i as f64 / n as f64)
             .collect()
     };
-    let fig_sigma = make_plot(
+    let fig_sigma = sw.plot(
+        &rows,
+        opts.trials,
         "sigma_rel",
-        &format!("Ambiguity failure probability against relative range noise, D = {d_ref:.0} m"),
+        &format!(
+            "Ambiguity failure probability against relative range noise, D = {:.0} m",
+            sw.d_ref
+        ),
         "σ_rel (range noise / range)",
-        dense(sigma_rels[0], sigma_rels[sigma_rels.len() - 1], 80),
+        dense(sw.sigma_rels[0], sw.sigma_rels[sw.sigma_rels.len() - 1], 80),
     );
-    let fig_alt = make_plot(
+    let fig_alt = sw.plot(
+        &rows,
+        opts.trials,
         "altitude_m",
         &format!(
             "Ambiguity failure probability against altitude, {} noise model",
-            sc.name
+            sw.preset
         ),
         "altitude (m), level ground (beam 1 slant range = altitude / sin ψ)",
-        dense(altitudes[0], h0, 80),
+        dense(sw.altitudes[0], sw.h0, 80),
     );
 
-    // Sentences from the measured rows.
-    let get = |kind: &str, x: f64, m: &str| -> Option<&Row> {
-        rows.iter()
-            .find(|r| r.x_kind == kind && r.method == m && r.x == x)
-    };
-    let crt_rows: Vec<&Row> = rows.iter().filter(|r| r.method == "crt").collect();
-    let crt_inside = crt_rows.iter().filter(|r| r.formula_inside_ci()).count();
-    let bound_violations: Vec<String> = rows
-        .iter()
-        .filter(|r| r.method != "crt" && r.ci95_lo > r.p_fail_formula)
-        .map(|r| format!("{} at {} = {}", r.method, r.x_kind, r.x))
-        .collect();
-    let desc = |r: Option<&Row>| -> String {
-        r.map_or("n/a".into(), |r| {
-            format!(
-                "{} {}/{} = {} [{}, {}] vs formula {}",
-                r.method,
-                r.failures,
-                r.trials,
-                fmt_g(r.p_fail_mc),
-                fmt_g(r.ci95_lo),
-                fmt_g(r.ci95_hi),
-                fmt_g(r.p_fail_formula),
-            )
-        })
-    };
-    let s_hi = 0.05;
-    let measured = format!(
-        "At σ_rel = {s_hi} (D = {d_ref:.0} m, σ = {:.0} m per residue): {}; {}; {}. With the \
-         preset's own noise at {h0:.0} m altitude: {}; {}; {}. Monte Carlo with {} trials \
-         per point and method, seed {}.",
-        s_hi * d_ref,
-        desc(get("sigma_rel", s_hi, "crt")),
-        desc(get("sigma_rel", s_hi, "seed")),
-        desc(get("sigma_rel", s_hi, "ml")),
-        desc(get("altitude_m", h0, "crt")),
-        desc(get("altitude_m", h0, "seed")),
-        desc(get("altitude_m", h0, "ml")),
-        opts.trials,
-        opts.seed
-    );
-    let difference = format!(
-        "crt on (f1, f2): the exact pair formula lies inside the 95 % interval at {crt_inside} \
-         of {} points (about 95 % are expected to). seed on (f1, f2): the formula is a bound, \
-         not exact as the SPEC says — the scan's 12 candidates occupy only 12 of the 16 δ \
-         lattice points, so some errors beyond M/2 still decide right. ml on (f1, f2, f3): 1 − P_IB \
-         bounds its failures from above; counted here are wrong integers whether or not the \
-         ratio test flagged them (`undetected_failures` are the unflagged ones). {} The \
-         seed reports no failure curve; its trial (SPEC A.7.3) claims zero errors at \
-         σ_rel = 0.01, where the formula gives {} per (f1, f2) resolution at {h0:.0} m — \
-         too rare for {} trials, see `radnav lander montecarlo`.",
-        crt_rows.len(),
-        if bound_violations.is_empty() {
-            "No Monte Carlo interval lies above its bound.".to_string()
-        } else {
-            format!(
-                "The bound is exceeded (interval entirely above it) at: {}.",
-                bound_violations.join(", ")
-            )
-        },
-        fmt_g(
-            get("altitude_m", h0, "crt").map_or(f64::NAN, |r| r.p_fail_formula)
-        ),
-        opts.trials
-    );
+    let (measured, difference) = sw.sentences(&rows, opts);
     let table = Table::of(&rows);
     Ok(Study {
         assessment: Assessment::new(
@@ -413,8 +513,9 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
                 name: figures::SUCCESS_SIGMA_REL.file.into(),
                 caption: format!(
                     "Failure probability of seed, crt (f1, f2) and ml (f1, f2, f3) against \
-                     σ_rel at D = {d_ref:.0} m: SPEC A.4 formulas (lines) and Monte Carlo \
-                     (markers, 95 % intervals)."
+                     σ_rel at D = {:.0} m: SPEC A.4 formulas (lines) and Monte Carlo \
+                     (markers, 95 % intervals).",
+                    sw.d_ref
                 ),
                 contents: fig_sigma.to_svg(),
             },
@@ -423,7 +524,7 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
                 caption: format!(
                     "Failure probability against altitude with the {} noise model \
                      (level ground, beam 1): formulas and Monte Carlo.",
-                    sc.name
+                    sw.preset
                 ),
                 contents: fig_alt.to_svg(),
             },
@@ -444,19 +545,19 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
         measured,
         difference,
         parameters: json!({
-            "preset": sc.name,
+            "preset": sw.preset,
             "seed": opts.seed,
             "trials_per_point": opts.trials,
-            "pair_half_wavelengths_m": pair,
-            "rotation_half_wavelengths_m": l,
-            "pair_step_m": step,
-            "k": k,
-            "delta": delta,
-            "max_range_m": dmax,
-            "sigma_rel_sweep_range_m": d_ref,
-            "altitudes_m": altitudes,
-            "switch_range_m": switch,
-            "noise_model": format!("{noise:?}"),
+            "pair_half_wavelengths_m": sw.pair,
+            "rotation_half_wavelengths_m": sw.l,
+            "pair_step_m": sw.step,
+            "k": sw.k,
+            "delta": sw.delta,
+            "max_range_m": sw.dmax,
+            "sigma_rel_sweep_range_m": sw.d_ref,
+            "altitudes_m": sw.altitudes,
+            "switch_range_m": sw.switch,
+            "noise_model": format!("{:?}", sw.noise),
             "ml_failure_rate": radnav_lander::ambiguity::ml::DEFAULT_FAILURE_RATE,
             "ml_bound_floor": ML_BOUND_FLOOR,
             "truth": "fixed true range per point; residue errors independent N(0, σ_i²); no prior",
