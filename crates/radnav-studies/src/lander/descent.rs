@@ -222,70 +222,119 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
                 .map(move |b| Row::of(tag, &f.name, b))
         })
         .collect();
-    // (descent, figure kind) → the study's name for it and the caption.
-    let caption = |r: Reproduction, kind: DescentFigure| -> (&'static FigureName, &'static str) {
-        match (r, kind) {
-            (Reproduction::Seed2mps, F::Residues) => (
-                kind.name(r),
-                "The residues B = (D + ε) mod L of every measurement on f1, f2, f3 and, below \
-                 the switch, f4, 2 m/s from 4500 m (all beams).",
-            ),
-            (Reproduction::Seed2mps, F::FractionalParts) => (
-                kind.name(r),
-                "The fractional parts δ of n̄1 (formula 8, k = 4) for every scan index x, for \
-                 the (f1, f2) pairs resolved near 4000 m in the 2 m/s descent; the candidate \
-                 the scan ranks first (smallest |δ|) marked.",
-            ),
-            (Reproduction::Seed2mps, F::Range) => (
-                kind.name(r),
-                "Resolved slant range against altitude, 2 m/s from 4500 m (all beams; wrong \
-                 resolutions marked), beside the pattern-mean and the geometric beam-axis \
-                 true range.",
-            ),
-            (Reproduction::Seed2mps, F::RangeByPair) => (
-                kind.name(r),
-                "Resolved range at 4000–4500 m coloured by the frequency pair it was resolved \
-                 from, 2 m/s, beside the true range (black: pattern mean; dashed: beam axis).",
-            ),
-            (Reproduction::Seed2mps, F::RangeErrorTop) => (
-                kind.name(r),
-                "Range error (resolved − pattern-mean range) at 4000–4500 m, 2 m/s, with ±1σ of \
-                 the noise model and the mean error against the geometric beam-axis range.",
-            ),
-            (Reproduction::Seed2mps, F::RangeErrorLow) => (
-                kind.name(r),
-                "Range error below 200 m (after the switch to f4), 2 m/s, down to the ground, \
-                 against the pattern-mean and (mean) the beam-axis range.",
-            ),
-            (_, F::Range) => (
-                kind.name(r),
-                "Resolved slant range against altitude, 50 m/s from 4500 m to 500 m, beside the \
-                 pattern-mean and the geometric beam-axis true range.",
-            ),
-            _ => (
-                &figures::RANGE_ERROR_50MPS,
-                "Range error against altitude for the 50 m/s descent (no seed figure), against \
-                 the pattern-mean and (mean) the beam-axis range.",
-            ),
-        }
-    };
-    let figures: Vec<StudyFile> = [
-        (Reproduction::Seed2mps, &d2),
-        (Reproduction::Seed50mps, &d50),
-    ]
-    .iter()
-    .flat_map(|(r, f)| {
-        f.svgs.iter().map(|(kind, svg)| {
-            let (name, caption) = caption(*r, *kind);
-            StudyFile {
-                name: name.file.to_string(),
-                caption: caption.to_string(),
-                contents: svg.clone(),
-            }
-        })
+    let figures = study_figures(&d2, &d50);
+    let (measured, difference) = sentences(&d2, &d50, opts.seed);
+    let table = Table::of(&rows);
+    Ok(Study {
+        assessment: assess(&rows)?,
+        name: "descent".into(),
+        system: "lander".into(),
+        title: "Descents at 2 m/s and 50 m/s: residues, the scan's fractional parts, resolved \
+                range and its error by altitude (seed Fig. 1, 3–7)"
+            .into(),
+        figures,
+        tables: vec![StudyFile {
+            name: "descent_bands.csv".into(),
+            caption: "Range error by altitude band for both descents (correctly resolved \
+                      slots; resolution errors counted apart)."
+                .into(),
+            contents: table.to_csv(),
+        }],
+        rows: table,
+        seed_claim: "Seed 000 Fig. 1 and 3 (the residues on the four frequencies, the scan's \
+                     fractional parts at 4000 m) and Fig. 4–7 (SPEC A.7.2): descents from 4500 m at 2 m/s (to the \
+                     ground) and 50 m/s (to 500 m), σ_rel = 0.01, k = 4, Δ = 0.05: error up \
+                     to about 450 m near 4000 m, about 1.5 m at 100 m after the switch to \
+                     f4, centimetres near the ground; range restored without errors."
+            .into(),
+        measured,
+        difference,
+        parameters: json!({
+            "presets": [d2.name, d50.name],
+            "seed": opts.seed,
+            "band_edges_m": BAND_EDGES_M,
+            "note": "descent always flies paper-2mps and paper-50mps; --preset is not used",
+            "errors_over": "correctly resolved slots (resolution errors counted apart)",
+            "switch_to_final_2mps": d2.summary["switch_to_final"],
+            "range_error_vs_axis_relative_mean_2mps": d2.overall.range_error_axis_rel.mean(),
+            "range_error_vs_axis_relative_mean_50mps": d50.overall.range_error_axis_rel.mean(),
+            "velocity_bias_mps_2mps": d2.summary["velocity_bias_mps"],
+            "velocity_bias_mps_50mps": d50.summary["velocity_bias_mps"],
+            "resolution_errors_by_pair_2mps": d2.summary["resolution_errors_by_pair"],
+            "resolution_errors_by_pair_50mps": d50.summary["resolution_errors_by_pair"],
+        }),
     })
-    .collect();
+}
 
+/// A figure of the study: its name (by the descent it comes from) and its caption.
+fn caption(r: Reproduction, kind: DescentFigure) -> (&'static FigureName, &'static str) {
+    use DescentFigure as F;
+    match (r, kind) {
+        (Reproduction::Seed2mps, F::Residues) => (
+            kind.name(r),
+            "The residues B = (D + ε) mod L of every measurement on f1, f2, f3 and, below \
+         the switch, f4, 2 m/s from 4500 m (all beams).",
+        ),
+        (Reproduction::Seed2mps, F::FractionalParts) => (
+            kind.name(r),
+            "The fractional parts δ of n̄1 (formula 8, k = 4) for every scan index x, for \
+         the (f1, f2) pairs resolved near 4000 m in the 2 m/s descent; the candidate \
+         the scan ranks first (smallest |δ|) marked.",
+        ),
+        (Reproduction::Seed2mps, F::Range) => (
+            kind.name(r),
+            "Resolved slant range against altitude, 2 m/s from 4500 m (all beams; wrong \
+         resolutions marked), beside the pattern-mean and the geometric beam-axis \
+         true range.",
+        ),
+        (Reproduction::Seed2mps, F::RangeByPair) => (
+            kind.name(r),
+            "Resolved range at 4000–4500 m coloured by the frequency pair it was resolved \
+         from, 2 m/s, beside the true range (black: pattern mean; dashed: beam axis).",
+        ),
+        (Reproduction::Seed2mps, F::RangeErrorTop) => (
+            kind.name(r),
+            "Range error (resolved − pattern-mean range) at 4000–4500 m, 2 m/s, with ±1σ of \
+         the noise model and the mean error against the geometric beam-axis range.",
+        ),
+        (Reproduction::Seed2mps, F::RangeErrorLow) => (
+            kind.name(r),
+            "Range error below 200 m (after the switch to f4), 2 m/s, down to the ground, \
+         against the pattern-mean and (mean) the beam-axis range.",
+        ),
+        (_, F::Range) => (
+            kind.name(r),
+            "Resolved slant range against altitude, 50 m/s from 4500 m to 500 m, beside the \
+         pattern-mean and the geometric beam-axis true range.",
+        ),
+        _ => (
+            &figures::RANGE_ERROR_50MPS,
+            "Range error against altitude for the 50 m/s descent (no seed figure), against \
+         the pattern-mean and (mean) the beam-axis range.",
+        ),
+    }
+}
+
+/// The figures of both descents, named and captioned.
+fn study_figures(d2: &Flown, d50: &Flown) -> Vec<StudyFile> {
+    [(Reproduction::Seed2mps, d2), (Reproduction::Seed50mps, d50)]
+        .iter()
+        .flat_map(|(r, f)| {
+            f.svgs.iter().map(|(kind, svg)| {
+                let (name, caption) = caption(*r, *kind);
+                StudyFile {
+                    name: name.file.to_string(),
+                    caption: caption.to_string(),
+                    contents: svg.clone(),
+                }
+            })
+        })
+        .collect()
+}
+
+/// What the two descents measured, and how it differs from the seed, in sentences with
+/// the deciding numbers.
+fn sentences(d2: &Flown, d50: &Flown, seed: u64) -> (String, String) {
     let errs = |f: &Flown| f.outcome.resolution_errors();
     let axis_rel = |f: &Flown| f.overall.range_error_axis_rel.mean();
     let axis_pct = |f: &Flown| format!("{:.2} %", 100.0 * axis_rel(f));
@@ -295,9 +344,9 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
     };
     let meas = |f: &Flown| f.bands.iter().map(|b| b.measurements).sum::<u64>();
     let cm = |x: f64| format!("{:.1} cm", 100.0 * x);
-    let top = band_of(&d2, 4000.0);
-    let at100 = band_of(&d2, 90.0);
-    let ground = band_of(&d2, 0.0);
+    let top = band_of(d2, 4000.0);
+    let at100 = band_of(d2, 90.0);
+    let ground = band_of(d2, 0.0);
     let switch_alt = d2.outcome.switch.map(|s| s.altitude_m);
     let measured = format!(
         "2 m/s (seed {seed}): at 4000–4500 m the range error is RMS {} m, max {} m, and the \
@@ -313,14 +362,14 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
         ground.map_or("n/a".into(), |b| cm(b.range_err_rms_m)),
         ground.map_or("n/a".into(), |b| cm(b.range_err_max_m)),
         switch_alt.map_or("n/a".into(), |a| format!("{a:.0}")),
-        errs(&d2),
-        meas(&d2),
-        band_of(&d50, 4000.0).map_or("n/a".into(), |b| fmt_g(b.range_err_rms_m)),
-        band_of(&d50, 4000.0).map_or("n/a".into(), |b| fmt_g(b.range_err_max_m)),
-        band_of(&d50, 4000.0).map_or("n/a".into(), |b| fmt_g(b.residue_disagreement_max_m)),
-        errs(&d50),
-        meas(&d50),
-        seed = opts.seed,
+        errs(d2),
+        meas(d2),
+        band_of(d50, 4000.0).map_or("n/a".into(), |b| fmt_g(b.range_err_rms_m)),
+        band_of(d50, 4000.0).map_or("n/a".into(), |b| fmt_g(b.range_err_max_m)),
+        band_of(d50, 4000.0).map_or("n/a".into(), |b| fmt_g(b.residue_disagreement_max_m)),
+        errs(d50),
+        meas(d50),
+        seed = seed,
     );
     let dis = top.map_or(f64::NAN, |b| b.residue_disagreement_max_m);
     let sig_top = top.map_or(f64::NAN, |b| b.noise_rms_m);
@@ -377,52 +426,13 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
         } else {
             "Near the ground the error does NOT fall to centimetres (see the 0–1 m row)."
         },
-        errs(&d2),
-        errs(&d50),
-        axis_pct(&d2),
-        axis_pct(&d50),
-        4789.0 * axis_rel(&d2),
-        vx_bias(&d2),
-        vx_bias(&d50),
+        errs(d2),
+        errs(d50),
+        axis_pct(d2),
+        axis_pct(d50),
+        4789.0 * axis_rel(d2),
+        vx_bias(d2),
+        vx_bias(d50),
     );
-    let table = Table::of(&rows);
-    Ok(Study {
-        assessment: assess(&rows)?,
-        name: "descent".into(),
-        system: "lander".into(),
-        title: "Descents at 2 m/s and 50 m/s: residues, the scan's fractional parts, resolved \
-                range and its error by altitude (seed Fig. 1, 3–7)"
-            .into(),
-        figures,
-        tables: vec![StudyFile {
-            name: "descent_bands.csv".into(),
-            caption: "Range error by altitude band for both descents (correctly resolved \
-                      slots; resolution errors counted apart)."
-                .into(),
-            contents: table.to_csv(),
-        }],
-        rows: table,
-        seed_claim: "Seed 000 Fig. 1 and 3 (the residues on the four frequencies, the scan's \
-                     fractional parts at 4000 m) and Fig. 4–7 (SPEC A.7.2): descents from 4500 m at 2 m/s (to the \
-                     ground) and 50 m/s (to 500 m), σ_rel = 0.01, k = 4, Δ = 0.05: error up \
-                     to about 450 m near 4000 m, about 1.5 m at 100 m after the switch to \
-                     f4, centimetres near the ground; range restored without errors."
-            .into(),
-        measured,
-        difference,
-        parameters: json!({
-            "presets": [d2.name, d50.name],
-            "seed": opts.seed,
-            "band_edges_m": BAND_EDGES_M,
-            "note": "descent always flies paper-2mps and paper-50mps; --preset is not used",
-            "errors_over": "correctly resolved slots (resolution errors counted apart)",
-            "switch_to_final_2mps": d2.summary["switch_to_final"],
-            "range_error_vs_axis_relative_mean_2mps": axis_rel(&d2),
-            "range_error_vs_axis_relative_mean_50mps": axis_rel(&d50),
-            "velocity_bias_mps_2mps": d2.summary["velocity_bias_mps"],
-            "velocity_bias_mps_50mps": d50.summary["velocity_bias_mps"],
-            "resolution_errors_by_pair_2mps": d2.summary["resolution_errors_by_pair"],
-            "resolution_errors_by_pair_50mps": d50.summary["resolution_errors_by_pair"],
-        }),
-    })
+    (measured, difference)
 }
