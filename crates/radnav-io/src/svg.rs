@@ -469,13 +469,50 @@ impl Plot {
     }
 
     /// The SVG of the plot with clip path `clip_id`; `at_y`: nested in a stack at that
-    /// height.
+    /// height. Drawn in stages: the header, the grid and axes, the series (dot clouds,
+    /// then lines, then markers), the frame, the legend.
     fn render(&self, clip_id: &str, at_y: Option<f64>) -> String {
+        let fr = self.frame();
+        let mut o = String::new();
+        self.write_header(&mut o, &fr, at_y);
+        self.write_axes(&mut o, &fr);
+        let Frame { ml, mt, pw, ph, .. } = fr;
+        // Data, clipped to the plot area.
+        let _ = writeln!(
+            o,
+            r#"<defs><clipPath id="{clip_id}"><rect x="{ml}" y="{mt}" width="{pw}" height="{ph}"/></clipPath></defs>"#
+        );
+        let shapes = self.shapes();
+        // (layer, svg) per series: 0 dot clouds, 1 lines, 2 markers (drawn in that order).
+        let mut layers: Vec<(u8, String)> = Vec::new();
+        let mut legend: Vec<(String, &Series, Option<Shape>)> = Vec::new();
+        for (s, shape) in self.series.iter().zip(&shapes) {
+            let (layer, g, label) = self.series_svg(s, *shape, &fr, clip_id);
+            layers.push((layer, g));
+            if !s.label.is_empty() {
+                legend.push((label, s, *shape));
+            }
+        }
+        for layer in 0..3u8 {
+            for (_, g) in layers.iter().filter(|(l, _)| *l == layer) {
+                o.push_str(g);
+            }
+        }
+        let _ = writeln!(
+            o,
+            r#"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
+        );
+        Self::write_legend(&mut o, &fr, &legend);
+        o.push_str("</svg>\n");
+        o
+    }
+
+    /// The canvas, the margins and the data ranges.
+    fn frame(&self) -> Frame {
         let (w, h) = (self.width, self.height);
         let (ml, mr) = (84.0, 24.0);
         let mt = if self.subtitle.is_empty() { 44.0 } else { 62.0 };
         // The legend sits below the x-axis label, entries flowing left to right.
-        let entry_w = |label: &str| 44.0 + label.chars().count() as f64 * 6.4;
         let extra = self.legend_rows() as f64 * 18.0;
         let h = h + extra;
         let mb = 60.0 + extra;
@@ -494,9 +531,24 @@ impl Plot {
                     .flat_map(|s| s.points.iter().map(|p| p.1)),
             )
         });
-        let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
-        let sy = |y: f64| mt + ph - (y - y0) / (y1 - y0) * ph;
-        let mut o = String::new();
+        Frame {
+            w,
+            h,
+            ml,
+            mr,
+            mt,
+            pw,
+            ph,
+            x0,
+            x1,
+            y0,
+            y1,
+        }
+    }
+
+    /// The `<svg>` element, the background, the title and the subtitle.
+    fn write_header(&self, o: &mut String, fr: &Frame, at_y: Option<f64>) {
+        let Frame { w, h, .. } = *fr;
         let at = at_y.map_or(String::new(), |y| format!(r#"x="0" y="{y}" "#));
         let _ = writeln!(
             o,
@@ -517,7 +569,22 @@ impl Plot {
                 esc(&self.subtitle)
             );
         }
-        // Grid and ticks.
+    }
+
+    /// The grid, the ticks and their labels, the zero line and the axis labels.
+    fn write_axes(&self, o: &mut String, fr: &Frame) {
+        let Frame {
+            ml,
+            mt,
+            pw,
+            ph,
+            x0,
+            x1,
+            y0,
+            y1,
+            ..
+        } = *fr;
+        let (sx, sy) = (|x| fr.sx(x), |y| fr.sy(y));
         let (xt, xs) = nice_ticks(x0, x1, 8);
         let (yt, ys) = nice_ticks(y0, y1, 7);
         for &t in &xt {
@@ -566,151 +633,156 @@ impl Plot {
             mt + ph / 2.0,
             esc(&self.y_label)
         );
-        // Data, clipped to the plot area.
-        let _ = writeln!(
-            o,
-            r#"<defs><clipPath id="{clip_id}"><rect x="{ml}" y="{mt}" width="{pw}" height="{ph}"/></clipPath></defs>"#
-        );
-        let shapes = self.shapes();
-        // (layer, svg) per series: 0 dot clouds, 1 lines, 2 markers (drawn in that order).
-        let mut layers: Vec<(u8, String)> = Vec::new();
-        let mut legend: Vec<(String, &Series, Option<Shape>)> = Vec::new();
-        for (s, shape) in self.series.iter().zip(&shapes) {
-            let mut g = String::new();
-            let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
-            let finite: Vec<&(f64, f64)> = s
-                .points
-                .iter()
-                .filter(|p| p.0.is_finite() && p.1.is_finite())
-                .collect();
-            let off: Vec<&&(f64, f64)> = finite
-                .iter()
-                .filter(|p| !inside(p) && p.0 >= x0 && p.0 <= x1)
-                .collect();
-            let mut label = s.label.clone();
-            let layer = match s.style {
-                Style::Line | Style::Dashed => {
-                    let dash = if s.style == Style::Dashed {
-                        r#" stroke-dasharray="6 4""#
+    }
+
+    /// One series' SVG, its layer (0 dot clouds, 1 lines, 2 markers) and its legend
+    /// label (with the notes on thinned and off-scale points).
+    fn series_svg(
+        &self,
+        s: &Series,
+        shape: Option<Shape>,
+        fr: &Frame,
+        clip_id: &str,
+    ) -> (u8, String, String) {
+        let Frame {
+            mt,
+            ph,
+            x0,
+            x1,
+            y0,
+            y1,
+            ..
+        } = *fr;
+        let (sx, sy) = (|x| fr.sx(x), |y| fr.sy(y));
+        let mut g = String::new();
+        let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+        let finite: Vec<&(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let off: Vec<&&(f64, f64)> = finite
+            .iter()
+            .filter(|p| !inside(p) && p.0 >= x0 && p.0 <= x1)
+            .collect();
+        let mut label = s.label.clone();
+        let layer = match s.style {
+            Style::Line | Style::Dashed => {
+                let dash = if s.style == Style::Dashed {
+                    r#" stroke-dasharray="6 4""#
+                } else {
+                    ""
+                };
+                let mut d = String::new();
+                let mut pen = false;
+                for p in &s.points {
+                    if p.0.is_finite() && p.1.is_finite() {
+                        let _ = write!(
+                            d,
+                            "{}{:.2} {:.2} ",
+                            if pen { "L" } else { "M" },
+                            sx(p.0),
+                            sy(p.1)
+                        );
+                        pen = true;
                     } else {
-                        ""
-                    };
+                        pen = false;
+                    }
+                }
+                let _ = writeln!(
+                    g,
+                    r#"<path clip-path="url(#{clip_id})" d="{d}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
+                    s.color
+                );
+                1
+            }
+            Style::Dots | Style::Markers => {
+                let shape = shape.unwrap_or(Shape::Circle);
+                let pts: Vec<&&(f64, f64)> = finite.iter().filter(|p| inside(p)).collect();
+                let stride = if s.style == Style::Dots && pts.len() > self.max_dots {
+                    pts.len().div_ceil(self.max_dots)
+                } else {
+                    1
+                };
+                if stride > 1 {
+                    let _ = write!(label, " (1 in {stride} of {} shown)", pts.len());
+                }
+                if s.style == Style::Dots {
+                    // Small filled glyphs; circles as zero-length strokes with round
+                    // caps (compact for large clouds, drawn by every renderer).
                     let mut d = String::new();
-                    let mut pen = false;
-                    for p in &s.points {
-                        if p.0.is_finite() && p.1.is_finite() {
-                            let _ = write!(
-                                d,
-                                "{}{:.2} {:.2} ",
-                                if pen { "L" } else { "M" },
-                                sx(p.0),
-                                sy(p.1)
+                    match shape {
+                        Shape::Circle => {
+                            for p in pts.iter().step_by(stride) {
+                                let _ = write!(d, "M{:.1} {:.1}h0", sx(p.0), sy(p.1));
+                            }
+                            let _ = writeln!(
+                                g,
+                                r#"<path d="{d}" stroke="{}" stroke-width="2.8" stroke-linecap="round" fill="none"/>"#,
+                                s.color
                             );
-                            pen = true;
-                        } else {
-                            pen = false;
                         }
+                        _ => {
+                            for p in pts.iter().step_by(stride) {
+                                d.push_str(&shape.path(sx(p.0), sy(p.1), 2.0));
+                            }
+                            let fill = if shape.is_stroke_only() {
+                                "none"
+                            } else {
+                                s.color.as_str()
+                            };
+                            let _ = writeln!(
+                                g,
+                                r#"<path d="{d}" fill="{fill}" stroke="{}" stroke-width="{}"/>"#,
+                                s.color,
+                                if shape.is_stroke_only() { 1.2 } else { 0.3 }
+                            );
+                        }
+                    }
+                } else {
+                    let mut d = String::new();
+                    for p in &pts {
+                        d.push_str(&shape.path(sx(p.0), sy(p.1), 4.5));
                     }
                     let _ = writeln!(
                         g,
-                        r#"<path clip-path="url(#{clip_id})" d="{d}" fill="none" stroke="{}" stroke-width="1.6"{dash}/>"#,
+                        r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.8"/>"#,
                         s.color
                     );
-                    1
                 }
-                Style::Dots | Style::Markers => {
-                    let shape = shape.unwrap_or(Shape::Circle);
-                    let pts: Vec<&&(f64, f64)> = finite.iter().filter(|p| inside(p)).collect();
-                    let stride = if s.style == Style::Dots && pts.len() > self.max_dots {
-                        pts.len().div_ceil(self.max_dots)
-                    } else {
-                        1
-                    };
-                    if stride > 1 {
-                        let _ = write!(label, " (1 in {stride} of {} shown)", pts.len());
-                    }
-                    if s.style == Style::Dots {
-                        // Small filled glyphs; circles as zero-length strokes with round
-                        // caps (compact for large clouds, drawn by every renderer).
-                        let mut d = String::new();
-                        match shape {
-                            Shape::Circle => {
-                                for p in pts.iter().step_by(stride) {
-                                    let _ = write!(d, "M{:.1} {:.1}h0", sx(p.0), sy(p.1));
-                                }
-                                let _ = writeln!(
-                                    g,
-                                    r#"<path d="{d}" stroke="{}" stroke-width="2.8" stroke-linecap="round" fill="none"/>"#,
-                                    s.color
-                                );
-                            }
-                            _ => {
-                                for p in pts.iter().step_by(stride) {
-                                    d.push_str(&shape.path(sx(p.0), sy(p.1), 2.0));
-                                }
-                                let fill = if shape.is_stroke_only() {
-                                    "none"
-                                } else {
-                                    s.color.as_str()
-                                };
-                                let _ = writeln!(
-                                    g,
-                                    r#"<path d="{d}" fill="{fill}" stroke="{}" stroke-width="{}"/>"#,
-                                    s.color,
-                                    if shape.is_stroke_only() { 1.2 } else { 0.3 }
-                                );
-                            }
-                        }
-                    } else {
-                        let mut d = String::new();
-                        for p in &pts {
-                            d.push_str(&shape.path(sx(p.0), sy(p.1), 4.5));
-                        }
-                        let _ = writeln!(
-                            g,
-                            r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.8"/>"#,
-                            s.color
-                        );
-                    }
-                    // Off-scale points: triangles on the frame.
-                    for p in &off {
-                        let (x, up) = (sx(p.0), p.1 > y1);
-                        let y = if up { mt + 1.0 } else { mt + ph - 1.0 };
-                        let dy = if up { 8.0 } else { -8.0 };
-                        let _ = writeln!(
-                            g,
-                            r#"<path d="M{:.1} {:.1} l-4 {dy} h8 z" fill="{}"/>"#,
-                            x, y, s.color
-                        );
-                    }
-                    if !off.is_empty() {
-                        let _ = write!(label, " ({} off scale, ▲▼ on the frame)", off.len());
-                    }
-                    if s.style == Style::Dots {
-                        0
-                    } else {
-                        2
-                    }
+                // Off-scale points: triangles on the frame.
+                for p in &off {
+                    let (x, up) = (sx(p.0), p.1 > y1);
+                    let y = if up { mt + 1.0 } else { mt + ph - 1.0 };
+                    let dy = if up { 8.0 } else { -8.0 };
+                    let _ = writeln!(
+                        g,
+                        r#"<path d="M{:.1} {:.1} l-4 {dy} h8 z" fill="{}"/>"#,
+                        x, y, s.color
+                    );
                 }
-            };
-            layers.push((layer, g));
-            if !s.label.is_empty() {
-                legend.push((label, s, *shape));
+                if !off.is_empty() {
+                    let _ = write!(label, " ({} off scale, ▲▼ on the frame)", off.len());
+                }
+                if s.style == Style::Dots {
+                    0
+                } else {
+                    2
+                }
             }
-        }
-        for layer in 0..3u8 {
-            for (_, g) in layers.iter().filter(|(l, _)| *l == layer) {
-                o.push_str(g);
-            }
-        }
-        let _ = writeln!(
-            o,
-            r#"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
-        );
-        // Legend (below the x-axis label).
+        };
+        (layer, g, label)
+    }
+
+    /// The legend below the x-axis label, entries flowing left to right.
+    fn write_legend(o: &mut String, fr: &Frame, legend: &[(String, &Series, Option<Shape>)]) {
+        let Frame {
+            w, ml, mr, mt, ph, ..
+        } = *fr;
+        let entry_w = |label: &str| 44.0 + label.chars().count() as f64 * 6.4;
         if !legend.is_empty() {
             let (mut flow_x, mut y) = (f64::INFINITY, mt + ph + 44.0);
-            for (label, s, shape) in &legend {
+            for (label, s, shape) in legend {
                 let ew = entry_w(label);
                 if flow_x + ew > w - mr {
                     flow_x = ml;
@@ -756,8 +828,35 @@ impl Plot {
                 );
             }
         }
-        o.push_str("</svg>\n");
-        o
+    }
+}
+
+/// A plot's geometry: the canvas size, the margins (left, right, top), the plot area and
+/// the data ranges on the axes.
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    w: f64,
+    h: f64,
+    ml: f64,
+    mr: f64,
+    mt: f64,
+    pw: f64,
+    ph: f64,
+    x0: f64,
+    x1: f64,
+    y0: f64,
+    y1: f64,
+}
+
+impl Frame {
+    /// The canvas x of data x.
+    fn sx(&self, x: f64) -> f64 {
+        self.ml + (x - self.x0) / (self.x1 - self.x0) * self.pw
+    }
+
+    /// The canvas y of data y.
+    fn sy(&self, y: f64) -> f64 {
+        self.mt + self.ph - (y - self.y0) / (self.y1 - self.y0) * self.ph
     }
 }
 
