@@ -33,133 +33,11 @@ pub fn study(s: &Scenario, opts: &Options) -> Result<Study, Error> {
             opts.seed,
         )?);
     }
-    let figure = |snr: f64| {
-        let mut plot = Plot::new(
-            format!("Relative duration errors by filter at thresholds 0.1 and 0.7, SNR {snr}"),
-            "threshold, fraction of the largest peak",
-            "log10 of the RMS relative duration error",
-        );
-        plot.subtitle = format!(
-            "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; circles: radnav, bars: the seed, orange dashes: the Cramér–Rao bound",
-            s.name,
-            20.0 * snr.log10(),
-            opts.passes
-        );
-        // Two thresholds only: each is a cluster of one marker per filter, side by side,
-        // with no line between the thresholds (nothing was measured in between).
-        plot.x_range = Some((0.0, 0.8));
-        let colours = [GREY, BLUE, GREEN, RED, PURPLE];
-        let n = FilterKind::MAIN.len() as f64;
-        let dodge = |k: usize| FILTER_DODGE * (k as f64 - 0.5 * (n - 1.0));
-        for (k, (kind, c)) in FilterKind::MAIN.iter().zip(colours).enumerate() {
-            let pts: Vec<(f64, f64)> = rows
-                .iter()
-                .filter(|r| r.filter == kind.name() && r.snr == snr)
-                .map(|r| (r.threshold + dodge(k), r.duration_rel_err_rms.log10()))
-                .collect();
-            let missing = pts.iter().filter(|p| !p.1.is_finite()).count();
-            let label = if missing > 0 {
-                format!("{} ({missing} cell without a track)", kind.name())
-            } else {
-                kind.name().to_string()
-            };
-            plot.series.push(Series::new(label, pts, Style::Markers, c));
-            // The seed's value: a short bar at the filter's place in the cluster.
-            let mut seed_pts = Vec::new();
-            for (t, _, v) in SEED_FILTER_TABLE
-                .iter()
-                .filter(|(_, f, _)| *f == kind.name())
-            {
-                let x = t + dodge(k);
-                let y = v.log10();
-                seed_pts.extend([(x - 0.4 * FILTER_DODGE, y), (x + 0.4 * FILTER_DODGE, y)]);
-                seed_pts.push((f64::NAN, f64::NAN));
-            }
-            if !seed_pts.is_empty() {
-                plot.series.push(Series::new(
-                    format!("{} (seed)", kind.name()),
-                    seed_pts,
-                    Style::Line,
-                    c,
-                ));
-            }
-        }
-        // The Cramér–Rao bound of each threshold, across its cluster.
-        let half = 0.5 * (n + 1.0) * FILTER_DODGE;
-        let mut bound = Vec::new();
-        for (t, b) in threshold_curve(&with_snr(s, snr), &ths) {
-            if let Ok(b) = b {
-                let y = b.duration_rel_sigma_rms.log10();
-                bound.extend([(t - half, y), (t + half, y), (f64::NAN, f64::NAN)]);
-            }
-        }
-        plot.series.push(Series::new(
-            format!("duration Cramér–Rao bound, SNR {snr}"),
-            bound,
-            Style::Dashed,
-            ORANGE,
-        ));
-        plot.to_svg()
-    };
-    let row = |snr: f64, t: f64, f: &str| {
-        rows.iter()
-            .find(|r| r.snr == snr && (r.threshold - t).abs() < 1e-9 && r.filter == f)
-    };
-    let cell =
-        |snr: f64, t: f64, f: &str| row(snr, t, f).map_or(f64::NAN, |r| r.duration_rel_err_rms);
-    let line = |snr: f64, t: f64| {
-        let cells = ["raw", "narrow", "wide", "dual", "imm"]
-            .iter()
-            .map(|f| {
-                let fails = row(snr, t, f).map_or(0, |r| r.failures);
-                let mut c = format!("{f} {}", pct_or_failed(cell(snr, t, f), fails));
-                if fails > 0 && cell(snr, t, f).is_finite() {
-                    let _ = write!(c, " ({fails} passes failed)");
-                }
-                c
-            })
-            .collect::<Vec<_>>()
-            .join(", ");
-        // The Cramér–Rao bound of the durations and each filter's RMS over it.
-        let bound = threshold_curve(&with_snr(s, snr), &[t])
-            .pop()
-            .and_then(|(_, b)| b.ok())
-            .map(|b| b.duration_rel_sigma_rms);
-        match bound {
-            Some(b) => {
-                let eff = ["raw", "narrow", "wide", "dual", "imm"]
-                    .iter()
-                    .filter(|f| cell(snr, t, f).is_finite())
-                    .map(|f| format!("{f} {:.1}", cell(snr, t, f) / b))
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                format!("{cells}; Cramér–Rao bound {} (RMS over it: {eff})", pct(b))
-            }
-            None => format!("{cells}; no Cramér–Rao bound at this threshold"),
-        }
-    };
-    let ratio =
-        |snr: f64, t: f64| cell(snr, t, "dual") / cell(snr, t, "narrow").min(cell(snr, t, "wide"));
+    let line = |snr: f64, t: f64| line(s, &rows, snr, t);
+    let figure = |snr: f64| figure(s, &rows, &ths, snr, opts.passes);
+    let assessment = assess(&rows, snrs);
     let (lo, hi) = (snrs[0], snrs[1]);
-    let gains = [ratio(lo, 0.7), ratio(hi, 0.1), ratio(hi, 0.7)];
-    let best = gains
-        .iter()
-        .copied()
-        .filter(|g| g.is_finite())
-        .fold(f64::INFINITY, f64::min);
-    // The seed's switched pair is 80–250× better than its better single filter
-    // (4 % → 0.05 %, 0.5 % → 0.01 %): a tenth is a generous margin for "reproduced".
-    let assessment = if best <= 0.1 {
-        Assessment::new(
-            Verdict::Reproduced,
-            format!("dual filter's duration error down to {best:.2}× the better single filter's (seed: about 0.01×)"),
-        )
-    } else {
-        Assessment::new(
-            Verdict::NotReproduced,
-            format!("dual filter's duration error is at best {best:.2}× the better single filter's, not the seed's 0.01× (0.05 % against 4 %)"),
-        )
-    };
+    let ratio = |snr: f64, t: f64| ratio(&rows, snr, t);
     let table = Table::of(&rows);
     Ok(Study {
         assessment,
@@ -208,4 +86,164 @@ pub fn study(s: &Scenario, opts: &Options) -> Result<Study, Error> {
         rows: table,
         ..Study::default()
     })
+}
+
+/// The figure at one SNR: each threshold a cluster of one marker per filter, the seed's
+/// values as bars, the Cramér–Rao bound as dashes.
+fn figure(
+    s: &Scenario,
+    rows: &[analysis::FilterRow],
+    ths: &[f64],
+    snr: f64,
+    passes: usize,
+) -> String {
+    let mut plot = Plot::new(
+        format!("Relative duration errors by filter at thresholds 0.1 and 0.7, SNR {snr}"),
+        "threshold, fraction of the largest peak",
+        "log10 of the RMS relative duration error",
+    );
+    plot.subtitle = format!(
+        "seed 001 table — {}, SNR {snr} ({:.1} dB), {} passes per cell; circles: radnav, bars: the seed, orange dashes: the Cramér–Rao bound",
+        s.name,
+        20.0 * snr.log10(),
+        passes
+    );
+    // Two thresholds only: each is a cluster of one marker per filter, side by side,
+    // with no line between the thresholds (nothing was measured in between).
+    plot.x_range = Some((0.0, 0.8));
+    let colours = [GREY, BLUE, GREEN, RED, PURPLE];
+    let n = FilterKind::MAIN.len() as f64;
+    let dodge = |k: usize| FILTER_DODGE * (k as f64 - 0.5 * (n - 1.0));
+    for (k, (kind, c)) in FilterKind::MAIN.iter().zip(colours).enumerate() {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.filter == kind.name() && r.snr == snr)
+            .map(|r| (r.threshold + dodge(k), r.duration_rel_err_rms.log10()))
+            .collect();
+        let missing = pts.iter().filter(|p| !p.1.is_finite()).count();
+        let label = if missing > 0 {
+            format!("{} ({missing} cell without a track)", kind.name())
+        } else {
+            kind.name().to_string()
+        };
+        plot.series.push(Series::new(label, pts, Style::Markers, c));
+        // The seed's value: a short bar at the filter's place in the cluster.
+        let mut seed_pts = Vec::new();
+        for (t, _, v) in SEED_FILTER_TABLE
+            .iter()
+            .filter(|(_, f, _)| *f == kind.name())
+        {
+            let x = t + dodge(k);
+            let y = v.log10();
+            seed_pts.extend([(x - 0.4 * FILTER_DODGE, y), (x + 0.4 * FILTER_DODGE, y)]);
+            seed_pts.push((f64::NAN, f64::NAN));
+        }
+        if !seed_pts.is_empty() {
+            plot.series.push(Series::new(
+                format!("{} (seed)", kind.name()),
+                seed_pts,
+                Style::Line,
+                c,
+            ));
+        }
+    }
+    // The Cramér–Rao bound of each threshold, across its cluster.
+    let half = 0.5 * (n + 1.0) * FILTER_DODGE;
+    let mut bound = Vec::new();
+    for (t, b) in threshold_curve(&with_snr(s, snr), ths) {
+        if let Ok(b) = b {
+            let y = b.duration_rel_sigma_rms.log10();
+            bound.extend([(t - half, y), (t + half, y), (f64::NAN, f64::NAN)]);
+        }
+    }
+    plot.series.push(Series::new(
+        format!("duration Cramér–Rao bound, SNR {snr}"),
+        bound,
+        Style::Dashed,
+        ORANGE,
+    ));
+    plot.to_svg()
+}
+
+/// The measured cell of (SNR, threshold, filter), if any.
+fn row<'a>(
+    rows: &'a [analysis::FilterRow],
+    snr: f64,
+    t: f64,
+    f: &str,
+) -> Option<&'a analysis::FilterRow> {
+    rows.iter()
+        .find(|r| r.snr == snr && (r.threshold - t).abs() < 1e-9 && r.filter == f)
+}
+
+/// The RMS relative duration error of (SNR, threshold, filter), NaN without a track.
+fn cell(rows: &[analysis::FilterRow], snr: f64, t: f64, f: &str) -> f64 {
+    row(rows, snr, t, f).map_or(f64::NAN, |r| r.duration_rel_err_rms)
+}
+
+/// One threshold at one SNR in words: each filter's error, the Cramér–Rao bound and
+/// each filter's RMS over it.
+fn line(s: &Scenario, rows: &[analysis::FilterRow], snr: f64, t: f64) -> String {
+    let row = |snr: f64, t: f64, f: &str| row(rows, snr, t, f);
+    let cell = |snr: f64, t: f64, f: &str| cell(rows, snr, t, f);
+    let cells = ["raw", "narrow", "wide", "dual", "imm"]
+        .iter()
+        .map(|f| {
+            let fails = row(snr, t, f).map_or(0, |r| r.failures);
+            let mut c = format!("{f} {}", pct_or_failed(cell(snr, t, f), fails));
+            if fails > 0 && cell(snr, t, f).is_finite() {
+                let _ = write!(c, " ({fails} passes failed)");
+            }
+            c
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    // The Cramér–Rao bound of the durations and each filter's RMS over it.
+    let bound = threshold_curve(&with_snr(s, snr), &[t])
+        .pop()
+        .and_then(|(_, b)| b.ok())
+        .map(|b| b.duration_rel_sigma_rms);
+    match bound {
+        Some(b) => {
+            let eff = ["raw", "narrow", "wide", "dual", "imm"]
+                .iter()
+                .filter(|f| cell(snr, t, f).is_finite())
+                .map(|f| format!("{f} {:.1}", cell(snr, t, f) / b))
+                .collect::<Vec<_>>()
+                .join(", ");
+            format!("{cells}; Cramér–Rao bound {} (RMS over it: {eff})", pct(b))
+        }
+        None => format!("{cells}; no Cramér–Rao bound at this threshold"),
+    }
+}
+
+/// The dual filter's error over the better single filter's at (SNR, threshold).
+fn ratio(rows: &[analysis::FilterRow], snr: f64, t: f64) -> f64 {
+    let cell = |f: &str| cell(rows, snr, t, f);
+    cell("dual") / cell("narrow").min(cell("wide"))
+}
+
+/// The seed's claim: the switched pair far better than the better single filter.
+fn assess(rows: &[analysis::FilterRow], snrs: [f64; 2]) -> Assessment {
+    let ratio = |snr: f64, t: f64| ratio(rows, snr, t);
+    let (lo, hi) = (snrs[0], snrs[1]);
+    let gains = [ratio(lo, 0.7), ratio(hi, 0.1), ratio(hi, 0.7)];
+    let best = gains
+        .iter()
+        .copied()
+        .filter(|g| g.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    // The seed's switched pair is 80–250× better than its better single filter
+    // (4 % → 0.05 %, 0.5 % → 0.01 %): a tenth is a generous margin for "reproduced".
+    if best <= 0.1 {
+        Assessment::new(
+            Verdict::Reproduced,
+            format!("dual filter's duration error down to {best:.2}× the better single filter's (seed: about 0.01×)"),
+        )
+    } else {
+        Assessment::new(
+            Verdict::NotReproduced,
+            format!("dual filter's duration error is at best {best:.2}× the better single filter's, not the seed's 0.01× (0.05 % against 4 %)"),
+        )
+    }
 }
