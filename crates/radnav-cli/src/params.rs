@@ -4,6 +4,7 @@
 
 use radnav_io::lander::scenario::scenario_key;
 use radnav_lander::Param;
+use radnav_transit::Param as TransitParam;
 
 /// The flag of a trial (`radnav lander montecarlo`) that sets a library parameter; the
 /// other parameters of a trial come from its scenario.
@@ -30,10 +31,81 @@ pub fn scenario_error(e: impl Into<radnav_lander::Error>) -> anyhow::Error {
     }
 }
 
+/// A transit library error as the command line reports it: a value error of a parameter
+/// that `flag` names (a flag, or a field of the input line) as `NAME: reason`; any other
+/// error as the library words it.
+pub fn transit_error(
+    e: impl Into<radnav_transit::Error>,
+    flag: impl Fn(TransitParam) -> Option<&'static str>,
+) -> anyhow::Error {
+    let e = e.into();
+    match e.invalid_parameter() {
+        Some((param, reason)) => match flag(param) {
+            Some(name) => anyhow::anyhow!("{name}: {reason}"),
+            None => anyhow::Error::new(e),
+        },
+        None => anyhow::Error::new(e),
+    }
+}
+
+/// The flag of `radnav transit solve`, or the field of its input line, that sets a
+/// transit library parameter.
+pub fn transit_solve_flag(param: TransitParam) -> Option<&'static str> {
+    Some(match param {
+        TransitParam::BeamA => "--a-m",
+        TransitParam::BeamB => "--b-m",
+        TransitParam::ReferenceX => "--x0-m",
+        TransitParam::ReferenceY => "--y0-m",
+        TransitParam::SiteLatitude => "--site-lat-deg",
+        TransitParam::SiteLongitude => "--site-lon-deg",
+        TransitParam::SiteHeight => "--site-height-m",
+        TransitParam::AxisAzimuth => "--axis-az-deg",
+        TransitParam::AxisElevation => "--axis-el-deg",
+        // The flag `--sigma-t-s` is checked before the library sees it: a library error
+        // comes from the input line's list.
+        TransitParam::TimingSigma => "sigmas_t_s",
+        TransitParam::SlantRange => "slant_range_m",
+        TransitParam::RadialVelocity => "radial_velocity_mps",
+        TransitParam::SigmaRange => "sigma_range_m",
+        TransitParam::SigmaRadialVelocity => "sigma_radial_velocity_mps",
+        TransitParam::Epoch => "epoch_s",
+        _ => return None,
+    })
+}
+
+/// The flag of `radnav transit simulate|process|montecarlo` that sets a transit library
+/// parameter; `threshold_flag` says whether `--threshold` was given (else the threshold
+/// is the scenario's, and an error names its key).
+pub fn transit_sim_flag(param: TransitParam, threshold_flag: bool) -> Option<&'static str> {
+    Some(match param {
+        TransitParam::BeamA => "--a-m",
+        TransitParam::BeamB => "--b-m",
+        TransitParam::Threshold if threshold_flag => "--threshold",
+        TransitParam::NoiseSigma => "--noise-sigma",
+        TransitParam::Filter => "--filter",
+        TransitParam::Passes => "--passes",
+        _ => return None,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use radnav_lander::trial::shard_runs;
+
+    #[test]
+    fn a_transit_flag_names_the_parameter() {
+        let e = radnav_transit::BeamOffsets::new(300.0, -400.0).unwrap_err();
+        assert_eq!(
+            format!("{:#}", transit_error(e.clone(), transit_solve_flag)),
+            "--b-m: must be positive and finite, got -400"
+        );
+        // A parameter no flag sets keeps the library's words.
+        assert_eq!(
+            format!("{:#}", transit_error(e, |_| None)),
+            "beams.b_m: must be positive and finite, got -400"
+        );
+    }
 
     #[test]
     fn a_trial_flag_names_the_parameter() {

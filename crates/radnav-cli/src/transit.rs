@@ -245,6 +245,12 @@ fn times6(v: &[f64]) -> anyhow::Result<CrossingTimes> {
     Ok(CrossingTimes::new(arr)?)
 }
 
+/// A library error of `radnav transit solve`, naming the flag or input field of a refused
+/// parameter.
+fn solve_error(e: impl Into<radnav_transit::Error>) -> anyhow::Error {
+    crate::params::transit_error(e, crate::params::transit_solve_flag)
+}
+
 pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
     match cmd {
         TransitCmd::Simulate(args) => crate::transit_sim::simulate(args),
@@ -252,7 +258,7 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
         TransitCmd::Montecarlo(args) => crate::transit_sim::montecarlo_cmd(args),
         TransitCmd::Analyze(args) => crate::transit_analyze::run(args),
         TransitCmd::Solve(args) => {
-            let offsets = BeamOffsets::new(args.a_m, args.b_m).context("--a-m/--b-m")?;
+            let offsets = BeamOffsets::new(args.a_m, args.b_m).map_err(solve_error)?;
             if !(args.x0_m.is_finite() && args.y0_m.is_finite()) {
                 bail!("--x0-m and --y0-m must be finite");
             }
@@ -278,14 +284,15 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                         az,
                         el,
                     )
-                    .context("station (--site-*/--axis-*)")?,
+                    .map_err(solve_error)
+                    .context("station")?,
                 ),
                 (None, None, None, None) => None,
                 _ => bail!("the topocentric output needs all of --site-lat-deg, --site-lon-deg, --axis-az-deg, --axis-el-deg"),
             };
             jsonl::run(|inp: SolveIn| {
                 let times = times6(&inp.times_s)?;
-                let sol = closed_form(offsets, times, args.x0_m, args.y0_m)?;
+                let sol = closed_form(offsets, times, args.x0_m, args.y0_m).map_err(solve_error)?;
                 let sigma_t: Option<[f64; 6]> = match (&inp.sigmas_t_s, args.sigma_t_s) {
                     (Some(v), _) => Some(v.as_slice().try_into().map_err(|_| {
                         anyhow::anyhow!("sigmas_t_s must hold 6 values, got {}", v.len())
@@ -299,9 +306,11 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                         (None, None)
                     }
                     Some(st) => {
-                        let cov = closed_form_derived_covariance(offsets, &sol, st)?;
+                        let cov = closed_form_derived_covariance(offsets, &sol, st)
+                            .map_err(solve_error)?;
                         let reference = Reference::for_pair(sol.pair, args.x0_m, args.y0_m);
                         let ls = solve_lsq(offsets, times, st, LsqOptions::default())
+                            .map_err(solve_error)
                             .context("least squares")?;
                         let y = derived_values(&ls.track, ls.r_m, reference)?;
                         let point = match reference {
@@ -336,7 +345,11 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                     }
                 };
                 let gamma_deg = match inp.radial_velocity_mps {
-                    Some(vd) => Some(inclination_rad(sol.v_f_mps(), vd)?.to_degrees()),
+                    Some(vd) => Some(
+                        inclination_rad(sol.v_f_mps(), vd)
+                            .map_err(solve_error)?
+                            .to_degrees(),
+                    ),
                     None => None,
                 };
                 let topocentric = match (&station, inp.slant_range_m) {
@@ -345,10 +358,10 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                             anyhow::anyhow!("the topocentric output needs radial_velocity_mps")
                         })?;
                         let epoch = inp.epoch_s.unwrap_or(sol.t0_s);
-                        let s = st.track_state(&sol.track, epoch, d, vd)?;
+                        let s = st.track_state(&sol.track, epoch, d, vd).map_err(solve_error)?;
                         let (sp, sv) = match sigma_t {
                             Some(stt) => {
-                                let cth = closed_form_param_covariance(offsets, &sol, stt)?;
+                                let cth = closed_form_param_covariance(offsets, &sol, stt).map_err(solve_error)?;
                                 let c = st.track_state_covariance(
                                     &sol.track,
                                     epoch,
@@ -356,7 +369,8 @@ pub fn run(cmd: TransitCmd) -> anyhow::Result<ExitCode> {
                                     d,
                                     inp.sigma_range_m.unwrap_or(0.0),
                                     inp.sigma_radial_velocity_mps.unwrap_or(0.0),
-                                )?;
+                                )
+                                .map_err(solve_error)?;
                                 let sd = sigmas(&c);
                                 (Some([sd[0], sd[1], sd[2]]), Some([sd[3], sd[4], sd[5]]))
                             }

@@ -272,8 +272,11 @@ fn read_echoes(path: &Path) -> anyhow::Result<(f64, f64, [Vec<f64>; 3])> {
 
 pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
     let s = args.scenario.load()?;
-    let kind: FilterKind = args.filter.parse()?;
-    let offsets = BeamOffsets::new(args.a_m, args.b_m).context("--a-m/--b-m")?;
+    let flag = |p| crate::params::transit_sim_flag(p, args.threshold.is_some());
+    let lib_err = |e: radnav_transit::SignalError| crate::params::transit_error(e, flag);
+    let kind: FilterKind = args.filter.parse().map_err(lib_err)?;
+    let offsets =
+        BeamOffsets::new(args.a_m, args.b_m).map_err(|e| crate::params::transit_error(e, flag))?;
     let mut cfg = ChainConfig::from_scenario(&s);
     if let Some(th) = args.threshold {
         if !(th > 0.0 && th < 1.0) {
@@ -296,7 +299,7 @@ pub fn process_cmd(args: ProcessArgs) -> anyhow::Result<ExitCode> {
         )),
         None => None,
     };
-    let out = process(refs, t0, dt, offsets, kind, &cfg)?;
+    let out = process(refs, t0, dt, offsets, kind, &cfg).map_err(lib_err)?;
     let pz = match &truth {
         Some((path, t)) => {
             check_truth_times(path, t, &out.times_s)?;
@@ -442,7 +445,9 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
         s.processing.threshold = th;
     }
     let n = args.passes;
-    let params = montecarlo::MonteCarloParams::from_scenario(&s)?;
+    let flag = |p| crate::params::transit_sim_flag(p, args.threshold.is_some());
+    let params = montecarlo::MonteCarloParams::from_scenario(&s)
+        .map_err(|e| crate::params::transit_error(e, flag))?;
     let progress = crate::progress::Progress::stderr("transit montecarlo", n as u64, "passes");
     let mut done = 0;
     let summary = montecarlo::run(&params, n, args.seed, &FilterKind::ALL, |i| {

@@ -128,7 +128,41 @@ fn solve_rejects_bad_offsets() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("beam offset a"), "{err}");
+    assert!(
+        err.contains("--a-m: must be positive and finite, got -300"),
+        "{err}"
+    );
+}
+
+#[test]
+fn solve_names_the_station_flag_of_a_bad_site() {
+    let out = Command::cargo_bin("radnav")
+        .unwrap()
+        .args([
+            "transit",
+            "solve",
+            "--a-m",
+            "300",
+            "--b-m",
+            "400",
+            "--site-lat-deg",
+            "95",
+            "--site-lon-deg",
+            "30",
+            "--axis-az-deg",
+            "0",
+            "--axis-el-deg",
+            "45",
+        ])
+        .write_stdin("")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("station: --site-lat-deg: 95 is outside [-90, 90]"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -39,8 +39,9 @@ use crate::geometry::{crossing_times, BeamOffsets, Beams, Channel, PlaneVector, 
 use crate::montecarlo;
 use crate::pass::StraightPass;
 use crate::scenario::Scenario;
-use crate::signal_error::{invalid, SignalError};
+use crate::signal_error::{failed, invalid, SignalError};
 use crate::solve::closed_form;
+use crate::Param;
 use radnav_estimation::crossing::{find_crossings, longest_pulse, CrossingOptions, Interpolation};
 
 // ------------------------------------------------------------------------------------
@@ -63,7 +64,7 @@ pub fn scenario_track(s: &Scenario) -> Result<Track, SignalError> {
 pub fn with_window_for(s: &Scenario, threshold: f64) -> Result<Scenario, SignalError> {
     if !(threshold > 0.0 && threshold < 1.0) {
         return Err(invalid(
-            "threshold",
+            Param::Threshold,
             format!("must lie in (0, 1), got {threshold}"),
         ));
     }
@@ -76,7 +77,7 @@ pub fn with_window_for(s: &Scenario, threshold: f64) -> Result<Scenario, SignalE
     let beams = Beams::new(sp.offsets, r)?;
     let ct = crossing_times(&beams, &scenario_track(&out)?).map_err(|e| {
         invalid(
-            "threshold",
+            Param::Threshold,
             format!("at threshold {threshold} (beam radius {r:.1} m): {e}"),
         )
     })?;
@@ -163,14 +164,14 @@ pub fn sensitivity(
     seed: u64,
 ) -> Result<Vec<SensitivityRow>, SignalError> {
     if trials == 0 {
-        return Err(invalid("trials", "must be at least 1"));
+        return Err(invalid(Param::Trials, "must be at least 1"));
     }
     if let Some(d) = timing_rel_errs
         .iter()
         .find(|d| !(d.is_finite() && **d >= 0.0))
     {
         return Err(invalid(
-            "timing relative error",
+            Param::TimingRelErrors,
             format!("must be finite and >= 0, got {d}"),
         ));
     }
@@ -183,7 +184,7 @@ pub fn sensitivity(
     {
         let beams = Beams::new(off, r_m)?;
         let exact = crossing_times(&beams, &track).map_err(|e| {
-            invalid(
+            failed(
                 "sensitivity geometry",
                 format!(
                     "with {name} spacing (a = {} m, b = {} m): {e}",
@@ -299,7 +300,7 @@ pub struct BeamwidthRow {
 pub fn straight_line_error_measured(q_rad: f64) -> Result<f64, SignalError> {
     if !(q_rad > 0.0 && q_rad < 3.0) {
         return Err(invalid(
-            "beam width",
+            Param::StraightWidth,
             format!("must lie in (0, 3) rad, got {q_rad}"),
         ));
     }
@@ -394,7 +395,7 @@ pub fn threshold(
     filter: FilterKind,
 ) -> Result<Vec<ThresholdRow>, SignalError> {
     if passes == 0 {
-        return Err(invalid("passes", "must be at least 1"));
+        return Err(invalid(Param::Passes, "must be at least 1"));
     }
     let mut rows = Vec::new();
     for &th in thresholds {
@@ -517,7 +518,7 @@ pub fn filters(
     seed: u64,
 ) -> Result<Vec<FilterRow>, SignalError> {
     if passes == 0 {
-        return Err(invalid("passes", "must be at least 1"));
+        return Err(invalid(Param::Passes, "must be at least 1"));
     }
     let mut rows = Vec::new();
     for &th in thresholds {
@@ -596,7 +597,7 @@ pub fn interpolation(
     noisy: bool,
 ) -> Result<Vec<InterpolationRow>, SignalError> {
     if trials == 0 {
-        return Err(invalid("trials", "must be at least 1"));
+        return Err(invalid(Param::Trials, "must be at least 1"));
     }
     let sc = with_window_for(s, s.processing.threshold)?;
     let sp = StraightPass::from_scenario(&sc)?;
@@ -614,7 +615,7 @@ pub fn interpolation(
     for (ni, &n) in samples_per_pulse.iter().enumerate() {
         if !(2.0..=1.0e5).contains(&n) {
             return Err(invalid(
-                "samples per pulse",
+                Param::SamplesPerPulse,
                 format!("must lie in [2, 1e5], got {n}"),
             ));
         }

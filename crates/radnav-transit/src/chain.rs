@@ -85,8 +85,9 @@ use serde::Serialize;
 use crate::geometry::{BeamOffsets, CrossingTimes, PlaneVector};
 use crate::lsq::{solve_gls, LsqOptions, LsqSolution};
 use crate::scenario::Scenario;
-use crate::signal_error::{invalid, positive, SignalError};
+use crate::signal_error::{failed, invalid, positive, SignalError};
 use crate::solve::{closed_form, ClosedForm};
+use crate::Param;
 
 /// Which signal the crossings are found on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -155,7 +156,7 @@ impl std::str::FromStr for FilterKind {
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 invalid(
-                    "filter",
+                    Param::Filter,
                     format!("unknown filter {s:?}; use raw|narrow|wide|dual|imm|narrow-rts"),
                 )
             })
@@ -355,7 +356,7 @@ pub fn estimate_noise_sigma(channels: [&[f64]; 3]) -> Result<f64, SignalError> {
     }
     if d2.len() < 10 {
         return Err(invalid(
-            "noise sigma",
+            Param::NoiseSigma,
             format!(
                 "only {} sample triples where the smoothed signal is above half its peak: too few to estimate the noise; give it explicitly",
                 d2.len()
@@ -365,7 +366,7 @@ pub fn estimate_noise_sigma(channels: [&[f64]; 3]) -> Result<f64, SignalError> {
     let mid = d2.len() / 2;
     let (_, med, _) = d2.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     let s = *med / (0.674_489_750_196_081_7 * 6f64.sqrt());
-    positive("estimated noise sigma", s)
+    positive(Param::NoiseSigma, s)
 }
 
 /// Steady-state √P₀₀ of a filter (the Riccati recursion does not depend on the data).
@@ -407,10 +408,10 @@ fn filter_channel_with(
         Some(s) => Ok(s),
         None => steady_sigma(model, p0),
     };
-    positive("sampling interval", dt_s)?;
-    positive("noise sigma", noise_sigma)?;
+    positive(Param::SamplingInterval, dt_s)?;
+    positive(Param::NoiseSigma, noise_sigma)?;
     let Some(&first) = samples.first() else {
-        return Err(invalid("samples", "the channel is empty"));
+        return Err(invalid(Param::Samples, "the channel is empty"));
     };
     let r = noise_sigma * noise_sigma;
     let narrow = constant_velocity(dt_s, cfg.q_narrow * r, r)?;
@@ -482,12 +483,12 @@ pub fn process(
 ) -> Result<ChainOutput, SignalError> {
     if !(cfg.threshold > 0.0 && cfg.threshold < 1.0) {
         return Err(invalid(
-            "threshold",
+            Param::Threshold,
             format!("must lie in (0, 1), got {}", cfg.threshold),
         ));
     }
     let noise_sigma = match cfg.noise_sigma {
-        Some(s) => positive("noise sigma", s)?,
+        Some(s) => positive(Param::NoiseSigma, s)?,
         None => estimate_noise_sigma(channels)?,
     };
     let filtered: Vec<FilteredChannel> = channels
@@ -496,7 +497,7 @@ pub fn process(
         .collect::<Result<_, _>>()?;
     let filtered: [FilteredChannel; 3] = match filtered.try_into() {
         Ok(a) => a,
-        Err(_) => return Err(invalid("channels", "expected three channels")),
+        Err(_) => return Err(invalid(Param::Channels, "expected three channels")),
     };
     let (level, measured_times_s) = crossing_times_of(&filtered, t0_s, dt_s, cfg)?;
     let peak = level / cfg.threshold;
@@ -533,7 +534,7 @@ pub fn process(
         (_, Some(l)) => lsq_estimate(l),
         (Some(c), None) => closed_estimate(c),
         (None, None) => {
-            return Err(invalid(
+            return Err(failed(
                 "track",
                 format!(
                     "neither the closed form ({}) nor the least squares ({}) gave a track",
@@ -653,7 +654,7 @@ pub fn fit_pulse(
     const HALF: usize = 25;
     let n = samples.len();
     if n < 2 * HALF + 1 {
-        return Err(invalid(
+        return Err(failed(
             "pulse fit",
             format!("{n} samples: too few to fit a pulse"),
         ));
@@ -663,7 +664,7 @@ pub fn fit_pulse(
         .iter()
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(b.1))
-        .ok_or_else(|| invalid("pulse fit", "no samples"))?;
+        .ok_or_else(|| failed("pulse fit", "no samples"))?;
     let cut = 0.35 * amax;
     let mut lo = kmax;
     while lo > HALF && avg[lo - 1] > cut {
@@ -674,7 +675,7 @@ pub fn fit_pulse(
         hi += 1;
     }
     if hi - lo < 10 {
-        return Err(invalid(
+        return Err(failed(
             "pulse fit",
             format!("only {} samples above 0.35 of the pulse's top", hi - lo + 1),
         ));
@@ -708,12 +709,12 @@ pub fn fit_pulse(
         }
         coef = Some(
             crate::linalg::solve_general(&nm, &rhs)
-                .ok_or_else(|| invalid("pulse fit", "singular normal equations"))?,
+                .ok_or_else(|| failed("pulse fit", "singular normal equations"))?,
         );
     }
     let [a, b, c] = coef.unwrap_or([0.0; 3]);
     if c.is_nan() || c >= 0.0 {
-        return Err(invalid(
+        return Err(failed(
             "pulse fit",
             "the envelope has no top (no negative curvature)",
         ));
@@ -725,7 +726,7 @@ pub fn fit_pulse(
         width_s: scale * (-1.0 / (2.0 * c)).sqrt(),
     };
     if !(fit.amplitude.is_finite() && fit.centre_s.is_finite() && fit.width_s > 0.0) {
-        return Err(invalid("pulse fit", format!("unusable fit {fit:?}")));
+        return Err(failed("pulse fit", format!("unusable fit {fit:?}")));
     }
     Ok(fit)
 }
@@ -774,7 +775,7 @@ pub fn calibrate(
     let k_rep = cfg.calibration_replicas;
     if k_rep < MIN_CALIBRATION_REPLICAS {
         return Err(invalid(
-            "calibration replicas",
+            Param::CalibrationReplicas,
             format!("at least {MIN_CALIBRATION_REPLICAS}, got {k_rep}"),
         ));
     }
@@ -788,7 +789,7 @@ pub fn calibrate(
     let mut exact = [0.0; 6];
     for (i, p) in pulses.iter().enumerate() {
         let (a, b) = p.crossings(level).ok_or_else(|| {
-            invalid(
+            failed(
                 "calibration",
                 format!("channel {}'s fitted pulse stays below the threshold", i + 1),
             )
@@ -829,7 +830,7 @@ pub fn calibrate(
         }
         let fc: [FilteredChannel; 3] = match fc.try_into() {
             Ok(a) => a,
-            Err(_) => return Err(invalid("calibration", "expected three channels")),
+            Err(_) => return Err(invalid(Param::Channels, "expected three channels")),
         };
         match crossing_times_of(&fc, t0_s, dt_s, &rcfg) {
             Ok((_, t)) => {
@@ -844,7 +845,7 @@ pub fn calibrate(
     }
     let n = all.len();
     if n < MIN_CALIBRATION_REPLICAS || failed * 10 > k_rep {
-        return Err(invalid(
+        return Err(crate::signal_error::failed(
             "calibration",
             format!("{failed} of {k_rep} replicas lost a pulse"),
         ));
@@ -1249,7 +1250,7 @@ mod tests {
         let mut few = cfg;
         few.calibration_replicas = 3;
         let e = calibrate(ch, p.t0_s, p.dt_s, 1.0, FilterKind::Wide, &few).unwrap_err();
-        assert!(e.to_string().contains("calibration replicas"), "{e}");
+        assert!(e.to_string().contains("calibration_replicas"), "{e}");
         let r = process(ch, p.t0_s, p.dt_s, off, FilterKind::Raw, &cfg).unwrap();
         assert!(r.sigmas_t_s.is_none() && r.calibration.is_none());
         assert!(r.uncalibrated.unwrap().starts_with("uncalibrated"));

@@ -47,7 +47,8 @@ use crate::echo::{angle_between, BeamPattern, Illumination, AIRY_U_HALF_POWER};
 use crate::geometry::Channel;
 use crate::pass::StraightPass;
 use crate::scenario::Scenario;
-use crate::signal_error::{invalid, positive, SignalError};
+use crate::signal_error::{failed, invalid, positive, SignalError};
+use crate::Param;
 
 /// Which amplitudes are unknown.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
@@ -411,7 +412,7 @@ impl<'a> SignalModel<'a> {
                     out[2 * ch + 1] = e;
                 }
                 _ => {
-                    return Err(invalid(
+                    return Err(failed(
                         "crb",
                         format!(
                             "channel {}: the model pulse does not rise above and fall below the threshold inside the window",
@@ -440,7 +441,7 @@ impl<'a> SignalModel<'a> {
         for k in 0..6 {
             let (_, sdot) = self.eval(k / 2, times[k], th, &mut g);
             if sdot.abs() < 1e-300 || !sdot.is_finite() {
-                return Err(invalid(
+                return Err(failed(
                     "crb",
                     format!("crossing {k}: the pulse is flat at the threshold"),
                 ));
@@ -472,10 +473,7 @@ impl<'a> SignalModel<'a> {
         let (_, h, dgw) = pattern_derivs(p.echo.receive, w, th_r);
         let dg_dth = h * th_r.sin();
         if dg_dth.abs() < 1e-300 {
-            return Err(invalid(
-                "crb",
-                "the pattern is flat at the threshold radius",
-            ));
+            return Err(failed("crb", "the pattern is flat at the threshold radius"));
         }
         let d = p.slant_range_m;
         let sec2 = 1.0 / th_r.cos().powi(2);
@@ -514,7 +512,7 @@ fn invert(info: &DMatrix<f64>) -> Result<DMatrix<f64>, SignalError> {
     let d = DVector::from_iterator(n, (0..n).map(|i| 1.0 / info[(i, i)].max(1e-300).sqrt()));
     let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
     let chol = scaled.cholesky().ok_or_else(|| {
-        invalid(
+        failed(
             "crb",
             "the Fisher information is singular: the echoes do not determine the track",
         )
@@ -544,11 +542,11 @@ pub fn pass_bound(
 ) -> Result<PassBound, SignalError> {
     if !(threshold > 0.0 && threshold < 1.0) {
         return Err(invalid(
-            "threshold",
+            Param::Threshold,
             format!("must lie in (0, 1), got {threshold}"),
         ));
     }
-    positive("noise sigma", pass.echo.noise_sigma)?;
+    positive(Param::NoiseSigma, pass.echo.noise_sigma)?;
     let model = SignalModel::new(pass, options);
     let th = model.truth();
     let n = th.len();
@@ -734,13 +732,13 @@ pub fn ml_fit(
     let n = options.n_params();
     if start.len() != n {
         return Err(invalid(
-            "ml start",
+            Param::MlStart,
             format!("expected {n} parameters, got {}", start.len()),
         ));
     }
     if let Some(c) = channels.iter().position(|c| c.len() != pass.samples) {
         return Err(invalid(
-            "channels",
+            Param::Channels,
             format!(
                 "channel {} has {} samples, the pass {}",
                 c + 1,
@@ -774,7 +772,7 @@ pub fn ml_fit(
             lambda *= 0.5;
         }
         if !accepted {
-            return Err(invalid("ml fit", "no step increases the likelihood"));
+            return Err(failed("ml fit", "no step increases the likelihood"));
         }
         th.clone_from(&trial);
         score.clone_from(&trial_score);
@@ -783,7 +781,7 @@ pub fn ml_fit(
             break;
         }
         if it == 99 {
-            return Err(invalid("ml fit", "no convergence in 100 iterations"));
+            return Err(failed("ml fit", "no convergence in 100 iterations"));
         }
     }
     let times_s = model.times(&th, threshold)?;

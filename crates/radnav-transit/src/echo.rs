@@ -26,6 +26,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 
 use crate::signal_error::{positive, SignalError};
+use crate::Param;
 
 /// u₃: the argument at which the Airy power pattern (2·J₁(u)/u)² falls to ½.
 pub const AIRY_U_HALF_POWER: f64 = 1.616_339_948_310_395;
@@ -48,12 +49,12 @@ pub enum BeamPattern {
 impl BeamPattern {
     /// A Gaussian pattern; errors on a width not positive and finite.
     pub fn gaussian(theta_3db_rad: f64) -> Result<Self, SignalError> {
-        positive("beam width theta_3db", theta_3db_rad)?;
+        positive(Param::PatternWidth, theta_3db_rad)?;
         Ok(Self::Gaussian { theta_3db_rad })
     }
     /// An Airy pattern; errors on a width not positive and finite.
     pub fn airy(theta_3db_rad: f64) -> Result<Self, SignalError> {
-        positive("beam width theta_3db", theta_3db_rad)?;
+        positive(Param::PatternWidth, theta_3db_rad)?;
         Ok(Self::Airy { theta_3db_rad })
     }
     /// Full half-power width, radians.
@@ -161,8 +162,8 @@ impl EchoModel {
         snr: f64,
         noise_sigma: f64,
     ) -> Result<Self, SignalError> {
-        positive("signal.snr", snr)?;
-        positive("noise sigma", noise_sigma)?;
+        positive(Param::Snr, snr)?;
+        positive(Param::NoiseSigma, noise_sigma)?;
         Ok(Self {
             receive,
             transmit,

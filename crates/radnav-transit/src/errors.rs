@@ -229,7 +229,7 @@ pub fn closed_form_param_covariance(
     sigma_t_s: [f64; 6],
 ) -> Result<[[f64; N_PARAMS]; N_PARAMS], TransitError> {
     for &s in &sigma_t_s {
-        crate::error::positive("timing sigma", s)?;
+        crate::error::positive(crate::Param::TimingSigma, s)?;
     }
     let a = closed_form_sensitivity(offsets, &sol.track, sol.r_m, sol.pair)?;
     let mut st = [[0.0; 6]; 6];
@@ -271,9 +271,9 @@ pub fn sigmas<const K: usize>(c: &[[f64; K]; K]) -> [f64; K] {
 /// `q_rad` as straight, E_t = (Q/2 − tan(Q/2))/tan(Q/2) (negative; |E_t| ≈ Q²/12).
 pub fn straight_line_error(q_rad: f64) -> Result<f64, TransitError> {
     if !(q_rad > 0.0 && q_rad < core::f64::consts::PI) {
-        return Err(TransitError::NonPositive {
-            what: "beam width Q (radians, below π)",
-            value: q_rad,
+        return Err(TransitError::Invalid {
+            param: crate::Param::StraightWidth,
+            reason: format!("must lie in (0, π) rad, got {q_rad}"),
         });
     }
     let t = (0.5 * q_rad).tan();

@@ -27,7 +27,7 @@
 //! [`crate::solve`], so that tests can check one against the other.
 
 use crate::error::{finite, positive};
-use crate::TransitError;
+use crate::{Param, TransitError};
 use core::ops::{Add, Mul, Sub};
 
 /// A 2-vector in the picture plane (SPEC B.1): a point (m) or a velocity (m/s), with
@@ -96,8 +96,8 @@ impl BeamOffsets {
     /// and finite.
     pub fn new(a_m: f64, b_m: f64) -> Result<Self, TransitError> {
         Ok(Self {
-            a_m: positive("beam offset a", a_m)?,
-            b_m: positive("beam offset b", b_m)?,
+            a_m: positive(Param::BeamA, a_m)?,
+            b_m: positive(Param::BeamB, b_m)?,
         })
     }
     /// Offset a along OY, m.
@@ -169,7 +169,7 @@ impl Beams {
     pub fn new(offsets: BeamOffsets, radius_m: f64) -> Result<Self, TransitError> {
         Ok(Self {
             offsets,
-            radius_m: positive("beam radius R", radius_m)?,
+            radius_m: positive(Param::BeamRadius, radius_m)?,
         })
     }
     /// The common radius R, m.
@@ -198,9 +198,9 @@ impl Track {
         time_s: f64,
         velocity_mps: PlaneVector,
     ) -> Result<Self, TransitError> {
-        finite("track point X", point_m.x)?;
-        finite("track point Y", point_m.y)?;
-        finite("track time", time_s)?;
+        finite(Param::TrackPointX, point_m.x)?;
+        finite(Param::TrackPointY, point_m.y)?;
+        finite(Param::TrackTime, time_s)?;
         let s = check_velocity(velocity_mps)?;
         let offset_m = point_m.cross(velocity_mps) / s.sqrt();
         let t_ca_s = time_s - point_m.dot(velocity_mps) / s;
@@ -218,8 +218,8 @@ impl Track {
         t_ca_s: f64,
         velocity_mps: PlaneVector,
     ) -> Result<Self, TransitError> {
-        finite("track offset", offset_m)?;
-        finite("time of closest approach", t_ca_s)?;
+        finite(Param::TrackOffset, offset_m)?;
+        finite(Param::TrackTca, t_ca_s)?;
         check_velocity(velocity_mps)?;
         Ok(Self {
             velocity_mps,
@@ -321,8 +321,8 @@ impl CrossingTimes {
     /// whose exit precedes its entry (a zero duration — a tangent track — is accepted).
     pub fn new(times_s: [f64; 6]) -> Result<Self, TransitError> {
         if let Some((i, &t)) = times_s.iter().enumerate().find(|(_, t)| !t.is_finite()) {
-            return Err(TransitError::NonFinite {
-                what: format!("crossing time t_{}", letter(i)),
+            return Err(TransitError::NonFiniteTime {
+                crossing: letter(i),
                 value: t,
             });
         }

@@ -73,7 +73,7 @@ pub mod scenario;
 pub mod signal_error;
 
 pub use chain::{process, ChainConfig, ChainOutput, FilterKind, TrackEstimate};
-pub use error::TransitError;
+pub use error::{Param, TransitError};
 pub use geometry::{BeamOffsets, Beams, CrossingTimes, PlaneVector, Track};
 pub use lsq::{solve_lsq, LsqSolution};
 pub use orbit::OrbitError;
@@ -95,6 +95,18 @@ pub enum Error {
     /// Element sets, SGP4 and pass search ([`OrbitError`]).
     #[error(transparent)]
     Orbit(#[from] OrbitError),
+}
+
+impl Error {
+    /// The parameter a value error names and why it is refused, wherever in the chain of
+    /// nested errors it sits; `None` for errors of the input data or the geometry.
+    pub fn invalid_parameter(&self) -> Option<(Param, String)> {
+        match self {
+            Error::Transit(e) => e.invalid_parameter(),
+            Error::Signal(e) => e.invalid_parameter(),
+            Error::Orbit(e) => e.invalid_parameter(),
+        }
+    }
 }
 
 /// The names most programs need, for a glob import: the beam geometry and crossing

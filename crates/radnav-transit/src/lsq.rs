@@ -162,7 +162,7 @@ pub fn solve_lsq(
     opts: LsqOptions,
 ) -> Result<LsqSolution, TransitError> {
     for &s in &sigma_t_s {
-        crate::error::positive("timing sigma", s)?;
+        crate::error::positive(crate::Param::TimingSigma, s)?;
     }
     let mut w = [[0.0; 6]; 6];
     for k in 0..6 {
@@ -186,14 +186,16 @@ pub fn solve_gls(
         for j in 0..6 {
             let (a, b) = (covariance_s2[i][j], covariance_s2[j][i]);
             if !a.is_finite() || (a - b).abs() > 1e-9 * (a.abs() + b.abs()) {
-                return Err(TransitError::LeastSquares(format!(
-                    "timing covariance is not a finite symmetric matrix at ({i}, {j}): {a} vs {b}"
-                )));
+                return Err(TransitError::Invalid {
+                    param: crate::Param::TimingCovariance,
+                    reason: format!("not a finite symmetric matrix at ({i}, {j}): {a} vs {b}"),
+                });
             }
         }
     }
-    let ch = ScaledCholesky::new(&covariance_s2, 1e-12).ok_or_else(|| {
-        TransitError::LeastSquares("timing covariance is not positive definite".into())
+    let ch = ScaledCholesky::new(&covariance_s2, 1e-12).ok_or_else(|| TransitError::Invalid {
+        param: crate::Param::TimingCovariance,
+        reason: "not positive definite".into(),
     })?;
     fit(offsets, times, &ch.inverse(), opts)
 }

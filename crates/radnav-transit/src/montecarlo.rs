@@ -541,7 +541,7 @@ pub fn run(
     })?;
     for (i, rec) in records.into_iter().enumerate() {
         let Some(rec) = rec else {
-            return Err(crate::signal_error::invalid(
+            return Err(crate::signal_error::failed(
                 "montecarlo",
                 format!("pass {i} was not run"),
             ));

@@ -61,6 +61,7 @@ use uom::si::length::meter;
 use uom::si::velocity::meter_per_second;
 
 use crate::topocentric::{ecef_to_site_enu, Site, SiteEnu, Station};
+use crate::Param;
 
 /// Earth's rotation rate ω⊕ for the TEME → ECEF velocity, rad/s (Vallado).
 pub const EARTH_ROTATION_RAD_S: f64 = 7.292_115_146_706_979e-5;
@@ -103,18 +104,43 @@ pub enum OrbitError {
     #[error("no pass: {0}")]
     NoPass(String),
     /// A parameter is out of its domain.
-    #[error("invalid {what}: {reason}")]
+    #[error("invalid {param}: {reason}")]
     Invalid {
         /// The parameter.
-        what: String,
+        param: Param,
+        /// Why.
+        reason: String,
+    },
+    /// A step of the pass search cannot go on (e.g. a pass with no samples).
+    #[error("invalid {stage}: {reason}")]
+    Failed {
+        /// The step.
+        stage: &'static str,
         /// Why.
         reason: String,
     },
 }
 
-fn invalid(what: &str, reason: impl Into<String>) -> OrbitError {
+impl OrbitError {
+    /// The parameter a value error names and why it is refused; `None` for other errors.
+    pub fn invalid_parameter(&self) -> Option<(Param, String)> {
+        match self {
+            OrbitError::Invalid { param, reason } => Some((*param, reason.clone())),
+            _ => None,
+        }
+    }
+}
+
+fn invalid(param: Param, reason: impl Into<String>) -> OrbitError {
     OrbitError::Invalid {
-        what: what.into(),
+        param,
+        reason: reason.into(),
+    }
+}
+
+fn failed(stage: &'static str, reason: impl Into<String>) -> OrbitError {
+    OrbitError::Failed {
+        stage,
         reason: reason.into(),
     }
 }
@@ -162,7 +188,7 @@ impl ElementSet {
     pub fn with_ut1_minus_utc(self, seconds: f64) -> Result<Self, OrbitError> {
         if !(seconds.is_finite() && seconds.abs() <= UT1_MINUS_UTC_MAX_S) {
             return Err(invalid(
-                "ut1_minus_utc_s",
+                Param::Ut1MinusUtc,
                 format!(
                     "must be finite and within ±{UT1_MINUS_UTC_MAX_S} s (IERS keeps |UT1 - UTC| below that), got {seconds}"
                 ),
@@ -211,7 +237,10 @@ impl ElementSet {
     /// SGP4 state in TEME `minutes` after the epoch (step 1), m and m/s.
     pub fn teme(&self, minutes: f64) -> Result<StateVector, OrbitError> {
         if !minutes.is_finite() {
-            return Err(invalid("propagation time", format!("{minutes} min")));
+            return Err(invalid(
+                Param::PropagationTime,
+                format!("must be finite, got {minutes} min"),
+            ));
         }
         let p = self
             .constants
@@ -594,9 +623,9 @@ impl SiteFrame {
     /// The frame at `site` (latitude in [−90, 90], all finite).
     pub fn new(site: Site) -> Result<Self, OrbitError> {
         for (k, v) in [
-            ("site latitude_deg", site.latitude_deg),
-            ("site longitude_deg", site.longitude_deg),
-            ("site height_m", site.height_m),
+            (Param::SiteLatitude, site.latitude_deg),
+            (Param::SiteLongitude, site.longitude_deg),
+            (Param::SiteHeight, site.height_m),
         ] {
             if !v.is_finite() {
                 return Err(invalid(k, format!("must be finite, got {v}")));
@@ -604,7 +633,7 @@ impl SiteFrame {
         }
         let ecef_to_enu = ecef_to_site_enu(site).ok_or_else(|| {
             invalid(
-                "site latitude_deg",
+                Param::SiteLatitude,
                 format!("{} is outside [-90, 90]", site.latitude_deg),
             )
         })?;
@@ -777,15 +806,21 @@ impl Observer {
             span_min,
             min_peak_elevation_deg,
         } = *search;
-        if !(start_min.is_finite() && span_min.is_finite() && span_min > 0.0) {
+        if !start_min.is_finite() {
             return Err(invalid(
-                "pass search",
-                format!("start {start_min} min, span {span_min} min"),
+                Param::SearchStart,
+                format!("must be finite, got {start_min} min"),
+            ));
+        }
+        if !(span_min.is_finite() && span_min > 0.0) {
+            return Err(invalid(
+                Param::SearchSpan,
+                format!("must be positive and finite, got {span_min} min"),
             ));
         }
         if span_min > PASS_SEARCH_MAX_SPAN_MIN {
             return Err(invalid(
-                "search_span_min",
+                Param::SearchSpan,
                 format!(
                     "{span_min} min is longer than {PASS_SEARCH_MAX_SPAN_MIN} min (one year of 15 s samples)"
                 ),
@@ -793,7 +828,7 @@ impl Observer {
         }
         if !min_peak_elevation_deg.is_finite() {
             return Err(invalid(
-                "min_peak_elevation_deg",
+                Param::MinPeakElevation,
                 format!("must be finite, got {min_peak_elevation_deg}"),
             ));
         }
@@ -848,7 +883,7 @@ impl Observer {
     fn window(&self, run: &[PassSample]) -> Result<PassWindow, OrbitError> {
         let (first, last) = match (run.first(), run.last()) {
             (Some(a), Some(b)) => (*a, *b),
-            _ => return Err(invalid("pass search", "an empty pass")),
+            _ => return Err(failed("pass search", "an empty pass")),
         };
         let (culmination_min, culmination_elevation_deg) =
             best_extremum(run, |s| s.el, |x| Ok(-self.elevation(x)?), Extremum::Max)?;
@@ -900,7 +935,7 @@ fn best_extremum(
             best = Some((f, t));
         }
     }
-    let (f, t) = best.ok_or_else(|| invalid("pass search", "no extremum in a pass"))?;
+    let (f, t) = best.ok_or_else(|| failed("pass search", "no extremum in a pass"))?;
     Ok((t, sign * f))
 }
 
@@ -953,7 +988,7 @@ impl OrbitTrack {
             Pointing::Elevation { elevation_deg } => {
                 if !(elevation_deg.is_finite() && elevation_deg > 0.0 && elevation_deg < 90.0) {
                     return Err(invalid(
-                        "pointing_elevation_deg",
+                        Param::PointingElevation,
                         format!("must lie in (0, 90), got {elevation_deg}"),
                     ));
                 }
@@ -1018,7 +1053,7 @@ impl OrbitTrack {
                 observer.set.name()
             )));
         }
-        for (k, v) in [("offset_x_m", offset_m[0]), ("offset_y_m", offset_m[1])] {
+        for (k, v) in [(Param::OffsetX, offset_m[0]), (Param::OffsetY, offset_m[1])] {
             if !(v.is_finite() && v.abs() < 0.1 * range) {
                 return Err(invalid(
                     k,
@@ -1086,7 +1121,7 @@ impl OrbitTrack {
 
 fn station_along(site: Site, u: [f64; 3]) -> Result<Station, OrbitError> {
     let (az, el, _) = look_angles(u);
-    Station::new(site, az, el).map_err(|e| invalid("radio axis", e.to_string()))
+    Station::new(site, az, el).map_err(|e| failed("radio axis", e.to_string()))
 }
 
 fn axes(st: &Station) -> ([f64; 3], [f64; 3], [f64; 3]) {

@@ -30,8 +30,9 @@ use crate::echo::{angle_between, stream_rng, EchoModel, TransitStream};
 use crate::geometry::{BeamOffsets, Channel, CrossingTimes};
 use crate::orbit::{look_angles, OrbitTrack};
 use crate::scenario::Scenario;
-use crate::signal_error::{invalid, SignalError};
+use crate::signal_error::{failed, invalid, SignalError};
 use crate::solve::closed_form;
+use crate::Param;
 
 const CHANNELS: [Channel; 3] = [Channel::One, Channel::Two, Channel::Three];
 
@@ -305,7 +306,7 @@ fn noise_free_times(g: &impl Geometry, level: f64) -> Result<[f64; 6], SignalErr
                 out[2 * ch.index() + 1] = e;
             }
             _ => {
-                return Err(invalid(
+                return Err(failed(
                     "pass",
                     format!(
                         "channel {}: the noise-free pulse does not rise above and fall below the threshold inside the window",
@@ -344,7 +345,7 @@ fn simulate(
         for ch in CHANNELS {
             let s = noise_free_at(b, ch, r);
             if !s.is_finite() {
-                return Err(invalid(
+                return Err(failed(
                     "pass",
                     format!("no position at t = {} s (sample {k})", b.time_s(k)),
                 ));
@@ -537,9 +538,7 @@ impl Geometry for OrbitPass {
 /// The tangent (first-order) straight track of `track` at t = 0 in the antenna frame:
 /// ((X0, Y0), (l, m), D, V_D) = ((X, Y), (Ẋ, Ẏ), Z, Ż) at the pointing time.
 pub fn tangent_track(track: &OrbitTrack) -> Result<([f64; 2], [f64; 2], f64, f64), SignalError> {
-    let a = track
-        .antenna(0.0)
-        .map_err(|e| invalid("orbit", e.to_string()))?;
+    let a = track.antenna(0.0)?;
     let [x, y, z] = a.position_m;
     let [vx, vy, vz] = a.velocity_mps;
     Ok(([x, y], [vx, vy], z, vz))
@@ -574,7 +573,7 @@ impl OrbitPass {
         for k in 0..samples {
             let t = tangent.time_s(k);
             let a = track.antenna(t).map_err(|e| {
-                invalid("orbit", format!("at t = {t} s from the pointing time: {e}"))
+                failed("orbit", format!("at t = {t} s from the pointing time: {e}"))
             })?;
             grid.push(a.position_m);
         }
@@ -592,7 +591,7 @@ impl OrbitPass {
         let o = s
             .orbit
             .as_ref()
-            .ok_or_else(|| invalid("orbit", "the scenario has no [orbit] section"))?;
+            .ok_or_else(|| invalid(Param::Orbit, "the scenario has no [orbit] section"))?;
         let track = o.track()?;
         Self::new(
             track,
@@ -686,7 +685,7 @@ impl OrbitPass {
             acc.max(cross.abs() / chord)
         });
         if !(track_deviation_m.is_finite() && sagitta_m.is_finite() && chord > 0.0) {
-            return Err(invalid(
+            return Err(failed(
                 "orbit",
                 "the apparent track is not finite over the crossings",
             ));
@@ -732,7 +731,7 @@ impl OrbitPass {
         )?;
         let tr = &self.track;
         let set = tr.set();
-        let s0 = tr.enu(0.0).map_err(|e| invalid("orbit", e.to_string()))?;
+        let s0 = tr.enu(0.0)?;
         let (oaz, oel, range) = look_angles(s0.position_m);
         let (az, el) = tr.station().axis_rad();
         let site = tr.site();

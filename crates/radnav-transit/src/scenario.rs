@@ -26,6 +26,7 @@ use crate::orbit::{
 use crate::pass::tangent_track;
 use crate::signal_error::{finite, invalid, positive, SignalError};
 use crate::topocentric::Site;
+use crate::Param;
 
 /// The speed of light, m/s: the bound of every speed in a scenario.
 pub const SPEED_OF_LIGHT_MPS: f64 = 299_792_458.0;
@@ -184,7 +185,7 @@ impl OrbitScenario {
             self.pass,
             [self.section.offset_x_m, self.section.offset_y_m],
         )
-        .map_err(|e| invalid("orbit", e.to_string()))
+        .map_err(SignalError::Orbit)
     }
 
     /// Check the section's values (each error names its key) and the pointing they ask
@@ -192,22 +193,22 @@ impl OrbitScenario {
     pub fn check(section: &OrbitSection) -> Result<Pointing, SignalError> {
         let o = section;
         for (k, v) in [
-            ("orbit.latitude_deg", o.latitude_deg),
-            ("orbit.longitude_deg", o.longitude_deg),
-            ("orbit.height_m", o.height_m),
-            ("orbit.search_start_min", o.search_start_min),
-            ("orbit.min_peak_elevation_deg", o.min_peak_elevation_deg),
-            ("orbit.offset_x_m", o.offset_x_m),
-            ("orbit.offset_y_m", o.offset_y_m),
-            ("orbit.t_start_s", o.t_start_s),
-            ("orbit.t_end_s", o.t_end_s),
+            (Param::OrbitLatitude, o.latitude_deg),
+            (Param::OrbitLongitude, o.longitude_deg),
+            (Param::OrbitHeight, o.height_m),
+            (Param::SearchStart, o.search_start_min),
+            (Param::MinPeakElevation, o.min_peak_elevation_deg),
+            (Param::OffsetX, o.offset_x_m),
+            (Param::OffsetY, o.offset_y_m),
+            (Param::OrbitTStart, o.t_start_s),
+            (Param::OrbitTEnd, o.t_end_s),
         ] {
             finite(k, v)?;
         }
-        positive("orbit.search_span_min", o.search_span_min)?;
+        positive(Param::SearchSpan, o.search_span_min)?;
         if o.search_span_min > MAX_SEARCH_SPAN_MIN {
             return Err(invalid(
-                "orbit.search_span_min",
+                Param::SearchSpan,
                 format!(
                     "at most {MAX_SEARCH_SPAN_MIN} min (30 days; the search steps every 15 s), got {}",
                     o.search_span_min
@@ -216,13 +217,13 @@ impl OrbitScenario {
         }
         if !(-360.0..=360.0).contains(&o.longitude_deg) {
             return Err(invalid(
-                "orbit.longitude_deg",
+                Param::OrbitLongitude,
                 format!("must lie in [-360, 360], got {}", o.longitude_deg),
             ));
         }
         if !(SITE_HEIGHT_RANGE_M.0..=SITE_HEIGHT_RANGE_M.1).contains(&o.height_m) {
             return Err(invalid(
-                "orbit.height_m",
+                Param::OrbitHeight,
                 format!(
                     "must lie in [{}, {}] m, got {}",
                     SITE_HEIGHT_RANGE_M.0, SITE_HEIGHT_RANGE_M.1, o.height_m
@@ -231,27 +232,27 @@ impl OrbitScenario {
         }
         if !(-90.0..=90.0).contains(&o.min_peak_elevation_deg) {
             return Err(invalid(
-                "orbit.min_peak_elevation_deg",
+                Param::MinPeakElevation,
                 format!("must lie in [-90, 90], got {}", o.min_peak_elevation_deg),
             ));
         }
         if !(-90.0..=90.0).contains(&o.latitude_deg) {
             return Err(invalid(
-                "orbit.latitude_deg",
+                Param::OrbitLatitude,
                 format!("must lie in [-90, 90], got {}", o.latitude_deg),
             ));
         }
         let pointing = match (o.pointing, o.pointing_time_min, o.pointing_elevation_deg) {
             (PointingKind::Closest, None, None) => Pointing::Closest,
             (PointingKind::Time, Some(m), None) => Pointing::Time {
-                minutes: finite("orbit.pointing_time_min", m)?,
+                minutes: finite(Param::PointingTime, m)?,
             },
             (PointingKind::Elevation, None, Some(e)) => Pointing::Elevation {
-                elevation_deg: finite("orbit.pointing_elevation_deg", e)?,
+                elevation_deg: finite(Param::PointingElevation, e)?,
             },
             (kind, _, _) => {
                 return Err(invalid(
-                    "orbit.pointing",
+                    Param::Pointing,
                     format!(
                         "{kind:?} pointing: give pointing_time_min only with pointing = \"time\" (and then it is required), pointing_elevation_deg only with pointing = \"elevation\" (likewise)"
                     ),
@@ -283,9 +284,7 @@ impl OrbitScenario {
             .map_err(scen_err)?
             .with_ut1_minus_utc(o.ut1_minus_utc_s)
             .map_err(|e| match e {
-                crate::orbit::OrbitError::Invalid { reason, .. } => {
-                    invalid("orbit.ut1_minus_utc_s", reason)
-                }
+                crate::orbit::OrbitError::Invalid { param, reason } => invalid(param, reason),
                 e => scen_err(e),
             })?;
         let site = Site {
@@ -389,10 +388,10 @@ impl Scenario {
     /// Check every value's domain; errors name the key.
     pub fn validate(&self) -> Result<(), SignalError> {
         let b = &self.beams;
-        positive("beams.theta_3db_deg", b.theta_3db_deg)?;
+        positive(Param::BeamWidth, b.theta_3db_deg)?;
         for (k, w) in [
-            ("beams.theta_3db_deg", Some(b.theta_3db_deg)),
-            ("beams.transmit_theta_3db_deg", b.transmit_theta_3db_deg),
+            (Param::BeamWidth, Some(b.theta_3db_deg)),
+            (Param::TransmitBeamWidth, b.transmit_theta_3db_deg),
         ] {
             if let Some(w) = w.filter(|w| *w > MAX_BEAM_WIDTH_DEG) {
                 return Err(invalid(
@@ -401,43 +400,40 @@ impl Scenario {
                 ));
             }
         }
-        positive("beams.a_m", b.a_m)?;
-        positive("beams.b_m", b.b_m)?;
+        positive(Param::BeamA, b.a_m)?;
+        positive(Param::BeamB, b.b_m)?;
         if let Some(t) = b.transmit_theta_3db_deg {
-            positive("beams.transmit_theta_3db_deg", t)?;
+            positive(Param::TransmitBeamWidth, t)?;
         }
         let p = &self.pass;
-        positive("pass.slant_range_m", p.slant_range_m)?;
+        positive(Param::SlantRange, p.slant_range_m)?;
         for (k, v) in [
-            ("pass.radial_velocity_mps", p.radial_velocity_mps),
-            ("pass.l_mps", p.l_mps),
-            ("pass.m_mps", p.m_mps),
-            ("pass.x0_m", p.x0_m),
-            ("pass.y0_m", p.y0_m),
-            ("pass.t_start_s", p.t_start_s),
-            ("pass.t_end_s", p.t_end_s),
+            (Param::RadialVelocity, p.radial_velocity_mps),
+            (Param::L, p.l_mps),
+            (Param::M, p.m_mps),
+            (Param::X0, p.x0_m),
+            (Param::Y0, p.y0_m),
+            (Param::TStart, p.t_start_s),
+            (Param::TEnd, p.t_end_s),
         ] {
             finite(k, v)?;
         }
         if p.l_mps == 0.0 && p.m_mps == 0.0 {
-            return Err(invalid("pass.l_mps", "l and m are both zero: no track"));
+            return Err(invalid(Param::L, "l and m are both zero: no track"));
         }
         if p.slant_range_m > MAX_SLANT_RANGE_M {
             return Err(invalid(
-                "pass.slant_range_m",
+                Param::SlantRange,
                 format!("at most {MAX_SLANT_RANGE_M:e} m, got {:e}", p.slant_range_m),
             ));
         }
         // Speeds below the speed of light: the picture-plane speed, each component and
         // the radial velocity.
         for (k, v) in [
-            ("pass.l_mps", p.l_mps),
-            ("pass.m_mps", p.m_mps),
-            ("pass.radial_velocity_mps", p.radial_velocity_mps),
-            (
-                "pass.sigma_radial_velocity_mps",
-                p.sigma_radial_velocity_mps,
-            ),
+            (Param::L, p.l_mps),
+            (Param::M, p.m_mps),
+            (Param::RadialVelocity, p.radial_velocity_mps),
+            (Param::SigmaRadialVelocity, p.sigma_radial_velocity_mps),
         ] {
             if v.abs() >= SPEED_OF_LIGHT_MPS {
                 return Err(invalid(
@@ -449,17 +445,17 @@ impl Scenario {
         let speed = p.l_mps.hypot(p.m_mps);
         if speed >= SPEED_OF_LIGHT_MPS {
             return Err(invalid(
-                "pass.l_mps",
+                Param::L,
                 format!("the picture-plane speed hypot(l_mps, m_mps) = {speed:e} m/s must be below the speed of light"),
             ));
         }
         // Picture-plane offsets are small angles: at most the slant range.
         for (k, v) in [
-            ("pass.x0_m", p.x0_m),
-            ("pass.y0_m", p.y0_m),
-            ("beams.a_m", b.a_m),
-            ("beams.b_m", b.b_m),
-            ("pass.sigma_range_m", p.sigma_range_m),
+            (Param::X0, p.x0_m),
+            (Param::Y0, p.y0_m),
+            (Param::BeamA, b.a_m),
+            (Param::BeamB, b.b_m),
+            (Param::SigmaRange, p.sigma_range_m),
         ] {
             if v.abs() > p.slant_range_m {
                 return Err(invalid(
@@ -473,7 +469,7 @@ impl Scenario {
         }
         if p.t_end_s <= p.t_start_s {
             return Err(invalid(
-                "pass.t_end_s",
+                Param::TEnd,
                 format!(
                     "must exceed pass.t_start_s = {}, got {}",
                     p.t_start_s, p.t_end_s
@@ -481,29 +477,26 @@ impl Scenario {
             ));
         }
         for (k, v) in [
-            ("pass.sigma_range_m", p.sigma_range_m),
-            (
-                "pass.sigma_radial_velocity_mps",
-                p.sigma_radial_velocity_mps,
-            ),
+            (Param::SigmaRange, p.sigma_range_m),
+            (Param::SigmaRadialVelocity, p.sigma_radial_velocity_mps),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(invalid(k, format!("must be finite and >= 0, got {v}")));
             }
         }
         let s = &self.signal;
-        positive("signal.snr", s.snr)?;
-        positive("signal.sample_rate_hz", s.sample_rate_hz)?;
-        positive("signal.noise_sigma", s.noise_sigma)?;
+        positive(Param::Snr, s.snr)?;
+        positive(Param::SampleRate, s.sample_rate_hz)?;
+        positive(Param::NoiseSigma, s.noise_sigma)?;
         if s.snr > MAX_SNR {
             return Err(invalid(
-                "signal.snr",
+                Param::Snr,
                 format!("at most {MAX_SNR:e} (120 dB), got {:e}", s.snr),
             ));
         }
         if !(NOISE_SIGMA_RANGE.0..=NOISE_SIGMA_RANGE.1).contains(&s.noise_sigma) {
             return Err(invalid(
-                "signal.noise_sigma",
+                Param::NoiseSigma,
                 format!(
                     "must lie in [{:e}, {:e}] (squared amplitudes stay finite), got {:e}",
                     NOISE_SIGMA_RANGE.0, NOISE_SIGMA_RANGE.1, s.noise_sigma
@@ -513,48 +506,48 @@ impl Scenario {
         let n = (p.t_end_s - p.t_start_s) * s.sample_rate_hz;
         if !(2.0..=5.0e7).contains(&n) {
             return Err(invalid(
-                "signal.sample_rate_hz",
+                Param::SampleRate,
                 format!("the window gives {n:.0} samples per channel; need 2 ..= 5e7"),
             ));
         }
         let q = &self.processing;
         if !(q.threshold > 0.0 && q.threshold < 1.0) {
             return Err(invalid(
-                "processing.threshold",
+                Param::Threshold,
                 format!("must lie in (0, 1), got {}", q.threshold),
             ));
         }
         if !(q.hysteresis_sigmas.is_finite() && q.hysteresis_sigmas >= 0.0) {
             return Err(invalid(
-                "processing.hysteresis_sigmas",
+                Param::Hysteresis,
                 format!("must be finite and >= 0, got {}", q.hysteresis_sigmas),
             ));
         }
-        positive("processing.q_narrow", q.q_narrow)?;
-        positive("processing.q_wide", q.q_wide)?;
+        positive(Param::QNarrow, q.q_narrow)?;
+        positive(Param::QWide, q.q_wide)?;
         if q.q_wide > MAX_Q {
             return Err(invalid(
-                "processing.q_wide",
+                Param::QWide,
                 format!("at most {MAX_Q:e} σ²/s³, got {:e}", q.q_wide),
             ));
         }
         if q.q_narrow >= q.q_wide {
             return Err(invalid(
-                "processing.q_narrow",
+                Param::QNarrow,
                 format!(
                     "must be below processing.q_wide: the narrow filter has the smaller process noise (got q_narrow = {}, q_wide = {})",
                     q.q_narrow, q.q_wide
                 ),
             ));
         }
-        for (k, v) in [("processing.alpha", q.alpha), ("processing.beta", q.beta)] {
+        for (k, v) in [(Param::Alpha, q.alpha), (Param::Beta, q.beta)] {
             if !(v > 0.0 && v < 0.5) {
                 return Err(invalid(k, format!("must lie in (0, 0.5), got {v}")));
             }
         }
         if !(q.imm_switch_prob > 0.0 && q.imm_switch_prob < 1.0) {
             return Err(invalid(
-                "processing.imm_switch_prob",
+                Param::ImmSwitchProb,
                 format!("must lie in (0, 1), got {}", q.imm_switch_prob),
             ));
         }

@@ -4,17 +4,26 @@
 use radnav_estimation::EstimationError;
 use thiserror::Error;
 
-use crate::TransitError;
+use crate::{OrbitError, Param, TransitError};
 
 /// Everything that can go wrong while simulating or processing a pass.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SignalError {
-    /// A parameter is out of its domain; `what` names it as the scenario or caller knows it.
-    #[error("invalid {what}: {reason}")]
+    /// A parameter is out of its domain.
+    #[error("invalid {param}: {reason}")]
     Invalid {
-        /// The parameter (e.g. `"signal.snr"`).
-        what: String,
+        /// The parameter (a scenario loader reports it by its file key).
+        param: Param,
         /// What is wrong, with the value.
+        reason: String,
+    },
+    /// A step of the simulation or processing cannot go on with these data (a pulse fit,
+    /// a calibration, an orbit's propagation).
+    #[error("invalid {stage}: {reason}")]
+    Failed {
+        /// The step (e.g. `"pulse fit"`).
+        stage: &'static str,
+        /// What went wrong.
         reason: String,
     },
     /// A scenario file could not be parsed (the message names the key and line).
@@ -34,37 +43,96 @@ pub enum SignalError {
         threshold: f64,
     },
     /// The filters failed.
-    #[error("filter: {0}")]
+    #[error(transparent)]
     Estimation(#[from] EstimationError),
     /// The track solution failed.
-    #[error("track solution: {0}")]
+    #[error(transparent)]
     Transit(#[from] TransitError),
+    /// An element set or orbit pass is unusable.
+    #[error(transparent)]
+    Orbit(#[from] OrbitError),
 }
 
-pub(crate) fn invalid(what: &str, reason: impl Into<String>) -> SignalError {
+impl SignalError {
+    /// The parameter a value error names and why it is refused, here or in the nested
+    /// track-solution or orbit error; `None` for other errors.
+    pub fn invalid_parameter(&self) -> Option<(Param, String)> {
+        match self {
+            SignalError::Invalid { param, reason } => Some((*param, reason.clone())),
+            SignalError::Transit(e) => e.invalid_parameter(),
+            SignalError::Orbit(e) => e.invalid_parameter(),
+            _ => None,
+        }
+    }
+}
+
+pub(crate) fn invalid(param: Param, reason: impl Into<String>) -> SignalError {
     SignalError::Invalid {
-        what: what.to_string(),
+        param,
         reason: reason.into(),
     }
 }
 
-/// `value` finite and > 0, else an [`SignalError::Invalid`] naming `what`.
-pub(crate) fn positive(what: &str, value: f64) -> Result<f64, SignalError> {
+pub(crate) fn failed(stage: &'static str, reason: impl Into<String>) -> SignalError {
+    SignalError::Failed {
+        stage,
+        reason: reason.into(),
+    }
+}
+
+/// `value` finite and > 0, else an [`SignalError::Invalid`] naming `param`.
+pub(crate) fn positive(param: Param, value: f64) -> Result<f64, SignalError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
         Err(invalid(
-            what,
+            param,
             format!("must be positive and finite, got {value}"),
         ))
     }
 }
 
-/// `value` finite, else an [`SignalError::Invalid`] naming `what`.
-pub(crate) fn finite(what: &str, value: f64) -> Result<f64, SignalError> {
+/// `value` finite, else an [`SignalError::Invalid`] naming `param`.
+pub(crate) fn finite(param: Param, value: f64) -> Result<f64, SignalError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(invalid(what, format!("must be finite, got {value}")))
+        Err(invalid(param, format!("must be finite, got {value}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The messages down the source chain, outermost first (what `{:#}` joins).
+    fn chain(e: &dyn std::error::Error) -> Vec<String> {
+        let mut out = vec![e.to_string()];
+        let mut s = e.source();
+        while let Some(x) = s {
+            out.push(x.to_string());
+            s = x.source();
+        }
+        out
+    }
+
+    /// A wrapper does not repeat the message of the error it nests: no message of the
+    /// chain holds a later one.
+    #[test]
+    fn nested_errors_do_not_repeat_their_message() {
+        let track = crate::BeamOffsets::new(-1.0, 1.0).unwrap_err();
+        let filter = radnav_estimation::kalman::constant_velocity(0.0, 1.0, 1.0).unwrap_err();
+        for e in [
+            crate::Error::from(SignalError::from(track)),
+            crate::Error::from(SignalError::from(filter)),
+        ] {
+            let lines = chain(&e);
+            for (i, l) in lines.iter().enumerate() {
+                for later in &lines[i + 1..] {
+                    assert!(!l.contains(later.as_str()), "{lines:?}");
+                }
+            }
+            assert!(lines[0].contains("must be"), "{lines:?}");
+        }
     }
 }

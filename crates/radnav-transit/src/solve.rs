@@ -50,7 +50,7 @@
 
 use crate::error::finite;
 use crate::geometry::{BeamOffsets, Channel, CrossingTimes, PlaneVector, Track};
-use crate::TransitError;
+use crate::{Param, TransitError};
 
 /// Which pair of channels the closed form took the track's offset from.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -124,8 +124,8 @@ impl ClosedForm {
 /// The inclination γ = arccos(V_f/√(V_f² + V_D²)) of the track to the picture plane
 /// (SPEC B.2), radians in [0, π/2]; V_D is the radial velocity (its sign is not kept).
 pub fn inclination_rad(v_f_mps: f64, v_d_mps: f64) -> Result<f64, TransitError> {
-    finite("picture-plane speed V_f", v_f_mps)?;
-    finite("radial velocity V_D", v_d_mps)?;
+    finite(Param::PictureSpeed, v_f_mps)?;
+    finite(Param::RadialVelocity, v_d_mps)?;
     let v = v_f_mps.hypot(v_d_mps);
     if v == 0.0 {
         return Err(TransitError::BadVelocity {
@@ -148,8 +148,8 @@ pub fn closed_form(
     x0_m: f64,
     y0_m: f64,
 ) -> Result<ClosedForm, TransitError> {
-    finite("X0", x0_m)?;
-    finite("Y0", y0_m)?;
+    finite(Param::ReferenceX, x0_m)?;
+    finite(Param::ReferenceY, y0_m)?;
     let (a, b) = (offsets.a_m(), offsets.b_m());
     let t = times.to_array();
     let (ta, tb, tc, td, te, tf) = (t[0], t[1], t[2], t[3], t[4], t[5]);

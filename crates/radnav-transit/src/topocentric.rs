@@ -47,7 +47,7 @@
 use crate::error::{finite, positive};
 use crate::errors::sandwich;
 use crate::geometry::{PlaneVector, Track, N_PARAMS};
-use crate::TransitError;
+use crate::{Param, TransitError};
 use radnav_core::frame::{Frame, FrameVector};
 use sguaba::math::RigidBodyTransform;
 use sguaba::systems::{Ecef as SgEcef, Wgs84};
@@ -157,11 +157,11 @@ fn bearing(az_rad: f64, el_rad: f64) -> Result<Bearing<SiteEnu>, TransitError> {
         .azimuth(Angle::new::<radian>(az_rad))
         .elevation(Angle::new::<radian>(el_rad))
         .map(|b| b.build())
-        .ok_or_else(|| {
-            TransitError::Topocentric(format!(
-                "elevation {} deg is outside [-90, 90]",
-                el_rad.to_degrees()
-            ))
+        .ok_or_else(|| TransitError::OutOfRange {
+            param: Param::AxisElevation,
+            value: el_rad.to_degrees(),
+            min: -90.0,
+            max: 90.0,
         })
 }
 
@@ -169,21 +169,26 @@ impl Station {
     /// Set up the station at `site` with the radio axis at `azimuth_deg` (from north
     /// toward east) and `elevation_deg` (in [−90, 90]).
     pub fn new(site: Site, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, TransitError> {
-        finite("site latitude", site.latitude_deg)?;
-        finite("site longitude", site.longitude_deg)?;
-        finite("site height", site.height_m)?;
-        finite("radio-axis azimuth", azimuth_deg)?;
-        finite("radio-axis elevation", elevation_deg)?;
+        finite(Param::SiteLatitude, site.latitude_deg)?;
+        finite(Param::SiteLongitude, site.longitude_deg)?;
+        finite(Param::SiteHeight, site.height_m)?;
+        finite(Param::AxisAzimuth, azimuth_deg)?;
+        finite(Param::AxisElevation, elevation_deg)?;
         if !(-90.0..=90.0).contains(&site.latitude_deg) {
-            return Err(TransitError::Topocentric(format!(
-                "site latitude {} deg is outside [-90, 90]",
-                site.latitude_deg
-            )));
+            return Err(TransitError::OutOfRange {
+                param: Param::SiteLatitude,
+                value: site.latitude_deg,
+                min: -90.0,
+                max: 90.0,
+            });
         }
         if !(-90.0..=90.0).contains(&elevation_deg) {
-            return Err(TransitError::Topocentric(format!(
-                "radio-axis elevation {elevation_deg} deg is outside [-90, 90]"
-            )));
+            return Err(TransitError::OutOfRange {
+                param: Param::AxisElevation,
+                value: elevation_deg,
+                min: -90.0,
+                max: 90.0,
+            });
         }
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
         let half_pi = core::f64::consts::FRAC_PI_2;
@@ -195,8 +200,12 @@ impl Station {
         } else {
             enu_of(bearing(az + core::f64::consts::PI, half_pi - el)?.to_unit_vector())
         };
-        let ecef_to_enu = ecef_to_site_enu(site)
-            .ok_or_else(|| TransitError::Topocentric("latitude out of range".into()))?;
+        let ecef_to_enu = ecef_to_site_enu(site).ok_or(TransitError::OutOfRange {
+            param: Param::SiteLatitude,
+            value: site.latitude_deg,
+            min: -90.0,
+            max: 90.0,
+        })?;
         Ok(Self {
             site,
             azimuth_rad: az,
@@ -259,13 +268,15 @@ impl Station {
         range_m: f64,
         radial_velocity_mps: f64,
     ) -> Result<TopocentricState, TransitError> {
-        let d = positive("slant range D", range_m)?;
-        finite("radial velocity V_D", radial_velocity_mps)?;
-        if !(point_m.is_finite() && velocity_mps.is_finite()) {
-            return Err(TransitError::NonFinite {
-                what: "picture-plane point or velocity".into(),
-                value: f64::NAN,
-            });
+        let d = positive(Param::SlantRange, range_m)?;
+        finite(Param::RadialVelocity, radial_velocity_mps)?;
+        for (param, v) in [
+            (Param::TrackPointX, point_m.x),
+            (Param::TrackPointY, point_m.y),
+            (Param::L, velocity_mps.x),
+            (Param::M, velocity_mps.y),
+        ] {
+            finite(param, v)?;
         }
         let dir = (self.e_r + self.e_x * (point_m.x / d) + self.e_y * (point_m.y / d))
             .normalize()
@@ -329,7 +340,7 @@ impl Station {
         range_m: f64,
         radial_velocity_mps: f64,
     ) -> Result<TopocentricState, TransitError> {
-        finite("epoch", t_s)?;
+        finite(Param::Epoch, t_s)?;
         self.state(
             track.point_at(t_s),
             track.velocity_mps(),
@@ -351,13 +362,13 @@ impl Station {
         sigma_range_m: f64,
         sigma_radial_velocity_mps: f64,
     ) -> Result<[[f64; 6]; 6], TransitError> {
-        positive("slant range D", range_m)?;
-        for (what, s) in [
-            ("slant-range sigma", sigma_range_m),
-            ("radial-velocity sigma", sigma_radial_velocity_mps),
+        positive(Param::SlantRange, range_m)?;
+        for (param, value) in [
+            (Param::SigmaRange, sigma_range_m),
+            (Param::SigmaRadialVelocity, sigma_radial_velocity_mps),
         ] {
-            if !(s.is_finite() && s >= 0.0) {
-                return Err(TransitError::NonPositive { what, value: s });
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(TransitError::Negative { param, value });
             }
         }
         let h = plane_state_jacobian(track, t_s);

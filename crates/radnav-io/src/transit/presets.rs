@@ -48,9 +48,9 @@ pub fn preset(name: &str) -> Result<Scenario, SignalError> {
         "paper" => from_toml_with(PAPER_TOML, "preset paper", &embedded),
         "iss" => from_toml_with(ISS_TOML, "preset iss", &embedded),
         "debris" => from_toml_with(DEBRIS_TOML, "preset debris", &embedded),
-        _ => Err(SignalError::Invalid {
-            what: "preset".to_string(),
-            reason: format!("unknown preset {name:?}; known: {}", PRESETS.join(", ")),
+        _ => Err(SignalError::Scenario {
+            source_name: name.to_string(),
+            message: format!("unknown preset {name:?}; known: {}", PRESETS.join(", ")),
         }),
     }
 }

@@ -22,6 +22,7 @@ use radnav_transit::scenario::{
     ProcessingSection, Scenario, SignalSection,
 };
 use radnav_transit::signal_error::SignalError;
+use radnav_transit::Param;
 
 /// Reads an element file named as in the scenario: (text, name for errors), or a message.
 pub type ElementReader<'a> = dyn Fn(&str) -> Result<(String, String), String> + 'a;
@@ -201,18 +202,35 @@ fn line_of_key(text: &str, path: &str) -> Option<usize> {
     None
 }
 
-/// A value error of a scenario file, with the file's name and the key's line (keys
-/// derived from an `[orbit]` have no line).
+/// The scenario file's key of a library parameter: the library's name
+/// ([`Param::name`]), which is the file's section and key for every value a scenario
+/// holds, except a site's coordinates, which the file gives in `[orbit]`. A parameter
+/// that no file sets (a beam radius, a track point of the solution) keeps the library's
+/// name.
+pub fn scenario_key(param: Param) -> &'static str {
+    match param {
+        Param::SiteLatitude => Param::OrbitLatitude.name(),
+        Param::SiteLongitude => Param::OrbitLongitude.name(),
+        Param::SiteHeight => Param::OrbitHeight.name(),
+        other => other.name(),
+    }
+}
+
+/// A value error of a scenario file, with the file's name, the parameter's key
+/// ([`scenario_key`]) and the key's line (keys derived from an `[orbit]` have no line).
 fn locate(e: SignalError, text: &str, source_name: &str) -> SignalError {
-    match e {
-        SignalError::Invalid { what, reason } => SignalError::Scenario {
-            source_name: source_name.to_string(),
-            message: match line_of_key(text, &what) {
-                Some(n) => format!("line {n}: {what}: {reason}"),
-                None => format!("{what}: {reason}"),
-            },
-        },
-        other => other,
+    match e.invalid_parameter() {
+        Some((param, reason)) => {
+            let key = scenario_key(param);
+            SignalError::Scenario {
+                source_name: source_name.to_string(),
+                message: match line_of_key(text, key) {
+                    Some(n) => format!("line {n}: {key}: {reason}"),
+                    None => format!("{key}: {reason}"),
+                },
+            }
+        }
+        None => e,
     }
 }
 
@@ -295,6 +313,53 @@ mod tests {
         assert_eq!(s.name, "paper");
         assert!(s.echo_model().is_ok());
         assert!(preset("nope").is_err());
+    }
+
+    /// Every key that [`scenario_key`] gives for a parameter of the file's sections is a
+    /// key of a preset file (the ISS preset has an `[orbit]`, the paper preset a `[pass]`).
+    #[test]
+    fn scenario_keys_are_keys_of_the_files() {
+        let files = [ISS_TOML, PAPER_TOML];
+        let sections = ["beams.", "pass.", "orbit.", "signal.", "processing."];
+        let optional = [
+            Param::TransmitBeamWidth,
+            Param::PointingTime,
+            Param::PointingElevation,
+        ];
+        let mut checked = 0;
+        for p in Param::ALL {
+            let key = scenario_key(p);
+            if !sections.iter().any(|s| key.starts_with(s)) || optional.contains(&p) {
+                continue;
+            }
+            assert!(
+                files.iter().any(|t| line_of_key(t, key).is_some()),
+                "{p:?}: no key {key} in the presets"
+            );
+            checked += 1;
+        }
+        assert!(checked >= 35, "{checked}");
+    }
+
+    /// A site error of an orbit scenario names the file's key, not the library's.
+    #[test]
+    fn a_site_parameter_is_named_by_its_orbit_key() {
+        let e = radnav_transit::topocentric::Station::new(
+            radnav_transit::topocentric::Site {
+                latitude_deg: 95.0,
+                longitude_deg: 0.0,
+                height_m: 0.0,
+            },
+            0.0,
+            45.0,
+        )
+        .unwrap_err();
+        let e = locate(SignalError::from(e), ISS_TOML, "iss.toml").to_string();
+        assert!(e.starts_with("scenario iss.toml: line "), "{e}");
+        assert!(
+            e.ends_with(": orbit.latitude_deg: 95 is outside [-90, 90]"),
+            "{e}"
+        );
     }
 
     #[test]
