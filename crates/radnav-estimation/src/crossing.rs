@@ -38,7 +38,7 @@
 //! rising and falling edges are biased alike and a duration is not). w = 0 reports every
 //! crossing of c.
 
-use crate::error::{EstimationError, Result};
+use crate::error::{EstimationError, Param, Result};
 use serde::Serialize;
 
 /// Largest Lagrange degree accepted (equispaced high-degree interpolation is unstable).
@@ -108,7 +108,7 @@ pub struct CrossingOptions {
 pub fn threshold_from_peak(channels: &[&[f64]], fraction: f64) -> Result<f64> {
     if !(fraction.is_finite() && fraction > 0.0 && fraction <= 1.0) {
         return Err(EstimationError::InvalidParameter {
-            name: "fraction",
+            param: Param::Fraction,
             reason: format!("threshold fraction must lie in (0, 1], got {fraction}"),
         });
     }
@@ -116,23 +116,20 @@ pub fn threshold_from_peak(channels: &[&[f64]], fraction: f64) -> Result<f64> {
     for (c, ch) in channels.iter().enumerate() {
         for (i, &v) in ch.iter().enumerate() {
             if !v.is_finite() {
-                return Err(EstimationError::InvalidInput(format!(
-                    "channel {} sample {i} is not finite ({v})",
-                    c + 1
-                )));
+                return Err(EstimationError::NonFiniteSample {
+                    channel: Some(c + 1),
+                    index: i,
+                    value: v,
+                });
             }
             peak = peak.max(v);
         }
     }
     if peak == f64::NEG_INFINITY {
-        return Err(EstimationError::InvalidInput(
-            "no samples in any channel".into(),
-        ));
+        return Err(EstimationError::TooFewSamples { got: 0, needed: 1 });
     }
     if peak <= 0.0 {
-        return Err(EstimationError::InvalidInput(format!(
-            "the largest sample over all channels is {peak}, not positive: no peak to take a fraction of"
-        )));
+        return Err(EstimationError::NoPeak { peak });
     }
     Ok(fraction * peak)
 }
@@ -192,8 +189,8 @@ pub fn find_crossings(
         let k = match found {
             Some(k) => k,
             None => {
-                return Err(EstimationError::InvalidInput(format!(
-                    "internal: no crossing of the threshold before sample {i}"
+                return Err(EstimationError::Internal(format!(
+                    "no crossing of the threshold before sample {i}"
                 )))
             }
         };
@@ -238,31 +235,31 @@ pub fn longest_pulse(crossings: &[Crossing]) -> Option<(Crossing, Crossing)> {
 fn validate(samples: &[f64], t0_s: f64, dt_s: f64, opts: &CrossingOptions) -> Result<()> {
     if !(dt_s.is_finite() && dt_s > 0.0) {
         return Err(EstimationError::InvalidParameter {
-            name: "dt_s",
+            param: Param::SampleInterval,
             reason: format!("sampling interval must be finite and > 0, got {dt_s}"),
         });
     }
     if !t0_s.is_finite() {
         return Err(EstimationError::InvalidParameter {
-            name: "t0_s",
+            param: Param::StartTime,
             reason: format!("start time must be finite, got {t0_s}"),
         });
     }
     if !opts.threshold.is_finite() {
         return Err(EstimationError::InvalidParameter {
-            name: "threshold",
+            param: Param::Threshold,
             reason: format!("must be finite, got {}", opts.threshold),
         });
     }
     if !(opts.hysteresis.is_finite() && opts.hysteresis >= 0.0) {
         return Err(EstimationError::InvalidParameter {
-            name: "hysteresis",
+            param: Param::Hysteresis,
             reason: format!("must be finite and >= 0, got {}", opts.hysteresis),
         });
     }
     if !(opts.noise_sigma.is_finite() && opts.noise_sigma >= 0.0) {
         return Err(EstimationError::InvalidParameter {
-            name: "noise_sigma",
+            param: Param::NoiseSigma,
             reason: format!("must be finite and >= 0, got {}", opts.noise_sigma),
         });
     }
@@ -271,7 +268,7 @@ fn validate(samples: &[f64], t0_s: f64, dt_s: f64, opts: &CrossingOptions) -> Re
         Interpolation::Lagrange { degree } => {
             if !(1..=MAX_LAGRANGE_DEGREE).contains(&degree) {
                 return Err(EstimationError::InvalidParameter {
-                    name: "degree",
+                    param: Param::Degree,
                     reason: format!(
                         "Lagrange degree must lie in 1..={MAX_LAGRANGE_DEGREE}, got {degree}"
                     ),
@@ -281,15 +278,17 @@ fn validate(samples: &[f64], t0_s: f64, dt_s: f64, opts: &CrossingOptions) -> Re
         }
     };
     if samples.len() < needed {
-        return Err(EstimationError::InvalidInput(format!(
-            "the signal has {} samples, the method needs at least {needed}",
-            samples.len()
-        )));
+        return Err(EstimationError::TooFewSamples {
+            got: samples.len(),
+            needed,
+        });
     }
     if let Some((i, v)) = samples.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(EstimationError::InvalidInput(format!(
-            "sample {i} is not finite ({v})"
-        )));
+        return Err(EstimationError::NonFiniteSample {
+            channel: None,
+            index: i,
+            value: *v,
+        });
     }
     Ok(())
 }

@@ -14,7 +14,7 @@
 //!
 //! The mixture's log-likelihood of y is ln Σ_j c̄_j Λ_j.
 
-use crate::error::{EstimationError, Result};
+use crate::error::{EstimationError, Param, Result};
 use crate::kalman::{is_positive_definite, predict_raw, update_raw, KalmanFilter, LinearModel};
 use nalgebra::{SMatrix, SVector};
 
@@ -55,36 +55,37 @@ impl<const N: usize, const M: usize, const K: usize> Imm<N, M, K> {
         p0: SMatrix<f64, N, N>,
     ) -> Result<Self> {
         if K == 0 {
-            return Err(EstimationError::InvalidInput(
-                "an IMM needs at least one model".into(),
-            ));
+            return Err(EstimationError::InvalidParameter {
+                param: Param::Models,
+                reason: "an IMM needs at least one model".into(),
+            });
         }
         for i in 0..K {
             let row = transition.row(i);
             if let Some(&v) = row.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
                 return Err(EstimationError::InvalidParameter {
-                    name: "transition",
+                    param: Param::Transition,
                     reason: format!("row {i} has entry {v}; entries must be finite and >= 0"),
                 });
             }
             let sum: f64 = row.iter().sum();
             if (sum - 1.0).abs() > 1e-9 {
                 return Err(EstimationError::InvalidParameter {
-                    name: "transition",
+                    param: Param::Transition,
                     reason: format!("row {i} sums to {sum}, not 1"),
                 });
             }
         }
         if let Some(&v) = mu0.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
             return Err(EstimationError::InvalidParameter {
-                name: "mu0",
+                param: Param::Mu0,
                 reason: format!("mode probabilities must be finite and >= 0, got {v}"),
             });
         }
         let s: f64 = mu0.iter().sum();
         if (s - 1.0).abs() > 1e-9 {
             return Err(EstimationError::InvalidParameter {
-                name: "mu0",
+                param: Param::Mu0,
                 reason: format!("mode probabilities sum to {s}, not 1"),
             });
         }

@@ -26,7 +26,7 @@
 //! step returns [`EstimationError::NotPositiveDefinite`] and the filter is left as it was
 //! before the step.
 
-use crate::error::{EstimationError, Result};
+use crate::error::{EstimationError, Param, Result};
 use nalgebra::{Cholesky, SMatrix, SVector};
 
 /// ln(2π).
@@ -57,22 +57,22 @@ impl<const N: usize, const M: usize> LinearModel<N, M> {
         q: SMatrix<f64, N, N>,
         r: SMatrix<f64, M, M>,
     ) -> Result<Self> {
-        check_finite_matrix("transition matrix Φ", phi.as_slice())?;
-        check_finite_matrix("measurement matrix H", h.as_slice())?;
-        check_finite_matrix("process noise Q", q.as_slice())?;
-        check_finite_matrix("measurement noise R", r.as_slice())?;
-        check_symmetric("q", &q)?;
-        check_symmetric("r", &r)?;
+        check_finite_matrix(Param::Phi, "transition matrix Φ", phi.as_slice())?;
+        check_finite_matrix(Param::H, "measurement matrix H", h.as_slice())?;
+        check_finite_matrix(Param::Q, "process noise Q", q.as_slice())?;
+        check_finite_matrix(Param::R, "measurement noise R", r.as_slice())?;
+        check_symmetric(Param::Q, &q)?;
+        check_symmetric(Param::R, &r)?;
         if !is_positive_semidefinite(&q) {
             return Err(EstimationError::InvalidParameter {
-                name: "q",
+                param: Param::Q,
                 reason: format!("process noise covariance must be positive semi-definite, got {q}"),
             });
         }
         if !is_positive_definite(&r) {
-            return Err(EstimationError::NotPositiveDefinite {
-                what: "measurement noise covariance R",
-                step: None,
+            return Err(EstimationError::InvalidParameter {
+                param: Param::R,
+                reason: "measurement noise covariance R is not positive definite".into(),
             });
         }
         // Structure the hot paths exploit. Multiplying by 1 or 0 and adding ±0 are exact in
@@ -136,19 +136,19 @@ impl<const N: usize, const M: usize> LinearModel<N, M> {
 pub fn constant_velocity(h_s: f64, q: f64, r: f64) -> Result<LinearModel<2, 1>> {
     if !(h_s.is_finite() && h_s > 0.0) {
         return Err(EstimationError::InvalidParameter {
-            name: "dt",
+            param: Param::Dt,
             reason: format!("sampling interval must be finite and > 0, got {h_s}"),
         });
     }
     if !(q.is_finite() && q >= 0.0) {
         return Err(EstimationError::InvalidParameter {
-            name: "q",
+            param: Param::Q,
             reason: format!("process noise density must be finite and >= 0, got {q}"),
         });
     }
     if !(r.is_finite() && r > 0.0) {
         return Err(EstimationError::InvalidParameter {
-            name: "r",
+            param: Param::R,
             reason: format!("measurement noise variance must be finite and > 0, got {r}"),
         });
     }
@@ -233,13 +233,13 @@ impl<const N: usize, const M: usize> KalmanFilter<N, M> {
         x0: SVector<f64, N>,
         p0: SMatrix<f64, N, N>,
     ) -> Result<Self> {
-        check_finite_matrix("initial state x0", x0.as_slice())?;
-        check_finite_matrix("initial covariance P0", p0.as_slice())?;
-        check_symmetric("p0", &p0)?;
+        check_finite_matrix(Param::X0, "initial state x0", x0.as_slice())?;
+        check_finite_matrix(Param::P0, "initial covariance P0", p0.as_slice())?;
+        check_symmetric(Param::P0, &p0)?;
         if !is_positive_definite(&p0) {
-            return Err(EstimationError::NotPositiveDefinite {
-                what: "initial covariance P0",
-                step: None,
+            return Err(EstimationError::InvalidParameter {
+                param: Param::P0,
+                reason: "initial covariance P0 is not positive definite".into(),
             });
         }
         Ok(Self {
@@ -760,24 +760,23 @@ fn is_positive_semidefinite<const N: usize>(a: &SMatrix<f64, N, N>) -> bool {
     true
 }
 
-fn check_finite_matrix(what: &'static str, values: &[f64]) -> Result<()> {
+fn check_finite_matrix(param: Param, what: &str, values: &[f64]) -> Result<()> {
     match values.iter().find(|v| !v.is_finite()) {
-        Some(&value) => Err(EstimationError::NonFinite {
-            what,
-            value,
-            step: None,
+        Some(&value) => Err(EstimationError::InvalidParameter {
+            param,
+            reason: format!("{what} is not finite ({value})"),
         }),
         None => Ok(()),
     }
 }
 
-fn check_symmetric<const N: usize>(name: &'static str, a: &SMatrix<f64, N, N>) -> Result<()> {
+fn check_symmetric<const N: usize>(param: Param, a: &SMatrix<f64, N, N>) -> Result<()> {
     let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for i in 0..N {
         for j in 0..i {
             if (a[(i, j)] - a[(j, i)]).abs() > 1e-12 * scale {
                 return Err(EstimationError::InvalidParameter {
-                    name,
+                    param,
                     reason: format!(
                         "matrix must be symmetric, entry ({i},{j}) = {} but ({j},{i}) = {}",
                         a[(i, j)],

@@ -35,7 +35,7 @@ pub mod sprt;
 
 /// The crate's one error type.
 pub use error::EstimationError as Error;
-pub use error::{EstimationError, Result};
+pub use error::{EstimationError, Param, Result};
 pub use imm::Imm;
 pub use kalman::{constant_velocity, Innovation, KalmanFilter, LinearModel};
 pub use smoother::{rts_smooth, Smoothed};

@@ -23,7 +23,7 @@
 //! (sample i's output is already the decided filter's estimate). A decision that picks the
 //! filter already in use is logged but is not a switch.
 
-use crate::error::{EstimationError, Result};
+use crate::error::{EstimationError, Param, Result};
 use crate::kalman::{Innovation, KalmanFilter, LinearModel};
 use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
@@ -56,17 +56,17 @@ impl WaldThresholds {
     /// assert!((t.ln_b() + 19f64.ln()).abs() < 1e-15);
     /// ```
     pub fn from_error_rates(alpha: f64, beta: f64) -> Result<Self> {
-        for (name, v) in [("alpha", alpha), ("beta", beta)] {
+        for (param, v) in [(Param::Alpha, alpha), (Param::Beta, beta)] {
             if !(v.is_finite() && v > 0.0 && v < 1.0) {
                 return Err(EstimationError::InvalidParameter {
-                    name,
+                    param,
                     reason: format!("error rate must lie in (0, 1), got {v}"),
                 });
             }
         }
         if alpha + beta >= 1.0 {
             return Err(EstimationError::InvalidParameter {
-                name: "alpha",
+                param: Param::Alpha,
                 reason: format!("alpha + beta must be < 1, got {alpha} + {beta}"),
             });
         }

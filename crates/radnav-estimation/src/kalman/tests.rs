@@ -204,22 +204,37 @@ fn nis_is_chi_square_on_model_data() {
 fn bad_inputs_are_errors() {
     assert!(matches!(
         constant_velocity(0.0, 1.0, 1.0),
-        Err(EstimationError::InvalidParameter { name: "dt", .. })
+        Err(EstimationError::InvalidParameter {
+            param: Param::Dt,
+            ..
+        })
     ));
     assert!(matches!(
         constant_velocity(0.1, -1.0, 1.0),
-        Err(EstimationError::InvalidParameter { name: "q", .. })
+        Err(EstimationError::InvalidParameter {
+            param: Param::Q,
+            ..
+        })
     ));
     assert!(matches!(
         constant_velocity(0.1, 1.0, 0.0),
-        Err(EstimationError::InvalidParameter { name: "r", .. })
+        Err(EstimationError::InvalidParameter {
+            param: Param::R,
+            ..
+        })
     ));
     assert!(constant_velocity(f64::NAN, 1.0, 1.0).is_err());
     let m = constant_velocity(0.1, 1.0, 1.0).unwrap();
     // Not positive definite.
     let e = KalmanFilter::new(m, Vector2::zeros(), Matrix2::new(1.0, 2.0, 2.0, 1.0)).unwrap_err();
     assert!(
-        matches!(e, EstimationError::NotPositiveDefinite { .. }),
+        matches!(
+            e,
+            EstimationError::InvalidParameter {
+                param: Param::P0,
+                ..
+            }
+        ),
         "{e}"
     );
     // Not symmetric.
@@ -243,7 +258,13 @@ fn bad_inputs_are_errors() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, EstimationError::NotPositiveDefinite { .. }),
+        matches!(
+            e,
+            EstimationError::InvalidParameter {
+                param: Param::R,
+                ..
+            }
+        ),
         "{e}"
     );
     // NaN measurement: an error, and the filter is untouched.
