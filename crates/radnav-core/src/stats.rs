@@ -286,6 +286,18 @@ impl Welford {
 #[cfg(test)]
 #[allow(clippy::excessive_precision)] // reference values as printed by mpmath
 mod tests {
+    /// The crate's error nests none: `{:#}` prints its message once, as its `Display`.
+    #[test]
+    fn the_error_has_no_nested_source_to_repeat() {
+        use std::error::Error as _;
+        let e = clopper_pearson(3, 2, 0.95).unwrap_err();
+        assert!(e.source().is_none(), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "invalid binomial interval request: need 0 ≤ k ≤ n and n > 0, got k = 3, n = 2"
+        );
+    }
+
     use super::*;
     use proptest::prelude::*;
 

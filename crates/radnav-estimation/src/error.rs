@@ -205,6 +205,24 @@ mod tests {
         assert!(Param::ALL.windows(2).all(|w| w[0] < w[1]));
     }
 
+    /// The crate's errors nest none: `{:#}` prints each message once, as its `Display`.
+    #[test]
+    fn errors_have_no_nested_source_to_repeat() {
+        use std::error::Error as _;
+        let errors = [
+            crate::constant_velocity(0.0, 1.0, 1.0).unwrap_err(),
+            EstimationError::TooFewSamples { got: 2, needed: 4 },
+            EstimationError::NonFiniteSample {
+                channel: Some(2),
+                index: 7,
+                value: f64::NAN,
+            },
+        ];
+        for e in errors {
+            assert!(e.source().is_none(), "{e}");
+        }
+    }
+
     #[test]
     fn a_value_error_carries_the_typed_parameter() {
         let e = crate::constant_velocity(0.0, 1.0, 1.0).unwrap_err();

@@ -77,3 +77,47 @@ pub mod prelude {
     pub use crate::lander::trial_summary::{trial_summary, TrialLabel};
     pub use crate::simulate::SimulationOutput;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use radnav_lander::ambiguity::AmbiguityError;
+    use radnav_lander::{SimError, TrialError};
+    use std::error::Error as _;
+
+    /// A wrapper does not repeat the message of the error it nests: the chain that `{:#}`
+    /// prints, from the crate's `Error` down to a resolver's, says each message once.
+    #[test]
+    fn nested_errors_do_not_repeat_their_message() {
+        let resolver = AmbiguityError::InvalidObservation("2 residues for 3 frequencies".into());
+        let e = Error::from(lander::trial_summary::TrialSummaryError::from(
+            TrialError::from(SimError::from(resolver)),
+        ));
+        let mut lines = vec![e.to_string()];
+        let mut s = e.source();
+        while let Some(x) = s {
+            lines.push(x.to_string());
+            s = x.source();
+        }
+        for (i, l) in lines.iter().enumerate() {
+            for later in &lines[i + 1..] {
+                assert!(!l.contains(later.as_str()), "{lines:?}");
+            }
+        }
+        assert_eq!(
+            lines.join(": "),
+            "ambiguity resolver: invalid observation: 2 residues for 3 frequencies"
+        );
+    }
+
+    /// A scenario's error that names no parameter keeps its nested source's words.
+    #[test]
+    fn a_scenario_message_keeps_the_nested_source() {
+        let resolver = AmbiguityError::InvalidObservation("2 residues for 3 frequencies".into());
+        let e = radnav_lander::Error::from(SimError::from(resolver));
+        assert_eq!(
+            lander::scenario::scenario_message(&e),
+            "ambiguity resolver: invalid observation: 2 residues for 3 frequencies"
+        );
+    }
+}

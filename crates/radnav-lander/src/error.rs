@@ -245,7 +245,7 @@ mod tests {
     use super::*;
     use crate::ambiguity::{PairCrt, SeedResolver};
     use crate::descent::DescentParams;
-    use crate::trial::{shard_runs, Trial, TrialMethod, TrialSetup};
+    use crate::trial::{shard_runs, Trial, TrialError, TrialMethod, TrialSetup};
     use std::error::Error as _;
 
     /// Every module error converts into the crate's [`Error`] with `?`.
@@ -337,6 +337,36 @@ mod tests {
             chain = s.source();
         }
         assert!(found, "no AmbiguityError in the source chain of {e:?}");
+    }
+
+    /// The messages down the source chain, outermost first (what `{:#}` joins).
+    fn chain(e: &dyn std::error::Error) -> Vec<String> {
+        let mut out = vec![e.to_string()];
+        let mut s = e.source();
+        while let Some(x) = s {
+            out.push(x.to_string());
+            s = x.source();
+        }
+        out
+    }
+
+    /// A wrapper does not repeat the message of the error it nests: no message of the
+    /// chain holds a later one, down from the crate's `Error` through a trial's descent
+    /// error to a resolver's.
+    #[test]
+    fn nested_errors_do_not_repeat_their_message() {
+        let resolver = AmbiguityError::InvalidObservation("2 residues for 3 frequencies".into());
+        let e = Error::from(TrialError::from(crate::SimError::from(resolver)));
+        let lines = chain(&e);
+        for (i, l) in lines.iter().enumerate() {
+            for later in &lines[i + 1..] {
+                assert!(!l.contains(later.as_str()), "{lines:?}");
+            }
+        }
+        assert_eq!(
+            lines.join(": "),
+            "ambiguity resolver: invalid observation: 2 residues for 3 frequencies"
+        );
     }
 
     #[test]

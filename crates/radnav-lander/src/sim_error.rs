@@ -23,8 +23,9 @@ pub enum SimError {
     /// An error of the beam geometry or the velocity/surface solvers.
     #[error(transparent)]
     Lander(#[from] LanderError),
-    /// An error of an ambiguity resolver.
-    #[error("ambiguity resolver: {0}")]
+    /// An error of an ambiguity resolver: the resolver's error is the source, so that
+    /// the message says once where it arose and once what it is.
+    #[error("ambiguity resolver")]
     Ambiguity(#[from] AmbiguityError),
 }
 

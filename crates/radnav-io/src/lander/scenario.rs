@@ -76,12 +76,25 @@ pub fn scenario_key(param: Param) -> &'static str {
 
 /// A library error of a scenario's descent or trial as a user reads it: a value error as
 /// `key: reason` with the parameter's scenario key ([`scenario_key`]), any other error
-/// as the library words it.
+/// as the library words it, with its nested sources (`ambiguity resolver: invalid
+/// observation: …`).
 pub fn scenario_message(e: &radnav_lander::Error) -> String {
     match e.invalid_parameter() {
         Some((param, reason)) => format!("{}: {reason}", scenario_key(param)),
-        None => e.to_string(),
+        None => with_sources(e),
     }
+}
+
+/// An error and its sources on one line, as anyhow's `{:#}` prints them.
+fn with_sources(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut s = e.source();
+    while let Some(x) = s {
+        out.push_str(": ");
+        out.push_str(&x.to_string());
+        s = x.source();
+    }
+    out
 }
 
 /// The whole scenario file. Field names are the TOML keys.
@@ -663,7 +676,7 @@ impl Scenario {
         let from_sim = |e: SimError| match (e.invalid_parameter(), &e) {
             (Some((param, reason)), _) => at(scenario_key(param), reason.to_string()),
             (None, SimError::InvalidHeightMap(m)) => at("terrain.file", format!("height map: {m}")),
-            (None, other) => at("(file)", other.to_string()),
+            (None, other) => at("(file)", with_sources(other)),
         };
         let i = &self.instrument;
         let angles: Vec<(f64, f64)> = i
