@@ -369,6 +369,11 @@ pub fn run(cmd: LanderCmd) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// A resolver's construction error, naming the command's flag of a refused parameter.
+fn resolve_error(e: radnav_lander::ambiguity::AmbiguityError) -> anyhow::Error {
+    crate::params::lander_error(e, crate::params::resolve_flag)
+}
+
 fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
     let l = &args.half_wavelengths_m;
     match args.method {
@@ -380,6 +385,7 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
                 );
             }
             let r = SeedResolver::new(l[0], l[1], args.k, args.max_range_m, args.delta)
+                .map_err(resolve_error)
                 .context("--method seed")?
                 .with_bucket_table(radnav_lander::ambiguity::seed::DEFAULT_BUCKETS);
             jsonl::run(|inp: ResolveIn| {
@@ -389,9 +395,11 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
         }
         ResolveMethod::Crt => {
             let r = match &args.ratios {
-                Some(g) => CrtResolver::with_ratios(l, Ratios::from_gamma(l, g)?, args.max_range_m),
+                Some(g) => Ratios::from_gamma(l, g)
+                    .and_then(|g| CrtResolver::with_ratios(l, g, args.max_range_m)),
                 None => CrtResolver::new(l, args.max_range_m),
             }
+            .map_err(resolve_error)
             .context("--method crt")?;
             let bound = r.guaranteed_bound_m();
             jsonl::run(|inp: ResolveIn| {
@@ -407,6 +415,7 @@ fn run_resolve(args: &ResolveArgs) -> anyhow::Result<ExitCode> {
             let r = MlResolver::new(l, args.max_range_m)
                 .and_then(|r| r.with_failure_rate(args.failure_rate))
                 .and_then(|r| r.with_relative_sigma(args.sigma_rel, args.sigma_min_range_m))
+                .map_err(resolve_error)
                 .context("--method ml")?;
             jsonl::run(|inp: ResolveIn| {
                 if inp.prior_m.is_some() && inp.prior_sigma_m.is_none() {

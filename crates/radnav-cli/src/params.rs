@@ -31,6 +31,39 @@ pub fn scenario_error(e: impl Into<radnav_lander::Error>) -> anyhow::Error {
     }
 }
 
+/// The flag of `radnav lander resolve` that sets a resolver's parameter.
+pub fn resolve_flag(param: Param) -> Option<&'static str> {
+    Some(match param {
+        Param::HalfWavelengths => "--half-wavelengths-m",
+        Param::MaxRange => "--max-range-m",
+        Param::UnambiguousRange => "--half-wavelengths-m with --max-range-m",
+        Param::K => "--k",
+        Param::Delta => "--delta",
+        Param::Ratios => "--ratios",
+        Param::FailureRate => "--failure-rate",
+        Param::SigmaRel => "--sigma-rel",
+        Param::MinSigmaRange => "--sigma-min-range-m",
+        _ => return None,
+    })
+}
+
+/// A landing-radar library error as the command line reports it: a value error of a
+/// parameter that `flag` names as `FLAG: reason`; any other error as the library words
+/// it.
+pub fn lander_error(
+    e: impl Into<radnav_lander::Error>,
+    flag: impl Fn(Param) -> Option<&'static str>,
+) -> anyhow::Error {
+    let e = e.into();
+    match e.invalid_parameter() {
+        Some((param, reason)) => match flag(param) {
+            Some(name) => anyhow::anyhow!("{name}: {reason}"),
+            None => anyhow::Error::new(e),
+        },
+        None => anyhow::Error::new(e),
+    }
+}
+
 /// A transit library error as the command line reports it: a value error of a parameter
 /// that `flag` names (a flag, or a field of the input line) as `NAME: reason`; any other
 /// error as the library words it.

@@ -344,3 +344,56 @@ fn ml_sigmas_outside_the_accepted_range_are_error_lines() {
     assert_eq!(out[3]["status"], "fixed");
     assert!((out[3]["range_m"].as_f64().unwrap() - 3000.0).abs() < 1e-6);
 }
+
+/// A resolver's construction error names the command's flag, not the library's
+/// parameter name.
+#[test]
+fn configuration_errors_name_the_flag() {
+    let line = "{\"residues_m\": [562, 1171]}\n";
+    for (args, want) in [
+        (
+            &[
+                "--method",
+                "seed",
+                "--half-wavelengths-m",
+                "2438,1829",
+                "--k=-3",
+            ][..],
+            "--method seed: --k: must be an integer ≥ -1, got -3",
+        ),
+        (
+            &[
+                "--method",
+                "ml",
+                "--half-wavelengths-m",
+                "2438,1829",
+                "--failure-rate",
+                "2",
+            ][..],
+            "--method ml: --failure-rate: must lie in (0, 1), got 2",
+        ),
+        (
+            &[
+                "--method",
+                "crt",
+                "--half-wavelengths-m",
+                "2438,1829",
+                "--max-range-m",
+                "8000",
+            ][..],
+            "--method crt: --half-wavelengths-m with --max-range-m: the unambiguous range",
+        ),
+        (
+            &["--method", "seed", "--half-wavelengths-m", "2438,-1829"][..],
+            "--method seed: --half-wavelengths-m: half-wavelength 2",
+        ),
+    ] {
+        let (ok, _, stderr) = run_err(args, line);
+        assert!(!ok, "{args:?}");
+        assert!(stderr.contains(want), "{args:?}: {stderr}");
+        assert!(
+            !stderr.contains("max_range_m") && !stderr.contains("half_wavelengths_m"),
+            "{args:?}: {stderr}"
+        );
+    }
+}
