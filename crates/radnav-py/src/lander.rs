@@ -1,7 +1,7 @@
 //! Part A: beams, velocity, surface normal, range ambiguity resolution, and the descent
 //! simulation (the statistical trial is [`crate::trial`]).
 
-use crate::{chain_msg, detached, json_to_py, value_error, Out};
+use crate::{chain_msg, detached, json_to_py, param_msg, value_error, Out};
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyFixedUnicode, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -19,6 +19,7 @@ use radnav_lander::beams::BeamSet;
 use radnav_lander::descent::{standard_resolver, CycleRecord, Descent, DescentSink, SlotRecord};
 use radnav_lander::surface::{lsq_plane, seed_normal, SeedVariant};
 use radnav_lander::velocity::solve_velocity;
+use radnav_lander::Param;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -69,6 +70,27 @@ pub(crate) fn beam_set(psi_deg: &[f64], phi_deg: &[f64]) -> Result<BeamSet, Stri
         .map(|(p, f)| (p.to_radians(), f.to_radians()))
         .collect();
     BeamSet::new(&angles).map_err(|e| chain_msg("--psi-deg/--phi-deg", &e))
+}
+
+/// A resolver's construction error as `radnav lander resolve` words it: a refused
+/// setting by the command's flag (radnav-cli's `params::resolve_flag`).
+fn resolver_msg(context: &str, e: radnav_lander::ambiguity::AmbiguityError) -> String {
+    let flag = |p| {
+        Some(match p {
+            Param::HalfWavelengths => "--half-wavelengths-m",
+            Param::MaxRange => "--max-range-m",
+            Param::UnambiguousRange => "--half-wavelengths-m with --max-range-m",
+            Param::K => "--k",
+            Param::Delta => "--delta",
+            Param::Ratios => "--ratios",
+            Param::FailureRate => "--failure-rate",
+            Param::SigmaRel => "--sigma-rel",
+            Param::MinSigmaRange => "--sigma-min-range-m",
+            _ => return None,
+        })
+    };
+    let param = e.invalid_parameter().map(|(p, r)| (p, r.to_string()));
+    param_msg(context, &e, param, flag)
 }
 
 /// A row-major (rows, cols) float64 array as a slice, or an error naming `what`.
@@ -287,7 +309,7 @@ impl AnyResolver {
                     ));
                 }
                 let r = SeedResolver::new(l[0], l[1], k, max_range_m, delta)
-                    .map_err(|e| chain_msg("--method seed", &e))?
+                    .map_err(|e| resolver_msg("--method seed", e))?
                     .with_bucket_table(seed::DEFAULT_BUCKETS);
                 Ok(Self::Seed(Box::new(r)))
             }
@@ -297,14 +319,14 @@ impl AnyResolver {
                         .and_then(|g| CrtResolver::with_ratios(l, g, max_range_m)),
                     None => CrtResolver::new(l, max_range_m),
                 }
-                .map_err(|e| chain_msg("--method crt", &e))?;
+                .map_err(|e| resolver_msg("--method crt", e))?;
                 Ok(Self::Crt(Box::new(r)))
             }
             "ml" => {
                 let r = MlResolver::new(l, max_range_m)
                     .and_then(|r| r.with_failure_rate(failure_rate))
                     .and_then(|r| r.with_relative_sigma(sigma_rel, sigma_min_range_m))
-                    .map_err(|e| chain_msg("--method ml", &e))?;
+                    .map_err(|e| resolver_msg("--method ml", e))?;
                 Ok(Self::Ml(Box::new(r)))
             }
             other => Err(format!("method: unknown method {other:?}; use seed|crt|ml")),

@@ -104,6 +104,22 @@ pub(crate) fn chain_msg(context: &str, e: &dyn std::error::Error) -> String {
     msg
 }
 
+/// A library error as the command line words it (the package's messages are the
+/// command's): a value error of a parameter that `flag` names as `FLAG: reason` after
+/// `context`, any other error with its sources ([`chain_msg`]).
+pub(crate) fn param_msg<P: Copy>(
+    context: &str,
+    e: &dyn std::error::Error,
+    param: Option<(P, String)>,
+    flag: impl Fn(P) -> Option<&'static str>,
+) -> String {
+    match param.and_then(|(p, reason)| flag(p).map(|f| (f, reason))) {
+        Some((f, reason)) if context.is_empty() => format!("{f}: {reason}"),
+        Some((f, reason)) => format!("{context}: {f}: {reason}"),
+        None => chain_msg(context, e),
+    }
+}
+
 /// A `serde_json::Value` as Python objects (dict, list, float, int, str, bool, None).
 pub(crate) fn json_to_py<'py>(
     py: Python<'py>,

@@ -1,7 +1,7 @@
 //! Part B: the track solution from six crossing times, a simulated pass, and the echo
 //! processing chain (threshold, filters, crossings, track).
 
-use crate::{chain_msg, detached, json_to_py, value_error};
+use crate::{chain_msg, detached, json_to_py, param_msg, value_error};
 use numpy::prelude::*;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -16,6 +16,7 @@ use radnav_transit::lsq::{solve_lsq, LsqOptions};
 use radnav_transit::pass::simulate_scenario;
 use radnav_transit::scenario::Scenario;
 use radnav_transit::solve::{check_closure, closed_form, ChannelPair};
+use radnav_transit::Param;
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -65,6 +66,40 @@ struct SolveRow {
     v: [f64; 10],
     pair: &'static str,
     s: Option<[f64; 18]>,
+}
+
+/// A transit library error as the command line words it ([`param_msg`]).
+fn transit_msg(
+    e: impl Into<radnav_transit::Error>,
+    flag: impl Fn(Param) -> Option<&'static str>,
+) -> String {
+    let e = e.into();
+    param_msg("", &e, e.invalid_parameter(), flag)
+}
+
+/// The flag of `radnav transit solve` that sets a parameter (the command line's,
+/// radnav-cli's `params::transit_solve_flag`).
+fn solve_flag(p: Param) -> Option<&'static str> {
+    match p {
+        Param::BeamA => Some("--a-m"),
+        Param::BeamB => Some("--b-m"),
+        Param::ReferenceX => Some("--x0-m"),
+        Param::ReferenceY => Some("--y0-m"),
+        _ => None,
+    }
+}
+
+/// The flag of `radnav transit process` that sets a parameter (radnav-cli's
+/// `params::transit_sim_flag`).
+fn process_flag(p: Param, threshold_flag: bool) -> Option<&'static str> {
+    match p {
+        Param::BeamA => Some("--a-m"),
+        Param::BeamB => Some("--b-m"),
+        Param::Threshold if threshold_flag => Some("--threshold"),
+        Param::NoiseSigma => Some("--noise-sigma"),
+        Param::Filter => Some("--filter"),
+        _ => None,
+    }
 }
 
 fn solve_row(
@@ -162,7 +197,7 @@ fn solve<'py>(
     closure_tol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let offsets =
-        BeamOffsets::new(a_m, b_m).map_err(|e| value_error(chain_msg("--a-m/--b-m", &e)))?;
+        BeamOffsets::new(a_m, b_m).map_err(|e| value_error(transit_msg(e, solve_flag)))?;
     if !(x0_m.is_finite() && y0_m.is_finite()) {
         return Err(value_error("--x0-m and --y0-m must be finite"));
     }
@@ -354,8 +389,9 @@ fn process<'py>(
     }
     let (v, filtered) = detached(py, || {
         let (s, _) = load_scenario(preset, scenario)?;
-        let kind: FilterKind = filter.parse().map_err(|e| chain_msg("", &e))?;
-        let offsets = BeamOffsets::new(a_m, b_m).map_err(|e| chain_msg("--a-m/--b-m", &e))?;
+        let flag = |p| process_flag(p, threshold.is_some());
+        let kind: FilterKind = filter.parse().map_err(|e| transit_msg(e, flag))?;
+        let offsets = BeamOffsets::new(a_m, b_m).map_err(|e| transit_msg(e, flag))?;
         let mut cfg = ChainConfig::from_scenario(&s);
         if let Some(th) = threshold {
             if !(th > 0.0 && th < 1.0) {
@@ -374,7 +410,7 @@ fn process<'py>(
         let (t0, dt) = uniform_grid(t)?;
         let refs = [&ch[..n], &ch[n..2 * n], &ch[2 * n..]];
         let out =
-            chain_process(refs, t0, dt, offsets, kind, &cfg).map_err(|e| chain_msg("", &e))?;
+            chain_process(refs, t0, dt, offsets, kind, &cfg).map_err(|e| transit_msg(e, flag))?;
         let v = radnav_io::transit::process_json::process_json(&out, kind, cfg.threshold)
             .map_err(|e| e.to_string())?;
         let mut filtered = Vec::with_capacity(3 * n);
