@@ -106,8 +106,8 @@ pub fn transit_solve_flag(param: TransitParam) -> Option<&'static str> {
     })
 }
 
-/// The flag of `radnav transit simulate|process|montecarlo` that sets a transit library
-/// parameter; `threshold_flag` says whether `--threshold` was given (else the threshold
+/// The flag of `radnav transit process` (and, for the threshold and the pass count,
+/// `montecarlo`) that sets a transit library parameter; `threshold_flag` says whether `--threshold` was given (else the threshold
 /// is the scenario's, and an error names its key).
 pub fn transit_sim_flag(param: TransitParam, threshold_flag: bool) -> Option<&'static str> {
     Some(match param {
@@ -125,6 +125,59 @@ pub fn transit_sim_flag(param: TransitParam, threshold_flag: bool) -> Option<&'s
 mod tests {
     use super::*;
     use radnav_lander::trial::shard_runs;
+
+    /// The long flags of a subcommand (`["lander", "resolve"]`).
+    fn long_flags(path: &[&str]) -> Vec<String> {
+        use clap::CommandFactory;
+        let mut cmd = crate::Cli::command();
+        for p in path {
+            cmd = cmd.find_subcommand(p).expect("a subcommand").clone();
+        }
+        cmd.get_arguments()
+            .filter_map(|a| a.get_long().map(|l| format!("--{l}")))
+            .collect()
+    }
+
+    /// Every flag a mapping names is a flag of its command.
+    #[test]
+    fn mapped_flags_are_flags_of_their_command() {
+        let check = |path: &[&str], names: Vec<&'static str>| {
+            let flags = long_flags(path);
+            for n in names {
+                for f in n.split(" with ") {
+                    assert!(flags.iter().any(|x| x == f), "{path:?}: no flag {f}");
+                }
+            }
+        };
+        check(
+            &["lander", "resolve"],
+            Param::ALL.into_iter().filter_map(resolve_flag).collect(),
+        );
+        check(
+            &["transit", "solve"],
+            TransitParam::ALL
+                .into_iter()
+                .filter_map(transit_solve_flag)
+                .filter(|f| f.starts_with("--"))
+                .collect(),
+        );
+        for cmd in ["process", "montecarlo"] {
+            let flags = long_flags(&["transit", cmd]);
+            for p in TransitParam::ALL {
+                if let Some(f) = transit_sim_flag(p, true) {
+                    let used = match cmd {
+                        "process" => p != TransitParam::Passes,
+                        _ => matches!(p, TransitParam::Passes | TransitParam::Threshold),
+                    };
+                    assert!(!used || flags.iter().any(|x| x == f), "{cmd}: no flag {f}");
+                }
+            }
+        }
+        check(
+            &["lander", "montecarlo"],
+            Param::ALL.into_iter().filter_map(trial_flag).collect(),
+        );
+    }
 
     #[test]
     fn a_transit_flag_names_the_parameter() {

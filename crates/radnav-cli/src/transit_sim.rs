@@ -445,7 +445,13 @@ pub fn montecarlo_cmd(args: MonteCarloArgs) -> anyhow::Result<ExitCode> {
         s.processing.threshold = th;
     }
     let n = args.passes;
-    let flag = |p| crate::params::transit_sim_flag(p, args.threshold.is_some());
+    // The scenario sets the beams and the noise here; only the threshold may be a flag's.
+    let flag = |p| match p {
+        radnav_transit::Param::Threshold | radnav_transit::Param::Passes => {
+            crate::params::transit_sim_flag(p, args.threshold.is_some())
+        }
+        _ => None,
+    };
     let params = montecarlo::MonteCarloParams::from_scenario(&s)
         .map_err(|e| crate::params::transit_error(e, flag))?;
     let progress = crate::progress::Progress::stderr("transit montecarlo", n as u64, "passes");

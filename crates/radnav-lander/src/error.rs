@@ -144,6 +144,55 @@ pub enum Param {
 }
 
 impl Param {
+    /// Every parameter, in declaration order.
+    pub const ALL: [Param; 45] = [
+        Param::Beams,
+        Param::PatternOmega,
+        Param::PatternOmegaRange,
+        Param::SlotS,
+        Param::RotationHalfWavelengths,
+        Param::FinalHalfWavelength,
+        Param::SwitchRange,
+        Param::StartAltitude,
+        Param::EndAltitude,
+        Param::DescentRate,
+        Param::Deceleration,
+        Param::HorizontalVelocity,
+        Param::Tilt,
+        Param::TerrainSlope,
+        Param::TerrainSpacing,
+        Param::TerrainOrigin,
+        Param::NoiseSigmaRel,
+        Param::NoiseSigma,
+        Param::NoiseSnr,
+        Param::NoiseReferenceRange,
+        Param::RangeRateSigma,
+        Param::DropoutProbability,
+        Param::Resolver,
+        Param::ResolverMethod,
+        Param::PriorRateSigma,
+        Param::SurfaceMethod,
+        Param::HalfWavelengths,
+        Param::MaxRange,
+        Param::UnambiguousRange,
+        Param::K,
+        Param::Delta,
+        Param::Ratios,
+        Param::FailureRate,
+        Param::SigmaRel,
+        Param::MinSigmaRange,
+        Param::Sigmas,
+        Param::Step,
+        Param::Sigma1,
+        Param::Sigma2,
+        Param::Freqs,
+        Param::Range,
+        Param::Trials,
+        Param::BandEdges,
+        Param::Threads,
+        Param::Shard,
+    ];
+
     /// The library's name of the parameter (see [`Param`]).
     pub fn name(self) -> &'static str {
         match self {
@@ -371,54 +420,7 @@ mod tests {
 
     #[test]
     fn param_names_are_distinct() {
-        let all = [
-            Param::Beams,
-            Param::PatternOmega,
-            Param::PatternOmegaRange,
-            Param::SlotS,
-            Param::RotationHalfWavelengths,
-            Param::FinalHalfWavelength,
-            Param::SwitchRange,
-            Param::StartAltitude,
-            Param::EndAltitude,
-            Param::DescentRate,
-            Param::Deceleration,
-            Param::HorizontalVelocity,
-            Param::Tilt,
-            Param::TerrainSlope,
-            Param::TerrainSpacing,
-            Param::TerrainOrigin,
-            Param::NoiseSigmaRel,
-            Param::NoiseSigma,
-            Param::NoiseSnr,
-            Param::NoiseReferenceRange,
-            Param::RangeRateSigma,
-            Param::DropoutProbability,
-            Param::Resolver,
-            Param::ResolverMethod,
-            Param::PriorRateSigma,
-            Param::SurfaceMethod,
-            Param::HalfWavelengths,
-            Param::MaxRange,
-            Param::UnambiguousRange,
-            Param::K,
-            Param::Delta,
-            Param::Ratios,
-            Param::FailureRate,
-            Param::SigmaRel,
-            Param::MinSigmaRange,
-            Param::Sigmas,
-            Param::Step,
-            Param::Sigma1,
-            Param::Sigma2,
-            Param::Freqs,
-            Param::Range,
-            Param::Trials,
-            Param::BandEdges,
-            Param::Threads,
-            Param::Shard,
-        ];
-        let names: std::collections::BTreeSet<&str> = all.iter().map(|p| p.name()).collect();
-        assert_eq!(names.len(), all.len());
+        let names: std::collections::BTreeSet<&str> = Param::ALL.iter().map(|p| p.name()).collect();
+        assert_eq!(names.len(), Param::ALL.len());
     }
 }
