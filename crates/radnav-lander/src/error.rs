@@ -144,7 +144,8 @@ pub enum Param {
 }
 
 impl Param {
-    /// Every parameter, in declaration order.
+    /// Every parameter, in declaration order (a new variant goes last, in the enum and
+    /// here).
     pub const ALL: [Param; 45] = [
         Param::Beams,
         Param::PatternOmega,
@@ -420,7 +421,18 @@ mod tests {
 
     #[test]
     fn param_names_are_distinct() {
-        let names: std::collections::BTreeSet<&str> = Param::ALL.iter().map(|p| p.name()).collect();
-        assert_eq!(names.len(), Param::ALL.len());
+        let all = Param::ALL;
+        let names: std::collections::BTreeSet<&str> = all.iter().map(|p| p.name()).collect();
+        assert_eq!(names.len(), all.len());
+    }
+
+    /// `Param::ALL` is the enum in declaration order without gaps: a variant declared
+    /// anywhere but after the last one, and missing from ALL, shifts a discriminant here.
+    #[test]
+    fn param_all_is_in_declaration_order() {
+        for (i, p) in Param::ALL.iter().enumerate() {
+            assert_eq!(*p as usize, i, "{p:?}");
+        }
+        assert_eq!(Param::Shard as usize + 1, Param::ALL.len());
     }
 }
