@@ -10,7 +10,8 @@ use super::filter::{filter_channel_with, moving_average};
 use super::{
     crossing_times_of, ChainConfig, FilterKind, FilteredChannel, MIN_CALIBRATION_REPLICAS,
 };
-use crate::signal_error::{invalid, SignalError};
+use crate::signal_error::{failed, invalid, SignalError};
+use crate::Param;
 
 /// One channel's pulse model, the Gaussian A·exp(−(t − c)²/(2w²)) that a straight track
 /// through a Gaussian beam gives in the small-angle limit.
@@ -55,7 +56,7 @@ pub fn fit_pulse(
     const HALF: usize = 25;
     let n = samples.len();
     if n < 2 * HALF + 1 {
-        return Err(invalid(
+        return Err(failed(
             "pulse fit",
             format!("{n} samples: too few to fit a pulse"),
         ));
@@ -65,7 +66,7 @@ pub fn fit_pulse(
         .iter()
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(b.1))
-        .ok_or_else(|| invalid("pulse fit", "no samples"))?;
+        .ok_or_else(|| failed("pulse fit", "no samples"))?;
     let cut = 0.35 * amax;
     let mut lo = kmax;
     while lo > HALF && avg[lo - 1] > cut {
@@ -76,7 +77,7 @@ pub fn fit_pulse(
         hi += 1;
     }
     if hi - lo < 10 {
-        return Err(invalid(
+        return Err(failed(
             "pulse fit",
             format!("only {} samples above 0.35 of the pulse's top", hi - lo + 1),
         ));
@@ -110,12 +111,12 @@ pub fn fit_pulse(
         }
         coef = Some(
             crate::linalg::solve_general(&nm, &rhs)
-                .ok_or_else(|| invalid("pulse fit", "singular normal equations"))?,
+                .ok_or_else(|| failed("pulse fit", "singular normal equations"))?,
         );
     }
     let [a, b, c] = coef.unwrap_or([0.0; 3]);
     if c.is_nan() || c >= 0.0 {
-        return Err(invalid(
+        return Err(failed(
             "pulse fit",
             "the envelope has no top (no negative curvature)",
         ));
@@ -127,7 +128,7 @@ pub fn fit_pulse(
         width_s: scale * (-1.0 / (2.0 * c)).sqrt(),
     };
     if !(fit.amplitude.is_finite() && fit.centre_s.is_finite() && fit.width_s > 0.0) {
-        return Err(invalid("pulse fit", format!("unusable fit {fit:?}")));
+        return Err(failed("pulse fit", format!("unusable fit {fit:?}")));
     }
     Ok(fit)
 }
@@ -176,7 +177,7 @@ pub fn calibrate(
     let k_rep = cfg.calibration_replicas;
     if k_rep < MIN_CALIBRATION_REPLICAS {
         return Err(invalid(
-            "calibration replicas",
+            Param::CalibrationReplicas,
             format!("at least {MIN_CALIBRATION_REPLICAS}, got {k_rep}"),
         ));
     }
@@ -219,7 +220,7 @@ pub fn calibrate(
     }
     let n = all.len();
     if n < MIN_CALIBRATION_REPLICAS || failed * 10 > k_rep {
-        return Err(invalid(
+        return Err(crate::signal_error::failed(
             "calibration",
             format!("{failed} of {k_rep} replicas lost a pulse"),
         ));
@@ -254,7 +255,7 @@ fn fitted_pulses(
     let mut exact = [0.0; 6];
     for (i, p) in pulses.iter().enumerate() {
         let (a, b) = p.crossings(level).ok_or_else(|| {
-            invalid(
+            failed(
                 "calibration",
                 format!("channel {}'s fitted pulse stays below the threshold", i + 1),
             )
@@ -295,7 +296,7 @@ fn filtered_replica(
     }
     match fc.try_into() {
         Ok(a) => Ok(a),
-        Err(_) => Err(invalid("calibration", "expected three channels")),
+        Err(_) => Err(invalid(Param::Channels, "expected three channels")),
     }
 }
 

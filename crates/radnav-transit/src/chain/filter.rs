@@ -9,6 +9,7 @@ use radnav_estimation::sprt::{DualFilter, WaldThresholds};
 
 use super::{ChainConfig, FilterKind, FilteredChannel};
 use crate::signal_error::{invalid, positive, SignalError};
+use crate::Param;
 
 /// Centred moving average over 2·`half` + 1 samples (0 within `half` of either end).
 pub(super) fn moving_average(samples: &[f64], half: usize) -> Vec<f64> {
@@ -50,7 +51,7 @@ pub fn estimate_noise_sigma(channels: [&[f64]; 3]) -> Result<f64, SignalError> {
     }
     if d2.len() < 10 {
         return Err(invalid(
-            "noise sigma",
+            Param::NoiseSigma,
             format!(
                 "only {} sample triples where the smoothed signal is above half its peak: too few to estimate the noise; give it explicitly",
                 d2.len()
@@ -60,7 +61,7 @@ pub fn estimate_noise_sigma(channels: [&[f64]; 3]) -> Result<f64, SignalError> {
     let mid = d2.len() / 2;
     let (_, med, _) = d2.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     let s = *med / (0.674_489_750_196_081_7 * 6f64.sqrt());
-    positive("estimated noise sigma", s)
+    positive(Param::NoiseSigma, s)
 }
 
 /// Steady-state √P₀₀ of a filter (the Riccati recursion does not depend on the data).
@@ -102,10 +103,10 @@ pub(super) fn filter_channel_with(
         Some(s) => Ok(s),
         None => steady_sigma(model, p0),
     };
-    positive("sampling interval", dt_s)?;
-    positive("noise sigma", noise_sigma)?;
+    positive(Param::SamplingInterval, dt_s)?;
+    positive(Param::NoiseSigma, noise_sigma)?;
     let Some(&first) = samples.first() else {
-        return Err(invalid("samples", "the channel is empty"));
+        return Err(invalid(Param::Samples, "the channel is empty"));
     };
     let r = noise_sigma * noise_sigma;
     let narrow = constant_velocity(dt_s, cfg.q_narrow * r, r)?;

@@ -79,8 +79,9 @@ use serde::Serialize;
 use crate::geometry::{BeamOffsets, CrossingTimes, PlaneVector};
 use crate::lsq::{solve_gls, LsqOptions, LsqSolution};
 use crate::scenario::Scenario;
-use crate::signal_error::{invalid, positive, SignalError};
+use crate::signal_error::{failed, invalid, positive, SignalError};
 use crate::solve::{closed_form, ClosedForm};
+use crate::Param;
 
 /// Which signal the crossings are found on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -149,7 +150,7 @@ impl std::str::FromStr for FilterKind {
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 invalid(
-                    "filter",
+                    Param::Filter,
                     format!("unknown filter {s:?}; use raw|narrow|wide|dual|imm|narrow-rts"),
                 )
             })
@@ -330,12 +331,12 @@ pub fn process(
 ) -> Result<ChainOutput, SignalError> {
     if !(cfg.threshold > 0.0 && cfg.threshold < 1.0) {
         return Err(invalid(
-            "threshold",
+            Param::Threshold,
             format!("must lie in (0, 1), got {}", cfg.threshold),
         ));
     }
     let noise_sigma = match cfg.noise_sigma {
-        Some(s) => positive("noise sigma", s)?,
+        Some(s) => positive(Param::NoiseSigma, s)?,
         None => estimate_noise_sigma(channels)?,
     };
     let filtered: Vec<FilteredChannel> = channels
@@ -344,7 +345,7 @@ pub fn process(
         .collect::<Result<_, _>>()?;
     let filtered: [FilteredChannel; 3] = match filtered.try_into() {
         Ok(a) => a,
-        Err(_) => return Err(invalid("channels", "expected three channels")),
+        Err(_) => return Err(invalid(Param::Channels, "expected three channels")),
     };
     let (level, measured_times_s) = crossing_times_of(&filtered, t0_s, dt_s, cfg)?;
     let peak = level / cfg.threshold;
@@ -381,7 +382,7 @@ pub fn process(
         (_, Some(l)) => lsq_estimate(l),
         (Some(c), None) => closed_estimate(c),
         (None, None) => {
-            return Err(invalid(
+            return Err(failed(
                 "track",
                 format!(
                     "neither the closed form ({}) nor the least squares ({}) gave a track",

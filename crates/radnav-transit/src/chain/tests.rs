@@ -190,7 +190,7 @@ fn calibration_removes_the_peak_bias_and_is_reproducible() {
     let mut few = cfg;
     few.calibration_replicas = 3;
     let e = calibrate(ch, p.t0_s, p.dt_s, 1.0, FilterKind::Wide, &few).unwrap_err();
-    assert!(e.to_string().contains("calibration replicas"), "{e}");
+    assert!(e.to_string().contains("calibration_replicas"), "{e}");
     let r = process(ch, p.t0_s, p.dt_s, off, FilterKind::Raw, &cfg).unwrap();
     assert!(r.sigmas_t_s.is_none() && r.calibration.is_none());
     assert!(r.uncalibrated.unwrap().starts_with("uncalibrated"));

@@ -6,7 +6,8 @@ use serde::Serialize;
 
 use super::{invert, CrbOptions, SignalModel};
 use crate::pass::StraightPass;
-use crate::signal_error::{invalid, SignalError};
+use crate::signal_error::{failed, invalid, SignalError};
+use crate::Param;
 
 /// ln I₀(x) and I₁(x)/I₀(x) for x ≥ 0 (power series to 50, asymptotic expansion beyond).
 pub(super) fn bessel_i_log0_ratio(x: f64) -> (f64, f64) {
@@ -103,13 +104,13 @@ pub fn ml_fit(
     let n = options.n_params();
     if start.len() != n {
         return Err(invalid(
-            "ml start",
+            Param::MlStart,
             format!("expected {n} parameters, got {}", start.len()),
         ));
     }
     if let Some(c) = channels.iter().position(|c| c.len() != pass.samples) {
         return Err(invalid(
-            "channels",
+            Param::Channels,
             format!(
                 "channel {} has {} samples, the pass {}",
                 c + 1,
@@ -143,7 +144,7 @@ pub fn ml_fit(
             lambda *= 0.5;
         }
         if !accepted {
-            return Err(invalid("ml fit", "no step increases the likelihood"));
+            return Err(failed("ml fit", "no step increases the likelihood"));
         }
         th.clone_from(&trial);
         score.clone_from(&trial_score);
@@ -152,7 +153,7 @@ pub fn ml_fit(
             break;
         }
         if it == 99 {
-            return Err(invalid("ml fit", "no convergence in 100 iterations"));
+            return Err(failed("ml fit", "no convergence in 100 iterations"));
         }
     }
     let times_s = model.times(&th, threshold)?;

@@ -49,7 +49,8 @@ use serde::Serialize;
 
 use crate::pass::StraightPass;
 use crate::scenario::Scenario;
-use crate::signal_error::{invalid, positive, SignalError};
+use crate::signal_error::{failed, invalid, positive, SignalError};
+use crate::Param;
 
 /// Which amplitudes are unknown.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
@@ -180,7 +181,7 @@ fn invert(info: &DMatrix<f64>) -> Result<DMatrix<f64>, SignalError> {
     let d = DVector::from_iterator(n, (0..n).map(|i| 1.0 / info[(i, i)].max(1e-300).sqrt()));
     let scaled = DMatrix::from_fn(n, n, |i, j| info[(i, j)] * d[i] * d[j]);
     let chol = scaled.cholesky().ok_or_else(|| {
-        invalid(
+        failed(
             "crb",
             "the Fisher information is singular: the echoes do not determine the track",
         )
@@ -210,11 +211,11 @@ pub fn pass_bound(
 ) -> Result<PassBound, SignalError> {
     if !(threshold > 0.0 && threshold < 1.0) {
         return Err(invalid(
-            "threshold",
+            Param::Threshold,
             format!("must lie in (0, 1), got {threshold}"),
         ));
     }
-    positive("noise sigma", pass.echo.noise_sigma)?;
+    positive(Param::NoiseSigma, pass.echo.noise_sigma)?;
     let model = SignalModel::new(pass, options);
     let th = model.truth();
     let n = th.len();

@@ -8,7 +8,7 @@ use super::CrbOptions;
 use crate::echo::{angle_between, BeamPattern, Illumination, AIRY_U_HALF_POWER};
 use crate::geometry::Channel;
 use crate::pass::StraightPass;
-use crate::signal_error::{invalid, SignalError};
+use crate::signal_error::{failed, SignalError};
 
 /// J_n(x) by its power series (|x| < 12) or Hankel's asymptotic expansion (beyond).
 pub fn bessel_j(n: u32, x: f64) -> f64 {
@@ -260,7 +260,7 @@ impl<'a> SignalModel<'a> {
                     out[2 * ch + 1] = e;
                 }
                 _ => {
-                    return Err(invalid(
+                    return Err(failed(
                         "crb",
                         format!(
                             "channel {}: the model pulse does not rise above and fall below the threshold inside the window",
@@ -289,7 +289,7 @@ impl<'a> SignalModel<'a> {
         for k in 0..6 {
             let (_, sdot) = self.eval(k / 2, times[k], th, &mut g);
             if sdot.abs() < 1e-300 || !sdot.is_finite() {
-                return Err(invalid(
+                return Err(failed(
                     "crb",
                     format!("crossing {k}: the pulse is flat at the threshold"),
                 ));
@@ -321,10 +321,7 @@ impl<'a> SignalModel<'a> {
         let (_, h, dgw) = pattern_derivs(p.echo.receive, w, th_r);
         let dg_dth = h * th_r.sin();
         if dg_dth.abs() < 1e-300 {
-            return Err(invalid(
-                "crb",
-                "the pattern is flat at the threshold radius",
-            ));
+            return Err(failed("crb", "the pattern is flat at the threshold radius"));
         }
         let d = p.slant_range_m;
         let sec2 = 1.0 / th_r.cos().powi(2);

@@ -2,6 +2,7 @@
 //! and the choice of one object from a file.
 
 use super::{invalid, OrbitError};
+use crate::Param;
 
 /// One element set, ready to propagate.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,7 +38,7 @@ impl ElementSet {
     pub fn with_ut1_minus_utc(self, seconds: f64) -> Result<Self, OrbitError> {
         if !(seconds.is_finite() && seconds.abs() <= UT1_MINUS_UTC_MAX_S) {
             return Err(invalid(
-                "ut1_minus_utc_s",
+                Param::Ut1MinusUtc,
                 format!(
                     "must be finite and within ±{UT1_MINUS_UTC_MAX_S} s (IERS keeps |UT1 - UTC| below that), got {seconds}"
                 ),

@@ -59,6 +59,8 @@
 
 use thiserror::Error;
 
+use crate::Param;
+
 /// Earth's rotation rate ω⊕ for the TEME → ECEF velocity, rad/s (Vallado).
 pub const EARTH_ROTATION_RAD_S: f64 = 7.292_115_146_706_979e-5;
 
@@ -100,18 +102,43 @@ pub enum OrbitError {
     #[error("no pass: {0}")]
     NoPass(String),
     /// A parameter is out of its domain.
-    #[error("invalid {what}: {reason}")]
+    #[error("invalid {param}: {reason}")]
     Invalid {
         /// The parameter.
-        what: String,
+        param: Param,
+        /// Why.
+        reason: String,
+    },
+    /// A step of the pass search cannot go on (e.g. a pass with no samples).
+    #[error("invalid {stage}: {reason}")]
+    Failed {
+        /// The step.
+        stage: &'static str,
         /// Why.
         reason: String,
     },
 }
 
-fn invalid(what: &str, reason: impl Into<String>) -> OrbitError {
+impl OrbitError {
+    /// The parameter a value error names and why it is refused; `None` for other errors.
+    pub fn invalid_parameter(&self) -> Option<(Param, String)> {
+        match self {
+            OrbitError::Invalid { param, reason } => Some((*param, reason.clone())),
+            _ => None,
+        }
+    }
+}
+
+fn invalid(param: Param, reason: impl Into<String>) -> OrbitError {
     OrbitError::Invalid {
-        what: what.into(),
+        param,
+        reason: reason.into(),
+    }
+}
+
+fn failed(stage: &'static str, reason: impl Into<String>) -> OrbitError {
+    OrbitError::Failed {
+        stage,
         reason: reason.into(),
     }
 }

@@ -13,6 +13,7 @@ use super::{
     MINUTES_PER_JULIAN_YEAR,
 };
 use crate::topocentric::{ecef_to_site_enu, Site, SiteEnu};
+use crate::Param;
 
 impl ElementSet {
     /// The UTC instant `minutes` after the epoch, ISO 8601 (None if out of range).
@@ -26,7 +27,10 @@ impl ElementSet {
     /// SGP4 state in TEME `minutes` after the epoch (step 1), m and m/s.
     pub fn teme(&self, minutes: f64) -> Result<StateVector, OrbitError> {
         if !minutes.is_finite() {
-            return Err(invalid("propagation time", format!("{minutes} min")));
+            return Err(invalid(
+                Param::PropagationTime,
+                format!("must be finite, got {minutes} min"),
+            ));
         }
         let p = self
             .constants
@@ -108,9 +112,9 @@ impl SiteFrame {
     /// The frame at `site` (latitude in [−90, 90], all finite).
     pub fn new(site: Site) -> Result<Self, OrbitError> {
         for (k, v) in [
-            ("site latitude_deg", site.latitude_deg),
-            ("site longitude_deg", site.longitude_deg),
-            ("site height_m", site.height_m),
+            (Param::SiteLatitude, site.latitude_deg),
+            (Param::SiteLongitude, site.longitude_deg),
+            (Param::SiteHeight, site.height_m),
         ] {
             if !v.is_finite() {
                 return Err(invalid(k, format!("must be finite, got {v}")));
@@ -118,7 +122,7 @@ impl SiteFrame {
         }
         let ecef_to_enu = ecef_to_site_enu(site).ok_or_else(|| {
             invalid(
-                "site latitude_deg",
+                Param::SiteLatitude,
                 format!("{} is outside [-90, 90]", site.latitude_deg),
             )
         })?;

@@ -1,7 +1,8 @@
 //! The pass search: an observer scanning an element set's motion over a site for the
 //! rise, culmination and set of each pass.
 
-use super::{invalid, look_angles, norm, ElementSet, OrbitError, SiteFrame, StateVector};
+use super::{failed, invalid, look_angles, norm, ElementSet, OrbitError, SiteFrame, StateVector};
+use crate::Param;
 
 /// Which point of the pass the radio axis is pointed at.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -133,15 +134,21 @@ impl Observer {
             span_min,
             min_peak_elevation_deg,
         } = *search;
-        if !(start_min.is_finite() && span_min.is_finite() && span_min > 0.0) {
+        if !start_min.is_finite() {
             return Err(invalid(
-                "pass search",
-                format!("start {start_min} min, span {span_min} min"),
+                Param::SearchStart,
+                format!("must be finite, got {start_min} min"),
+            ));
+        }
+        if !(span_min.is_finite() && span_min > 0.0) {
+            return Err(invalid(
+                Param::SearchSpan,
+                format!("must be positive and finite, got {span_min} min"),
             ));
         }
         if span_min > PASS_SEARCH_MAX_SPAN_MIN {
             return Err(invalid(
-                "search_span_min",
+                Param::SearchSpan,
                 format!(
                     "{span_min} min is longer than {PASS_SEARCH_MAX_SPAN_MIN} min (one year of 15 s samples)"
                 ),
@@ -149,7 +156,7 @@ impl Observer {
         }
         if !min_peak_elevation_deg.is_finite() {
             return Err(invalid(
-                "min_peak_elevation_deg",
+                Param::MinPeakElevation,
                 format!("must be finite, got {min_peak_elevation_deg}"),
             ));
         }
@@ -204,7 +211,7 @@ impl Observer {
     fn window(&self, run: &[PassSample]) -> Result<PassWindow, OrbitError> {
         let (first, last) = match (run.first(), run.last()) {
             (Some(a), Some(b)) => (*a, *b),
-            _ => return Err(invalid("pass search", "an empty pass")),
+            _ => return Err(failed("pass search", "an empty pass")),
         };
         let (culmination_min, culmination_elevation_deg) =
             best_extremum(run, |s| s.el, |x| Ok(-self.elevation(x)?), Extremum::Max)?;
@@ -256,7 +263,7 @@ fn best_extremum(
             best = Some((f, t));
         }
     }
-    let (f, t) = best.ok_or_else(|| invalid("pass search", "no extremum in a pass"))?;
+    let (f, t) = best.ok_or_else(|| failed("pass search", "no extremum in a pass"))?;
     Ok((t, sign * f))
 }
 

@@ -3,10 +3,11 @@
 
 use super::search::{bisect, HORIZON_DEG};
 use super::{
-    dot, invalid, look_angles, norm, ElementSet, Observer, OrbitError, PassSearch, PassWindow,
-    Pointing, SiteFrame, StateVector, PASS_SCAN_STEP_MIN,
+    dot, failed, invalid, look_angles, norm, ElementSet, Observer, OrbitError, PassSearch,
+    PassWindow, Pointing, SiteFrame, StateVector, PASS_SCAN_STEP_MIN,
 };
 use crate::topocentric::{Site, Station};
+use crate::Param;
 
 /// The radar looking at a pass: the radio axis pointed at one point of it, and the
 /// object's antenna-frame motion (steps 1–4).
@@ -57,7 +58,7 @@ impl OrbitTrack {
             Pointing::Elevation { elevation_deg } => {
                 if !(elevation_deg.is_finite() && elevation_deg > 0.0 && elevation_deg < 90.0) {
                     return Err(invalid(
-                        "pointing_elevation_deg",
+                        Param::PointingElevation,
                         format!("must lie in (0, 90), got {elevation_deg}"),
                     ));
                 }
@@ -122,7 +123,7 @@ impl OrbitTrack {
                 observer.set.name()
             )));
         }
-        for (k, v) in [("offset_x_m", offset_m[0]), ("offset_y_m", offset_m[1])] {
+        for (k, v) in [(Param::OffsetX, offset_m[0]), (Param::OffsetY, offset_m[1])] {
             if !(v.is_finite() && v.abs() < 0.1 * range) {
                 return Err(invalid(
                     k,
@@ -190,7 +191,7 @@ impl OrbitTrack {
 
 fn station_along(site: Site, u: [f64; 3]) -> Result<Station, OrbitError> {
     let (az, el, _) = look_angles(u);
-    Station::new(site, az, el).map_err(|e| invalid("radio axis", e.to_string()))
+    Station::new(site, az, el).map_err(|e| failed("radio axis", e.to_string()))
 }
 
 fn axes(st: &Station) -> ([f64; 3], [f64; 3], [f64; 3]) {
