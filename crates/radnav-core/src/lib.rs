@@ -11,6 +11,7 @@
 pub mod bands;
 pub mod frame;
 pub mod integer;
+pub mod linalg;
 pub mod rng;
 pub mod special;
 pub mod stats;

@@ -2,7 +2,8 @@
 //! (SPEC A.6): both solve `A x ≈ y` with A the matrix whose rows are the valid beams' unit
 //! vectors u_iᵀ.
 //!
-//! The 3×3 normal matrix N = Σ u_i u_iᵀ is factored by Cholesky (no explicit inverse).
+//! The 3×3 normal matrix N = Σ u_i u_iᵀ is factored by Cholesky (no explicit inverse;
+//! `radnav_core::linalg::Cholesky`).
 //! Its conditioning is checked: valid beams that do not span 3-D space (coplanar beams,
 //! fewer than three beams) give [`LanderError::DegenerateGeometry`]. For the seed's beams
 //! cond(N) ≈ 15, so the normal equations lose nothing measurable against QR; a test
@@ -13,6 +14,7 @@
 
 use crate::beams::BeamSet;
 use crate::LanderError;
+use radnav_core::linalg::Cholesky;
 use radnav_core::InstrumentVector;
 
 /// The relative pivot below which the beam geometry is called degenerate.
@@ -21,8 +23,8 @@ const MIN_RELATIVE_PIVOT: f64 = 1e-10;
 /// The Cholesky factor of N = Σ u_i u_iᵀ over a subset of the beams.
 #[derive(Debug, Clone, Copy)]
 pub struct Normal3 {
-    /// Lower-triangular factor, row-major: N = L Lᵀ.
-    l: [[f64; 3]; 3],
+    /// N = L Lᵀ.
+    c: Cholesky<3>,
 }
 
 impl Normal3 {
@@ -44,53 +46,17 @@ impl Normal3 {
             }
         }
         let scale = n[0][0] + n[1][1] + n[2][2];
-        let mut l = [[0.0f64; 3]; 3];
-        let mut min_pivot = f64::INFINITY;
-        for j in 0..3 {
-            let mut d = n[j][j];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
-            min_pivot = min_pivot.min(d / scale);
-            if d.is_nan() || d <= MIN_RELATIVE_PIVOT * scale {
-                return Err(LanderError::DegenerateGeometry {
-                    beams: idx.iter().map(|i| i + 1).collect(),
-                    condition: d / scale,
-                });
-            }
-            let djj = d.sqrt();
-            l[j][j] = djj;
-            for i in (j + 1)..3 {
-                let mut s = n[i][j];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                l[i][j] = s / djj;
-            }
-        }
-        Ok(Self { l })
+        let ok = |d: f64| !(d.is_nan() || d <= MIN_RELATIVE_PIVOT * scale);
+        let c = Cholesky::new(&n, ok).map_err(|p| LanderError::DegenerateGeometry {
+            beams: idx.iter().map(|i| i + 1).collect(),
+            condition: p.value / scale,
+        })?;
+        Ok(Self { c })
     }
 
     /// Solve N x = b by forward and back substitution.
     pub fn solve(&self, b: [f64; 3]) -> [f64; 3] {
-        let l = &self.l;
-        let mut y = [0.0; 3];
-        for i in 0..3 {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= l[i][k] * y[k];
-            }
-            y[i] = s / l[i][i];
-        }
-        let mut x = [0.0; 3];
-        for i in (0..3).rev() {
-            let mut s = y[i];
-            for k in (i + 1)..3 {
-                s -= l[k][i] * x[k];
-            }
-            x[i] = s / l[i][i];
-        }
-        x
+        self.c.solve(&b)
     }
 }
 

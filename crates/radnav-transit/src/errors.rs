@@ -22,10 +22,10 @@
 use crate::geometry::{
     crossing_jacobian, BeamOffsets, Beams, Channel, CrossingTimes, Track, N_PARAMS,
 };
-use crate::linalg::solve_general;
 use crate::lsq::LsqSolution;
 use crate::solve::{ChannelPair, ClosedForm};
 use crate::TransitError;
+use radnav_core::linalg::solve_general;
 
 /// Number of derived quantities.
 pub const N_DERIVED: usize = 5;

@@ -57,7 +57,6 @@ pub mod analysis;
 pub mod error;
 pub mod errors;
 pub mod geometry;
-pub mod linalg;
 pub mod lsq;
 pub mod solve;
 pub mod topocentric;

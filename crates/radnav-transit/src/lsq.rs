@@ -28,9 +28,9 @@ use crate::geometry::{
     crossing_jacobian, crossing_times, BeamOffsets, Beams, CrossingTimes, PlaneVector, Track,
     N_PARAMS,
 };
-use crate::linalg::ScaledCholesky;
 use crate::solve::closed_form;
 use crate::TransitError;
+use radnav_core::linalg::ScaledCholesky;
 
 /// Names of the least-squares parameters, in order.
 pub const PARAM_NAMES: [&str; N_PARAMS] = ["l_mps", "m_mps", "offset_m", "r_m", "t_ca_s"];

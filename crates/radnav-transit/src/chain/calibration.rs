@@ -110,7 +110,7 @@ pub fn fit_pulse(
             }
         }
         coef = Some(
-            crate::linalg::solve_general(&nm, &rhs)
+            radnav_core::linalg::solve_general(&nm, &rhs)
                 .ok_or_else(|| failed("pulse fit", "singular normal equations"))?,
         );
     }

@@ -183,7 +183,7 @@ fn calibration_removes_the_peak_bias_and_is_reproducible() {
             assert_eq!(c.covariance_s2[i][j], c.covariance_s2[j][i]);
         }
     }
-    assert!(crate::linalg::ScaledCholesky::new(&c.covariance_s2, 1e-12).is_some());
+    assert!(radnav_core::linalg::ScaledCholesky::new(&c.covariance_s2, 1e-12).is_some());
     assert_eq!(a.track.method, "gls");
     assert!(a.track.sigma_v_f_mps.unwrap() > 0.0);
     // Too few replicas is refused, naming the field; raw has no calibration.

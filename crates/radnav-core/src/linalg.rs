@@ -1,14 +1,87 @@
-//! Small dense linear algebra for the 5-parameter track problems: a Cholesky factor with
-//! Jacobi (diagonal) scaling, so that parameters of very different units (m/s, m, s)
-//! condition well. Fixed sizes, no allocation.
+//! Small dense linear algebra of fixed size, without allocation: the one choice for the
+//! normal equations of both systems (the landing radar's 3×3 beam geometry, the transit
+//! radar's 5-parameter track problems). The Kalman filters use nalgebra, whose general
+//! matrices they need.
+//!
+//! [`Cholesky`] factors a symmetric positive-definite matrix as L·Lᵀ, with the caller's
+//! test of each pivot; [`ScaledCholesky`] factors D·N·D, D = diag(N)^(−1/2), so that
+//! parameters of very different units (m/s, m, s) condition well; [`solve_general`] is
+//! Gaussian elimination with partial pivoting for a square system that is not symmetric.
+//! Each element is computed by the same sequence of operations as the textbook
+//! recurrence (k ascending), so the results are reproducible bit for bit.
 
 // Index loops read like the matrix algebra they implement.
 #![allow(clippy::needless_range_loop)]
 
-/// Cholesky factor of D·N·D for a symmetric positive-definite N, D = diag(N)^(−1/2).
+/// A pivot the factorisation refused: its index and its value (before the square root).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefusedPivot {
+    /// The diagonal index.
+    pub index: usize,
+    /// The pivot d_jj = a_jj − Σ_k l_jk².
+    pub value: f64,
+}
+
+/// The lower Cholesky factor L of a symmetric positive-definite A = L·Lᵀ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cholesky<const N: usize> {
+    l: [[f64; N]; N],
+}
+
+impl<const N: usize> Cholesky<N> {
+    /// Factor `a` (only its lower triangle is read). `pivot_ok` accepts each pivot
+    /// d_jj before its square root is taken; the first it refuses is the error.
+    pub fn new(a: &[[f64; N]; N], pivot_ok: impl Fn(f64) -> bool) -> Result<Self, RefusedPivot> {
+        let mut l = [[0.0f64; N]; N];
+        for j in 0..N {
+            let mut d = a[j][j];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !pivot_ok(d) {
+                return Err(RefusedPivot { index: j, value: d });
+            }
+            let djj = d.sqrt();
+            l[j][j] = djj;
+            for i in (j + 1)..N {
+                let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s / djj;
+            }
+        }
+        Ok(Self { l })
+    }
+
+    /// Solve A x = b by forward and back substitution.
+    pub fn solve(&self, b: &[f64; N]) -> [f64; N] {
+        let l = &self.l;
+        let mut y = [0.0; N];
+        for i in 0..N {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * y[k];
+            }
+            y[i] = s / l[i][i];
+        }
+        let mut x = [0.0; N];
+        for i in (0..N).rev() {
+            let mut s = y[i];
+            for k in (i + 1)..N {
+                s -= l[k][i] * x[k];
+            }
+            x[i] = s / l[i][i];
+        }
+        x
+    }
+}
+
+/// The Cholesky factor of D·N·D for a symmetric positive-definite N,
+/// D = diag(N)^(−1/2).
 #[derive(Copy, Clone, Debug)]
 pub struct ScaledCholesky<const N: usize> {
-    l: [[f64; N]; N],
+    c: Cholesky<N>,
     d: [f64; N],
 }
 
@@ -23,44 +96,24 @@ impl<const N: usize> ScaledCholesky<N> {
             }
             d[i] = 1.0 / n[i][i].sqrt();
         }
-        let mut l = [[0.0; N]; N];
+        let mut m = [[0.0; N]; N];
         for i in 0..N {
             for j in 0..=i {
-                let mut sum = n[i][j] * d[i] * d[j];
-                for k in 0..j {
-                    sum -= l[i][k] * l[j][k];
-                }
-                if i == j {
-                    if sum.is_nan() || sum <= min_pivot || !sum.is_finite() {
-                        return None;
-                    }
-                    l[i][i] = sum.sqrt();
-                } else {
-                    l[i][j] = sum / l[j][j];
-                }
+                m[i][j] = n[i][j] * d[i] * d[j];
             }
         }
-        Some(Self { l, d })
+        let ok = |p: f64| !(p.is_nan() || p <= min_pivot || !p.is_finite());
+        let c = Cholesky::new(&m, ok).ok()?;
+        Some(Self { c, d })
     }
 
     /// Solve N x = b.
     pub fn solve(&self, b: &[f64; N]) -> [f64; N] {
-        let mut y = [0.0; N];
+        let mut bd = [0.0; N];
         for i in 0..N {
-            let mut s = b[i] * self.d[i];
-            for k in 0..i {
-                s -= self.l[i][k] * y[k];
-            }
-            y[i] = s / self.l[i][i];
+            bd[i] = b[i] * self.d[i];
         }
-        let mut x = [0.0; N];
-        for i in (0..N).rev() {
-            let mut s = y[i];
-            for k in i + 1..N {
-                s -= self.l[k][i] * x[k];
-            }
-            x[i] = s / self.l[i][i];
-        }
+        let mut x = self.c.solve(&bd);
         for i in 0..N {
             x[i] *= self.d[i];
         }
@@ -157,6 +210,20 @@ mod tests {
                 y[i]
             );
         }
+    }
+
+    #[test]
+    fn cholesky_factor_reproduces_the_matrix_and_refuses_a_bad_pivot() {
+        let a = [[4.0, 2.0, 0.4], [2.0, 5.0, 1.0], [0.4, 1.0, 3.0]];
+        let c = Cholesky::new(&a, |p| p > 0.0).unwrap();
+        let x = c.solve(&[1.0, 2.0, 3.0]);
+        for i in 0..3 {
+            let ax: f64 = (0..3).map(|k| a[i][k] * x[k]).sum();
+            assert!((ax - [1.0, 2.0, 3.0][i]).abs() < 1e-14, "{ax}");
+        }
+        let e = Cholesky::new(&[[1.0, 1.0], [1.0, 1.0]], |p| p > 1e-12).unwrap_err();
+        assert_eq!(e.index, 1);
+        assert_eq!(e.value, 0.0);
     }
 
     #[test]
