@@ -36,6 +36,7 @@
 #![forbid(unsafe_code)]
 
 pub mod figures;
+pub mod flags;
 pub mod lander;
 pub mod simulate;
 pub mod svg;

@@ -19,7 +19,6 @@ use radnav_lander::beams::BeamSet;
 use radnav_lander::descent::{standard_resolver, CycleRecord, Descent, DescentSink, SlotRecord};
 use radnav_lander::surface::{lsq_plane, seed_normal, SeedVariant};
 use radnav_lander::velocity::solve_velocity;
-use radnav_lander::Param;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -73,22 +72,9 @@ pub(crate) fn beam_set(psi_deg: &[f64], phi_deg: &[f64]) -> Result<BeamSet, Stri
 }
 
 /// A resolver's construction error as `radnav lander resolve` words it: a refused
-/// setting by the command's flag (radnav-cli's `params::resolve_flag`).
+/// setting by the command's flag ([`radnav_io::flags::resolve_flag`]).
 fn resolver_msg(context: &str, e: radnav_lander::ambiguity::AmbiguityError) -> String {
-    let flag = |p| {
-        Some(match p {
-            Param::HalfWavelengths => "--half-wavelengths-m",
-            Param::MaxRange => "--max-range-m",
-            Param::UnambiguousRange => "--half-wavelengths-m with --max-range-m",
-            Param::K => "--k",
-            Param::Delta => "--delta",
-            Param::Ratios => "--ratios",
-            Param::FailureRate => "--failure-rate",
-            Param::SigmaRel => "--sigma-rel",
-            Param::MinSigmaRange => "--sigma-min-range-m",
-            _ => return None,
-        })
-    };
+    let flag = radnav_io::flags::resolve_flag;
     let param = e.invalid_parameter().map(|(p, r)| (p, r.to_string()));
     param_msg(context, &e, param, flag)
 }

@@ -6,6 +6,7 @@ use numpy::prelude::*;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use radnav_io::flags::{transit_sim_flag as process_flag, transit_solve_flag as solve_flag};
 use radnav_io::transit::{presets, scenario as scenario_file, truth_json};
 use radnav_transit::chain::{process as chain_process, ChainConfig, FilterKind};
 use radnav_transit::errors::{
@@ -75,31 +76,6 @@ fn transit_msg(
 ) -> String {
     let e = e.into();
     param_msg("", &e, e.invalid_parameter(), flag)
-}
-
-/// The flag of `radnav transit solve` that sets a parameter (the command line's,
-/// radnav-cli's `params::transit_solve_flag`).
-fn solve_flag(p: Param) -> Option<&'static str> {
-    match p {
-        Param::BeamA => Some("--a-m"),
-        Param::BeamB => Some("--b-m"),
-        Param::ReferenceX => Some("--x0-m"),
-        Param::ReferenceY => Some("--y0-m"),
-        _ => None,
-    }
-}
-
-/// The flag of `radnav transit process` that sets a parameter (radnav-cli's
-/// `params::transit_sim_flag`).
-fn process_flag(p: Param, threshold_flag: bool) -> Option<&'static str> {
-    match p {
-        Param::BeamA => Some("--a-m"),
-        Param::BeamB => Some("--b-m"),
-        Param::Threshold if threshold_flag => Some("--threshold"),
-        Param::NoiseSigma => Some("--noise-sigma"),
-        Param::Filter => Some("--filter"),
-        _ => None,
-    }
 }
 
 fn solve_row(
