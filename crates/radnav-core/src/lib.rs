@@ -9,6 +9,7 @@
 #![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod bands;
+pub mod error_chain;
 pub mod frame;
 pub mod integer;
 pub mod linalg;

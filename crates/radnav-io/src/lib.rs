@@ -97,7 +97,6 @@ mod tests {
     use super::*;
     use radnav_lander::ambiguity::AmbiguityError;
     use radnav_lander::{SimError, TrialError};
-    use std::error::Error as _;
 
     /// A wrapper does not repeat the message of the error it nests: the chain that `{:#}`
     /// prints, from the crate's `Error` down to a resolver's, says each message once.
@@ -107,12 +106,7 @@ mod tests {
         let e = Error::from(lander::trial_summary::TrialSummaryError::from(
             TrialError::from(SimError::from(resolver)),
         ));
-        let mut lines = vec![e.to_string()];
-        let mut s = e.source();
-        while let Some(x) = s {
-            lines.push(x.to_string());
-            s = x.source();
-        }
+        let lines = radnav_core::error_chain::messages(&e);
         for (i, l) in lines.iter().enumerate() {
             for later in &lines[i + 1..] {
                 assert!(!l.contains(later.as_str()), "{lines:?}");

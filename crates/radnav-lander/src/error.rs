@@ -389,17 +389,6 @@ mod tests {
         assert!(found, "no AmbiguityError in the source chain of {e:?}");
     }
 
-    /// The messages down the source chain, outermost first (what `{:#}` joins).
-    fn chain(e: &dyn std::error::Error) -> Vec<String> {
-        let mut out = vec![e.to_string()];
-        let mut s = e.source();
-        while let Some(x) = s {
-            out.push(x.to_string());
-            s = x.source();
-        }
-        out
-    }
-
     /// A wrapper does not repeat the message of the error it nests: no message of the
     /// chain holds a later one, down from the crate's `Error` through a trial's descent
     /// error to a resolver's.
@@ -407,7 +396,7 @@ mod tests {
     fn nested_errors_do_not_repeat_their_message() {
         let resolver = AmbiguityError::InvalidObservation("2 residues for 3 frequencies".into());
         let e = Error::from(TrialError::from(crate::SimError::from(resolver)));
-        let lines = chain(&e);
+        let lines = radnav_core::error_chain::messages(&e);
         for (i, l) in lines.iter().enumerate() {
             for later in &lines[i + 1..] {
                 assert!(!l.contains(later.as_str()), "{lines:?}");

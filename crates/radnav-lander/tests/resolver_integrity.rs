@@ -232,18 +232,6 @@ fn paper_with(l: &[f64], resolver: ResolverParams) -> DescentParams {
     }
 }
 
-/// An error and its sources on one line, as anyhow's `{:#}` prints them.
-fn with_sources(e: &dyn std::error::Error) -> String {
-    let mut out = e.to_string();
-    let mut s = e.source();
-    while let Some(x) = s {
-        out.push_str(": ");
-        out.push_str(&x.to_string());
-        s = x.source();
-    }
-    out
-}
-
 /// Two equal rotation half-wavelengths made 37 482 of 54 885 resolutions of a descent
 /// wrong; now the descent and the statistical trial refuse to build (the resolvers'
 /// construction error, which names the unambiguous range and the bound).
@@ -267,7 +255,7 @@ fn a_descent_with_equal_rotation_half_wavelengths_is_refused() {
         for p in [seed, ml] {
             let e = match Descent::new(paper_with(&l, p), &standard_resolver) {
                 Ok(_) => panic!("{l:?} {p:?}: a descent was built"),
-                Err(e) => with_sources(&e),
+                Err(e) => radnav_core::error_chain::text(&e),
             };
             assert!(e.contains("unambiguous range"), "{e}");
         }
@@ -278,7 +266,7 @@ fn a_descent_with_equal_rotation_half_wavelengths_is_refused() {
             };
             let e = match Trial::new(setup) {
                 Ok(_) => panic!("{l:?} {method:?}: a trial was built"),
-                Err(e) => with_sources(&e),
+                Err(e) => radnav_core::error_chain::text(&e),
             };
             assert!(e.contains("unambiguous range"), "{method:?}: {e}");
         }

@@ -90,18 +90,12 @@ impl<T> Out<T> {
 
 /// An error and its sources as one line (`error: cause: cause`).
 pub(crate) fn chain_msg(context: &str, e: &dyn std::error::Error) -> String {
-    let mut msg = if context.is_empty() {
-        e.to_string()
+    let chain = radnav_core::error_chain::text(e);
+    if context.is_empty() {
+        chain
     } else {
-        format!("{context}: {e}")
-    };
-    let mut src = e.source();
-    while let Some(s) = src {
-        msg.push_str(": ");
-        msg.push_str(&s.to_string());
-        src = s.source();
+        format!("{context}: {chain}")
     }
-    msg
 }
 
 /// A library error as the command line words it (the package's messages are the

@@ -105,17 +105,6 @@ pub(crate) fn finite(param: Param, value: f64) -> Result<f64, SignalError> {
 mod tests {
     use super::*;
 
-    /// The messages down the source chain, outermost first (what `{:#}` joins).
-    fn chain(e: &dyn std::error::Error) -> Vec<String> {
-        let mut out = vec![e.to_string()];
-        let mut s = e.source();
-        while let Some(x) = s {
-            out.push(x.to_string());
-            s = x.source();
-        }
-        out
-    }
-
     /// A wrapper does not repeat the message of the error it nests: no message of the
     /// chain holds a later one.
     #[test]
@@ -126,7 +115,7 @@ mod tests {
             crate::Error::from(SignalError::from(track)),
             crate::Error::from(SignalError::from(filter)),
         ] {
-            let lines = chain(&e);
+            let lines = radnav_core::error_chain::messages(&e);
             for (i, l) in lines.iter().enumerate() {
                 for later in &lines[i + 1..] {
                     assert!(!l.contains(later.as_str()), "{lines:?}");

@@ -81,20 +81,8 @@ pub fn scenario_key(param: Param) -> &'static str {
 pub fn scenario_message(e: &radnav_lander::Error) -> String {
     match e.invalid_parameter() {
         Some((param, reason)) => format!("{}: {reason}", scenario_key(param)),
-        None => with_sources(e),
+        None => radnav_core::error_chain::text(e),
     }
-}
-
-/// An error and its sources on one line, as anyhow's `{:#}` prints them.
-fn with_sources(e: &dyn std::error::Error) -> String {
-    let mut out = e.to_string();
-    let mut s = e.source();
-    while let Some(x) = s {
-        out.push_str(": ");
-        out.push_str(&x.to_string());
-        s = x.source();
-    }
-    out
 }
 
 /// The whole scenario file. Field names are the TOML keys.
@@ -676,7 +664,7 @@ impl Scenario {
         let from_sim = |e: SimError| match (e.invalid_parameter(), &e) {
             (Some((param, reason)), _) => at(scenario_key(param), reason.to_string()),
             (None, SimError::InvalidHeightMap(m)) => at("terrain.file", format!("height map: {m}")),
-            (None, other) => at("(file)", with_sources(other)),
+            (None, other) => at("(file)", radnav_core::error_chain::text(other)),
         };
         let i = &self.instrument;
         let angles: Vec<(f64, f64)> = i

@@ -107,7 +107,7 @@ pub fn sharded_run_status(dir: &Path, ckpt_dir: &Path) -> Result<RunStatus, Tria
     let parts = shard_files(dir, ".json")?;
     let ckpts = shard_files(ckpt_dir, ".ckpt")?;
     let read = |i: u64, p: &Path| -> Result<Partial, String> {
-        let part = read_partial(p).map_err(|e| chain_text(&e))?;
+        let part = read_partial(p).map_err(|e| radnav_core::error_chain::text(&e))?;
         match part.shard_index() {
             Ok((j, _)) if part.shard.is_some() && j == i => Ok(part),
             _ => Err(TrialFileError::ShardName {
@@ -224,16 +224,4 @@ pub fn sharded_run_status(dir: &Path, ckpt_dir: &Path) -> Result<RunStatus, Tria
         shards,
         slices,
     })
-}
-
-/// An error and its sources, ": " between them (as `anyhow`'s `{:#}` prints it).
-pub(super) fn chain_text(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut src = e.source();
-    while let Some(e) = src {
-        s.push_str(": ");
-        s.push_str(&e.to_string());
-        src = e.source();
-    }
-    s
 }

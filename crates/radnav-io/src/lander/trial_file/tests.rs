@@ -50,7 +50,7 @@ fn sealed(p: &Partial, f: impl FnOnce(&mut Value)) -> String {
 /// Refused by `check`, the message naming the file, "check failed" and `what`.
 fn refused(text: &str, check: FileCheck, what: &str) -> TrialFileError {
     let e = parse_partial(text, "p.json").expect_err("a damaged file was accepted");
-    let m = status::chain_text(&e);
+    let m = radnav_core::error_chain::text(&e);
     assert_eq!(e.check(), Some(check), "{m}");
     assert!(
         m.starts_with("p.json: ") && m.contains(what),
@@ -128,7 +128,7 @@ fn truncated_unknown_or_mistyped_content_is_refused() {
         FileCheck::Json,
         "not a valid radnav-montecarlo-partial/2 file",
     );
-    assert!(status::chain_text(&e).contains("extra"));
+    assert!(radnav_core::error_chain::text(&e).contains("extra"));
 }
 
 #[test]
