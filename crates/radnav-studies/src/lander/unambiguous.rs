@@ -215,12 +215,12 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
             .final_half_wavelength_m
             .map_or("none".to_string(), |x| format!("{x}")),
     );
+    let table = Table::of(&rows);
     Ok(Study {
         assessment: assess(&rows)?,
         name: "unambiguous-range".into(),
         system: "lander".into(),
         title: "n_max and the unambiguous range of each frequency pair and the triple".into(),
-        rows: Table::of(&rows),
         // A table, not a figure: four numbers on a categorical axis say nothing a row
         // does not say better.
         figures: vec![],
@@ -232,8 +232,9 @@ pub fn study(opts: &Options) -> Result<Study, Error> {
                  triple), {} half-wavelengths, beside the range bound D̃ = {dmax} m.",
                 sc.name
             ),
-            contents: Table::of(&rows).to_csv(),
+            contents: table.to_csv(),
         }],
+        rows: table,
         seed_claim: "Seed 000 §2 (SPEC A.7.1): n_max = 3 for (f1, f2), i.e. the range can be \
                      recovered up to about 7300 m."
             .into(),
